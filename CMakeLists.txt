@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(hrc_twin VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(HRC_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+find_package(mujoco REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+set(HRC_WARNINGS -Wall -Wextra -Werror -Wno-missing-field-initializers)
+
+# embed the default config and cell so that binaries run from anywhere
+set(HRC_GEN ${CMAKE_BINARY_DIR}/generated)
+function(hrc_embed input header symbol)
+  add_custom_command(
+    OUTPUT ${HRC_GEN}/${header}
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${input} -DOUTPUT=${HRC_GEN}/${header} -DSYMBOL=${symbol}
+            -P ${CMAKE_SOURCE_DIR}/scripts/embed.cmake
+    DEPENDS ${input} ${CMAKE_SOURCE_DIR}/scripts/embed.cmake
+    COMMENT "Embedding ${input}")
+endfunction()
+hrc_embed(${CMAKE_SOURCE_DIR}/configs/default.yaml default_config_yaml.h kDefaultConfigYaml)
+hrc_embed(${CMAKE_SOURCE_DIR}/mjcf/cell.xml default_cell_xml.h kDefaultCellXml)
+
+# the twin: physics, human, SSM, process (MuJoCo only, no torch, no rendering)
+add_library(hrc_twin
+  src/config.cc src/rng.cc src/process.cc src/ssm.cc src/human.cc src/cell_model.cc
+  src/motion.cc src/twin.cc
+  ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h)
+target_include_directories(hrc_twin PUBLIC include PRIVATE ${HRC_GEN})
+target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads)
+target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
+
+# the environment and baseline policies on top of the twin
+add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc)
+target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads)
+target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
+
+# thin apps
+foreach(app hrc_eval)
+  add_executable(${app} apps/${app}.cc)
+  target_link_libraries(${app} PRIVATE hrc_env CLI11::CLI11)
+  target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
+endforeach()
+
+if(HRC_BUILD_TESTS)
+  enable_testing()
+  # add_subdirectory(tests)
+endif()

@@ -1,0 +1,70 @@
+// Shared command-line plumbing of the HRC Twin apps: --config, --set and clear error exits.
+#ifndef HRC_APPS_APP_COMMON_H_
+#define HRC_APPS_APP_COMMON_H_
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "hrc/cell_model.h"
+#include "hrc/config.h"
+
+namespace hrc_app {
+
+// The options every app has.
+struct CommonOptions {
+  std::string config_file;
+  std::vector<std::string> overrides;
+  bool print_config = false;
+};
+
+// Adds --config, --set and --print-config to `app`.
+inline void AddCommonOptions(CLI::App* app, CommonOptions* o) {
+  app->add_option("--config", o->config_file, "YAML config file applied over the embedded defaults");
+  app->add_option("--set", o->overrides, "override a key: --set section.key=value (repeatable)")
+      ->take_all();
+  app->add_flag("--print-config", o->print_config, "print the resolved config as YAML and exit");
+}
+
+// Loads the config described by `o` (throws hrc::ConfigError).
+inline hrc::Config LoadConfig(const CommonOptions& o) {
+  return hrc::LoadConfig(o.config_file, o.overrides);
+}
+
+// Writes `text` to `path`, atomically (temporary file, then rename). Throws on failure.
+inline void WriteFile(const std::string& path, const std::string& text) {
+  std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error(path + ": cannot write file");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error(path + ": cannot write file");
+  }
+}
+
+// Runs `body`, turning every error into one clear line on stderr and a non-zero exit.
+template <typename F>
+int Run(F&& body) {
+  try {
+    return body();
+  } catch (const hrc::ConfigError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const hrc::ModelError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace hrc_app
+
+#endif  // HRC_APPS_APP_COMMON_H_

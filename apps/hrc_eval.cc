@@ -1,0 +1,73 @@
+// hrc_eval: evaluates policies over seeded episodes and prints the §9 metrics table.
+#include <cstdio>
+#include <iostream>
+
+#include "app_common.h"
+#include "hrc/eval.h"
+#include "hrc/observation.h"
+#include "hrc/policy.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
+  hrc_app::CommonOptions common;
+  std::vector<std::string> policies;
+  int episodes = 20, threads = 0;
+  uint64_t seed = 1000;
+  std::string json_path, csv_path;
+  bool obs_table = false;
+  std::string names;
+  for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
+  app.add_option("--policy", policies, "policy name (" + names + "); repeat to compare")
+      ->take_all();
+  app.add_option("--episodes", episodes, "episodes per policy")->check(CLI::Range(1, 100000));
+  app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)");
+  app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  app.add_option("--json", json_path, "write the metrics as JSON (last policy if several: "
+                                      "one file per policy, NAME inserted before .json)");
+  app.add_option("--csv", csv_path, "write one CSV row per episode");
+  app.add_flag("--obs-table", obs_table, "print the observation layout as Markdown and exit");
+  hrc_app::AddCommonOptions(&app, &common);
+  CLI11_PARSE(app, argc, argv);
+
+  return hrc_app::Run([&] {
+    hrc::Config config = hrc_app::LoadConfig(common);
+    if (common.print_config) {
+      std::cout << hrc::ToYaml(config);
+      return 0;
+    }
+    if (obs_table) {
+      std::cout << hrc::ObservationTableMarkdown();
+      return 0;
+    }
+    if (policies.empty()) policies = {"greedy"};
+    for (const std::string& p : policies) {
+      if (!hrc::MakePolicy(p)) {
+        throw std::runtime_error("--policy '" + p + "': unknown policy; known: " + names);
+      }
+    }
+    std::vector<hrc::EvalResult> results;
+    std::string csv;
+    for (const std::string& p : policies) {
+      hrc::EvalResult r = hrc::Evaluate(
+          config, p, [&] { return hrc::MakePolicy(p); }, episodes, seed, threads);
+      std::fprintf(stderr, "%s: %d episodes in %.1f s wall\n", p.c_str(), episodes, r.wall_s);
+      if (r.physics_faults > 0) {
+        std::fprintf(stderr, "warning: %d episodes ended by a physics fault\n", r.physics_faults);
+      }
+      if (!json_path.empty()) {
+        std::string path = json_path;
+        if (policies.size() > 1) {
+          size_t dot = path.rfind(".json");
+          path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." + p + ".json";
+        }
+        hrc_app::WriteFile(path, hrc::ToJson(r));
+      }
+      std::string rows = hrc::ToCsv(r);
+      csv += csv.empty() ? rows : rows.substr(rows.find('\n') + 1);
+      results.push_back(std::move(r));
+    }
+    if (!csv_path.empty()) hrc_app::WriteFile(csv_path, csv);
+    std::cout << hrc::MarkdownTable(results);
+    return 0;
+  });
+}

@@ -1,0 +1,61 @@
+# HRC Twin default configuration. Every key is validated at load time; see README "Configuration".
+# Override any key from the command line: --set section.key=value
+env:
+  physics: kinematic        # dynamic (mj_step, position servos) | kinematic (mj_kinematics, exact tracking)
+  mjcf: ""                  # empty: the embedded default cell (mjcf/cell.xml); else a path to an MJCF file
+  control_dt: 0.02          # SSM / control tick, s
+  time_limit_min: 60        # episode truncation, simulated minutes
+  max_wait_s: 15            # a Wait ends at the latest after this long, s
+  terminate_on_halt: false  # end the episode (terminated) at the first halt
+process:
+  box_capacity: 6
+  crate_capacity: 4
+  feeder_capacity: 12
+  feeder_initial: 12
+  order_crates_a: 2
+  order_crates_b: 2
+robot:
+  rail_vmax: 1.0            # m/s
+  rail_amax: 1.5            # m/s^2
+  joint_vmax: 1.6           # rad/s, arm joints
+  joint_amax: 3.0           # rad/s^2, arm joints
+  approach_height: 0.18     # m above a pick/place point where descents start
+  grasp_s: 0.4              # gripper close
+  release_s: 0.3            # gripper open
+  tool_lock_s: 1.0          # tool changer lock / unlock
+human:
+  walk_speed: {min: 1.0, max: 1.4}        # m/s, drawn per task
+  pick_s: {min: 3.0, max: 6.0}            # picking components / an empty box, s
+  load_s: {min: 6.0, max: 12.0}           # loading a feeder, s
+  close_lid_s: {min: 4.0, max: 8.0}       # closing a full box, s
+  place_box_s: {min: 2.0, max: 4.0}       # placing an empty box in a slot, s
+  desk_s: {min: 15.0, max: 45.0}          # desk work, s
+  weight_restock: {min: 1.0, max: 2.0}    # per-episode task weights
+  weight_close_lid: {min: 2.0, max: 4.0}
+  weight_bring_box: {min: 2.0, max: 4.0}
+  weight_desk: {min: 0.5, max: 1.5}
+  low_feeder_level: 4                      # a feeder at or below this raises restocking
+  low_feeder_boost: 3.0                    # weight multiplier for a low feeder
+ssm:
+  model: iso15066           # iso15066 (continuous) | zones (staircase)
+  v_human: 1.6              # m/s, ISO 13855 walking speed
+  v_robot: 0.5              # m/s, robot speed towards the human used in S_p
+  t_reaction: 0.1           # s, T_r
+  t_stop: 0.25              # s, T_s (also the override ramp-down time from 1 to 0)
+  c_intrusion: 0.1          # m, C
+  z_human: 0.05             # m, Z_d (human position uncertainty)
+  z_robot: 0.02             # m, Z_r (robot position uncertainty)
+  slow_margin: 0.35         # m, extra distance over S_p where slowing starts
+  zone_slow_override: 0.3   # override in the slow zone of the zones model
+  ramp_up: 2.0              # 1/s, fastest override increase
+reward:
+  w_time: -0.01             # per simulated second (living penalty)
+  piece: 0.05
+  box: 0.2
+  crate: 0.5
+  order: 5.0
+  lambda: 1.0               # proximity penalty weight (per second in the slowing zone, scaled by depth)
+  halt_penalty: 1.0         # per halt, scaled by lambda
+  terminal_penalty: 0.0     # extra penalty when terminate_on_halt ends an episode
+  redundant_tool_change: 0.2
+  needless_wait: 0.05

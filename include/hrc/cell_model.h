@@ -1,0 +1,79 @@
+// The MuJoCo model of the cell: loading, named ids and inverse kinematics.
+#ifndef HRC_CELL_MODEL_H_
+#define HRC_CELL_MODEL_H_
+
+#include <mujoco/mujoco.h>
+
+#include <array>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hrc {
+
+// Thrown when the MJCF cannot be loaded or lacks a body, joint or geom the twin needs.
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+constexpr int kRobotDof = 7;  // rail + 6 arm joints
+using JointVector = std::array<double, kRobotDof>;
+
+// Returns the embedded default cell MJCF (mjcf/cell.xml at build time).
+const char* DefaultCellXml();
+
+// Installs MuJoCo error and warning handlers that never wait on stdin: errors print one line and
+// exit with status 3; warnings are counted (see MujocoWarningCount). Safe to call repeatedly.
+void InstallMujocoHandlers();
+
+// Returns the number of MuJoCo warnings seen by the installed handler in this process.
+int MujocoWarningCount();
+
+// The loaded cell: an immutable mjModel plus the ids the twin uses. Shared by all environments;
+// each environment makes its own mjModel copy for the fields it changes (geom colours).
+class CellModel {
+ public:
+  // Loads `mjcf_path`, or the embedded cell if empty. Throws ModelError with the file name and
+  // MuJoCo's message on failure.
+  static std::shared_ptr<const CellModel> Load(const std::string& mjcf_path);
+
+  ~CellModel();
+  CellModel(const CellModel&) = delete;
+  CellModel& operator=(const CellModel&) = delete;
+
+  const mjModel* model() const { return model_; }
+  const std::string& source() const { return source_; }
+
+  // Solves position + "tool pointing down" inverse kinematics for the TCP at world `target`
+  // with the rail at `rail_x`, starting from the arm angles of `seed`. Returns the residual
+  // error (m + rad); `q` receives the solution.
+  double SolveIk(const double target[3], double rail_x, const JointVector& seed,
+                 JointVector* q) const;
+
+  // Computes the TCP position for joint vector `q` into `tcp`.
+  void Tcp(const JointVector& q, double tcp[3]) const;
+
+  // ids
+  int qpos_adr[kRobotDof];  // qpos address of rail, shoulder_pan, ..., wrist_3
+  int dof_adr[kRobotDof];
+  int actuator[kRobotDof];
+  int tcp_site;
+  std::vector<int> robot_geoms;  // links always counted in the SSM distance
+  int geom_tool[2];              // tool_component, tool_crate
+  int geom_payload[3];           // payload_piece, payload_box, payload_crate
+  int mocap_human, mocap_box[2], mocap_crate[2], mocap_rack_tool[2];
+  std::array<std::vector<int>, 2> geom_feeder_pieces, geom_box_pieces, geom_crate_boxes,
+      geom_shipped;
+  int geom_lid[2];
+
+ private:
+  CellModel() = default;
+  mjModel* model_ = nullptr;
+  std::string source_;
+};
+
+}  // namespace hrc
+
+#endif  // HRC_CELL_MODEL_H_

@@ -1,0 +1,145 @@
+// Typed, validated configuration tree of HRC Twin, loaded from YAML.
+#ifndef HRC_CONFIG_H_
+#define HRC_CONFIG_H_
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hrc {
+
+// Thrown for any bad configuration input; the message names the source, key and accepted range.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A closed interval from which a value is drawn uniformly.
+struct Range {
+  double min = 0;
+  double max = 0;
+};
+
+enum class Physics { kDynamic, kKinematic };
+enum class SsmModel { kIso15066, kZones };
+
+struct EnvConfig {
+  Physics physics = Physics::kKinematic;
+  std::string mjcf;  // empty: embedded default cell
+  double control_dt = 0.02;
+  double time_limit_min = 60;
+  double max_wait_s = 15;
+  bool terminate_on_halt = false;
+};
+
+struct ProcessConfig {
+  int box_capacity = 6;
+  int crate_capacity = 4;
+  int feeder_capacity = 12;
+  int feeder_initial = 12;
+  int order_crates_a = 2;
+  int order_crates_b = 2;
+};
+
+struct RobotConfig {
+  double rail_vmax = 1.0;
+  double rail_amax = 1.5;
+  double joint_vmax = 1.6;
+  double joint_amax = 3.0;
+  double approach_height = 0.18;
+  double grasp_s = 0.4;
+  double release_s = 0.3;
+  double tool_lock_s = 1.0;
+};
+
+struct HumanConfig {
+  Range walk_speed{1.0, 1.4};
+  Range pick_s{3, 6};
+  Range load_s{6, 12};
+  Range close_lid_s{4, 8};
+  Range place_box_s{2, 4};
+  Range desk_s{15, 45};
+  Range weight_restock{1, 2};
+  Range weight_close_lid{2, 4};
+  Range weight_bring_box{2, 4};
+  Range weight_desk{0.5, 1.5};
+  int low_feeder_level = 4;
+  double low_feeder_boost = 3.0;
+};
+
+struct SsmConfig {
+  SsmModel model = SsmModel::kIso15066;
+  double v_human = 1.6;
+  double v_robot = 0.5;
+  double t_reaction = 0.1;
+  double t_stop = 0.25;
+  double c_intrusion = 0.1;
+  double z_human = 0.05;
+  double z_robot = 0.02;
+  double slow_margin = 0.35;
+  double zone_slow_override = 0.3;
+  double ramp_up = 2.0;
+};
+
+struct RewardConfig {
+  double w_time = -0.01;
+  double piece = 0.05;
+  double box = 0.2;
+  double crate = 0.5;
+  double order = 5.0;
+  double lambda = 1.0;
+  double halt_penalty = 1.0;
+  double terminal_penalty = 0.0;
+  double redundant_tool_change = 0.2;
+  double needless_wait = 0.05;
+};
+
+// The whole configuration. Defaults equal configs/default.yaml.
+struct Config {
+  EnvConfig env;
+  ProcessConfig process;
+  RobotConfig robot;
+  HumanConfig human;
+  SsmConfig ssm;
+  RewardConfig reward;
+};
+
+// One documented key of the configuration schema.
+struct ConfigKeyInfo {
+  std::string key;    // dotted path, e.g. "ssm.v_human"
+  std::string range;  // accepted values, e.g. "[0.1, 5]" or "dynamic | kinematic"
+  std::string value;  // current value as text
+};
+
+// Returns the embedded default configuration text (configs/default.yaml at build time).
+const char* DefaultConfigYaml();
+
+// Parses YAML text into `config`, starting from its current values. `source` names the input in
+// error messages. Throws ConfigError for malformed YAML, unknown keys, wrong types or
+// out-of-range values.
+void ApplyYaml(const std::string& text, const std::string& source, Config* config);
+
+// Loads a YAML file on top of `config`. Throws ConfigError if the file cannot be read or is bad.
+void ApplyYamlFile(const std::string& path, Config* config);
+
+// Applies one "key.path=value" override. Throws ConfigError on a bad key or value.
+void ApplyOverride(const std::string& assignment, Config* config);
+
+// Checks cross-key constraints (e.g. range min <= max). Throws ConfigError.
+void Validate(const Config& config);
+
+// Builds a configuration: the embedded defaults, then `file` (if not empty), then `overrides`,
+// then validation. Throws ConfigError.
+Config LoadConfig(const std::string& file, const std::vector<std::string>& overrides);
+
+// Lists every key with its accepted range and current value, in schema order.
+std::vector<ConfigKeyInfo> DescribeConfig(const Config& config);
+
+// Serializes the configuration as YAML (all keys), e.g. for a run folder.
+std::string ToYaml(const Config& config);
+
+const char* PhysicsName(Physics physics);
+
+}  // namespace hrc
+
+#endif  // HRC_CONFIG_H_

@@ -1,0 +1,106 @@
+// The scheduling environment: decision events, validity mask, observation, reward and episode
+// statistics on top of the twin (SPEC §7).
+#ifndef HRC_ENV_H_
+#define HRC_ENV_H_
+
+#include <functional>
+#include <memory>
+
+#include "hrc/observation.h"
+#include "hrc/twin.h"
+
+namespace hrc {
+
+// What one decision step did, beyond observation and reward.
+struct StepInfo {
+  double duration_s = 0;  // simulated seconds the step took
+  int halts = 0;
+  double halted_s = 0;
+  double slowed_s = 0;
+  double proximity_s = 0;
+  bool success = false;        // the order is complete
+  bool physics_fault = false;  // the dynamic simulation diverged; the episode was truncated
+  bool redundant_tool_change = false;
+  bool needless_wait = false;
+};
+
+struct ResetResult {
+  Observation obs;
+  ActionMask action_mask;
+};
+
+struct StepResult {
+  Observation obs;
+  ActionMask action_mask;  // valid actions at the next decision
+  double reward = 0;
+  bool terminated = false;  // success, or a halt where env.terminate_on_halt is set
+  bool truncated = false;   // time limit or physics fault
+  StepInfo info;
+};
+
+// Per-episode statistics (SPEC §9).
+struct EpisodeStats {
+  double sim_s = 0;
+  int halts = 0;
+  double halted_s = 0;
+  double slowed_s = 0;
+  double min_separation_m = 0;
+  int waits = 0;
+  double wait_s = 0;
+  int tool_changes = 0;
+  int redundant_tool_changes = 0;
+  int needless_waits = 0;
+  int decisions = 0;
+  int productive_actions = 0;
+  int opposite_side_actions = 0;  // productive actions whose first work point is on the other
+                                  // side of the bench from the human (x sign)
+  double episode_return = 0;
+  bool success = false;
+  bool physics_fault = false;
+  long physics_steps = 0;
+  long ticks = 0;
+};
+
+// Returns the smallest horizontal distance between the human (its volume now, and at its
+// destination) and the work points of the motion plan of `action`, m. Large for Wait.
+double ActionClearance(const Twin& twin, int action);
+
+// One environment: a twin plus the decision process. Reset/Step as in Gym; not thread-safe.
+class Env {
+ public:
+  Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> planner,
+      const Config& config);
+
+  // Starts an episode from `seed` and returns the first observation and action mask.
+  ResetResult Reset(uint64_t seed);
+
+  // Runs `action` to its decision event. `action` must be valid (throws std::invalid_argument).
+  StepResult Step(int action);
+
+  // Returns the current validity mask.
+  ActionMask action_mask() const { return twin_.process().Mask(twin_.state()); }
+
+  const EpisodeStats& stats() const { return stats_; }
+  const Twin& twin() const { return twin_; }
+  Twin& mutable_twin() { return twin_; }
+  bool done() const { return done_; }
+
+  // Called after every control tick (e.g. by the renderer); must not change the twin.
+  std::function<void(const Twin&)> on_tick;
+
+ private:
+  void RunTicksWhile(const std::function<bool()>& keep_going);
+  Observation Observe() const;
+
+  Config config_;
+  Twin twin_;
+  EpisodeStats stats_;
+  int last_action_ = -1;
+  double last_duration_ = 0;
+  double idle_since_ = 0;
+  bool done_ = false;
+};
+
+}  // namespace hrc
+
+#endif  // HRC_ENV_H_

@@ -1,0 +1,59 @@
+// Seeded, parallel evaluation of policies and its summary statistics (SPEC §9).
+#ifndef HRC_EVAL_H_
+#define HRC_EVAL_H_
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hrc/config.h"
+#include "hrc/env.h"
+#include "hrc/policy.h"
+
+namespace hrc {
+
+// Mean, sample standard deviation and 95% confidence half-width (Student t) of a sample.
+struct Summary {
+  double mean = 0, std = 0, ci95 = 0;
+};
+
+Summary Summarize(const std::vector<double>& values);
+
+// The §9 metrics over a set of episodes.
+struct EvalResult {
+  std::string policy;
+  std::string physics;
+  uint64_t seed = 0;
+  std::vector<EpisodeStats> episodes;  // in seed order
+  Summary cycle_time_min, halts, halted_s, slowed_s, min_separation_m, waits, tool_changes,
+      episode_return, opposite_side_share;
+  double success_rate = 0;
+  int physics_faults = 0;
+  double wall_s = 0;
+};
+
+// Makes a fresh policy for one worker thread.
+using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
+
+// Runs `episodes` episodes with seeds seed, seed+1, ... on `threads` threads (0: all cores).
+// Each worker owns its Env and policy; results do not depend on the thread count.
+EvalResult Evaluate(const Config& config, const std::string& policy_name,
+                    const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads);
+
+// Fills the summaries of `result` from its episodes.
+void Summarize(EvalResult* result);
+
+// Formats results as a Markdown table (one row per result).
+std::string MarkdownTable(const std::vector<EvalResult>& results);
+
+// Formats one result as JSON (schema in README) and as CSV (one row per episode).
+std::string ToJson(const EvalResult& result);
+std::string ToCsv(const EvalResult& result);
+
+// Returns the number of hardware threads (at least 1).
+int HardwareThreads();
+
+}  // namespace hrc
+
+#endif  // HRC_EVAL_H_

@@ -1,0 +1,110 @@
+// Robot motion: station poses from IK, motion primitives and time-parameterized trajectories.
+#ifndef HRC_MOTION_H_
+#define HRC_MOTION_H_
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "hrc/cell_model.h"
+#include "hrc/config.h"
+#include "hrc/process.h"
+
+namespace hrc {
+
+// Places the robot works at. The work point is where the TCP grasps or releases.
+enum Place : int {
+  kPlaceFeederA = 0,
+  kPlaceFeederB,
+  kPlaceSlotLPiece,
+  kPlaceSlotRPiece,
+  kPlaceSlotLBox,
+  kPlaceSlotRBox,
+  kPlaceCrateABox,
+  kPlaceCrateBBox,
+  kPlaceCrateA,
+  kPlaceCrateB,
+  kPlacePalletA,
+  kPlacePalletB,
+  kPlaceStackA,
+  kPlaceStackB,
+  kPlaceRackComponent,
+  kPlaceRackCrate,
+  kNumPlaces
+};
+
+// Returns the world work point of `place` (x, y, z).
+std::array<double, 3> PlacePoint(int place);
+
+// What a segment's end does to the logical state.
+enum class SegmentEvent : int {
+  kNone = 0,
+  kPickPiece,   // arg: piece type
+  kPlacePiece,  // arg: side; arg2: type
+  kPickBox,     // arg: side
+  kPlaceBox,    // arg: crate type
+  kPickCrate,   // arg: crate type (full crate leaves its station)
+  kShipCrate,   // arg: crate type
+  kPickEmptyCrate,
+  kPlaceCrate,  // arg: crate type (empty crate at its station)
+  kDetachTool,  // arg: tool
+  kAttachTool,  // arg: tool
+};
+
+// The primitive a segment belongs to (for timelines and statistics).
+enum class Primitive : int { kTransfer = 0, kApproach, kDescend, kGrasp, kRelease, kRetreat, kReturn };
+
+// One joint-space segment with a synchronized trapezoidal velocity profile (a dwell if q0 == q1).
+struct Segment {
+  JointVector q0{}, q1{};
+  double duration = 0;  // at override 1
+  double t_accel = 0;   // acceleration phase of the normalized profile
+  double s_accel = 0;   // profile acceleration, 1/s^2
+  Primitive primitive = Primitive::kTransfer;
+  SegmentEvent event = SegmentEvent::kNone;
+  int arg = 0, arg2 = 0;
+  // the robot's work point for SSM-aware policies (-1: none)
+  int place = -1;
+
+  // Returns the path parameter s in [0, 1] at time `t` and its rate `sdot`.
+  void Profile(double t, double* s, double* sdot) const;
+};
+
+// The motion plan of one high-level action.
+struct MotionPlan {
+  int action = kWait;
+  std::vector<Segment> segments;
+  double duration = 0;  // at override 1
+};
+
+// Plans robot actions from precomputed station poses. Immutable after construction; safe to
+// share between threads.
+class Planner {
+ public:
+  // Solves IK for every place at load time. Throws ModelError if a place is out of reach.
+  Planner(std::shared_ptr<const CellModel> cell, const RobotConfig& config);
+
+  // Returns the safe home (tucked) joint vector with the rail at `rail_x`.
+  JointVector Home(double rail_x) const;
+
+  // Plans `action` (not Wait) from home at `rail_x` for process state `state`; `ship_type` is
+  // the crate kCrateOut moves (Process::CrateToShip).
+  MotionPlan Plan(int action, const ProcessState& state, double rail_x, int ship_type) const;
+
+  // Returns the pose above and at the work point of `place`.
+  const JointVector& Above(int place) const { return above_[place]; }
+  const JointVector& At(int place) const { return at_[place]; }
+
+  // Builds a segment from q0 to q1 under the joint limits (exposed for tests).
+  Segment Move(const JointVector& q0, const JointVector& q1, Primitive primitive) const;
+
+ private:
+  std::shared_ptr<const CellModel> cell_;
+  RobotConfig config_;
+  JointVector home_arm_{};
+  std::array<JointVector, kNumPlaces> above_{}, at_{};
+};
+
+}  // namespace hrc
+
+#endif  // HRC_MOTION_H_

@@ -1,0 +1,58 @@
+// Policies that pick the robot's next action, and the explicit registry of baselines.
+#ifndef HRC_POLICY_H_
+#define HRC_POLICY_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hrc/env.h"
+
+namespace hrc {
+
+// A scheduling policy. One instance serves one environment at a time (not thread-safe).
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  // Called at the start of each episode with that episode's seed.
+  virtual void Reset(uint64_t seed) { (void)seed; }
+  // Returns a valid action for the current decision. Heuristics may look at the twin; learned
+  // policies use only `obs` and `mask`.
+  virtual int Act(const Env& env, const Observation& obs, const ActionMask& mask) = 0;
+};
+
+// Uniform over valid actions.
+class RandomPolicy : public Policy {
+ public:
+  void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5eed5eedULL); }
+  int Act(const Env& env, const Observation& obs, const ActionMask& mask) override;
+
+ private:
+  Rng rng_;
+};
+
+// Reactive scheduler: the valid productive action that finishes soonest (relying on SSM), a
+// tool change when only the other tool has work, Wait only when nothing can be done.
+class GreedyPolicy : public Policy {
+ public:
+  int Act(const Env& env, const Observation& obs, const ActionMask& mask) override;
+};
+
+// Hand-written proactive rule: the valid productive action whose work points are farthest from
+// the human's position and destination; Wait when every such action would enter the slowing
+// zone (clearance below S_p + slow_margin) and the human will move on.
+class ProactiveRulePolicy : public Policy {
+ public:
+  int Act(const Env& env, const Observation& obs, const ActionMask& mask) override;
+};
+
+// Returns the names of the registered baseline policies, in registry order.
+std::vector<std::string> PolicyNames();
+
+// Makes the baseline named `name`; returns nullptr for an unknown name.
+std::unique_ptr<Policy> MakePolicy(const std::string& name);
+
+}  // namespace hrc
+
+#endif  // HRC_POLICY_H_

@@ -1,0 +1,37 @@
+// A small, portable, seedable random generator (same stream on every platform and compiler).
+#ifndef HRC_RNG_H_
+#define HRC_RNG_H_
+
+#include <cstdint>
+
+#include "hrc/config.h"
+
+namespace hrc {
+
+// SplitMix64-seeded xoshiro256** generator.
+class Rng {
+ public:
+  explicit Rng(uint64_t seed = 0) { Seed(seed); }
+
+  // Restarts the stream from `seed`.
+  void Seed(uint64_t seed);
+
+  // Returns 64 random bits.
+  uint64_t Next();
+
+  // Returns a uniform double in [0, 1).
+  double Uniform() { return (Next() >> 11) * 0x1.0p-53; }
+
+  // Returns a uniform double in [range.min, range.max].
+  double Uniform(const Range& range) { return range.min + (range.max - range.min) * Uniform(); }
+
+  // Returns an index drawn with probability proportional to `weights[i]` (n > 0, sum > 0).
+  int Categorical(const double* weights, int n);
+
+ private:
+  uint64_t s_[4];
+};
+
+}  // namespace hrc
+
+#endif  // HRC_RNG_H_

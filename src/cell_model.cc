@@ -1,0 +1,188 @@
+#include "hrc/cell_model.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+
+#include "default_cell_xml.h"
+
+namespace hrc {
+namespace {
+
+std::atomic<int> g_warnings{0};
+
+void OnMujocoError(const char* msg) {
+  std::fprintf(stderr, "error: MuJoCo: %s\n", msg);
+  std::exit(3);
+}
+
+void OnMujocoWarning(const char* msg) {
+  ++g_warnings;
+  std::fprintf(stderr, "warning: MuJoCo: %s\n", msg);
+}
+
+int Id(const mjModel* m, mjtObj type, const char* name, const std::string& source) {
+  int id = mj_name2id(m, type, name);
+  if (id < 0) {
+    throw ModelError(source + ": MJCF lacks the " + mju_type2Str(type) + " '" + name +
+                     "' that the twin needs");
+  }
+  return id;
+}
+
+int Mocap(const mjModel* m, const char* name, const std::string& source) {
+  int body = Id(m, mjOBJ_BODY, name, source);
+  if (m->body_mocapid[body] < 0) throw ModelError(source + ": body '" + name + "' must be mocap");
+  return m->body_mocapid[body];
+}
+
+std::vector<int> Numbered(const mjModel* m, const std::string& prefix, int n,
+                          const std::string& source) {
+  std::vector<int> out;
+  for (int i = 0; i < n; ++i) out.push_back(Id(m, mjOBJ_GEOM, (prefix + std::to_string(i)).c_str(), source));
+  return out;
+}
+
+}  // namespace
+
+const char* DefaultCellXml() { return kDefaultCellXml; }
+
+void InstallMujocoHandlers() {
+  mju_user_error = OnMujocoError;
+  mju_user_warning = OnMujocoWarning;
+}
+
+int MujocoWarningCount() { return g_warnings.load(); }
+
+std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
+  InstallMujocoHandlers();
+  std::shared_ptr<CellModel> cell(new CellModel);
+  char error[1024] = "";
+  if (mjcf_path.empty()) {
+    cell->source_ = "embedded cell.xml";
+    mjVFS vfs;
+    mj_defaultVFS(&vfs);
+    const char* xml = DefaultCellXml();
+    int size = static_cast<int>(std::strlen(xml));
+    mj_makeEmptyFileVFS(&vfs, "cell.xml", size);
+    std::memcpy(vfs.filedata[0], xml, size);
+    cell->model_ = mj_loadXML("cell.xml", &vfs, error, sizeof(error));
+    mj_deleteVFS(&vfs);
+  } else {
+    cell->source_ = mjcf_path;
+    if (!std::ifstream(mjcf_path)) throw ModelError(mjcf_path + ": cannot read MJCF file");
+    cell->model_ = mj_loadXML(mjcf_path.c_str(), nullptr, error, sizeof(error));
+  }
+  if (!cell->model_) throw ModelError(cell->source_ + ": malformed MJCF: " + error);
+
+  const mjModel* m = cell->model_;
+  const std::string& src = cell->source_;
+  static const char* joints[kRobotDof] = {"rail",    "shoulder_pan", "shoulder_lift", "elbow",
+                                          "wrist_1", "wrist_2",      "wrist_3"};
+  for (int i = 0; i < kRobotDof; ++i) {
+    int j = Id(m, mjOBJ_JOINT, joints[i], src);
+    cell->qpos_adr[i] = m->jnt_qposadr[j];
+    cell->dof_adr[i] = m->jnt_dofadr[j];
+    int a = Id(m, mjOBJ_ACTUATOR, joints[i], src);
+    if (m->actuator_trnid[2 * a] != j) {
+      throw ModelError(src + ": actuator '" + joints[i] + "' must drive joint '" + joints[i] + "'");
+    }
+    cell->actuator[i] = a;
+  }
+  cell->tcp_site = Id(m, mjOBJ_SITE, "tcp", src);
+  for (const char* g : {"carriage", "base", "shoulder", "upper_arm", "forearm", "wrist_1",
+                        "wrist_2", "wrist_3"}) {
+    cell->robot_geoms.push_back(Id(m, mjOBJ_GEOM, g, src));
+  }
+  cell->geom_tool[0] = Id(m, mjOBJ_GEOM, "tool_component", src);
+  cell->geom_tool[1] = Id(m, mjOBJ_GEOM, "tool_crate", src);
+  cell->geom_payload[0] = Id(m, mjOBJ_GEOM, "payload_piece", src);
+  cell->geom_payload[1] = Id(m, mjOBJ_GEOM, "payload_box", src);
+  cell->geom_payload[2] = Id(m, mjOBJ_GEOM, "payload_crate", src);
+  cell->mocap_human = Mocap(m, "human", src);
+  cell->mocap_box[0] = Mocap(m, "box_l", src);
+  cell->mocap_box[1] = Mocap(m, "box_r", src);
+  cell->mocap_crate[0] = Mocap(m, "crate_a", src);
+  cell->mocap_crate[1] = Mocap(m, "crate_b", src);
+  cell->mocap_rack_tool[0] = Mocap(m, "rack_tool_component", src);
+  cell->mocap_rack_tool[1] = Mocap(m, "rack_tool_crate", src);
+  const char* side[2] = {"a", "b"};
+  const char* slot[2] = {"l", "r"};
+  for (int i = 0; i < 2; ++i) {
+    cell->geom_feeder_pieces[i] = Numbered(m, std::string("feeder_") + side[i] + "_p", 12, src);
+    cell->geom_box_pieces[i] = Numbered(m, std::string("box_") + slot[i] + "_p", 6, src);
+    cell->geom_crate_boxes[i] = Numbered(m, std::string("crate_") + side[i] + "_b", 4, src);
+    cell->geom_shipped[i] = Numbered(m, std::string("pallet_") + side[i] + "_c", 4, src);
+    cell->geom_lid[i] = Id(m, mjOBJ_GEOM, (std::string("lid_") + slot[i]).c_str(), src);
+  }
+  return cell;
+}
+
+CellModel::~CellModel() { mj_deleteModel(model_); }
+
+void CellModel::Tcp(const JointVector& q, double tcp[3]) const {
+  mjData* d = mj_makeData(model_);
+  for (int i = 0; i < kRobotDof; ++i) d->qpos[qpos_adr[i]] = q[i];
+  mj_kinematics(model_, d);
+  mju_copy3(tcp, d->site_xpos + 3 * tcp_site);
+  mj_deleteData(d);
+}
+
+double CellModel::SolveIk(const double target[3], double rail_x, const JointVector& seed,
+                          JointVector* q) const {
+  mjData* d = mj_makeData(model_);
+  const int nv = model_->nv;
+  std::vector<mjtNum> jacp(3 * nv), jacr(3 * nv);
+  *q = seed;
+  (*q)[0] = rail_x;
+  double err_norm = 1e9;
+  for (int iter = 0; iter < 300; ++iter) {
+    for (int i = 0; i < kRobotDof; ++i) d->qpos[qpos_adr[i]] = (*q)[i];
+    mj_kinematics(model_, d);
+    mj_comPos(model_, d);
+    // task error: position, and tool axis (flange +y) aligned with world -z
+    const mjtNum* p = d->site_xpos + 3 * tcp_site;
+    const mjtNum* r = d->site_xmat + 9 * tcp_site;
+    double axis[3] = {r[1], r[4], r[7]};
+    double down[3] = {0, 0, -1};
+    double e[6];
+    for (int i = 0; i < 3; ++i) e[i] = target[i] - p[i];
+    mju_cross(e + 3, axis, down);
+    err_norm = std::sqrt(mju_dot(e, e, 3)) + std::sqrt(mju_dot(e + 3, e + 3, 3)) +
+               (mju_dot(axis, down, 3) < 0 ? 1 : 0);
+    if (err_norm < 1e-7) break;
+    mj_jacSite(model_, d, jacp.data(), jacr.data(), tcp_site);
+    // damped least squares over the 6 arm joints: dq = J^T (J J^T + l I)^-1 e
+    double J[6][6];
+    for (int k = 0; k < 6; ++k) {
+      for (int row = 0; row < 3; ++row) {
+        J[row][k] = jacp[row * nv + dof_adr[k + 1]];
+        J[row + 3][k] = jacr[row * nv + dof_adr[k + 1]];
+      }
+    }
+    double A[36], rhs[6], y[6];
+    for (int a = 0; a < 6; ++a) {
+      for (int b = 0; b < 6; ++b) {
+        double s = 0;
+        for (int k = 0; k < 6; ++k) s += J[a][k] * J[b][k];
+        A[6 * a + b] = s + (a == b ? 1e-4 : 0);
+      }
+      rhs[a] = e[a];
+    }
+    mju_cholFactor(A, 6, 0);
+    mju_cholSolve(y, A, rhs, 6);
+    for (int k = 0; k < 6; ++k) {
+      double dq = 0;
+      for (int a = 0; a < 6; ++a) dq += J[a][k] * y[a];
+      (*q)[k + 1] += std::clamp(dq, -0.2, 0.2);
+    }
+  }
+  mj_deleteData(d);
+  return err_norm;
+}
+
+}  // namespace hrc

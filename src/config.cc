@@ -1,0 +1,347 @@
+#include "hrc/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "default_config_yaml.h"
+
+namespace hrc {
+namespace {
+
+// one schema entry: a leaf key bound to a field of Config
+struct Param {
+  std::string key;
+  std::string range;
+  // parses `text` into the field; returns false if the value is not accepted
+  std::function<bool(Config*, const std::string&)> set;
+  std::function<std::string(const Config&)> get;
+};
+
+std::string FormatNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool ParseDouble(const std::string& text, double* out) {
+  try {
+    size_t used = 0;
+    double v = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(v)) return false;
+    *out = v;
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+bool ParseInt(const std::string& text, int* out) {
+  try {
+    size_t used = 0;
+    long v = std::stol(text, &used);
+    if (used != text.size()) return false;
+    *out = static_cast<int>(v);
+    return v == *out;
+  } catch (...) {
+    return false;
+  }
+}
+
+template <typename Member>
+Param Real(const std::string& key, Member member, double lo, double hi) {
+  return {key, "a number in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            double v;
+            if (!ParseDouble(t, &v) || v < lo || v > hi) return false;
+            member(*c) = v;
+            return true;
+          },
+          [=](const Config& c) { return FormatNumber(member(const_cast<Config&>(c))); }};
+}
+
+template <typename Member>
+Param Int(const std::string& key, Member member, int lo, int hi) {
+  return {key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            int v;
+            if (!ParseInt(t, &v) || v < lo || v > hi) return false;
+            member(*c) = v;
+            return true;
+          },
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); }};
+}
+
+template <typename Member>
+Param Bool(const std::string& key, Member member) {
+  return {key, "true | false",
+          [=](Config* c, const std::string& t) {
+            if (t == "true") {
+              member(*c) = true;
+            } else if (t == "false") {
+              member(*c) = false;
+            } else {
+              return false;
+            }
+            return true;
+          },
+          [=](const Config& c) {
+            return std::string(member(const_cast<Config&>(c)) ? "true" : "false");
+          }};
+}
+
+template <typename E, typename Member>
+Param Enum(const std::string& key, Member member, std::vector<std::pair<std::string, E>> names) {
+  std::string range;
+  for (const auto& [n, e] : names) range += (range.empty() ? "" : " | ") + n;
+  return {key, range,
+          [=](Config* c, const std::string& t) {
+            for (const auto& [n, e] : names) {
+              if (n == t) {
+                member(*c) = e;
+                return true;
+              }
+            }
+            return false;
+          },
+          [=](const Config& c) {
+            for (const auto& [n, e] : names) {
+              if (member(const_cast<Config&>(c)) == e) return n;
+            }
+            return std::string("?");
+          }};
+}
+
+// two leaves key.min and key.max for a Range
+template <typename Member>
+void AddRange(std::vector<Param>* out, const std::string& key, Member member, double lo,
+              double hi) {
+  out->push_back(Real(key + ".min", [=](Config& c) -> double& { return member(c).min; }, lo, hi));
+  out->push_back(Real(key + ".max", [=](Config& c) -> double& { return member(c).max; }, lo, hi));
+}
+
+#define HRC_FIELD(path) [](Config& c) -> auto& { return c.path; }
+
+// the schema: every key a user may set, its type and accepted range
+const std::vector<Param>& Schema() {
+  static const std::vector<Param> schema = [] {
+    std::vector<Param> p;
+    p.push_back(Enum<Physics>("env.physics", HRC_FIELD(env.physics),
+                              {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
+    p.push_back({"env.mjcf", "a path to an MJCF file, or empty for the embedded cell",
+                 [](Config* c, const std::string& t) {
+                   c->env.mjcf = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.env.mjcf; }});
+    p.push_back(Real("env.control_dt", HRC_FIELD(env.control_dt), 0.004, 0.1));
+    p.push_back(Real("env.time_limit_min", HRC_FIELD(env.time_limit_min), 1, 600));
+    p.push_back(Real("env.max_wait_s", HRC_FIELD(env.max_wait_s), 0.5, 300));
+    p.push_back(Bool("env.terminate_on_halt", HRC_FIELD(env.terminate_on_halt)));
+
+    p.push_back(Int("process.box_capacity", HRC_FIELD(process.box_capacity), 1, 6));
+    p.push_back(Int("process.crate_capacity", HRC_FIELD(process.crate_capacity), 1, 4));
+    p.push_back(Int("process.feeder_capacity", HRC_FIELD(process.feeder_capacity), 1, 12));
+    p.push_back(Int("process.feeder_initial", HRC_FIELD(process.feeder_initial), 0, 12));
+    p.push_back(Int("process.order_crates_a", HRC_FIELD(process.order_crates_a), 0, 20));
+    p.push_back(Int("process.order_crates_b", HRC_FIELD(process.order_crates_b), 0, 20));
+
+    p.push_back(Real("robot.rail_vmax", HRC_FIELD(robot.rail_vmax), 0.05, 3));
+    p.push_back(Real("robot.rail_amax", HRC_FIELD(robot.rail_amax), 0.05, 10));
+    p.push_back(Real("robot.joint_vmax", HRC_FIELD(robot.joint_vmax), 0.05, 3.2));
+    p.push_back(Real("robot.joint_amax", HRC_FIELD(robot.joint_amax), 0.05, 20));
+    p.push_back(Real("robot.approach_height", HRC_FIELD(robot.approach_height), 0.05, 0.4));
+    p.push_back(Real("robot.grasp_s", HRC_FIELD(robot.grasp_s), 0, 10));
+    p.push_back(Real("robot.release_s", HRC_FIELD(robot.release_s), 0, 10));
+    p.push_back(Real("robot.tool_lock_s", HRC_FIELD(robot.tool_lock_s), 0, 10));
+
+    AddRange(&p, "human.walk_speed", HRC_FIELD(human.walk_speed), 0.1, 3);
+    AddRange(&p, "human.pick_s", HRC_FIELD(human.pick_s), 0, 600);
+    AddRange(&p, "human.load_s", HRC_FIELD(human.load_s), 0, 600);
+    AddRange(&p, "human.close_lid_s", HRC_FIELD(human.close_lid_s), 0, 600);
+    AddRange(&p, "human.place_box_s", HRC_FIELD(human.place_box_s), 0, 600);
+    AddRange(&p, "human.desk_s", HRC_FIELD(human.desk_s), 0.1, 3600);
+    AddRange(&p, "human.weight_restock", HRC_FIELD(human.weight_restock), 0, 100);
+    AddRange(&p, "human.weight_close_lid", HRC_FIELD(human.weight_close_lid), 0, 100);
+    AddRange(&p, "human.weight_bring_box", HRC_FIELD(human.weight_bring_box), 0, 100);
+    AddRange(&p, "human.weight_desk", HRC_FIELD(human.weight_desk), 0.001, 100);
+    p.push_back(Int("human.low_feeder_level", HRC_FIELD(human.low_feeder_level), 0, 12));
+    p.push_back(Real("human.low_feeder_boost", HRC_FIELD(human.low_feeder_boost), 1, 100));
+
+    p.push_back(Enum<SsmModel>("ssm.model", HRC_FIELD(ssm.model),
+                               {{"iso15066", SsmModel::kIso15066}, {"zones", SsmModel::kZones}}));
+    p.push_back(Real("ssm.v_human", HRC_FIELD(ssm.v_human), 0, 5));
+    p.push_back(Real("ssm.v_robot", HRC_FIELD(ssm.v_robot), 0, 5));
+    p.push_back(Real("ssm.t_reaction", HRC_FIELD(ssm.t_reaction), 0, 2));
+    p.push_back(Real("ssm.t_stop", HRC_FIELD(ssm.t_stop), 0.02, 2));
+    p.push_back(Real("ssm.c_intrusion", HRC_FIELD(ssm.c_intrusion), 0, 1.5));
+    p.push_back(Real("ssm.z_human", HRC_FIELD(ssm.z_human), 0, 0.5));
+    p.push_back(Real("ssm.z_robot", HRC_FIELD(ssm.z_robot), 0, 0.5));
+    p.push_back(Real("ssm.slow_margin", HRC_FIELD(ssm.slow_margin), 0.01, 3));
+    p.push_back(Real("ssm.zone_slow_override", HRC_FIELD(ssm.zone_slow_override), 0.05, 1));
+    p.push_back(Real("ssm.ramp_up", HRC_FIELD(ssm.ramp_up), 0.1, 100));
+
+    p.push_back(Real("reward.w_time", HRC_FIELD(reward.w_time), -10, 0));
+    p.push_back(Real("reward.piece", HRC_FIELD(reward.piece), 0, 100));
+    p.push_back(Real("reward.box", HRC_FIELD(reward.box), 0, 100));
+    p.push_back(Real("reward.crate", HRC_FIELD(reward.crate), 0, 100));
+    p.push_back(Real("reward.order", HRC_FIELD(reward.order), 0, 1000));
+    p.push_back(Real("reward.lambda", HRC_FIELD(reward.lambda), 0, 1000));
+    p.push_back(Real("reward.halt_penalty", HRC_FIELD(reward.halt_penalty), 0, 1000));
+    p.push_back(Real("reward.terminal_penalty", HRC_FIELD(reward.terminal_penalty), 0, 1000));
+    p.push_back(
+        Real("reward.redundant_tool_change", HRC_FIELD(reward.redundant_tool_change), 0, 100));
+    p.push_back(Real("reward.needless_wait", HRC_FIELD(reward.needless_wait), 0, 100));
+    return p;
+  }();
+  return schema;
+}
+
+#undef HRC_FIELD
+
+const Param* FindParam(const std::string& key) {
+  for (const Param& p : Schema()) {
+    if (p.key == key) return &p;
+  }
+  return nullptr;
+}
+
+void SetKey(const std::string& source, const std::string& key, const std::string& value,
+            Config* config) {
+  const Param* p = FindParam(key);
+  if (!p) throw ConfigError(source + ": unknown key '" + key + "'");
+  if (!p->set(config, value)) {
+    throw ConfigError(source + ": key '" + key + "' expects " + p->range + ", got '" + value +
+                      "'");
+  }
+}
+
+// flattens nested maps into dotted leaf keys
+void Walk(const YAML::Node& node, const std::string& prefix, const std::string& source,
+          Config* config) {
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      std::string name = kv.first.as<std::string>();
+      Walk(kv.second, prefix.empty() ? name : prefix + "." + name, source, config);
+    }
+    return;
+  }
+  if (prefix.empty()) {
+    if (node.IsNull()) return;  // an empty file changes nothing
+    throw ConfigError(source + ": expected a mapping of sections at the top level");
+  }
+  if (!node.IsScalar() && !node.IsNull()) {
+    if (!FindParam(prefix)) throw ConfigError(source + ": unknown key '" + prefix + "'");
+    throw ConfigError(source + ": key '" + prefix + "' expects " + FindParam(prefix)->range +
+                      ", got a " + (node.IsSequence() ? "list" : "mapping"));
+  }
+  SetKey(source, prefix, node.IsNull() ? "" : node.Scalar(), config);
+}
+
+}  // namespace
+
+const char* DefaultConfigYaml() { return kDefaultConfigYaml; }
+
+const char* PhysicsName(Physics physics) {
+  return physics == Physics::kDynamic ? "dynamic" : "kinematic";
+}
+
+void ApplyYaml(const std::string& text, const std::string& source, Config* config) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source + ": malformed YAML at line " + std::to_string(e.mark.line + 1) +
+                      ": " + e.msg);
+  }
+  Walk(root, "", source, config);
+}
+
+void ApplyYamlFile(const std::string& path, Config* config) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot read config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  ApplyYaml(buffer.str(), path, config);
+}
+
+void ApplyOverride(const std::string& assignment, Config* config) {
+  size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set '" + assignment + "': expected key.path=value");
+  }
+  SetKey("--set", assignment.substr(0, eq), assignment.substr(eq + 1), config);
+}
+
+void Validate(const Config& c) {
+  auto check_range = [](const std::string& key, const Range& r) {
+    if (r.min > r.max) {
+      throw ConfigError("config: key '" + key + "' needs min <= max, got min " +
+                        FormatNumber(r.min) + " > max " + FormatNumber(r.max));
+    }
+  };
+  const HumanConfig& h = c.human;
+  check_range("human.walk_speed", h.walk_speed);
+  check_range("human.pick_s", h.pick_s);
+  check_range("human.load_s", h.load_s);
+  check_range("human.close_lid_s", h.close_lid_s);
+  check_range("human.place_box_s", h.place_box_s);
+  check_range("human.desk_s", h.desk_s);
+  check_range("human.weight_restock", h.weight_restock);
+  check_range("human.weight_close_lid", h.weight_close_lid);
+  check_range("human.weight_bring_box", h.weight_bring_box);
+  check_range("human.weight_desk", h.weight_desk);
+  if (c.process.feeder_initial > c.process.feeder_capacity) {
+    throw ConfigError("config: key 'process.feeder_initial' must be <= process.feeder_capacity (" +
+                      std::to_string(c.process.feeder_capacity) + ")");
+  }
+  if (c.process.order_crates_a + c.process.order_crates_b < 1) {
+    throw ConfigError(
+        "config: keys 'process.order_crates_a' + 'process.order_crates_b' must be >= 1");
+  }
+}
+
+Config LoadConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  Config config;
+  ApplyYaml(DefaultConfigYaml(), "embedded default config", &config);
+  if (!file.empty()) ApplyYamlFile(file, &config);
+  for (const std::string& o : overrides) ApplyOverride(o, &config);
+  Validate(config);
+  return config;
+}
+
+std::vector<ConfigKeyInfo> DescribeConfig(const Config& config) {
+  std::vector<ConfigKeyInfo> out;
+  for (const Param& p : Schema()) out.push_back({p.key, p.range, p.get(config)});
+  return out;
+}
+
+std::string ToYaml(const Config& config) {
+  // nest dotted keys back into sections, keeping schema order
+  std::ostringstream out;
+  std::vector<std::string> open;
+  for (const Param& p : Schema()) {
+    std::vector<std::string> parts;
+    std::stringstream ss(p.key);
+    for (std::string s; std::getline(ss, s, '.');) parts.push_back(s);
+    size_t common = 0;
+    while (common < open.size() && common + 1 < parts.size() && open[common] == parts[common]) {
+      ++common;
+    }
+    open.resize(common);
+    for (size_t i = common; i + 1 < parts.size(); ++i) {
+      out << std::string(2 * i, ' ') << parts[i] << ":\n";
+      open.push_back(parts[i]);
+    }
+    std::string v = p.get(config);
+    if (v.empty()) v = "\"\"";
+    out << std::string(2 * (parts.size() - 1), ' ') << parts.back() << ": " << v << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace hrc

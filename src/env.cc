@@ -1,0 +1,169 @@
+#include "hrc/env.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hrc {
+namespace {
+
+// horizontal distance from point (x, y) to the human's footprint centred at (hx, hy)
+double FootprintDistance(double x, double y, double hx, double hy) {
+  double dx = std::max(0.0, std::abs(x - hx) - Human::kHalf[0]);
+  double dy = std::max(0.0, std::abs(y - hy) - Human::kHalf[1]);
+  return std::hypot(dx, dy);
+}
+
+}  // namespace
+
+double ActionClearance(const Twin& twin, int action) {
+  if (action == kWait) return 1e9;
+  const MotionPlan plan = twin.PlanFor(action);
+  const auto& h = twin.human().position();
+  const auto goal = HumanZonePoint(twin.human().target_zone());
+  double best = 1e9;
+  for (const Segment& s : plan.segments) {
+    if (s.place < 0) continue;
+    auto p = PlacePoint(s.place);
+    best = std::min({best, FootprintDistance(p[0], p[1], h[0], h[1]),
+                     FootprintDistance(p[0], p[1], goal[0], goal[1])});
+  }
+  return best;
+}
+
+Env::Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> planner,
+         const Config& config)
+    : config_(config), twin_(std::move(cell), std::move(planner), config) {}
+
+ResetResult Env::Reset(uint64_t seed) {
+  twin_.Reset(seed);
+  stats_ = EpisodeStats{};
+  stats_.min_separation_m = twin_.separation();
+  last_action_ = -1;
+  last_duration_ = 0;
+  idle_since_ = 0;
+  done_ = false;
+  return {Observe(), action_mask()};
+}
+
+Observation Env::Observe() const {
+  Observation obs;
+  ObsContext c{&twin_, last_action_, last_duration_, twin_.time() - idle_since_};
+  BuildObservation(c, obs.data());
+  return obs;
+}
+
+void Env::RunTicksWhile(const std::function<bool()>& keep_going) {
+  const double limit = 60 * config_.env.time_limit_min;
+  do {
+    twin_.Tick();
+    if (on_tick) on_tick(twin_);
+  } while (keep_going() && twin_.time() < limit && !twin_.physics_fault());
+}
+
+StepResult Env::Step(int action) {
+  if (done_) throw std::logic_error("Env::Step called after the episode ended; call Reset");
+  const ActionMask mask = action_mask();
+  if (action < 0 || action >= kNumActions || !mask[action]) {
+    throw std::invalid_argument("Env::Step: action " + std::to_string(action) + " (" +
+                                ActionName(action) + ") is not valid now");
+  }
+  const ProcessState before = twin_.state();
+  const TwinCounters c0 = twin_.counters();
+  const double t0 = twin_.time();
+  const RewardConfig& w = config_.reward;
+  StepResult r;
+
+  // penalties judged at the decision
+  bool productive_now = twin_.process().AnyProductive(before, before.tool);
+  if (action == kToolChange) {
+    ++stats_.tool_changes;
+    r.info.redundant_tool_change = productive_now;
+  } else if (action == kWait) {
+    ++stats_.waits;
+    const double slow = twin_.ssm().SlowDistance();
+    for (int a = 0; a < kToolChange && !r.info.needless_wait; ++a) {
+      r.info.needless_wait = mask[a] && ActionClearance(twin_, a) > slow;
+    }
+  } else {
+    ++stats_.productive_actions;
+    const MotionPlan plan = twin_.PlanFor(action);
+    if (!plan.segments.empty() && plan.segments[0].place >= 0) {
+      double px = PlacePoint(plan.segments[0].place)[0];
+      double hx = twin_.human().position()[0];
+      if (px * hx < 0) ++stats_.opposite_side_actions;
+    }
+  }
+
+  if (action == kWait) {
+    // conditional interrupt: the blocking zone is where the human is, or is heading
+    const Human& h = twin_.human();
+    const int blocking = h.current_zone() != kZoneNone ? h.current_zone() : h.target_zone();
+    const double max_wait = config_.env.max_wait_s;
+    RunTicksWhile([&] {
+      if (twin_.time() - t0 >= max_wait) return false;
+      if (h.current_zone() != blocking && h.target_zone() != blocking) return false;
+      return action_mask() == mask;
+    });
+    stats_.wait_s += twin_.time() - t0;
+  } else {
+    twin_.StartAction(action);
+    RunTicksWhile([&] { return twin_.busy(); });
+    if (action != kToolChange) idle_since_ = twin_.time();
+  }
+  twin_.SyncScene();
+
+  // what the step did
+  const ProcessState& after = twin_.state();
+  const TwinCounters& c1 = twin_.counters();
+  StepInfo& info = r.info;
+  info.duration_s = twin_.time() - t0;
+  info.halts = c1.halts - c0.halts;
+  info.halted_s = c1.halted_s - c0.halted_s;
+  info.slowed_s = c1.slowed_s - c0.slowed_s;
+  info.proximity_s = c1.proximity_s - c0.proximity_s;
+  info.success = twin_.process().OrderComplete(after);
+  info.physics_fault = twin_.physics_fault();
+
+  // reward: living penalty + progress + safety + penalties
+  int pieces = (after.pieces_placed[0] + after.pieces_placed[1]) -
+               (before.pieces_placed[0] + before.pieces_placed[1]);
+  int boxes = after.boxes_delivered - before.boxes_delivered;
+  int crates = (after.shipped[0] + after.shipped[1]) - (before.shipped[0] + before.shipped[1]);
+  r.reward = w.w_time * info.duration_s + w.piece * pieces + w.box * boxes + w.crate * crates +
+             (info.success ? w.order : 0);
+  r.reward -= w.lambda * (info.proximity_s + w.halt_penalty * info.halts);
+  if (info.redundant_tool_change) r.reward -= w.redundant_tool_change;
+  if (info.needless_wait) r.reward -= w.needless_wait;
+  const bool halt_end = config_.env.terminate_on_halt && info.halts > 0;
+  if (halt_end) r.reward -= w.terminal_penalty;
+
+  r.terminated = info.success || halt_end;
+  r.truncated = !r.terminated &&
+                (twin_.time() >= 60 * config_.env.time_limit_min || info.physics_fault);
+  done_ = r.terminated || r.truncated;
+
+  // episode statistics
+  ++stats_.decisions;
+  stats_.redundant_tool_changes += info.redundant_tool_change;
+  stats_.needless_waits += info.needless_wait;
+  stats_.episode_return += r.reward;
+  stats_.sim_s = twin_.time();
+  stats_.halts = c1.halts;
+  stats_.halted_s = c1.halted_s;
+  stats_.slowed_s = c1.slowed_s;
+  stats_.min_separation_m = c1.min_separation;
+  stats_.success = info.success;
+  stats_.physics_fault = info.physics_fault;
+  stats_.physics_steps = c1.physics_steps;
+  stats_.ticks = c1.ticks;
+
+  last_action_ = action;
+  last_duration_ = info.duration_s;
+  r.obs = Observe();
+  r.action_mask = action_mask();
+  return r;
+}
+
+}  // namespace hrc

@@ -1,0 +1,181 @@
+#include "hrc/eval.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <thread>
+
+namespace hrc {
+namespace {
+
+// two-sided 95% Student t quantiles for 1..30 degrees of freedom
+double TQuantile(int dof) {
+  static const double t[30] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262,
+                               2.228,  2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101,
+                               2.093,  2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052,
+                               2.048,  2.045, 2.042};
+  if (dof < 1) return 0;
+  return dof <= 30 ? t[dof - 1] : 1.96 + 2.4 / dof;
+}
+
+std::string Fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
+  return buf;
+}
+
+std::string Cell(const Summary& s, int digits) {
+  return Fixed(s.mean, digits) + " ± " + Fixed(s.ci95, digits);
+}
+
+std::string JsonSummary(const Summary& s) {
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "{\"mean\": %.6g, \"std\": %.6g, \"ci95\": %.6g}", s.mean, s.std,
+                s.ci95);
+  return buf;
+}
+
+}  // namespace
+
+int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+Summary Summarize(const std::vector<double>& v) {
+  Summary s;
+  const size_t n = v.size();
+  if (n == 0) return s;
+  for (double x : v) s.mean += x;
+  s.mean /= n;
+  if (n > 1) {
+    double ss = 0;
+    for (double x : v) ss += (x - s.mean) * (x - s.mean);
+    s.std = std::sqrt(ss / (n - 1));
+    s.ci95 = TQuantile(static_cast<int>(n) - 1) * s.std / std::sqrt(double(n));
+  }
+  return s;
+}
+
+void Summarize(EvalResult* r) {
+  std::vector<double> cycle, halts, halted, slowed, sep, waits, tools, ret, opposite;
+  int success = 0;
+  r->physics_faults = 0;
+  for (const EpisodeStats& e : r->episodes) {
+    cycle.push_back(e.sim_s / 60);
+    halts.push_back(e.halts);
+    halted.push_back(e.halted_s);
+    slowed.push_back(e.slowed_s);
+    sep.push_back(e.min_separation_m);
+    waits.push_back(e.waits);
+    tools.push_back(e.tool_changes);
+    ret.push_back(e.episode_return);
+    opposite.push_back(e.productive_actions ? double(e.opposite_side_actions) / e.productive_actions
+                                            : 0);
+    success += e.success;
+    r->physics_faults += e.physics_fault;
+  }
+  r->cycle_time_min = Summarize(cycle);
+  r->halts = Summarize(halts);
+  r->halted_s = Summarize(halted);
+  r->slowed_s = Summarize(slowed);
+  r->min_separation_m = Summarize(sep);
+  r->waits = Summarize(waits);
+  r->tool_changes = Summarize(tools);
+  r->episode_return = Summarize(ret);
+  r->opposite_side_share = Summarize(opposite);
+  r->success_rate = r->episodes.empty() ? 0 : double(success) / r->episodes.size();
+}
+
+EvalResult Evaluate(const Config& config, const std::string& policy_name,
+                    const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads) {
+  auto start = std::chrono::steady_clock::now();
+  EvalResult result;
+  result.policy = policy_name;
+  result.physics = PhysicsName(config.env.physics);
+  result.seed = seed;
+  result.episodes.resize(episodes);
+  auto cell = CellModel::Load(config.env.mjcf);
+  auto planner = std::make_shared<const Planner>(cell, config.robot);
+  if (threads <= 0) threads = HardwareThreads();
+  threads = std::max(1, std::min(threads, episodes));
+  std::atomic<int> next{0};
+  // each worker owns an Env and a policy; episode i always uses seed + i
+  auto work = [&] {
+    Env env(cell, planner, config);
+    std::unique_ptr<Policy> policy = make_policy();
+    for (int i = next++; i < episodes; i = next++) {
+      uint64_t s = seed + static_cast<uint64_t>(i);
+      policy->Reset(s);
+      ResetResult rr = env.Reset(s);
+      Observation obs = rr.obs;
+      ActionMask mask = rr.action_mask;
+      while (!env.done()) {
+        StepResult st = env.Step(policy->Act(env, obs, mask));
+        obs = st.obs;
+        mask = st.action_mask;
+      }
+      result.episodes[i] = env.stats();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  Summarize(&result);
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::string MarkdownTable(const std::vector<EvalResult>& results) {
+  std::ostringstream s;
+  s << "| policy | physics | episodes | cycle time (min) | halts / episode | halted (s) | slowed (s) "
+       "| min separation (m) | waits | tool changes | success |\n";
+  s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const EvalResult& r : results) {
+    s << "| " << r.policy << " | " << r.physics << " | " << r.episodes.size() << " | "
+      << Cell(r.cycle_time_min, 2) << " | " << Cell(r.halts, 2) << " | " << Cell(r.halted_s, 1)
+      << " | " << Cell(r.slowed_s, 1) << " | " << Cell(r.min_separation_m, 3) << " | "
+      << Cell(r.waits, 1) << " | " << Cell(r.tool_changes, 1) << " | "
+      << Fixed(100 * r.success_rate, 0) << "% |\n";
+  }
+  return s.str();
+}
+
+std::string ToJson(const EvalResult& r) {
+  std::ostringstream s;
+  s << "{\n  \"policy\": \"" << r.policy << "\",\n  \"episodes\": " << r.episodes.size()
+    << ",\n  \"seed\": " << r.seed << ",\n  \"env\": {\"obs_dim\": " << kObsDim
+    << ", \"n_actions\": " << kNumActions << ", \"physics\": \"" << r.physics << "\"},\n"
+    << "  \"metrics\": {\n"
+    << "    \"cycle_time_min\": " << JsonSummary(r.cycle_time_min) << ",\n"
+    << "    \"halts\": " << JsonSummary(r.halts) << ",\n"
+    << "    \"halted_s\": " << JsonSummary(r.halted_s) << ",\n"
+    << "    \"slowed_s\": " << JsonSummary(r.slowed_s) << ",\n"
+    << "    \"min_separation_m\": " << JsonSummary(r.min_separation_m) << ",\n"
+    << "    \"waits\": " << JsonSummary(r.waits) << ",\n"
+    << "    \"tool_changes\": " << JsonSummary(r.tool_changes) << ",\n"
+    << "    \"episode_return\": " << JsonSummary(r.episode_return) << ",\n"
+    << "    \"opposite_side_share\": " << JsonSummary(r.opposite_side_share) << ",\n"
+    << "    \"success_rate\": " << r.success_rate << ",\n"
+    << "    \"physics_faults\": " << r.physics_faults << "\n  },\n"
+    << "  \"wall_s\": " << r.wall_s << "\n}\n";
+  return s.str();
+}
+
+std::string ToCsv(const EvalResult& r) {
+  std::ostringstream s;
+  s << "policy,physics,seed,cycle_time_min,halts,halted_s,slowed_s,min_separation_m,waits,wait_s,"
+       "tool_changes,redundant_tool_changes,decisions,opposite_side_actions,productive_actions,"
+       "episode_return,success,physics_fault\n";
+  for (size_t i = 0; i < r.episodes.size(); ++i) {
+    const EpisodeStats& e = r.episodes[i];
+    s << r.policy << ',' << r.physics << ',' << r.seed + i << ',' << e.sim_s / 60 << ',' << e.halts
+      << ',' << e.halted_s << ',' << e.slowed_s << ',' << e.min_separation_m << ',' << e.waits
+      << ',' << e.wait_s << ',' << e.tool_changes << ',' << e.redundant_tool_changes << ','
+      << e.decisions << ',' << e.opposite_side_actions << ',' << e.productive_actions << ','
+      << e.episode_return << ',' << e.success << ',' << e.physics_fault << '\n';
+  }
+  return s.str();
+}
+
+}  // namespace hrc
