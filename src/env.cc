@@ -1,6 +1,7 @@
 #include "hrc/env.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -8,11 +9,27 @@
 namespace hrc {
 namespace {
 
-// horizontal distance from point (x, y) to the human's footprint centred at (hx, hy)
-double FootprintDistance(double x, double y, double hx, double hy) {
-  double dx = std::max(0.0, std::abs(x - hx) - Human::kHalf[0]);
-  double dy = std::max(0.0, std::abs(y - hy) - Human::kHalf[1]);
-  return std::hypot(dx, dy);
+using Point2 = std::array<double, 2>;
+
+double PointSegment(const Point2& p, const Point2& a, const Point2& b) {
+  double dx = b[0] - a[0], dy = b[1] - a[1];
+  double len2 = dx * dx + dy * dy;
+  double t = len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0;
+  return std::hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
+}
+
+double Cross(const Point2& o, const Point2& a, const Point2& b) {
+  return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+// distance between 2-D segments ab and cd
+double SegmentSegment(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  double d1 = Cross(c, d, a), d2 = Cross(c, d, b), d3 = Cross(a, b, c), d4 = Cross(a, b, d);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) {
+    return 0;
+  }
+  return std::min({PointSegment(a, c, d), PointSegment(b, c, d), PointSegment(c, a, b),
+                   PointSegment(d, a, b)});
 }
 
 }  // namespace
@@ -20,16 +37,26 @@ double FootprintDistance(double x, double y, double hx, double hy) {
 double ActionClearance(const Twin& twin, int action) {
   if (action == kWait) return 1e9;
   const MotionPlan plan = twin.PlanFor(action);
-  const auto& h = twin.human().position();
-  const auto goal = HumanZonePoint(twin.human().target_zone());
+  // the robot's path over the floor: from the rail now through the work points in order;
+  // the human's: from where it stands along the rest of its task's route
+  int route[2];
+  const int n_route = twin.human().RemainingRoute(route);
+  const double human_radius = Human::kHalf[1];
   double best = 1e9;
-  for (const Segment& s : plan.segments) {
-    if (s.place < 0) continue;
-    auto p = PlacePoint(s.place);
-    best = std::min({best, FootprintDistance(p[0], p[1], h[0], h[1]),
-                     FootprintDistance(p[0], p[1], goal[0], goal[1])});
+  Point2 h0 = twin.human().position();
+  for (int k = 0; k < n_route; ++k) {
+    const Point2 h1 = HumanZonePoint(route[k]);
+    Point2 prev = {twin.rail_x(), 0.75};
+    for (const Segment& s : plan.segments) {
+      if (s.place < 0) continue;
+      auto p3 = PlacePoint(s.place);
+      Point2 p = {p3[0], p3[1]};
+      best = std::min(best, SegmentSegment(prev, p, h0, h1));
+      prev = p;
+    }
+    h0 = h1;
   }
-  return best;
+  return std::max(0.0, best - human_radius);
 }
 
 Env::Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> planner,

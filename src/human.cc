@@ -141,6 +141,12 @@ bool Human::Step(double dt, ProcessState* state, Rng* rng) {
   return changed;
 }
 
+int Human::RemainingRoute(int zones[2]) const {
+  int n = 0;
+  for (int i = leg_; i < n_legs_; ++i) zones[n++] = legs_[i].zone;
+  return n;
+}
+
 double Human::TaskTimeLeft() const {
   double t = 0;
   std::array<double, 2> p = pos_;

@@ -62,6 +62,9 @@ class Human {
   int target_zone() const { return legs_[leg_].zone; }
   // Returns the zone the human stands in (kZoneNone while walking between zones).
   int current_zone() const { return walking_ ? kZoneNone : legs_[leg_].zone; }
+  // Writes the zones the human will still go to in this task (current leg first) into `zones`;
+  // returns how many (1 or 2).
+  int RemainingRoute(int zones[2]) const;
   // Returns the seconds left in the current task if walking went at the current speed.
   double TaskTimeLeft() const;
   // Returns the human volume's half-extents (x, y, z); the volume stands on the floor.
