@@ -44,7 +44,7 @@ target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
 # thin apps
-foreach(app hrc_eval)
+foreach(app hrc_eval hrc_bench)
   add_executable(${app} apps/${app}.cc)
   target_link_libraries(${app} PRIVATE hrc_env CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
@@ -52,5 +52,5 @@ endforeach()
 
 if(HRC_BUILD_TESTS)
   enable_testing()
-  # add_subdirectory(tests)
+  add_subdirectory(tests)
 endif()

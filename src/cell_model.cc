@@ -77,7 +77,12 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
     if (!std::ifstream(mjcf_path)) throw ModelError(mjcf_path + ": cannot read MJCF file");
     cell->model_ = mj_loadXML(mjcf_path.c_str(), nullptr, error, sizeof(error));
   }
-  if (!cell->model_) throw ModelError(cell->source_ + ": malformed MJCF: " + error);
+  if (!cell->model_) {
+    // one line: MuJoCo's parser messages span several
+    std::string message = error;
+    for (char& ch : message) ch = (ch == '\n' || ch == '\r') ? ' ' : ch;
+    throw ModelError(cell->source_ + ": malformed MJCF: " + message);
+  }
 
   const mjModel* m = cell->model_;
   const std::string& src = cell->source_;

@@ -74,10 +74,13 @@ ResetResult Env::Reset(uint64_t seed) {
   return {Observe(), action_mask()};
 }
 
+ObsContext Env::obs_context() const {
+  return ObsContext{&twin_, last_action_, last_duration_, twin_.time() - idle_since_};
+}
+
 Observation Env::Observe() const {
   Observation obs;
-  ObsContext c{&twin_, last_action_, last_duration_, twin_.time() - idle_since_};
-  BuildObservation(c, obs.data());
+  BuildObservation(obs_context(), obs.data());
   return obs;
 }
 

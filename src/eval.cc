@@ -88,7 +88,6 @@ void Summarize(EvalResult* r) {
 
 EvalResult Evaluate(const Config& config, const std::string& policy_name,
                     const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads) {
-  auto start = std::chrono::steady_clock::now();
   EvalResult result;
   result.policy = policy_name;
   result.physics = PhysicsName(config.env.physics);
@@ -96,6 +95,7 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
   result.episodes.resize(episodes);
   auto cell = CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
+  auto start = std::chrono::steady_clock::now();
   if (threads <= 0) threads = HardwareThreads();
   threads = std::max(1, std::min(threads, episodes));
   std::atomic<int> next{0};

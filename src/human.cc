@@ -79,6 +79,17 @@ void Human::StartTask(const ProcessState& s, Rng* rng) {
   work_left_ = legs_[0].work_s;
 }
 
+void Human::Hold(int zone, double seconds) {
+  pos_ = HumanZonePoint(zone);
+  vel_ = {0, 0};
+  task_ = kDeskWork;
+  legs_[0] = {zone, seconds};
+  n_legs_ = 1;
+  leg_ = 0;
+  walking_ = false;
+  work_left_ = seconds;
+}
+
 bool Human::Finish(ProcessState* s) {
   ProcessState before = *s;
   switch (task_) {
@@ -105,7 +116,7 @@ bool Human::Finish(ProcessState* s) {
 
 bool Human::Step(double dt, ProcessState* state, Rng* rng) {
   bool changed = false;
-  while (dt > 0) {
+  for (int guard = 0; dt > 0 && guard < 64; ++guard) {
     if (walking_) {
       auto goal = HumanZonePoint(legs_[leg_].zone);
       double dx = goal[0] - pos_[0], dy = goal[1] - pos_[1];

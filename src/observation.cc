@@ -88,7 +88,7 @@ const std::vector<ObsField> kTable = {
      [](const ObsContext& c, double* r) { r[0] = H(c).TaskTimeLeft(); }},
     {"time", "elapsed", 1, 0, 1, false, "simulated time over the episode time limit",
      [](const ObsContext& c, double* r) {
-       r[0] = c.twin->time() / (60 * c.twin->config().env.time_limit_min);
+       r[0] = std::min(1.0, c.twin->time() / (60 * c.twin->config().env.time_limit_min));
      }},
     {"time", "last_action", 9, 0, 1, false, "one-hot last action (zeros before the first)",
      [](const ObsContext& c, double* r) { OneHot(c.last_action, kNumActions, r); }},

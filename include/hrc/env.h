@@ -80,6 +80,9 @@ class Env {
   // Returns the current validity mask.
   ActionMask action_mask() const { return twin_.process().Mask(twin_.state()); }
 
+  // Returns what the observation is built from now (for raw-range checks and tools).
+  ObsContext obs_context() const;
+
   const EpisodeStats& stats() const { return stats_; }
   const Twin& twin() const { return twin_; }
   Twin& mutable_twin() { return twin_; }

@@ -30,7 +30,7 @@ struct EvalResult {
       episode_return, opposite_side_share;
   double success_rate = 0;
   int physics_faults = 0;
-  double wall_s = 0;
+  double wall_s = 0;  // running the episodes (model loading excluded)
 };
 
 // Makes a fresh policy for one worker thread.

@@ -54,6 +54,10 @@ class Human {
   // process state changed.
   bool Step(double dt, ProcessState* state, Rng* rng);
 
+  // Puts the human in `zone`, working there (no effect on the line) for `seconds`; then the FSM
+  // goes on. For tests and what-if scenarios.
+  void Hold(int zone, double seconds);
+
   const std::array<double, 2>& position() const { return pos_; }
   const std::array<double, 2>& velocity() const { return vel_; }
   int task() const { return task_; }

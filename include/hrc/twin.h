@@ -85,6 +85,8 @@ class Twin {
 
   const ProcessState& state() const { return state_; }
   const Human& human() const { return human_; }
+  // For tests and what-if scenarios (e.g. Human::Hold).
+  Human& mutable_human() { return human_; }
   const Process& process() const { return process_; }
   const Ssm& ssm() const { return ssm_; }
   const Planner& planner() const { return *planner_; }

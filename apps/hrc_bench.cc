@@ -1,0 +1,155 @@
+// hrc_bench: speed of the twin and the environment, against MuJoCo's own stepping of the same
+// MJCF in the same run.
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+#include "app_common.h"
+#include "hrc/eval.h"
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// mj_step on the bare cell with small control noise, as mujoco-testspeed does
+double TestspeedStepsPerSecond(const mjModel* m, int steps) {
+  mjData* d = mj_makeData(m);
+  if (m->nkey > 0) mj_resetDataKeyframe(m, d, 0);
+  std::mt19937_64 rng(0);
+  std::normal_distribution<double> noise(0, 0.01);
+  std::vector<double> base(d->ctrl, d->ctrl + m->nu);
+  double t0 = Now();
+  for (int i = 0; i < steps; ++i) {
+    for (int k = 0; k < m->nu; ++k) d->ctrl[k] = base[k] + noise(rng);
+    mj_step(m, d);
+  }
+  double rate = steps / (Now() - t0);
+  mj_deleteData(d);
+  return rate;
+}
+
+// runs /usr/bin/mujoco-testspeed on `path` if present; returns its steps/s or -1
+double CliTestspeed(const std::string& path, int steps) {
+  std::string cmd = "mujoco-testspeed '" + path + "' " + std::to_string(steps) + " 1 0.01 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char line[512];
+  double rate = -1;
+  while (std::fgets(line, sizeof(line), p)) {
+    double v;
+    if (std::sscanf(line, " Steps per second : %lf", &v) == 1) rate = v;
+  }
+  pclose(p);
+  return rate;
+}
+
+std::string CpuName() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  }
+  return "unknown";
+}
+
+struct ModeNumbers {
+  double decisions_per_s = 0, realtime_factor = 0, physics_steps_per_s = 0, sim_s = 0;
+};
+
+ModeNumbers Measure(const hrc::Config& config, int episodes, int threads, uint64_t seed) {
+  hrc::EvalResult r =
+      hrc::Evaluate(config, "greedy", [] { return hrc::MakePolicy("greedy"); }, episodes, seed,
+                    threads);
+  ModeNumbers n;
+  double decisions = 0, steps = 0;
+  for (const auto& e : r.episodes) {
+    decisions += e.decisions;
+    n.sim_s += e.sim_s;
+    steps += e.physics_steps;
+  }
+  n.decisions_per_s = decisions / r.wall_s;
+  n.realtime_factor = n.sim_s / r.wall_s;
+  n.physics_steps_per_s = steps / r.wall_s;
+  return n;
+}
+
+std::string Json(const ModeNumbers& n) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf),
+                "{\"decisions_per_s\": %.1f, \"realtime_factor\": %.1f, "
+                "\"physics_steps_per_s\": %.0f}",
+                n.decisions_per_s, n.realtime_factor, n.physics_steps_per_s);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Benchmark the HRC Twin: physics steps/s against MuJoCo's own stepping of the "
+               "same MJCF, and decisions/s in both fidelity modes on one and all threads."};
+  hrc_app::CommonOptions common;
+  std::string json_path;
+  int episodes = 4, steps = 200000, threads = 0;
+  uint64_t seed = 5000;
+  app.add_option("--json", json_path, "write the figures as JSON");
+  app.add_option("--episodes", episodes, "greedy episodes per measurement")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--steps", steps, "physics steps for the testspeed reference")
+      ->check(CLI::Range(1000, 100000000));
+  app.add_option("--threads", threads, "threads of the all-threads runs (0: all cores)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--seed", seed, "seed of the first episode");
+  hrc_app::AddCommonOptions(&app, &common);
+  CLI11_PARSE(app, argc, argv);
+
+  return hrc_app::Run([&] {
+    hrc::Config config = hrc_app::LoadConfig(common);
+    if (common.print_config) {
+      std::cout << hrc::ToYaml(config);
+      return 0;
+    }
+    const int all = threads > 0 ? threads : hrc::HardwareThreads();
+    auto cell = hrc::CellModel::Load(config.env.mjcf);
+    std::string mjcf_path = config.env.mjcf;
+    if (mjcf_path.empty()) {
+      mjcf_path = "/tmp/hrc_bench_cell.xml";
+      std::ofstream(mjcf_path) << hrc::DefaultCellXml();
+    }
+
+    // reference and twin, interleaved in the same run
+    std::fprintf(stderr, "testspeed reference (%d steps)...\n", steps);
+    double testspeed = TestspeedStepsPerSecond(cell->model(), steps);
+    double cli = CliTestspeed(mjcf_path, steps);
+    hrc::Config dyn = config, kin = config;
+    dyn.env.physics = hrc::Physics::kDynamic;
+    kin.env.physics = hrc::Physics::kKinematic;
+    std::fprintf(stderr, "dynamic mode, 1 thread...\n");
+    ModeNumbers dyn1 = Measure(dyn, episodes, 1, seed);
+    double testspeed_after = TestspeedStepsPerSecond(cell->model(), steps);
+    testspeed = 0.5 * (testspeed + testspeed_after);
+    std::fprintf(stderr, "kinematic mode, 1 thread...\n");
+    ModeNumbers kin1 = Measure(kin, episodes, 1, seed);
+    std::fprintf(stderr, "all %d threads...\n", all);
+    ModeNumbers dynN = Measure(dyn, episodes * all, all, seed);
+    ModeNumbers kinN = Measure(kin, episodes * all, all, seed);
+
+    std::ostringstream j;
+    j << "{\n  \"machine\": {\"cpu\": \"" << CpuName() << "\", \"threads\": " << all << "},\n"
+      << "  \"mjcf\": \"" << cell->source() << "\",\n"
+      << "  \"testspeed_steps_per_s\": " << testspeed << ",\n"
+      << "  \"mujoco_testspeed_cli_steps_per_s\": " << cli << ",\n"
+      << "  \"physics_steps_per_s\": " << dyn1.physics_steps_per_s << ",\n"
+      << "  \"physics_vs_testspeed\": " << dyn1.physics_steps_per_s / testspeed << ",\n"
+      << "  \"kinematic\": {\"one_thread\": " << Json(kin1) << ", \"all_threads\": " << Json(kinN)
+      << ", \"scaling\": " << kinN.decisions_per_s / kin1.decisions_per_s << "},\n"
+      << "  \"dynamic\": {\"one_thread\": " << Json(dyn1) << ", \"all_threads\": " << Json(dynN)
+      << ", \"scaling\": " << dynN.decisions_per_s / dyn1.decisions_per_s << "}\n}\n";
+    std::cout << j.str();
+    if (!json_path.empty()) hrc_app::WriteFile(json_path, j.str());
+    return 0;
+  });
+}

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(hrc_test_util INTERFACE)
+target_include_directories(hrc_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# one test file per source file
+set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
+    apps)
+foreach(name ${HRC_TESTS})
+  add_executable(${name}_test ${name}_test.cc)
+  target_link_libraries(${name}_test PRIVATE hrc_env hrc_test_util GTest::gtest_main)
+  target_compile_options(${name}_test PRIVATE ${HRC_WARNINGS})
+  target_compile_definitions(${name}_test PRIVATE
+    HRC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HRC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endforeach()
+add_dependencies(apps_test hrc_eval hrc_bench)

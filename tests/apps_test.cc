@@ -1,0 +1,106 @@
+// The apps' handling of bad input (SPEC §10): one clear message and a non-zero exit.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace {
+
+struct Outcome {
+  int status;
+  std::string output;
+};
+
+Outcome RunApp(const std::string& args) {
+  std::string cmd = std::string(HRC_BINARY_DIR) + "/" + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Outcome o{-1, ""};
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof(buf), p)) o.output.append(buf, n);
+  int raw = pclose(p);
+  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return o;
+}
+
+std::string Temp(const std::string& name, const std::string& text) {
+  std::string path = testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+void ExpectError(const std::string& args, const std::string& message) {
+  Outcome o = RunApp(args);
+  EXPECT_NE(o.status, 0) << args;
+  EXPECT_GT(o.status, 0) << "crashed: " << args;
+  EXPECT_NE(o.output.find(message), std::string::npos) << args << "\n" << o.output;
+  // one clear message: a single error line
+  size_t lines = 0;
+  for (char c : o.output) lines += c == '\n';
+  EXPECT_LE(lines, 2u) << o.output;
+}
+
+TEST(AppsTest, MissingConfigFile) {
+  ExpectError("hrc_eval --config /nonexistent.yaml", "/nonexistent.yaml: cannot read config file");
+}
+
+TEST(AppsTest, MalformedConfig) {
+  std::string path = Temp("malformed.yaml", "ssm: {v_human: 1.6\n");
+  ExpectError("hrc_eval --config " + path, path + ": malformed YAML at line");
+}
+
+TEST(AppsTest, UnknownKey) {
+  std::string path = Temp("unknown.yaml", "ssm:\n  v_hman: 1.6\n");
+  ExpectError("hrc_eval --config " + path, path + ": unknown key 'ssm.v_hman'");
+}
+
+TEST(AppsTest, WrongType) {
+  ExpectError("hrc_eval --set process.crate_capacity=four",
+              "key 'process.crate_capacity' expects an integer in [1, 4], got 'four'");
+}
+
+TEST(AppsTest, OutOfRangeValue) {
+  std::string path = Temp("range.yaml", "ssm:\n  v_human: 50\n");
+  ExpectError("hrc_eval --config " + path,
+              path + ": key 'ssm.v_human' expects a number in [0, 5], got '50'");
+}
+
+TEST(AppsTest, MissingMjcf) {
+  ExpectError("hrc_eval --set env.mjcf=/nonexistent/cell.xml",
+              "/nonexistent/cell.xml: cannot read MJCF file");
+}
+
+TEST(AppsTest, MalformedMjcf) {
+  std::string path = Temp("broken.xml", "<mujoco><worldbody><geom type='box'/></mujoco>");
+  ExpectError("hrc_eval --set env.mjcf=" + path, path + ": malformed MJCF");
+}
+
+TEST(AppsTest, UnknownPolicy) {
+  ExpectError("hrc_eval --policy nosuch", "--policy 'nosuch': unknown policy");
+}
+
+TEST(AppsTest, BenchRejectsBadConfigToo) {
+  ExpectError("hrc_bench --set ssm.model=fancy", "expects iso15066 | zones, got 'fancy'");
+}
+
+TEST(AppsTest, EvalWritesJsonAndTable) {
+  std::string json = testing::TempDir() + "/eval.json";
+  Outcome o = RunApp("hrc_eval --policy greedy --episodes 2 --threads 2 --set env.time_limit_min=3 "
+                  "--json " + json);
+  EXPECT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("| greedy | kinematic | 2 |"), std::string::npos) << o.output;
+  std::ifstream in(json);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"obs_dim\": 63"), std::string::npos) << text;
+}
+
+TEST(AppsTest, HelpWorks) {
+  for (const char* app : {"hrc_eval", "hrc_bench"}) {
+    Outcome o = RunApp(std::string(app) + " --help");
+    EXPECT_EQ(o.status, 0) << app;
+    EXPECT_NE(o.output.find("--config"), std::string::npos) << app;
+    EXPECT_NE(o.output.find("--set"), std::string::npos) << app;
+  }
+}
+
+}  // namespace

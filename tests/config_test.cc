@@ -1,0 +1,112 @@
+#include "hrc/config.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace hrc {
+namespace {
+
+std::string Message(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigTest, EmbeddedDefaultsMatchStructDefaults) {
+  Config from_yaml = LoadConfig("", {});
+  Config plain;
+  EXPECT_EQ(ToYaml(from_yaml), ToYaml(plain));
+}
+
+TEST(ConfigTest, OverrideSetsTypedValues) {
+  Config c = LoadConfig("", {"ssm.v_human=2.0", "env.physics=dynamic", "process.box_capacity=4",
+                             "env.terminate_on_halt=true", "human.walk_speed.min=0.5"});
+  EXPECT_DOUBLE_EQ(c.ssm.v_human, 2.0);
+  EXPECT_EQ(c.env.physics, Physics::kDynamic);
+  EXPECT_EQ(c.process.box_capacity, 4);
+  EXPECT_TRUE(c.env.terminate_on_halt);
+  EXPECT_DOUBLE_EQ(c.human.walk_speed.min, 0.5);
+}
+
+TEST(ConfigTest, UnknownKeyNamesSourceAndKey) {
+  std::string m = Message([] { LoadConfig("", {"ssm.v_humann=1"}); });
+  EXPECT_NE(m.find("--set"), std::string::npos) << m;
+  EXPECT_NE(m.find("unknown key 'ssm.v_humann'"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, WrongTypeNamesAcceptedRange) {
+  std::string m = Message([] { LoadConfig("", {"ssm.v_human=fast"}); });
+  EXPECT_NE(m.find("'ssm.v_human' expects a number in [0, 5], got 'fast'"), std::string::npos)
+      << m;
+  m = Message([] { LoadConfig("", {"process.box_capacity=2.5"}); });
+  EXPECT_NE(m.find("an integer in [1, 6]"), std::string::npos) << m;
+  m = Message([] { LoadConfig("", {"env.physics=fast"}); });
+  EXPECT_NE(m.find("dynamic | kinematic"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, OutOfRangeValueIsRejected) {
+  std::string m = Message([] { LoadConfig("", {"ssm.t_stop=-1"}); });
+  EXPECT_NE(m.find("'ssm.t_stop' expects a number in [0.02, 2], got '-1'"), std::string::npos)
+      << m;
+}
+
+TEST(ConfigTest, MalformedYamlGivesLine) {
+  Config c;
+  std::string m = Message([&] { ApplyYaml("ssm:\n  v_human: [1,\n", "bad.yaml", &c); });
+  EXPECT_NE(m.find("bad.yaml: malformed YAML at line"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, SectionGivenAsValueIsRejected) {
+  Config c;
+  std::string m = Message([&] { ApplyYaml("ssm: 3\n", "x.yaml", &c); });
+  EXPECT_NE(m.find("x.yaml: unknown key 'ssm'"), std::string::npos) << m;
+  m = Message([&] { ApplyYaml("ssm:\n  v_human: [1, 2]\n", "x.yaml", &c); });
+  EXPECT_NE(m.find("got a list"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, MissingFileIsNamed) {
+  std::string m = Message([] { LoadConfig("/nonexistent/cfg.yaml", {}); });
+  EXPECT_NE(m.find("/nonexistent/cfg.yaml: cannot read config file"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, RangeMinAboveMaxIsRejected) {
+  std::string m = Message([] { LoadConfig("", {"human.desk_s.min=100", "human.desk_s.max=50"}); });
+  EXPECT_NE(m.find("'human.desk_s' needs min <= max"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, BadAssignmentSyntax) {
+  std::string m = Message([] { LoadConfig("", {"ssm.v_human"}); });
+  EXPECT_NE(m.find("expected key.path=value"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, FileAppliesOverDefaultsAndRoundTrips) {
+  std::string path = testing::TempDir() + "/hrc_config_test.yaml";
+  {
+    std::ofstream out(path);
+    out << "ssm:\n  model: zones\n  slow_margin: 0.5\nreward:\n  lambda: 0\n";
+  }
+  Config c = LoadConfig(path, {"reward.lambda=2"});
+  EXPECT_EQ(c.ssm.model, SsmModel::kZones);
+  EXPECT_DOUBLE_EQ(c.ssm.slow_margin, 0.5);
+  EXPECT_DOUBLE_EQ(c.reward.lambda, 2);  // --set wins over the file
+  Config back;
+  ApplyYaml(ToYaml(c), "roundtrip", &back);
+  EXPECT_EQ(ToYaml(back), ToYaml(c));
+}
+
+TEST(ConfigTest, DescribeListsEveryKeyWithRange) {
+  auto keys = DescribeConfig(Config{});
+  bool found = false;
+  for (const auto& k : keys) {
+    EXPECT_FALSE(k.range.empty()) << k.key;
+    found |= k.key == "reward.lambda";
+  }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace hrc

@@ -1,0 +1,181 @@
+#include "hrc/env.h"
+
+#include <gtest/gtest.h>
+
+#include "hrc/policy.h"
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+class EnvTest : public hrc_test::MujocoTest {
+ protected:
+  Env MakeEnv(const std::vector<std::string>& overrides = {}) {
+    return Env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig(overrides));
+  }
+};
+
+TEST_F(EnvTest, ResetGivesObservationAndMask) {
+  Env env = MakeEnv();
+  ResetResult r = env.Reset(0);
+  EXPECT_EQ(r.obs.size(), static_cast<size_t>(kObsDim));
+  EXPECT_TRUE(r.action_mask[kWait]);
+  EXPECT_TRUE(r.action_mask[kPieceAToBoxL]);
+  EXPECT_FALSE(r.action_mask[kCrateOut]);
+}
+
+TEST_F(EnvTest, InvalidActionIsRejected) {
+  Env env = MakeEnv();
+  env.Reset(0);
+  EXPECT_THROW(env.Step(kCrateOut), std::invalid_argument);
+  EXPECT_THROW(env.Step(42), std::invalid_argument);
+}
+
+TEST_F(EnvTest, WaitInterruptedWhenHumanLeaves) {
+  Env env = MakeEnv();
+  env.Reset(0);
+  env.mutable_twin().mutable_human().Hold(kZoneSlotL, 3.0);
+  StepResult r = env.Step(kWait);
+  // the human works 3 s at slot L, then walks off: the wait ends then, not at max_wait (15 s)
+  EXPECT_NEAR(r.info.duration_s, 3.0, 0.05);
+  EXPECT_EQ(env.stats().waits, 1);
+}
+
+TEST_F(EnvTest, WaitEndsAtMaxWait) {
+  Env env = MakeEnv({"human.desk_s.min=3600", "human.desk_s.max=3600", "env.max_wait_s=7"});
+  env.Reset(0);
+  StepResult r = env.Step(kWait);
+  EXPECT_NEAR(r.info.duration_s, 7.0, 0.03);
+  EXPECT_TRUE(r.info.needless_wait);  // work was possible and the human was far away
+}
+
+TEST_F(EnvTest, WaitEndsWhenNewActionBecomesValid) {
+  Env env = MakeEnv({"env.max_wait_s=300"});
+  env.Reset(0);
+  // fill box L with the human at the desk, then wait: the human comes to close the lid, which
+  // makes a new action valid for the crate gripper
+  Twin& twin = env.mutable_twin();
+  twin.mutable_human().Hold(kZoneDesk, 3600);
+  for (int i = 0; i < 6; ++i) env.Step(kPieceAToBoxL);
+  env.Step(kToolChange);
+  twin.mutable_human().Hold(kZoneDesk, 1);
+  ASSERT_FALSE(env.action_mask()[kBoxLToCrate]);
+  bool became_valid = false;
+  for (int k = 0; k < 40 && !became_valid; ++k) {
+    StepResult r = env.Step(kWait);
+    EXPECT_LT(r.info.duration_s, 300);
+    became_valid = r.action_mask[kBoxLToCrate];
+  }
+  EXPECT_TRUE(became_valid);
+  EXPECT_TRUE(twin.state().slot[kLeft].closed);
+}
+
+TEST_F(EnvTest, RewardOfAPieceMatchesHandComputation) {
+  Env env = MakeEnv({"human.desk_s.min=3600", "human.desk_s.max=3600"});
+  env.Reset(0);
+  StepResult r = env.Step(kPieceAToBoxL);
+  // no proximity, no halts: living penalty plus one piece
+  EXPECT_NEAR(r.reward, -0.01 * r.info.duration_s + 0.05, 1e-9);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_FALSE(r.truncated);
+  StepResult t = env.Step(kToolChange);
+  EXPECT_TRUE(t.info.redundant_tool_change);  // the component gripper still had work
+  EXPECT_NEAR(t.reward, -0.01 * t.info.duration_s - 0.2, 1e-9);
+}
+
+TEST_F(EnvTest, SameSeedGivesIdenticalEpisode) {
+  for (Physics physics : {Physics::kKinematic, Physics::kDynamic}) {
+    std::vector<double> rewards[2];
+    EpisodeStats stats[2];
+    for (int run = 0; run < 2; ++run) {
+      Config c = hrc_test::MakeConfig({"env.time_limit_min=5"});
+      c.env.physics = physics;
+      Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+      GreedyPolicy greedy;
+      ResetResult rr = env.Reset(77);
+      Observation obs = rr.obs;
+      ActionMask mask = rr.action_mask;
+      while (!env.done()) {
+        StepResult s = env.Step(greedy.Act(env, obs, mask));
+        rewards[run].push_back(s.reward);
+        obs = s.obs;
+        mask = s.action_mask;
+      }
+      stats[run] = env.stats();
+    }
+    EXPECT_EQ(rewards[0], rewards[1]);
+    EXPECT_EQ(stats[0].halts, stats[1].halts);
+    EXPECT_EQ(stats[0].min_separation_m, stats[1].min_separation_m);
+    EXPECT_TRUE(stats[0].decisions > 10);
+  }
+}
+
+TEST_F(EnvTest, EpisodeTruncatedAtTimeLimit) {
+  Env env = MakeEnv({"env.time_limit_min=2"});
+  env.Reset(0);
+  StepResult r;
+  while (!env.done()) r = env.Step(kWait);
+  EXPECT_TRUE(r.truncated);
+  EXPECT_FALSE(r.terminated);
+  EXPECT_NEAR(env.stats().sim_s, 120, 0.05);
+  EXPECT_THROW(env.Step(kWait), std::logic_error);
+}
+
+TEST_F(EnvTest, TerminateOnHalt) {
+  Env env = MakeEnv({"env.terminate_on_halt=true", "reward.terminal_penalty=10"});
+  GreedyPolicy greedy;
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    ResetResult rr = env.Reset(seed);
+    Observation obs = rr.obs;
+    ActionMask mask = rr.action_mask;
+    StepResult s;
+    while (!env.done()) {
+      s = env.Step(greedy.Act(env, obs, mask));
+      obs = s.obs;
+      mask = s.action_mask;
+    }
+    if (s.info.halts > 0) {
+      EXPECT_TRUE(s.terminated);
+      EXPECT_FALSE(s.info.success);
+      EXPECT_EQ(env.stats().halts, 1);
+      EXPECT_LT(s.reward, -10 + 1);  // includes the terminal penalty
+      return;
+    }
+  }
+  FAIL() << "greedy never halted in 5 episodes";
+}
+
+TEST_F(EnvTest, ObservationStaysInNormalizedRange) {
+  Env env = MakeEnv();
+  const auto& table = ObservationTable();
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    RandomPolicy policy;
+    policy.Reset(seed);
+    ResetResult rr = env.Reset(seed);
+    Observation obs = rr.obs;
+    ActionMask mask = rr.action_mask;
+    while (!env.done()) {
+      StepResult s = env.Step(policy.Act(env, obs, mask));
+      obs = s.obs;
+      mask = s.action_mask;
+      float out[kObsDim];
+      double raw[kObsDim];
+      BuildObservation(env.obs_context(), out, raw);
+      int k = 0;
+      for (const ObsField& f : table) {
+        for (int i = 0; i < f.size; ++i, ++k) {
+          ASSERT_GE(obs[k], -1.0f);
+          ASSERT_LE(obs[k], 1.0f);
+          ASSERT_EQ(out[k], obs[k]);
+          if (!f.clipped) {
+            ASSERT_GE(raw[k], f.lo - 1e-9) << f.name << "[" << i << "]";
+            ASSERT_LE(raw[k], f.hi + 1e-9) << f.name << "[" << i << "]";
+          }
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hrc

@@ -1,0 +1,88 @@
+#include "hrc/policy.h"
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+class PolicyTest : public hrc_test::MujocoTest {
+ protected:
+  Env env_{hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig()};
+};
+
+TEST_F(PolicyTest, RegistryListsBaselines) {
+  for (const std::string& name : PolicyNames()) EXPECT_NE(MakePolicy(name), nullptr) << name;
+  EXPECT_EQ(MakePolicy("no-such-policy"), nullptr);
+  EXPECT_EQ(PolicyNames().size(), 3u);
+}
+
+TEST_F(PolicyTest, RandomPicksOnlyValidActionsAndAllOfThem) {
+  RandomPolicy policy;
+  policy.Reset(1);
+  ResetResult r = env_.Reset(1);
+  int count[kNumActions] = {};
+  for (int i = 0; i < 900; ++i) {
+    int a = policy.Act(env_, r.obs, r.action_mask);
+    ASSERT_TRUE(r.action_mask[a]);
+    ++count[a];
+  }
+  for (int a = 0; a < kNumActions; ++a) {
+    if (r.action_mask[a]) {
+      EXPECT_GT(count[a], 50) << ActionName(a);
+    }
+  }
+}
+
+TEST_F(PolicyTest, GreedyPicksShortestProductiveAction) {
+  GreedyPolicy policy;
+  ResetResult r = env_.Reset(2);
+  int a = policy.Act(env_, r.obs, r.action_mask);
+  double t = env_.twin().PlannedDuration(a);
+  for (int b = 0; b < kToolChange; ++b) {
+    if (r.action_mask[b]) {
+      EXPECT_LE(t, env_.twin().PlannedDuration(b) + 1e-12) << ActionName(b);
+    }
+  }
+  EXPECT_LT(a, kToolChange);
+}
+
+TEST_F(PolicyTest, GreedyNeverWaitsWhileWorkIsPossible) {
+  GreedyPolicy policy;
+  ResetResult rr = env_.Reset(3);
+  Observation obs = rr.obs;
+  ActionMask mask = rr.action_mask;
+  while (!env_.done()) {
+    int a = policy.Act(env_, obs, mask);
+    const ProcessState& s = env_.twin().state();
+    const Process& p = env_.twin().process();
+    if (a == kWait) {
+      EXPECT_FALSE(p.AnyProductive(s, kComponentGripper) || p.AnyProductive(s, kCrateGripper));
+    }
+    if (a == kToolChange) {
+      EXPECT_FALSE(p.AnyProductive(s, s.tool));
+    }
+    StepResult st = env_.Step(a);
+    obs = st.obs;
+    mask = st.action_mask;
+  }
+  EXPECT_TRUE(env_.stats().success);
+}
+
+TEST_F(PolicyTest, ProactiveRuleWorksAwayFromHumanOrWaits) {
+  ProactiveRulePolicy policy;
+  ResetResult r = env_.Reset(4);
+  // the human at feeder A: the rule must pick work on the B side
+  env_.mutable_twin().mutable_human().Hold(kZoneFeederA, 30);
+  int a = policy.Act(env_, r.obs, env_.action_mask());
+  EXPECT_TRUE(a == kPieceBToBoxR) << ActionName(a);
+  // the human in the middle of the bench blocks every piece action: wait
+  env_.mutable_twin().mutable_human().Hold(kZoneSlotR, 30);
+  EXPECT_EQ(policy.Act(env_, r.obs, env_.action_mask()), kWait);
+  GreedyPolicy greedy;
+  EXPECT_NE(greedy.Act(env_, r.obs, env_.action_mask()), kWait);
+}
+
+}  // namespace
+}  // namespace hrc
