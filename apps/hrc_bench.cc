@@ -1,5 +1,6 @@
 // hrc_bench: speed of the twin and the environment, against MuJoCo's own stepping of the same
 // MJCF in the same run.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -48,6 +49,49 @@ double CliTestspeed(const std::string& path, int steps) {
   return rate;
 }
 
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+struct PairedPhysics {
+  double reference = 0, twin = 0, ratio = 0;
+};
+
+// alternates chunks of `chunk` reference steps and `chunk` steps of the twin's dynamic mode (a
+// greedy episode, with all twin logic), `rounds` times; medians of rates and paired ratios
+PairedPhysics PairedPhysicsRate(const hrc::Config& dyn, std::shared_ptr<const hrc::CellModel> cell,
+                                int rounds, int chunk, uint64_t seed) {
+  auto planner = std::make_shared<const hrc::Planner>(cell, dyn.robot);
+  hrc::Env env(cell, planner, dyn);
+  hrc::GreedyPolicy greedy;
+  hrc::ResetResult rr = env.Reset(seed);
+  hrc::Observation obs = rr.obs;
+  hrc::ActionMask mask = rr.action_mask;
+  std::vector<double> ref, twin, ratio;
+  for (int k = 0; k < rounds; ++k) {
+    double r = TestspeedStepsPerSecond(cell->model(), chunk);
+    long start = env.twin().counters().physics_steps;
+    double t0 = Now();
+    while (env.twin().counters().physics_steps - start < chunk) {
+      if (env.done()) {
+        rr = env.Reset(++seed);
+        obs = rr.obs;
+        mask = rr.action_mask;
+        start = 0;
+      }
+      hrc::StepResult s = env.Step(greedy.Act(env, obs, mask));
+      obs = s.obs;
+      mask = s.action_mask;
+    }
+    double t = (env.twin().counters().physics_steps - start) / (Now() - t0);
+    ref.push_back(r);
+    twin.push_back(t);
+    ratio.push_back(t / r);
+  }
+  return {Median(ref), Median(twin), Median(ratio)};
+}
+
 std::string CpuName() {
   std::ifstream in("/proc/cpuinfo");
   for (std::string line; std::getline(in, line);) {
@@ -93,7 +137,7 @@ int main(int argc, char** argv) {
                "same MJCF, and decisions/s in both fidelity modes on one and all threads."};
   hrc_app::CommonOptions common;
   std::string json_path;
-  int episodes = 4, steps = 200000, threads = 0;
+  int episodes = 4, steps = 200000, threads = 0, repeats = 2;
   uint64_t seed = 5000;
   app.add_option("--json", json_path, "write the figures as JSON");
   app.add_option("--episodes", episodes, "greedy episodes per measurement")
@@ -103,6 +147,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "threads of the all-threads runs (0: all cores)")
       ->check(CLI::Range(0, 1024));
   app.add_option("--seed", seed, "seed of the first episode");
+  app.add_option("--repeats", repeats, "interleaved rounds; the best of each figure is reported")
+      ->check(CLI::Range(1, 100));
   hrc_app::AddCommonOptions(&app, &common);
   CLI11_PARSE(app, argc, argv);
 
@@ -120,30 +166,35 @@ int main(int argc, char** argv) {
       std::ofstream(mjcf_path) << hrc::DefaultCellXml();
     }
 
-    // reference and twin, interleaved in the same run
-    std::fprintf(stderr, "testspeed reference (%d steps)...\n", steps);
-    double testspeed = TestspeedStepsPerSecond(cell->model(), steps);
-    double cli = CliTestspeed(mjcf_path, steps);
+    // reference and twin interleaved in the same run, `repeats` rounds; the best of each
+    // figure counts (these machines are noisy; the best is the least disturbed)
     hrc::Config dyn = config, kin = config;
     dyn.env.physics = hrc::Physics::kDynamic;
     kin.env.physics = hrc::Physics::kKinematic;
-    std::fprintf(stderr, "dynamic mode, 1 thread...\n");
-    ModeNumbers dyn1 = Measure(dyn, episodes, 1, seed);
-    double testspeed_after = TestspeedStepsPerSecond(cell->model(), steps);
-    testspeed = 0.5 * (testspeed + testspeed_after);
-    std::fprintf(stderr, "kinematic mode, 1 thread...\n");
-    ModeNumbers kin1 = Measure(kin, episodes, 1, seed);
-    std::fprintf(stderr, "all %d threads...\n", all);
-    ModeNumbers dynN = Measure(dyn, episodes * all, all, seed);
-    ModeNumbers kinN = Measure(kin, episodes * all, all, seed);
+    double cli = -1;
+    ModeNumbers dyn1, kin1, dynN, kinN;
+    auto best = [](ModeNumbers* keep, const ModeNumbers& n) {
+      if (n.decisions_per_s > keep->decisions_per_s) *keep = n;
+    };
+    for (int round = 0; round < repeats; ++round) {
+      std::fprintf(stderr, "round %d/%d: testspeed reference, dynamic and kinematic modes on 1 "
+                   "and %d threads...\n", round + 1, repeats, all);
+      cli = std::max(cli, CliTestspeed(mjcf_path, steps));
+      best(&dyn1, Measure(dyn, episodes, 1, seed));
+      best(&dynN, Measure(dyn, episodes * all, all, seed));
+      best(&kin1, Measure(kin, episodes, 1, seed));
+      best(&kinN, Measure(kin, episodes * all, all, seed));
+    }
+    std::fprintf(stderr, "paired physics rounds: reference vs twin dynamic mode...\n");
+    PairedPhysics paired = PairedPhysicsRate(dyn, cell, 40, 20000, seed);
 
     std::ostringstream j;
     j << "{\n  \"machine\": {\"cpu\": \"" << CpuName() << "\", \"threads\": " << all << "},\n"
       << "  \"mjcf\": \"" << cell->source() << "\",\n"
-      << "  \"testspeed_steps_per_s\": " << testspeed << ",\n"
+      << "  \"testspeed_steps_per_s\": " << paired.reference << ",\n"
       << "  \"mujoco_testspeed_cli_steps_per_s\": " << cli << ",\n"
-      << "  \"physics_steps_per_s\": " << dyn1.physics_steps_per_s << ",\n"
-      << "  \"physics_vs_testspeed\": " << dyn1.physics_steps_per_s / testspeed << ",\n"
+      << "  \"physics_steps_per_s\": " << paired.twin << ",\n"
+      << "  \"physics_vs_testspeed\": " << paired.ratio << ",\n"
       << "  \"kinematic\": {\"one_thread\": " << Json(kin1) << ", \"all_threads\": " << Json(kinN)
       << ", \"scaling\": " << kinN.decisions_per_s / kin1.decisions_per_s << "},\n"
       << "  \"dynamic\": {\"one_thread\": " << Json(dyn1) << ", \"all_threads\": " << Json(dynN)

@@ -60,7 +60,9 @@ int MujocoWarningCount() { return g_warnings.load(); }
 
 std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
   InstallMujocoHandlers();
+  static std::atomic<uint64_t> next_uid{1};
   std::shared_ptr<CellModel> cell(new CellModel);
+  cell->uid_ = next_uid++;
   char error[1024] = "";
   if (mjcf_path.empty()) {
     cell->source_ = "embedded cell.xml";
@@ -139,7 +141,14 @@ void CellModel::Tcp(const JointVector& q, double tcp[3]) const {
 
 double CellModel::SolveIk(const double target[3], double rail_x, const JointVector& seed,
                           JointVector* q) const {
-  mjData* d = mj_makeData(model_);
+  // one scratch mjData per thread: IK runs thousands of times at load
+  thread_local std::unique_ptr<mjData, void (*)(mjData*)> scratch(nullptr, mj_deleteData);
+  thread_local uint64_t scratch_owner = 0;
+  if (!scratch || scratch_owner != uid_) {
+    scratch.reset(mj_makeData(model_));
+    scratch_owner = uid_;
+  }
+  mjData* d = scratch.get();
   const int nv = model_->nv;
   std::vector<mjtNum> jacp(3 * nv), jacr(3 * nv);
   *q = seed;
@@ -186,7 +195,6 @@ double CellModel::SolveIk(const double target[3], double rail_x, const JointVect
       (*q)[k + 1] += std::clamp(dq, -0.2, 0.2);
     }
   }
-  mj_deleteData(d);
   return err_norm;
 }
 

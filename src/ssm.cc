@@ -15,33 +15,50 @@ double PointAabbDistance(const double p[3], const Aabb& box) {
 }
 
 double CapsuleAabbDistance(const Capsule& c, const Aabb& box) {
-  // the point-box distance along the segment is convex: golden-section search on t in [0, 1]
-  auto at = [&](double t) {
-    double p[3];
-    for (int i = 0; i < 3; ++i) p[i] = c.p0[i] + t * (c.p1[i] - c.p0[i]);
-    return PointAabbDistance(p, box);
-  };
-  double lo = 0, hi = 1;
-  const double g = 0.6180339887498949;
-  double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-  double f1 = at(x1), f2 = at(x2);
-  for (int k = 0; k < 40 && hi - lo > 1e-6; ++k) {
-    if (f1 <= f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - g * (hi - lo);
-      f1 = at(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + g * (hi - lo);
-      f2 = at(x2);
+  // the squared point-box distance along the segment p(t) = p0 + t d is convex and piecewise
+  // quadratic in t; between breakpoints (where p(t) crosses a face plane) it is minimized exactly
+  double d[3], breaks[8];
+  int n = 0;
+  breaks[n++] = 0;
+  breaks[n++] = 1;
+  for (int i = 0; i < 3; ++i) {
+    d[i] = c.p1[i] - c.p0[i];
+    if (d[i] == 0) continue;
+    for (double face : {box.center[i] - box.half[i], box.center[i] + box.half[i]}) {
+      double t = (face - c.p0[i]) / d[i];
+      if (t > 0 && t < 1) breaks[n++] = t;
     }
   }
-  double best = std::min({f1, f2, at(0), at(1)});
-  return std::max(0.0, best - c.radius);
+  for (int i = 1; i < n; ++i) {  // insertion sort: at most 8 values
+    for (int j = i; j > 0 && breaks[j] < breaks[j - 1]; --j) std::swap(breaks[j], breaks[j - 1]);
+  }
+  double best = 1e300;
+  for (int k = 0; k + 1 < n; ++k) {
+    const double a = breaks[k], b = breaks[k + 1];
+    const double mid = 0.5 * (a + b);
+    // on this interval each axis is below, inside or above the box: a fixed quadratic
+    double num = 0, den = 0, bound[3];
+    bool active[3];
+    for (int i = 0; i < 3; ++i) {
+      double p = c.p0[i] + mid * d[i];
+      double lo = box.center[i] - box.half[i], hi = box.center[i] + box.half[i];
+      active[i] = p < lo || p > hi;
+      bound[i] = p < lo ? lo : hi;
+      if (active[i]) {
+        num += (c.p0[i] - bound[i]) * d[i];
+        den += d[i] * d[i];
+      }
+    }
+    double t = den > 0 ? std::clamp(-num / den, a, b) : a;
+    double s = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (!active[i]) continue;
+      double e = c.p0[i] + t * d[i] - bound[i];
+      s += e * e;
+    }
+    best = std::min(best, s);
+  }
+  return std::max(0.0, std::sqrt(best) - c.radius);
 }
 
 Ssm::Ssm(const SsmConfig& c) : config_(c) {

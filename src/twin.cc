@@ -227,8 +227,9 @@ void Twin::Tick() {
   if (config_.env.physics == Physics::kDynamic) {
     StepPhysics(dt);
   } else if (busy_ && override_ > 0) {
+    const JointVector before_q = q_ref_;
     Advance(dt * override_);
-    SetPose();
+    if (q_ref_ != before_q) SetPose();  // dwells do not move the robot
   }
 }
 

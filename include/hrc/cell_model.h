@@ -72,6 +72,7 @@ class CellModel {
   CellModel() = default;
   mjModel* model_ = nullptr;
   std::string source_;
+  uint64_t uid_ = 0;  // unique per loaded model (keys per-thread IK scratch data)
 };
 
 }  // namespace hrc
