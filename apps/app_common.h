@@ -3,7 +3,6 @@
 #define HRC_APPS_APP_COMMON_H_
 
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -24,7 +23,8 @@ struct CommonOptions {
 
 // Adds --config, --set and --print-config to `app`.
 inline void AddCommonOptions(CLI::App* app, CommonOptions* o) {
-  app->add_option("--config", o->config_file, "YAML config file applied over the embedded defaults");
+  app->add_option("--config", o->config_file,
+                  "YAML config file applied over the embedded defaults");
   app->add_option("--set", o->overrides, "override a key: --set section.key=value (repeatable)")
       ->take_all();
   app->add_flag("--print-config", o->print_config, "print the resolved config as YAML and exit");

@@ -105,9 +105,8 @@ struct ModeNumbers {
 };
 
 ModeNumbers Measure(const hrc::Config& config, int episodes, int threads, uint64_t seed) {
-  hrc::EvalResult r =
-      hrc::Evaluate(config, "greedy", [] { return hrc::MakePolicy("greedy"); }, episodes, seed,
-                    threads);
+  hrc::EvalResult r = hrc::Evaluate(
+      config, "greedy", [] { return hrc::MakePolicy("greedy"); }, episodes, seed, threads);
   ModeNumbers n;
   double decisions = 0, steps = 0;
   for (const auto& e : r.episodes) {
@@ -133,8 +132,9 @@ std::string Json(const ModeNumbers& n) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Benchmark the HRC Twin: physics steps/s against MuJoCo's own stepping of the "
-               "same MJCF, and decisions/s in both fidelity modes on one and all threads."};
+  CLI::App app{
+      "Benchmark the HRC Twin: physics steps/s against MuJoCo's own stepping of the "
+      "same MJCF, and decisions/s in both fidelity modes on one and all threads."};
   hrc_app::CommonOptions common;
   std::string json_path;
   int episodes = 4, steps = 200000, threads = 0, repeats = 2;
@@ -177,8 +177,10 @@ int main(int argc, char** argv) {
       if (n.decisions_per_s > keep->decisions_per_s) *keep = n;
     };
     for (int round = 0; round < repeats; ++round) {
-      std::fprintf(stderr, "round %d/%d: testspeed reference, dynamic and kinematic modes on 1 "
-                   "and %d threads...\n", round + 1, repeats, all);
+      std::fprintf(stderr,
+                   "round %d/%d: testspeed reference, dynamic and kinematic modes on 1 "
+                   "and %d threads...\n",
+                   round + 1, repeats, all);
       cli = std::max(cli, CliTestspeed(mjcf_path, steps));
       best(&dyn1, Measure(dyn, episodes, 1, seed));
       best(&dynN, Measure(dyn, episodes * all, all, seed));

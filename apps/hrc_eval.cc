@@ -22,8 +22,9 @@ int main(int argc, char** argv) {
   app.add_option("--episodes", episodes, "episodes per policy")->check(CLI::Range(1, 100000));
   app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)");
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
-  app.add_option("--json", json_path, "write the metrics as JSON (last policy if several: "
-                                      "one file per policy, NAME inserted before .json)");
+  app.add_option("--json", json_path,
+                 "write the metrics as JSON (last policy if several: "
+                 "one file per policy, NAME inserted before .json)");
   app.add_option("--csv", csv_path, "write one CSV row per episode");
   app.add_flag("--obs-table", obs_table, "print the observation layout as Markdown and exit");
   hrc_app::AddCommonOptions(&app, &common);

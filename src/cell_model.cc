@@ -43,7 +43,8 @@ int Mocap(const mjModel* m, const char* name, const std::string& source) {
 std::vector<int> Numbered(const mjModel* m, const std::string& prefix, int n,
                           const std::string& source) {
   std::vector<int> out;
-  for (int i = 0; i < n; ++i) out.push_back(Id(m, mjOBJ_GEOM, (prefix + std::to_string(i)).c_str(), source));
+  for (int i = 0; i < n; ++i)
+    out.push_back(Id(m, mjOBJ_GEOM, (prefix + std::to_string(i)).c_str(), source));
   return out;
 }
 
@@ -101,8 +102,8 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
     cell->actuator[i] = a;
   }
   cell->tcp_site = Id(m, mjOBJ_SITE, "tcp", src);
-  for (const char* g : {"carriage", "base", "shoulder", "upper_arm", "forearm", "wrist_1",
-                        "wrist_2", "wrist_3"}) {
+  for (const char* g :
+       {"carriage", "base", "shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"}) {
     cell->robot_geoms.push_back(Id(m, mjOBJ_GEOM, g, src));
   }
   cell->geom_tool[0] = Id(m, mjOBJ_GEOM, "tool_component", src);

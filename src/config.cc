@@ -120,18 +120,22 @@ Param Enum(const std::string& key, Member member, std::vector<std::pair<std::str
 template <typename Member>
 void AddRange(std::vector<Param>* out, const std::string& key, Member member, double lo,
               double hi) {
-  out->push_back(Real(key + ".min", [=](Config& c) -> double& { return member(c).min; }, lo, hi));
-  out->push_back(Real(key + ".max", [=](Config& c) -> double& { return member(c).max; }, lo, hi));
+  out->push_back(Real(
+      key + ".min", [=](Config& c) -> double& { return member(c).min; }, lo, hi));
+  out->push_back(Real(
+      key + ".max", [=](Config& c) -> double& { return member(c).max; }, lo, hi));
 }
 
-#define HRC_FIELD(path) [](Config& c) -> auto& { return c.path; }
+#define HRC_FIELD(path) \
+  [](Config & c) -> auto& { return c.path; }
 
 // the schema: every key a user may set, its type and accepted range
 const std::vector<Param>& Schema() {
   static const std::vector<Param> schema = [] {
     std::vector<Param> p;
-    p.push_back(Enum<Physics>("env.physics", HRC_FIELD(env.physics),
-                              {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
+    p.push_back(
+        Enum<Physics>("env.physics", HRC_FIELD(env.physics),
+                      {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
     p.push_back({"env.mjcf", "a path to an MJCF file, or empty for the embedded cell",
                  [](Config* c, const std::string& t) {
                    c->env.mjcf = t;
@@ -215,8 +219,7 @@ void SetKey(const std::string& source, const std::string& key, const std::string
   const Param* p = FindParam(key);
   if (!p) throw ConfigError(source + ": unknown key '" + key + "'");
   if (!p->set(config, value)) {
-    throw ConfigError(source + ": key '" + key + "' expects " + p->range + ", got '" + value +
-                      "'");
+    throw ConfigError(source + ": key '" + key + "' expects " + p->range + ", got '" + value + "'");
   }
 }
 

@@ -28,8 +28,8 @@ double SegmentSegment(const Point2& a, const Point2& b, const Point2& c, const P
   if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) {
     return 0;
   }
-  return std::min({PointSegment(a, c, d), PointSegment(b, c, d), PointSegment(c, a, b),
-                   PointSegment(d, a, b)});
+  return std::min(
+      {PointSegment(a, c, d), PointSegment(b, c, d), PointSegment(c, a, b), PointSegment(d, a, b)});
 }
 
 }  // namespace
@@ -170,8 +170,8 @@ StepResult Env::Step(int action) {
   if (halt_end) r.reward -= w.terminal_penalty;
 
   r.terminated = info.success || halt_end;
-  r.truncated = !r.terminated &&
-                (twin_.time() >= 60 * config_.env.time_limit_min || info.physics_fault);
+  r.truncated =
+      !r.terminated && (twin_.time() >= 60 * config_.env.time_limit_min || info.physics_fault);
   done_ = r.terminated || r.truncated;
 
   // episode statistics

@@ -12,10 +12,10 @@ namespace {
 
 // two-sided 95% Student t quantiles for 1..30 degrees of freedom
 double TQuantile(int dof) {
-  static const double t[30] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262,
-                               2.228,  2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101,
-                               2.093,  2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052,
-                               2.048,  2.045, 2.042};
+  static const double t[30] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306,
+                               2.262,  2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
+                               2.110,  2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+                               2.060,  2.056, 2.052, 2.048, 2.045, 2.042};
   if (dof < 1) return 0;
   return dof <= 30 ? t[dof - 1] : 1.96 + 2.4 / dof;
 }
@@ -128,7 +128,8 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
 
 std::string MarkdownTable(const std::vector<EvalResult>& results) {
   std::ostringstream s;
-  s << "| policy | physics | episodes | cycle time (min) | halts / episode | halted (s) | slowed (s) "
+  s << "| policy | physics | episodes | cycle time (min) | halts / episode | halted (s) | slowed "
+       "(s) "
        "| min separation (m) | waits | tool changes | success |\n";
   s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EvalResult& r : results) {

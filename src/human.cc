@@ -5,7 +5,7 @@
 namespace hrc {
 
 const char* HumanTaskName(int task) {
-  static const char* names[kNumHumanTasks] = {"restock A",  "restock B",  "close lid L",
+  static const char* names[kNumHumanTasks] = {"restock A",   "restock B",   "close lid L",
                                               "close lid R", "bring box L", "bring box R",
                                               "desk work"};
   return (task >= 0 && task < kNumHumanTasks) ? names[task] : "?";
@@ -64,8 +64,7 @@ void Human::StartTask(const ProcessState& s, Rng* rng) {
     case kBringBoxL:
     case kBringBoxR:
       legs_[0] = {kZoneBoxStack, rng->Uniform(config_.pick_s)};
-      legs_[1] = {task_ == kBringBoxL ? kZoneSlotL : kZoneSlotR,
-                  rng->Uniform(config_.place_box_s)};
+      legs_[1] = {task_ == kBringBoxL ? kZoneSlotL : kZoneSlotR, rng->Uniform(config_.place_box_s)};
       n_legs_ = 2;
       break;
     default:

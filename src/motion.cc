@@ -11,10 +11,22 @@ namespace {
 
 constexpr double kRailLimit = 1.7;
 constexpr double kIkTolerance = 1e-3;
-const char* kPlaceNames[kNumPlaces] = {
-    "feeder A",  "feeder B",  "slot L (piece)", "slot R (piece)", "slot L (box)", "slot R (box)",
-    "crate A (box)", "crate B (box)", "crate A", "crate B", "pallet A", "pallet B",
-    "crate stack A", "crate stack B", "rack (component gripper)", "rack (crate gripper)"};
+const char* kPlaceNames[kNumPlaces] = {"feeder A",
+                                       "feeder B",
+                                       "slot L (piece)",
+                                       "slot R (piece)",
+                                       "slot L (box)",
+                                       "slot R (box)",
+                                       "crate A (box)",
+                                       "crate B (box)",
+                                       "crate A",
+                                       "crate B",
+                                       "pallet A",
+                                       "pallet B",
+                                       "crate stack A",
+                                       "crate stack B",
+                                       "rack (component gripper)",
+                                       "rack (crate gripper)"};
 
 double RailFor(double x) { return std::clamp(x, -kRailLimit, kRailLimit); }
 
@@ -22,10 +34,10 @@ double RailFor(double x) { return std::clamp(x, -kRailLimit, kRailLimit); }
 
 std::array<double, 3> PlacePoint(int place) {
   static const std::array<double, 3> points[kNumPlaces] = {
-      {-1.0, -0.32, 0.85},  {1.0, -0.32, 0.85},  {-0.35, 0.0, 0.87}, {0.35, 0.0, 0.87},
-      {-0.35, 0.0, 0.90},   {0.35, 0.0, 0.90},   {-1.7, 0.0, 0.93},  {1.7, 0.0, 0.93},
-      {-1.7, 0.0, 1.06},    {1.7, 0.0, 1.06},    {-2.3, 1.15, 0.42}, {2.3, 1.15, 0.42},
-      {-2.3, 0.45, 0.84},   {2.3, 0.45, 0.84},   {-0.15, 1.25, 1.12}, {0.15, 1.25, 1.12}};
+      {-1.0, -0.32, 0.85}, {1.0, -0.32, 0.85}, {-0.35, 0.0, 0.87},  {0.35, 0.0, 0.87},
+      {-0.35, 0.0, 0.90},  {0.35, 0.0, 0.90},  {-1.7, 0.0, 0.93},   {1.7, 0.0, 0.93},
+      {-1.7, 0.0, 1.06},   {1.7, 0.0, 1.06},   {-2.3, 1.15, 0.42},  {2.3, 1.15, 0.42},
+      {-2.3, 0.45, 0.84},  {2.3, 0.45, 0.84},  {-0.15, 1.25, 1.12}, {0.15, 1.25, 1.12}};
   return points[place];
 }
 
@@ -169,8 +181,7 @@ MotionPlan Planner::Plan(int action, const ProcessState& state, double rail_x,
     plan.segments.push_back(seg);
   };
   // go to a place, descend, operate, retreat
-  auto visit = [&](int place, double seconds, Primitive op, SegmentEvent event, int arg,
-                   int arg2) {
+  auto visit = [&](int place, double seconds, Primitive op, SegmentEvent event, int arg, int arg2) {
     add(above_[place], Primitive::kTransfer, place);
     add(at_[place], Primitive::kDescend, place);
     dwell(seconds, op, event, arg, arg2, place);
@@ -194,22 +205,22 @@ MotionPlan Planner::Plan(int action, const ProcessState& state, double rail_x,
     case kBoxRToCrate: {
       int side = action == kBoxLToCrate ? kLeft : kRight;
       int type = std::max(0, state.slot[side].type);
-      visit(kPlaceSlotLBox + side, config_.grasp_s, Primitive::kGrasp, SegmentEvent::kPickBox,
-            side, type);
-      visit(kPlaceCrateABox + type, config_.release_s, Primitive::kRelease,
-            SegmentEvent::kPlaceBox, type, 0);
+      visit(kPlaceSlotLBox + side, config_.grasp_s, Primitive::kGrasp, SegmentEvent::kPickBox, side,
+            type);
+      visit(kPlaceCrateABox + type, config_.release_s, Primitive::kRelease, SegmentEvent::kPlaceBox,
+            type, 0);
       break;
     }
     case kCrateOut: {
       int type = std::max(0, ship_type);
-      visit(kPlaceCrateA + type, config_.grasp_s, Primitive::kGrasp, SegmentEvent::kPickCrate,
+      visit(kPlaceCrateA + type, config_.grasp_s, Primitive::kGrasp, SegmentEvent::kPickCrate, type,
+            0);
+      visit(kPlacePalletA + type, config_.release_s, Primitive::kRelease, SegmentEvent::kShipCrate,
             type, 0);
-      visit(kPlacePalletA + type, config_.release_s, Primitive::kRelease,
-            SegmentEvent::kShipCrate, type, 0);
-      visit(kPlaceStackA + type, config_.grasp_s, Primitive::kGrasp,
-            SegmentEvent::kPickEmptyCrate, type, 0);
-      visit(kPlaceCrateA + type, config_.release_s, Primitive::kRelease,
-            SegmentEvent::kPlaceCrate, type, 0);
+      visit(kPlaceStackA + type, config_.grasp_s, Primitive::kGrasp, SegmentEvent::kPickEmptyCrate,
+            type, 0);
+      visit(kPlaceCrateA + type, config_.release_s, Primitive::kRelease, SegmentEvent::kPlaceCrate,
+            type, 0);
       break;
     }
     case kToolChange: {

@@ -62,7 +62,8 @@ const std::vector<ObsField> kTable = {
      "boxes of A, B the order still needs started (fraction of the order)",
      [](const ObsContext& c, double* r) {
        for (int i = 0; i < 2; ++i) {
-         double need = c.twin->process().ordered_crates(i) * c.twin->process().config().crate_capacity;
+         double need =
+             c.twin->process().ordered_crates(i) * c.twin->process().config().crate_capacity;
          r[i] = need > 0 ? (need - S(c).boxes_started[i]) / need : 0;
        }
      }},

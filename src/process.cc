@@ -6,8 +6,8 @@
 namespace hrc {
 
 const char* ActionName(int action) {
-  static const char* names[kNumActions] = {"A->L",    "A->R",    "B->L",        "B->R", "L->crate",
-                                           "R->crate", "crate out", "tool change", "wait"};
+  static const char* names[kNumActions] = {
+      "A->L", "A->R", "B->L", "B->R", "L->crate", "R->crate", "crate out", "tool change", "wait"};
   return (action >= 0 && action < kNumActions) ? names[action] : "?";
 }
 
@@ -112,7 +112,9 @@ void Process::ShipCrate(ProcessState* s, int type) const {
   ++s->shipped[type];
 }
 
-void Process::Restock(ProcessState* s, int type) const { s->feeder[type] = config_.feeder_capacity; }
+void Process::Restock(ProcessState* s, int type) const {
+  s->feeder[type] = config_.feeder_capacity;
+}
 
 void Process::CloseLid(ProcessState* s, int side) const {
   BoxSlot& b = s->slot[side];

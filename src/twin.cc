@@ -57,7 +57,8 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
       human_(config.human, process_) {
   model_ = mj_copyModel(nullptr, cell_->model());
   data_ = mj_makeData(model_);
-  substeps_ = std::max(1, static_cast<int>(std::lround(config_.env.control_dt / model_->opt.timestep)));
+  substeps_ =
+      std::max(1, static_cast<int>(std::lround(config_.env.control_dt / model_->opt.timestep)));
   for (int i = 0; i < kRobotDof; ++i) {
     const mjtNum* bias = model_->actuator_biasprm + mjNBIAS * cell_->actuator[i];
     servo_lead_[i] = bias[1] != 0 ? bias[2] / bias[1] : 0;  // kv / kp
@@ -258,7 +259,9 @@ double Twin::ComputeSeparation() const {
   return best;
 }
 
-void Twin::TcpPosition(double tcp[3]) const { mju_copy3(tcp, data_->site_xpos + 3 * cell_->tcp_site); }
+void Twin::TcpPosition(double tcp[3]) const {
+  mju_copy3(tcp, data_->site_xpos + 3 * cell_->tcp_site);
+}
 
 void Twin::SyncScene() {
   const CellModel& c = *cell_;

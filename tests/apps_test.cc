@@ -85,8 +85,10 @@ TEST(AppsTest, BenchRejectsBadConfigToo) {
 
 TEST(AppsTest, EvalWritesJsonAndTable) {
   std::string json = testing::TempDir() + "/eval.json";
-  Outcome o = RunApp("hrc_eval --policy greedy --episodes 2 --threads 2 --set env.time_limit_min=3 "
-                  "--json " + json);
+  Outcome o = RunApp(
+      "hrc_eval --policy greedy --episodes 2 --threads 2 --set env.time_limit_min=3 "
+      "--json " +
+      json);
   EXPECT_EQ(o.status, 0) << o.output;
   EXPECT_NE(o.output.find("| greedy | kinematic | 2 |"), std::string::npos) << o.output;
   std::ifstream in(json);

@@ -57,7 +57,8 @@ TEST_F(CellModelTest, ModelWithoutRobotIsRejected) {
   </worldbody>
 </mujoco>)");
   std::string m = LoadError(path);
-  EXPECT_NE(m.find(path + ": MJCF lacks the actuator 'rail' that the twin needs"), std::string::npos)
+  EXPECT_NE(m.find(path + ": MJCF lacks the actuator 'rail' that the twin needs"),
+            std::string::npos)
       << m;
 }
 

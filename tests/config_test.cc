@@ -40,8 +40,7 @@ TEST(ConfigTest, UnknownKeyNamesSourceAndKey) {
 
 TEST(ConfigTest, WrongTypeNamesAcceptedRange) {
   std::string m = Message([] { LoadConfig("", {"ssm.v_human=fast"}); });
-  EXPECT_NE(m.find("'ssm.v_human' expects a number in [0, 5], got 'fast'"), std::string::npos)
-      << m;
+  EXPECT_NE(m.find("'ssm.v_human' expects a number in [0, 5], got 'fast'"), std::string::npos) << m;
   m = Message([] { LoadConfig("", {"process.box_capacity=2.5"}); });
   EXPECT_NE(m.find("an integer in [1, 6]"), std::string::npos) << m;
   m = Message([] { LoadConfig("", {"env.physics=fast"}); });
@@ -50,8 +49,7 @@ TEST(ConfigTest, WrongTypeNamesAcceptedRange) {
 
 TEST(ConfigTest, OutOfRangeValueIsRejected) {
   std::string m = Message([] { LoadConfig("", {"ssm.t_stop=-1"}); });
-  EXPECT_NE(m.find("'ssm.t_stop' expects a number in [0.02, 2], got '-1'"), std::string::npos)
-      << m;
+  EXPECT_NE(m.find("'ssm.t_stop' expects a number in [0.02, 2], got '-1'"), std::string::npos) << m;
 }
 
 TEST(ConfigTest, MalformedYamlGivesLine) {

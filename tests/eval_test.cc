@@ -37,7 +37,8 @@ TEST(EvalTest, ResultsIdenticalAcrossThreadCounts) {
 
 TEST(EvalTest, JsonHasTheDocumentedKeys) {
   Config c = hrc_test::MakeConfig({"env.time_limit_min=3"});
-  EvalResult r = Evaluate(c, "random", [] { return MakePolicy("random"); }, 2, 0, 2);
+  EvalResult r = Evaluate(
+      c, "random", [] { return MakePolicy("random"); }, 2, 0, 2);
   std::string json = ToJson(r);
   for (const char* key : {"\"policy\": \"random\"", "\"episodes\": 2", "\"obs_dim\": 63",
                           "\"n_actions\": 9", "\"physics\": \"kinematic\"", "\"cycle_time_min\"",

@@ -40,7 +40,8 @@ TEST_F(MotionTest, TrapezoidDurationMatchesHandComputation) {
 TEST_F(MotionTest, ProfileRespectsLimitsAndEndpoints) {
   RobotConfig config;
   auto planner = hrc_test::DefaultPlanner();
-  Segment seg = planner->Move(planner->Home(0), planner->Above(kPlaceFeederA), Primitive::kTransfer);
+  Segment seg =
+      planner->Move(planner->Home(0), planner->Above(kPlaceFeederA), Primitive::kTransfer);
   double s, sdot, prev_s = 0, prev_sdot = 0;
   const double dt = 1e-3;
   for (double t = 0; t <= seg.duration + dt; t += dt) {

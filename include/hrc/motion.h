@@ -52,7 +52,15 @@ enum class SegmentEvent : int {
 };
 
 // The primitive a segment belongs to (for timelines and statistics).
-enum class Primitive : int { kTransfer = 0, kApproach, kDescend, kGrasp, kRelease, kRetreat, kReturn };
+enum class Primitive : int {
+  kTransfer = 0,
+  kApproach,
+  kDescend,
+  kGrasp,
+  kRelease,
+  kRetreat,
+  kReturn
+};
 
 // One joint-space segment with a synchronized trapezoidal velocity profile (a dwell if q0 == q1).
 struct Segment {

@@ -40,10 +40,10 @@ struct BoxSlot {
 
 // The logical state of the line; objects in the scene are drawn from it.
 struct ProcessState {
-  std::array<int, 2> feeder{};     // pieces at feeder A / B
-  std::array<BoxSlot, 2> slot{};   // box slots L / R
-  std::array<int, 2> crate{};      // boxes in the crate at station A / B
-  std::array<int, 2> shipped{};    // full crates moved to the outbound pallet, per type
+  std::array<int, 2> feeder{};         // pieces at feeder A / B
+  std::array<BoxSlot, 2> slot{};       // box slots L / R
+  std::array<int, 2> crate{};          // boxes in the crate at station A / B
+  std::array<int, 2> shipped{};        // full crates moved to the outbound pallet, per type
   std::array<int, 2> boxes_started{};  // boxes that received a first piece, per type
   std::array<int, 2> pieces_placed{};  // per type
   int boxes_delivered = 0;             // boxes put into crates

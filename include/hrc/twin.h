@@ -22,10 +22,10 @@ enum class Payload : int { kNone = 0, kPiece, kBox, kCrate };
 
 // Safety and motion counters accumulated tick by tick.
 struct TwinCounters {
-  int halts = 0;             // override drops to zero while an action is in progress
-  double halted_s = 0;       // override zero while an action is in progress
-  double slowed_s = 0;       // override in (0, 1) while an action is in progress
-  double proximity_s = 0;    // integral of SSM proximity depth while an action is in progress
+  int halts = 0;           // override drops to zero while an action is in progress
+  double halted_s = 0;     // override zero while an action is in progress
+  double slowed_s = 0;     // override in (0, 1) while an action is in progress
+  double proximity_s = 0;  // integral of SSM proximity depth while an action is in progress
   double min_separation = 1e9;
   long physics_steps = 0;
   long ticks = 0;

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Installs the Debian packages HRC Twin needs (by name) and builds it into build/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(cmake g++ make libmujoco-dev libmujoco-samples libqhull-dev libyaml-cpp-dev
+          libcli11-dev libgtest-dev)
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+$sudo apt-get update
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${packages[@]}"
+
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake --build build -j"$(nproc)"
