@@ -19,6 +19,7 @@ struct CommonOptions {
   std::string config_file;
   std::vector<std::string> overrides;
   bool print_config = false;
+  bool list_keys = false;
 };
 
 // Adds --config, --set and --print-config to `app`.
@@ -28,6 +29,25 @@ inline void AddCommonOptions(CLI::App* app, CommonOptions* o) {
   app->add_option("--set", o->overrides, "override a key: --set section.key=value (repeatable)")
       ->take_all();
   app->add_flag("--print-config", o->print_config, "print the resolved config as YAML and exit");
+  app->add_flag("--list-keys", o->list_keys,
+                "print every config key with its accepted values as Markdown and exit");
+}
+
+// Handles --print-config and --list-keys; returns true if the app should exit.
+inline bool PrintRequested(const CommonOptions& o, const hrc::Config& config) {
+  if (o.print_config) std::fputs(hrc::ToYaml(config).c_str(), stdout);
+  if (o.list_keys) {
+    std::printf("| key | accepted | value |\n|---|---|---|\n");
+    for (const auto& k : hrc::DescribeConfig(config)) {
+      std::string range = k.range;  // escape the alternatives' bars inside a table cell
+      for (size_t at = range.find(" | "); at != std::string::npos; at = range.find(" | ", at + 4)) {
+        range.replace(at, 3, " \\| ");
+      }
+      std::printf("| `%s` | %s | %s |\n", k.key.c_str(), range.c_str(),
+                  k.value.empty() ? "\"\"" : k.value.c_str());
+    }
+  }
+  return o.print_config || o.list_keys;
 }
 
 // Loads the config described by `o` (throws hrc::ConfigError).

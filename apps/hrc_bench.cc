@@ -154,10 +154,7 @@ int main(int argc, char** argv) {
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
-    if (common.print_config) {
-      std::cout << hrc::ToYaml(config);
-      return 0;
-    }
+    if (hrc_app::PrintRequested(common, config)) return 0;
     const int all = threads > 0 ? threads : hrc::HardwareThreads();
     auto cell = hrc::CellModel::Load(config.env.mjcf);
     std::string mjcf_path = config.env.mjcf;

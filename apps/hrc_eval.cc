@@ -32,10 +32,7 @@ int main(int argc, char** argv) {
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
-    if (common.print_config) {
-      std::cout << hrc::ToYaml(config);
-      return 0;
-    }
+    if (hrc_app::PrintRequested(common, config)) return 0;
     if (obs_table) {
       std::cout << hrc::ObservationTableMarkdown();
       return 0;
