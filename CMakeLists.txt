@@ -39,14 +39,21 @@ target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::T
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
-add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc)
+add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
+# the learner: the only code that includes torch (ppo.cc; gae.cc and train.cc are torch-free)
+find_package(Torch REQUIRED)
+add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/train.cc)
+target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(hrc_learner PRIVATE ${HRC_WARNINGS})
+
 # thin apps
-foreach(app hrc_eval hrc_bench)
+foreach(app hrc_eval hrc_bench hrc_train)
   add_executable(${app} apps/${app}.cc)
-  target_link_libraries(${app} PRIVATE hrc_env CLI11::CLI11)
+  target_link_libraries(${app} PRIVATE hrc_learner CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
 endforeach()
 

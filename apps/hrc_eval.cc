@@ -1,11 +1,13 @@
 // hrc_eval: evaluates policies over seeded episodes and prints the §9 metrics table.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "app_common.h"
 #include "hrc/eval.h"
 #include "hrc/observation.h"
 #include "hrc/policy.h"
+#include "hrc/ppo.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
@@ -17,7 +19,7 @@ int main(int argc, char** argv) {
   bool obs_table = false;
   std::string names;
   for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  app.add_option("--policy", policies, "policy name (" + names + "); repeat to compare")
+  app.add_option("--policy", policies, "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
       ->take_all();
   app.add_option("--episodes", episodes, "episodes per policy")->check(CLI::Range(1, 100000));
   app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)");
@@ -38,16 +40,23 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (policies.empty()) policies = {"greedy"};
+    // a baseline by name, else a trained policy: a checkpoint file or a run folder
+    std::vector<hrc::PolicyFactory> factories;
     for (const std::string& p : policies) {
-      if (!hrc::MakePolicy(p)) {
-        throw std::runtime_error("--policy '" + p + "': unknown policy; known: " + names);
+      if (hrc::MakePolicy(p)) {
+        factories.push_back([p] { return hrc::MakePolicy(p); });
+      } else if (std::filesystem::exists(p)) {
+        factories.push_back(hrc::TrainedPolicyFactory(p));
+      } else {
+        throw std::runtime_error("--policy '" + p + "': unknown policy (known: " + names +
+                                 ") and no such checkpoint or run folder");
       }
     }
     std::vector<hrc::EvalResult> results;
     std::string csv;
-    for (const std::string& p : policies) {
-      hrc::EvalResult r = hrc::Evaluate(
-          config, p, [&] { return hrc::MakePolicy(p); }, episodes, seed, threads);
+    for (size_t k = 0; k < policies.size(); ++k) {
+      const std::string& p = policies[k];
+      hrc::EvalResult r = hrc::Evaluate(config, p, factories[k], episodes, seed, threads);
       std::fprintf(stderr, "%s: %d episodes in %.1f s wall\n", p.c_str(), episodes, r.wall_s);
       if (r.physics_faults > 0) {
         std::fprintf(stderr, "warning: %d episodes ended by a physics fault\n", r.physics_faults);
@@ -56,7 +65,8 @@ int main(int argc, char** argv) {
         std::string path = json_path;
         if (policies.size() > 1) {
           size_t dot = path.rfind(".json");
-          path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." + p + ".json";
+          path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." +
+                 std::to_string(k) + ".json";
         }
         hrc_app::WriteFile(path, hrc::ToJson(r));
       }

@@ -54,8 +54,29 @@ reward:
   box: 0.2
   crate: 0.5
   order: 5.0
-  lambda: 1.0               # proximity penalty weight (per second in the slowing zone, scaled by depth)
-  halt_penalty: 1.0         # per halt, scaled by lambda
+  lambda: 0.1               # proximity penalty weight (per second in the slowing zone, scaled by depth)
+  halt_penalty: 5.0         # per halt, scaled by lambda
   terminal_penalty: 0.0     # extra penalty when terminate_on_halt ends an episode
   redundant_tool_change: 0.2
   needless_wait: 0.05
+learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unless noted)
+  n_steps: 2048             # rollout steps per environment per update
+  batch_size: 64
+  n_epochs: 10
+  learning_rate: 0.0003
+  anneal_lr: false          # linear decay to 0 over total_steps
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  clip_range_vf: 0          # 0: no value clipping
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  target_kl: 0              # 0: no early stop
+  normalize_advantage: true
+  hidden: 64                # units per hidden layer (2 layers, tanh) in actor and critic
+  total_steps: 1000000      # environment decisions over all environments
+  checkpoint_every: 5       # updates between checkpoints
+eval:                       # the evaluation at the end of hrc_train
+  episodes: 20
+  seed: 1000000             # never used in training

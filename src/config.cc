@@ -200,6 +200,51 @@ const std::vector<Param>& Schema() {
     p.push_back(
         Real("reward.redundant_tool_change", HRC_FIELD(reward.redundant_tool_change), 0, 100));
     p.push_back(Real("reward.needless_wait", HRC_FIELD(reward.needless_wait), 0, 100));
+
+    p.push_back(Int("learner.n_steps", HRC_FIELD(learner.n_steps), 8, 1 << 20));
+    p.push_back(Int("learner.batch_size", HRC_FIELD(learner.batch_size), 2, 1 << 20));
+    p.push_back(Int("learner.n_epochs", HRC_FIELD(learner.n_epochs), 1, 100));
+    p.push_back(Real("learner.learning_rate", HRC_FIELD(learner.learning_rate), 1e-7, 1));
+    p.push_back(Bool("learner.anneal_lr", HRC_FIELD(learner.anneal_lr)));
+    p.push_back(Real("learner.gamma", HRC_FIELD(learner.gamma), 0, 1));
+    p.push_back(Real("learner.gae_lambda", HRC_FIELD(learner.gae_lambda), 0, 1));
+    p.push_back(Real("learner.clip_range", HRC_FIELD(learner.clip_range), 0.001, 10));
+    p.push_back(Real("learner.clip_range_vf", HRC_FIELD(learner.clip_range_vf), 0, 1000));
+    p.push_back(Real("learner.ent_coef", HRC_FIELD(learner.ent_coef), 0, 10));
+    p.push_back(Real("learner.vf_coef", HRC_FIELD(learner.vf_coef), 0, 100));
+    p.push_back(Real("learner.max_grad_norm", HRC_FIELD(learner.max_grad_norm), 0.001, 1000));
+    p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
+    p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
+    p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
+    p.push_back({"learner.total_steps", "an integer in [1, 10000000000]",
+                 [](Config* c, const std::string& t) {
+                   try {
+                     size_t used = 0;
+                     long long v = std::stoll(t, &used);
+                     if (used != t.size() || v < 1 || v > 10000000000LL) return false;
+                     c->learner.total_steps = v;
+                     return true;
+                   } catch (...) {
+                     return false;
+                   }
+                 },
+                 [](const Config& c) { return std::to_string(c.learner.total_steps); }});
+    p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
+
+    p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
+    p.push_back({"eval.seed", "an integer in [0, 2^62]",
+                 [](Config* c, const std::string& t) {
+                   try {
+                     size_t used = 0;
+                     long long v = std::stoll(t, &used);
+                     if (used != t.size() || v < 0) return false;
+                     c->eval.seed = v;
+                     return true;
+                   } catch (...) {
+                     return false;
+                   }
+                 },
+                 [](const Config& c) { return std::to_string(c.eval.seed); }});
     return p;
   }();
   return schema;

@@ -87,11 +87,38 @@ struct RewardConfig {
   double box = 0.2;
   double crate = 0.5;
   double order = 5.0;
-  double lambda = 1.0;
-  double halt_penalty = 1.0;
+  double lambda = 0.1;
+  double halt_penalty = 5.0;
   double terminal_penalty = 0.0;
   double redundant_tool_change = 0.2;
   double needless_wait = 0.05;
+};
+
+// Masked PPO hyperparameters; defaults are sb3-contrib MaskablePPO's unless noted.
+struct LearnerConfig {
+  int n_steps = 2048;  // rollout steps per environment per update
+  int batch_size = 64;
+  int n_epochs = 10;
+  double learning_rate = 3e-4;
+  bool anneal_lr = false;  // linear decay to 0 over total_steps
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+  double clip_range = 0.2;
+  double clip_range_vf = 0;  // 0: no value clipping
+  double ent_coef = 0.0;
+  double vf_coef = 0.5;
+  double max_grad_norm = 0.5;
+  double target_kl = 0;  // 0: no early stop
+  bool normalize_advantage = true;
+  int hidden = 64;  // units in each of the 2 hidden layers of actor and critic
+  long total_steps = 1000000;
+  int checkpoint_every = 5;  // updates between checkpoints
+};
+
+// What hrc_train evaluates at the end of a run.
+struct EvalConfig {
+  int episodes = 20;
+  long seed = 1000000;  // seeds never used in training (training uses seed + env + N * episode)
 };
 
 // The whole configuration. Defaults equal configs/default.yaml.
@@ -102,6 +129,8 @@ struct Config {
   HumanConfig human;
   SsmConfig ssm;
   RewardConfig reward;
+  LearnerConfig learner;
+  EvalConfig eval;
 };
 
 // One documented key of the configuration schema.

@@ -2,6 +2,7 @@
 #ifndef HRC_RNG_H_
 #define HRC_RNG_H_
 
+#include <array>
 #include <cstdint>
 
 #include "hrc/config.h"
@@ -15,6 +16,12 @@ class Rng {
 
   // Restarts the stream from `seed`.
   void Seed(uint64_t seed);
+
+  // Returns and restores the generator state (for checkpoints).
+  std::array<uint64_t, 4> state() const { return {s_[0], s_[1], s_[2], s_[3]}; }
+  void set_state(const std::array<uint64_t, 4>& s) {
+    for (int i = 0; i < 4; ++i) s_[i] = s[i];
+  }
 
   // Returns 64 random bits.
   uint64_t Next();

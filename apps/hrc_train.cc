@@ -1,0 +1,45 @@
+// hrc_train: trains a Masked-PPO scheduling policy on N parallel copies of the cell twin.
+#include <cstdio>
+#include <iostream>
+
+#include "app_common.h"
+#include "hrc/ppo.h"
+#include "hrc/train.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Train a Masked-PPO scheduling policy on parallel copies of the HRC Twin cell."};
+  hrc_app::CommonOptions common;
+  hrc::TrainOptions o;
+  long steps = 0;
+  std::string resume;
+  app.add_option("--envs", o.envs, "environment copies")->check(CLI::Range(1, 4096));
+  app.add_option("--threads", o.threads, "environment threads (0: all cores)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--steps", steps, "total environment steps (overrides learner.total_steps)")
+      ->check(CLI::Range(1L, 100000000000L));
+  app.add_option("--seed", o.seed, "seed: weights, sampling and env i's episodes seed+i+N*k");
+  app.add_option("--out", o.out_dir, "run folder (config, metrics.csv, checkpoint.pt, eval)");
+  app.add_option("--resume", resume, "continue the run in this folder from its checkpoint");
+  bool no_eval = false, quiet = false;
+  app.add_flag("--no-eval", no_eval, "skip the final evaluation against the baselines");
+  app.add_flag("--quiet", quiet, "no live progress line");
+  hrc_app::AddCommonOptions(&app, &common);
+  CLI11_PARSE(app, argc, argv);
+
+  return hrc_app::Run([&] {
+    o.config = hrc_app::LoadConfig(common);
+    if (hrc_app::PrintRequested(common, o.config)) return 0;
+    if (steps > 0) o.config.learner.total_steps = steps;
+    if (!resume.empty()) {
+      o.out_dir = resume;
+      o.resume = true;
+    }
+    o.evaluate = !no_eval;
+    o.progress = !quiet;
+    hrc::TrainResult r = hrc::Train(o);
+    std::fprintf(stderr, "run %s: %ld steps in %.1f s wall (collect %.1f s, update %.1f s)\n",
+                 r.run_dir.c_str(), r.timesteps, r.wall_s, r.collect_s, r.update_s);
+    if (!r.evaluation.empty()) std::cout << hrc::MarkdownTable(r.evaluation);
+    return 0;
+  });
+}

@@ -1,0 +1,9 @@
+# The proactive policy: proximity penalty on (SPEC §7). These are the embedded defaults, stated
+# here so that a run's intent is explicit: hrc_train --config configs/train_proactive.yaml
+env:
+  physics: kinematic
+  terminate_on_halt: false
+reward:
+  lambda: 0.1
+  halt_penalty: 5.0
+  terminal_penalty: 0.0

@@ -1,0 +1,71 @@
+// Masked PPO (sb3-contrib MaskablePPO semantics) on a BatchEnv. Torch stays behind this
+// interface: including this header does not include torch.
+#ifndef HRC_PPO_H_
+#define HRC_PPO_H_
+
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hrc/batch_env.h"
+#include "hrc/config.h"
+#include "hrc/policy.h"
+
+namespace hrc {
+
+// Thrown for a missing, corrupt or mismatched checkpoint; the message names the file.
+class CheckpointError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// What one PPO iteration (rollout + update) measured.
+struct UpdateMetrics {
+  long timesteps = 0;  // total environment steps so far
+  int update = 0;
+  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
+  double explained_variance = 0, learning_rate = 0;
+  int epochs = 0;  // epochs run (fewer if target_kl stopped early)
+  double collect_s = 0, update_s = 0;
+};
+
+// The trainer. Not thread-safe: called only from the learner thread. Uses one torch thread so
+// that results do not depend on the machine's core count.
+class PpoTrainer {
+ public:
+  PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed);
+  ~PpoTrainer();
+
+  // Collects config.n_steps steps from every environment of `env` (already Reset, or restored
+  // by Load) and runs one PPO update.
+  UpdateMetrics Iterate(BatchEnv* env);
+
+  long timesteps() const;
+
+  // Writes model, optimizer, RNG, step counts and the environments' state to `path` atomically.
+  void Save(const std::string& path, const BatchEnv& env) const;
+
+  // Restores what Save wrote, including the environments (throws CheckpointError).
+  void Load(const std::string& path, BatchEnv* env);
+
+  // Returns all network parameters flattened (for tests).
+  std::vector<float> Parameters() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Returns a factory of policies that act greedily (most likely valid action) with the actor of
+// the checkpoint at `path` (a checkpoint file or a run folder holding checkpoint.pt). Checks
+// the checkpoint once; throws CheckpointError.
+std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path);
+
+// Returns the checkpoint file for `path` (the file itself, or RUN_DIR/checkpoint.pt).
+std::string CheckpointPath(const std::string& path);
+
+}  // namespace hrc
+
+#endif  // HRC_PPO_H_

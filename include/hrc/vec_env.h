@@ -1,0 +1,78 @@
+// N copies of the scheduling environment stepped by a thread pool into batch buffers.
+#ifndef HRC_VEC_ENV_H_
+#define HRC_VEC_ENV_H_
+
+#include <condition_variable>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "hrc/batch_env.h"
+#include "hrc/env.h"
+
+namespace hrc {
+
+// Environment i runs episodes with seeds seed + i + N * k (k = 0, 1, ...). Each environment
+// owns its Env (mjModel copy, mjData, RNG); worker threads write straight into the batch
+// buffers, each to its own rows, so results are bit-identical whatever the thread count.
+// Physics faults end an episode as truncated; they are logged and counted.
+class VecEnv : public BatchEnv {
+ public:
+  VecEnv(const Config& config, int num_envs, int threads, uint64_t seed);
+  ~VecEnv() override;
+
+  int num_envs() const override { return static_cast<int>(envs_.size()); }
+  int obs_dim() const override { return kObsDim; }
+  int num_actions() const override { return kNumActions; }
+  void Reset() override;
+  void Step(const int* actions) override;
+  const float* obs() const override { return obs_.data(); }
+  const uint8_t* action_mask() const override { return mask_.data(); }
+  const float* reward() const override { return reward_.data(); }
+  const uint8_t* terminated() const override { return terminated_.data(); }
+  const uint8_t* truncated() const override { return truncated_.data(); }
+  const float* final_obs() const override { return final_obs_.data(); }
+  std::vector<std::vector<int64_t>> SaveState() const override;
+  void LoadState(const std::vector<std::vector<int64_t>>& state) override;
+
+  // Returns the statistics of episodes that ended since the last call, in environment order.
+  std::vector<EpisodeStats> TakeFinished();
+  int physics_faults() const { return physics_faults_; }
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+ private:
+  void ResetOne(int i);
+  void StepOne(int i, int action);
+  void StepWithAction(int i);
+  void RunParallel(void (VecEnv::*job)(int));
+  void Worker(int t);
+  void RunRange(int t);
+
+  Config config_;
+  uint64_t seed_;
+  std::vector<std::unique_ptr<Env>> envs_;
+  std::vector<uint64_t> episode_;              // episode index per env
+  std::vector<std::vector<int>> history_;      // actions of the current episode per env
+  std::vector<std::vector<EpisodeStats>> finished_;
+  std::vector<float> obs_, final_obs_, reward_;
+  std::vector<uint8_t> mask_, terminated_, truncated_;
+  std::vector<int> fault_count_;
+  int physics_faults_ = 0;
+  const int* actions_ = nullptr;
+
+  // the pool: worker t handles a fixed slice of environments
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_cv_, done_cv_;
+  void (VecEnv::*job_)(int) = nullptr;
+  uint64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+  std::vector<std::exception_ptr> errors_;
+};
+
+}  // namespace hrc
+
+#endif  // HRC_VEC_ENV_H_
