@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   bool obs_table = false;
   std::string names;
   for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  app.add_option("--policy", policies, "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
+  app.add_option("--policy", policies,
+                 "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
       ->take_all();
   app.add_option("--episodes", episodes, "episodes per policy")->check(CLI::Range(1, 100000));
   app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)");
@@ -65,8 +66,8 @@ int main(int argc, char** argv) {
         std::string path = json_path;
         if (policies.size() > 1) {
           size_t dot = path.rfind(".json");
-          path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." +
-                 std::to_string(k) + ".json";
+          path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." + std::to_string(k) +
+                 ".json";
         }
         hrc_app::WriteFile(path, hrc::ToJson(r));
       }

@@ -50,6 +50,10 @@ class PpoTrainer {
   // Restores what Save wrote, including the environments (throws CheckpointError).
   void Load(const std::string& path, BatchEnv* env);
 
+  // Writes the most likely valid action for each of `n` observations (rows of obs_dim floats,
+  // masks of num_actions bytes) into `actions`.
+  void Predict(const float* obs, const uint8_t* mask, int n, int* actions) const;
+
   // Returns all network parameters flattened (for tests).
   std::vector<float> Parameters() const;
 

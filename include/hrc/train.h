@@ -17,9 +17,9 @@ struct TrainOptions {
   int threads = 0;  // 0: all cores
   uint64_t seed = 0;
   std::string out_dir = "runs/latest";
-  bool resume = false;    // continue the run in out_dir from its checkpoint
-  bool evaluate = true;   // evaluate against the baselines at the end
-  bool progress = true;   // live progress line on stderr
+  bool resume = false;   // continue the run in out_dir from its checkpoint
+  bool evaluate = true;  // evaluate against the baselines at the end
+  bool progress = true;  // live progress line on stderr
 };
 
 struct TrainResult {

@@ -53,8 +53,8 @@ class VecEnv : public BatchEnv {
   Config config_;
   uint64_t seed_;
   std::vector<std::unique_ptr<Env>> envs_;
-  std::vector<uint64_t> episode_;              // episode index per env
-  std::vector<std::vector<int>> history_;      // actions of the current episode per env
+  std::vector<uint64_t> episode_;          // episode index per env
+  std::vector<std::vector<int>> history_;  // actions of the current episode per env
   std::vector<std::vector<EpisodeStats>> finished_;
   std::vector<float> obs_, final_obs_, reward_;
   std::vector<uint8_t> mask_, terminated_, truncated_;

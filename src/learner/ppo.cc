@@ -26,8 +26,7 @@ torch::Tensor FloatRows(const float* data, int rows, int cols) {
 }
 
 torch::Tensor MaskRows(const uint8_t* data, int rows, int cols) {
-  return torch::from_blob(const_cast<uint8_t*>(data), {rows, cols}, torch::kUInt8)
-      .to(torch::kBool);
+  return torch::from_blob(const_cast<uint8_t*>(data), {rows, cols}, torch::kUInt8).to(torch::kBool);
 }
 
 }  // namespace
@@ -108,8 +107,8 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
         step_actions[i] = a;
         actions[size_t(t) * N + i] = a;
       }
-      torch::Tensor lp = dist.LogProb(torch::from_blob(actions.data() + size_t(t) * N, {N},
-                                                       torch::kInt64));
+      torch::Tensor lp =
+          dist.LogProb(torch::from_blob(actions.data() + size_t(t) * N, {N}, torch::kInt64));
       std::copy(v.data_ptr<float>(), v.data_ptr<float>() + N, values.begin() + size_t(t) * N);
       std::copy(lp.data_ptr<float>(), lp.data_ptr<float>() + N, log_probs.begin() + size_t(t) * N);
 
@@ -163,8 +162,8 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
       if (c.normalize_advantage && n > 1) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
       learner::PpoLosses l = learner::ComputePpoLosses(
           logp, all_logp.index_select(0, idx), adv, v, all_values.index_select(0, idx),
-          all_ret.index_select(0, idx), dist.Entropy(), c.clip_range, c.clip_range_vf,
-          c.ent_coef, c.vf_coef);
+          all_ret.index_select(0, idx), dist.Entropy(), c.clip_range, c.clip_range_vf, c.ent_coef,
+          c.vf_coef);
       kl_sum += l.approx_kl;
       if (c.target_kl > 0 && l.approx_kl > 1.5 * c.target_kl) {
         keep_training = false;
@@ -199,6 +198,14 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   }
   out.update_s = Now() - t0;
   return out;
+}
+
+void PpoTrainer::Predict(const float* obs, const uint8_t* mask, int n, int* actions) const {
+  torch::NoGradGuard no_grad;
+  learner::MaskedCategorical dist(impl_->net->Logits(FloatRows(obs, n, impl_->obs_dim)),
+                                  MaskRows(mask, n, impl_->n_actions));
+  torch::Tensor mode = dist.Mode();
+  for (int i = 0; i < n; ++i) actions[i] = static_cast<int>(mode[i].item<int64_t>());
 }
 
 std::vector<float> PpoTrainer::Parameters() const {

@@ -55,7 +55,8 @@ inline PpoLosses ComputePpoLosses(const torch::Tensor& log_prob, const torch::Te
   torch::Tensor s2 = advantages * ratio.clamp(1 - clip_range, 1 + clip_range);
   l.policy = -torch::min(s1, s2).mean();
   torch::Tensor v = values;
-  if (clip_range_vf > 0) v = old_values + (values - old_values).clamp(-clip_range_vf, clip_range_vf);
+  if (clip_range_vf > 0)
+    v = old_values + (values - old_values).clamp(-clip_range_vf, clip_range_vf);
   l.value = torch::mse_loss(returns, v);
   l.entropy = -entropy.mean();
   l.total = l.policy + ent_coef * l.entropy + vf_coef * l.value;

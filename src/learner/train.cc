@@ -82,8 +82,8 @@ TrainResult Train(const TrainOptions& options) {
   } else {
     fs::create_directories(dir);
     WriteAtomic(dir / "config.yaml", ToYaml(o.config));
-    WriteAtomic(dir / "run.txt", "envs " + std::to_string(o.envs) + "\nseed " +
-                                     std::to_string(o.seed) + "\n");
+    WriteAtomic(dir / "run.txt",
+                "envs " + std::to_string(o.envs) + "\nseed " + std::to_string(o.seed) + "\n");
   }
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
@@ -94,7 +94,8 @@ TrainResult Train(const TrainOptions& options) {
   if (o.resume) {
     trainer.Load(ckpt.string(), &env);
     update = static_cast<int>(trainer.timesteps() / (long(lc.n_steps) * o.envs));
-    if (fs::exists(dir / "metrics.csv")) metrics = TrimMetrics(ReadFile(dir / "metrics.csv"), update);
+    if (fs::exists(dir / "metrics.csv"))
+      metrics = TrimMetrics(ReadFile(dir / "metrics.csv"), update);
     if (o.progress) {
       std::fprintf(stderr, "resumed %s at %ld steps (update %d)\n", dir.c_str(),
                    trainer.timesteps(), update);
@@ -160,8 +161,8 @@ TrainResult Train(const TrainOptions& options) {
     result.evaluation.push_back(
         Evaluate(config, "trained", TrainedPolicyFactory(ckpt.string()), episodes, seed, 0));
     for (std::string name : {"greedy", "proactive-rule"}) {
-      result.evaluation.push_back(
-          Evaluate(config, name, [name] { return MakePolicy(name); }, episodes, seed, 0));
+      result.evaluation.push_back(Evaluate(
+          config, name, [name] { return MakePolicy(name); }, episodes, seed, 0));
     }
     WriteAtomic(dir / "eval.md", MarkdownTable(result.evaluation));
     for (const EvalResult& r : result.evaluation) {

@@ -1,0 +1,221 @@
+#include "hrc/ppo.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "hrc/eval.h"
+#include "hrc/rng.h"
+#include "hrc/vec_env.h"
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+// A toy masked task: the observation shows a target among 4 actions; a random half of the other
+// actions is masked out; reward 1 for the target. Episodes last 4 steps; every 3rd episode is
+// truncated instead of terminated.
+class ToyEnv : public BatchEnv {
+ public:
+  explicit ToyEnv(int n)
+      : n_(n),
+        rng_(n),
+        obs_(n * 4),
+        mask_(n * 4),
+        reward_(n),
+        term_(n),
+        trunc_(n),
+        final_(n * 4),
+        t_(n),
+        episodes_(n) {}
+  int num_envs() const override { return n_; }
+  int obs_dim() const override { return 4; }
+  int num_actions() const override { return 4; }
+  void Reset() override {
+    for (int i = 0; i < n_; ++i) Draw(i);
+  }
+  void Step(const int* actions) override {
+    for (int i = 0; i < n_; ++i) {
+      EXPECT_TRUE(mask_[i * 4 + actions[i]]) << "the learner chose a masked action";
+      reward_[i] = actions[i] == target_[i] ? 1.f : 0.f;
+      hits_ += actions[i] == target_[i];
+      ++steps_;
+      term_[i] = trunc_[i] = 0;
+      if (++t_[i] == 4) {
+        t_[i] = 0;
+        (++episodes_[i] % 3 == 0 ? trunc_ : term_)[i] = 1;
+        std::copy(obs_.begin() + i * 4, obs_.begin() + i * 4 + 4, final_.begin() + i * 4);
+      }
+      Draw(i);
+    }
+  }
+  const float* obs() const override { return obs_.data(); }
+  const uint8_t* action_mask() const override { return mask_.data(); }
+  const float* reward() const override { return reward_.data(); }
+  const uint8_t* terminated() const override { return term_.data(); }
+  const uint8_t* truncated() const override { return trunc_.data(); }
+  const float* final_obs() const override { return final_.data(); }
+  std::vector<std::vector<int64_t>> SaveState() const override { return {}; }
+  void LoadState(const std::vector<std::vector<int64_t>>&) override {}
+
+  double TakeHitRate() {
+    double r = steps_ ? double(hits_) / steps_ : 0;
+    hits_ = steps_ = 0;
+    return r;
+  }
+
+ private:
+  void Draw(int i) {
+    target_.resize(n_);
+    target_[i] = static_cast<int>(rng_.Next() % 4);
+    for (int a = 0; a < 4; ++a) {
+      obs_[i * 4 + a] = a == target_[i] ? 1.f : 0.f;
+      mask_[i * 4 + a] = a == target_[i] || rng_.Uniform() < 0.5;
+    }
+  }
+  int n_;
+  Rng rng_;
+  std::vector<float> obs_;
+  std::vector<uint8_t> mask_;
+  std::vector<float> reward_;
+  std::vector<uint8_t> term_, trunc_;
+  std::vector<float> final_;
+  std::vector<int> t_, episodes_, target_;
+  long hits_ = 0, steps_ = 0;
+};
+
+LearnerConfig SmallConfig() {
+  LearnerConfig c;
+  c.n_steps = 64;
+  c.batch_size = 64;
+  c.n_epochs = 4;
+  c.learning_rate = 1e-3;
+  c.hidden = 32;
+  return c;
+}
+
+TEST(PpoTest, SolvesToyMaskedTaskWithinSmallBudget) {
+  ToyEnv env(8);
+  PpoTrainer trainer(SmallConfig(), 4, 4, 3);
+  env.Reset();
+  double first = 0, last = 0;
+  for (int u = 0; u < 30; ++u) {  // 15,360 steps
+    trainer.Iterate(&env);
+    (u == 0 ? first : last) = env.TakeHitRate();
+  }
+  EXPECT_LT(first, 0.7);  // about 0.4 at random over the valid actions
+  EXPECT_GT(last, 0.9);
+  // the deterministic policy picks the target
+  float obs[16] = {};
+  uint8_t mask[16];
+  for (int k = 0; k < 4; ++k) obs[k * 4 + k] = 1;
+  std::fill(mask, mask + 16, 1);
+  int actions[4];
+  trainer.Predict(obs, mask, 4, actions);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(actions[k], k);
+  // and never a masked action, even against its preference
+  for (int k = 0; k < 4; ++k) mask[k * 4 + k] = 0;
+  trainer.Predict(obs, mask, 4, actions);
+  for (int k = 0; k < 4; ++k) EXPECT_NE(actions[k], k);
+}
+
+Config ShortTraining() {
+  Config c =
+      hrc_test::MakeConfig({"env.time_limit_min=4", "learner.n_steps=16", "learner.batch_size=32",
+                            "learner.n_epochs=2", "learner.hidden=16"});
+  return c;
+}
+
+TEST(PpoTest, ShortTrainingIsIdenticalAcrossThreadCounts) {
+  Config c = ShortTraining();
+  std::vector<float> params[2];
+  double value_loss[2];
+  for (int run = 0; run < 2; ++run) {
+    VecEnv env(c, 4, run == 0 ? 1 : 3, 21);
+    PpoTrainer trainer(c.learner, kObsDim, kNumActions, 21);
+    env.Reset();
+    UpdateMetrics m;
+    for (int u = 0; u < 3; ++u) m = trainer.Iterate(&env);
+    params[run] = trainer.Parameters();
+    value_loss[run] = m.value_loss;
+  }
+  EXPECT_EQ(params[0], params[1]);
+  EXPECT_EQ(value_loss[0], value_loss[1]);
+}
+
+TEST(PpoTest, ResumeFromCheckpointContinuesExactly) {
+  Config c = ShortTraining();
+  std::string path = testing::TempDir() + "/resume_test.pt";
+  // uninterrupted: 4 updates
+  VecEnv a(c, 3, 2, 8);
+  PpoTrainer ta(c.learner, kObsDim, kNumActions, 8);
+  a.Reset();
+  for (int u = 0; u < 4; ++u) ta.Iterate(&a);
+  // interrupted after 2, resumed in fresh objects
+  {
+    VecEnv b(c, 3, 2, 8);
+    PpoTrainer tb(c.learner, kObsDim, kNumActions, 8);
+    b.Reset();
+    for (int u = 0; u < 2; ++u) tb.Iterate(&b);
+    tb.Save(path, b);
+  }
+  VecEnv r(c, 3, 1, 8);
+  PpoTrainer tr(c.learner, kObsDim, kNumActions, 8);
+  tr.Load(path, &r);
+  EXPECT_EQ(tr.timesteps(), 2 * 16 * 3);
+  for (int u = 0; u < 2; ++u) tr.Iterate(&r);
+  EXPECT_EQ(tr.Parameters(), ta.Parameters());
+  EXPECT_EQ(std::vector<float>(r.obs(), r.obs() + 3 * kObsDim),
+            std::vector<float>(a.obs(), a.obs() + 3 * kObsDim));
+}
+
+std::string CheckpointError(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const hrc::CheckpointError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(PpoTest, BadCheckpointsGiveClearErrors) {
+  std::string dir = testing::TempDir();
+  std::string corrupt = dir + "/corrupt.pt";
+  std::ofstream(corrupt) << "this is not a checkpoint";
+  ToyEnv toy(2);
+  PpoTrainer trainer(SmallConfig(), 4, 4, 0);
+  std::string m = CheckpointError([&] { trainer.Load(corrupt, &toy); });
+  EXPECT_NE(m.find(corrupt + ": not a HRC Twin checkpoint"), std::string::npos) << m;
+  m = CheckpointError([&] { trainer.Load(dir + "/missing.pt", &toy); });
+  EXPECT_NE(m.find("missing.pt: cannot read checkpoint"), std::string::npos) << m;
+  // wrong shape: a toy checkpoint (obs 4, actions 4) for the cell's policy (63, 9)
+  std::string toy_ckpt = dir + "/toy.pt";
+  toy.Reset();
+  trainer.Save(toy_ckpt, toy);
+  m = CheckpointError([&] { TrainedPolicyFactory(toy_ckpt); });
+  EXPECT_NE(m.find("checkpoint has obs_dim 4, n_actions 4"), std::string::npos) << m;
+  LearnerConfig wide = SmallConfig();
+  wide.hidden = 48;
+  PpoTrainer other(wide, 4, 4, 0);
+  m = CheckpointError([&] { other.Load(toy_ckpt, &toy); });
+  EXPECT_NE(m.find("hidden 32; expected"), std::string::npos) << m;
+}
+
+TEST(PpoTest, TrainedPolicyActsValidlyInTheCell) {
+  Config c = ShortTraining();
+  std::string path = testing::TempDir() + "/cell_policy.pt";
+  {
+    VecEnv env(c, 2, 1, 1);
+    PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
+    env.Reset();
+    trainer.Iterate(&env);
+    trainer.Save(path, env);
+  }
+  EvalResult r = Evaluate(c, "trained", TrainedPolicyFactory(path), 2, 50, 2);
+  EXPECT_EQ(r.episodes.size(), 2u);
+  EXPECT_GT(r.episodes[0].decisions, 0);
+}
+
+}  // namespace
+}  // namespace hrc
