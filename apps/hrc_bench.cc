@@ -10,6 +10,8 @@
 
 #include "app_common.h"
 #include "hrc/eval.h"
+#include "hrc/ppo.h"
+#include "hrc/vec_env.h"
 
 namespace {
 
@@ -92,6 +94,41 @@ PairedPhysics PairedPhysicsRate(const hrc::Config& dyn, std::shared_ptr<const hr
   return {Median(ref), Median(twin), Median(ratio)};
 }
 
+struct LearnerNumbers {
+  double collect_samples_per_s = 0, update_samples_per_s = 0, collect_share = 0, total_per_s = 0;
+};
+
+// a few PPO iterations with the config's learner settings: collection vs update
+LearnerNumbers MeasureLearner(const hrc::Config& config, int envs, int threads, int updates) {
+  hrc::VecEnv env(config, envs, threads, 77);
+  hrc::PpoTrainer trainer(config.learner, env.obs_dim(), env.num_actions(), 77);
+  env.Reset();
+  double collect = 0, update = 0;
+  long samples = 0;
+  for (int u = 0; u < updates; ++u) {
+    hrc::UpdateMetrics m = trainer.Iterate(&env);
+    collect += m.collect_s;
+    update += m.update_s;
+    samples += long(config.learner.n_steps) * envs;
+  }
+  LearnerNumbers n;
+  n.collect_samples_per_s = samples / collect;
+  n.update_samples_per_s = samples / update;
+  n.collect_share = collect / (collect + update);
+  n.total_per_s = samples / (collect + update);
+  return n;
+}
+
+std::string Json(const LearnerNumbers& n) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf),
+                "{\"collect_samples_per_s\": %.0f, \"update_samples_per_s\": %.0f, "
+                "\"collect_share\": %.3f, \"update_share\": %.3f, \"samples_per_s\": %.0f}",
+                n.collect_samples_per_s, n.update_samples_per_s, n.collect_share,
+                1 - n.collect_share, n.total_per_s);
+  return buf;
+}
+
 std::string CpuName() {
   std::ifstream in("/proc/cpuinfo");
   for (std::string line; std::getline(in, line);) {
@@ -137,7 +174,7 @@ int main(int argc, char** argv) {
       "same MJCF, and decisions/s in both fidelity modes on one and all threads."};
   hrc_app::CommonOptions common;
   std::string json_path;
-  int episodes = 4, steps = 200000, threads = 0, repeats = 2;
+  int episodes = 4, steps = 200000, threads = 0, repeats = 2, learner_envs = 8, learner_updates = 2;
   uint64_t seed = 5000;
   app.add_option("--json", json_path, "write the figures as JSON");
   app.add_option("--episodes", episodes, "greedy episodes per measurement")
@@ -147,6 +184,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "threads of the all-threads runs (0: all cores)")
       ->check(CLI::Range(0, 1024));
   app.add_option("--seed", seed, "seed of the first episode");
+  app.add_option("--learner-envs", learner_envs, "environments of the learner measurement")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--learner-updates", learner_updates, "PPO iterations per learner measurement")
+      ->check(CLI::Range(1, 1000));
   app.add_option("--repeats", repeats, "interleaved rounds; the best of each figure is reported")
       ->check(CLI::Range(1, 100));
   hrc_app::AddCommonOptions(&app, &common);
@@ -187,6 +228,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "paired physics rounds: reference vs twin dynamic mode...\n");
     PairedPhysics paired = PairedPhysicsRate(dyn, cell, 40, 20000, seed);
 
+    std::fprintf(stderr, "learner: %d PPO iterations of %d envs x %d steps, 1 and %d threads...\n",
+                 learner_updates, learner_envs, config.learner.n_steps, all);
+    LearnerNumbers learn1 = MeasureLearner(kin, learner_envs, 1, learner_updates);
+    LearnerNumbers learnN = MeasureLearner(kin, learner_envs, all, learner_updates);
+
     std::ostringstream j;
     j << "{\n  \"machine\": {\"cpu\": \"" << CpuName() << "\", \"threads\": " << all << "},\n"
       << "  \"mjcf\": \"" << cell->source() << "\",\n"
@@ -197,7 +243,11 @@ int main(int argc, char** argv) {
       << "  \"kinematic\": {\"one_thread\": " << Json(kin1) << ", \"all_threads\": " << Json(kinN)
       << ", \"scaling\": " << kinN.decisions_per_s / kin1.decisions_per_s << "},\n"
       << "  \"dynamic\": {\"one_thread\": " << Json(dyn1) << ", \"all_threads\": " << Json(dynN)
-      << ", \"scaling\": " << dynN.decisions_per_s / dyn1.decisions_per_s << "}\n}\n";
+      << ", \"scaling\": " << dynN.decisions_per_s / dyn1.decisions_per_s << "},\n"
+      << "  \"learner\": {\"envs\": " << learner_envs << ", \"n_steps\": " << config.learner.n_steps
+      << ", \"one_thread\": " << Json(learn1) << ", \"all_threads\": " << Json(learnN)
+      << ", \"collect_scaling\": " << learnN.collect_samples_per_s / learn1.collect_samples_per_s
+      << "}\n}\n";
     std::cout << j.str();
     if (!json_path.empty()) hrc_app::WriteFile(json_path, j.str());
     return 0;

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   return hrc_app::Run([&] {
     o.config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, o.config)) return 0;
-    if (steps > 0) o.config.learner.total_steps = steps;
+    o.steps = steps;
     if (!resume.empty()) {
       o.out_dir = resume;
       o.resume = true;

@@ -54,8 +54,8 @@ reward:
   box: 0.2
   crate: 0.5
   order: 5.0
-  lambda: 0.1               # proximity penalty weight (per second in the slowing zone, scaled by depth)
-  halt_penalty: 5.0         # per halt, scaled by lambda
+  lambda: 0.02              # proximity penalty weight (per second in the slowing zone, scaled by depth)
+  halt_penalty: 50.0        # per halt, scaled by lambda (1.0 per halt with the default lambda)
   terminal_penalty: 0.0     # extra penalty when terminate_on_halt ends an episode
   redundant_tool_change: 0.2
   needless_wait: 0.05
@@ -75,7 +75,7 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   target_kl: 0              # 0: no early stop
   normalize_advantage: true
   hidden: 64                # units per hidden layer (2 layers, tanh) in actor and critic
-  total_steps: 1000000      # environment decisions over all environments
+  total_steps: 1300000      # environment steps over all environments (~17 min on 2 cores)
   checkpoint_every: 5       # updates between checkpoints
 eval:                       # the evaluation at the end of hrc_train
   episodes: 20

@@ -4,6 +4,6 @@ env:
   physics: kinematic
   terminate_on_halt: false
 reward:
-  lambda: 0.1
-  halt_penalty: 5.0
+  lambda: 0.02
+  halt_penalty: 50.0
   terminal_penalty: 0.0

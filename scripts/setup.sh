@@ -4,7 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(cmake g++ make libmujoco-dev libmujoco-samples libqhull-dev libyaml-cpp-dev
-          libcli11-dev libgtest-dev)
+          libcli11-dev libgtest-dev libtorch-dev)
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
 $sudo apt-get update

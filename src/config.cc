@@ -77,6 +77,23 @@ Param Int(const std::string& key, Member member, int lo, int hi) {
 }
 
 template <typename Member>
+Param Long(const std::string& key, Member member, long long lo, long long hi) {
+  return {key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            try {
+              size_t used = 0;
+              long long v = std::stoll(t, &used);
+              if (used != t.size() || v < lo || v > hi) return false;
+              member(*c) = v;
+              return true;
+            } catch (...) {
+              return false;
+            }
+          },
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); }};
+}
+
+template <typename Member>
 Param Bool(const std::string& key, Member member) {
   return {key, "true | false",
           [=](Config* c, const std::string& t) {
@@ -216,35 +233,11 @@ const std::vector<Param>& Schema() {
     p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
     p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
     p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
-    p.push_back({"learner.total_steps", "an integer in [1, 10000000000]",
-                 [](Config* c, const std::string& t) {
-                   try {
-                     size_t used = 0;
-                     long long v = std::stoll(t, &used);
-                     if (used != t.size() || v < 1 || v > 10000000000LL) return false;
-                     c->learner.total_steps = v;
-                     return true;
-                   } catch (...) {
-                     return false;
-                   }
-                 },
-                 [](const Config& c) { return std::to_string(c.learner.total_steps); }});
+    p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 1, 10000000000LL));
     p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
 
     p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
-    p.push_back({"eval.seed", "an integer in [0, 2^62]",
-                 [](Config* c, const std::string& t) {
-                   try {
-                     size_t used = 0;
-                     long long v = std::stoll(t, &used);
-                     if (used != t.size() || v < 0) return false;
-                     c->eval.seed = v;
-                     return true;
-                   } catch (...) {
-                     return false;
-                   }
-                 },
-                 [](const Config& c) { return std::to_string(c.eval.seed); }});
+    p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
     return p;
   }();
   return schema;

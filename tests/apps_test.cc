@@ -96,8 +96,41 @@ TEST(AppsTest, EvalWritesJsonAndTable) {
   EXPECT_NE(text.find("\"obs_dim\": 63"), std::string::npos) << text;
 }
 
+TEST(AppsTest, TrainRejectsBadLearnerConfig) {
+  ExpectError("hrc_train --set learner.batch_size=0 --out " + testing::TempDir() + "/bad_run",
+              "key 'learner.batch_size' expects an integer in [2, 1048576], got '0'");
+}
+
+TEST(AppsTest, ResumeWithoutCheckpoint) {
+  ExpectError("hrc_train --resume /nonexistent/run",
+              "/nonexistent/run/checkpoint.pt: no checkpoint");
+}
+
+TEST(AppsTest, CorruptCheckpointForEval) {
+  std::string path = Temp("corrupt.pt", "garbage");
+  ExpectError("hrc_eval --policy " + path, path + ": not a HRC Twin checkpoint");
+}
+
+TEST(AppsTest, TrainWritesRunFolderAndResumes) {
+  std::string dir = testing::TempDir() + "/app_run";
+  std::string common =
+      " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
+      "--set learner.checkpoint_every=1 --set env.time_limit_min=3";
+  Outcome first = RunApp("hrc_train --steps 64 --out " + dir + common);
+  ASSERT_EQ(first.status, 0) << first.output;
+  Outcome second = RunApp("hrc_train --steps 128 --quiet --no-eval --resume " + dir);
+  ASSERT_EQ(second.status, 0) << second.output;
+  EXPECT_NE(second.output.find("128 steps"), std::string::npos) << second.output;
+  std::ifstream in(dir + "/metrics.csv");
+  int lines = 0;
+  for (std::string line; std::getline(in, line);) ++lines;
+  EXPECT_EQ(lines, 1 + 2);  // header + 2 updates of 2 envs x 32 steps
+  EXPECT_TRUE(std::ifstream(dir + "/config.yaml").good());
+  EXPECT_TRUE(std::ifstream(dir + "/checkpoint.pt").good());
+}
+
 TEST(AppsTest, HelpWorks) {
-  for (const char* app : {"hrc_eval", "hrc_bench"}) {
+  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train"}) {
     Outcome o = RunApp(std::string(app) + " --help");
     EXPECT_EQ(o.status, 0) << app;
     EXPECT_NE(o.output.find("--config"), std::string::npos) << app;

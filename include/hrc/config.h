@@ -87,8 +87,8 @@ struct RewardConfig {
   double box = 0.2;
   double crate = 0.5;
   double order = 5.0;
-  double lambda = 0.1;
-  double halt_penalty = 5.0;
+  double lambda = 0.02;
+  double halt_penalty = 50.0;
   double terminal_penalty = 0.0;
   double redundant_tool_change = 0.2;
   double needless_wait = 0.05;
@@ -111,7 +111,7 @@ struct LearnerConfig {
   double target_kl = 0;  // 0: no early stop
   bool normalize_advantage = true;
   int hidden = 64;  // units in each of the 2 hidden layers of actor and critic
-  long total_steps = 1000000;
+  long total_steps = 1300000;
   int checkpoint_every = 5;  // updates between checkpoints
 };
 

@@ -16,6 +16,7 @@ struct TrainOptions {
   int envs = 8;
   int threads = 0;  // 0: all cores
   uint64_t seed = 0;
+  long steps = 0;  // total environment steps; 0: config learner.total_steps (also on resume)
   std::string out_dir = "runs/latest";
   bool resume = false;   // continue the run in out_dir from its checkpoint
   bool evaluate = true;  // evaluate against the baselines at the end

@@ -85,6 +85,7 @@ TrainResult Train(const TrainOptions& options) {
     WriteAtomic(dir / "run.txt",
                 "envs " + std::to_string(o.envs) + "\nseed " + std::to_string(o.seed) + "\n");
   }
+  if (o.steps > 0) o.config.learner.total_steps = o.steps;
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
   VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed);
