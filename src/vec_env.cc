@@ -30,7 +30,7 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed)
 VecEnv::~VecEnv() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
+    stop_.store(true);
   }
   start_cv_.notify_all();
   for (std::thread& w : workers_) w.join();
@@ -46,35 +46,54 @@ void VecEnv::RunRange(int t) {
   }
 }
 
+namespace {
+
+// polls `ready` for a short while before the caller blocks: a decision step takes about a
+// millisecond, and waking a blocked thread can cost as much on a virtual machine
+template <typename Ready>
+bool Spin(const Ready& ready) {
+  for (int k = 0; k < 20000; ++k) {
+    if (ready()) return true;
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  return ready();
+}
+
+}  // namespace
+
 void VecEnv::Worker(int t) {
   uint64_t seen = 0;
   while (true) {
-    {
+    auto ready = [&] { return stop_.load() || generation_.load() != seen; };
+    if (!Spin(ready)) {
       std::unique_lock<std::mutex> lock(mutex_);
-      start_cv_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
+      start_cv_.wait(lock, ready);
     }
+    if (stop_.load()) return;
+    seen = generation_.load();
     RunRange(t);
-    {
+    if (pending_.fetch_sub(1) == 1) {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_cv_.notify_one();
+      done_cv_.notify_one();
     }
   }
 }
 
 void VecEnv::RunParallel(void (VecEnv::*job)(int)) {
+  job_ = job;
+  pending_.store(static_cast<int>(workers_.size()));
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    job_ = job;
-    pending_ = static_cast<int>(workers_.size());
-    ++generation_;
+    generation_.fetch_add(1);
   }
   start_cv_.notify_all();
   RunRange(0);
-  {
+  auto done = [&] { return pending_.load() == 0; };
+  if (!Spin(done)) {
     std::unique_lock<std::mutex> lock(mutex_);
-    done_cv_.wait(lock, [&] { return pending_ == 0; });
+    done_cv_.wait(lock, done);
   }
   for (std::exception_ptr& e : errors_) {
     if (e) {

@@ -2,6 +2,7 @@
 #ifndef HRC_VEC_ENV_H_
 #define HRC_VEC_ENV_H_
 
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <memory>
@@ -64,12 +65,13 @@ class VecEnv : public BatchEnv {
 
   // the pool: worker t handles a fixed slice of environments
   std::vector<std::thread> workers_;
+  // hand-off: spin briefly on the atomics, then block on the condition variables
   std::mutex mutex_;
   std::condition_variable start_cv_, done_cv_;
   void (VecEnv::*job_)(int) = nullptr;
-  uint64_t generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
   std::vector<std::exception_ptr> errors_;
 };
 
