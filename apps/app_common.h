@@ -5,7 +5,6 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -53,19 +52,6 @@ inline bool PrintRequested(const CommonOptions& o, const hrc::Config& config) {
 // Loads the config described by `o` (throws hrc::ConfigError).
 inline hrc::Config LoadConfig(const CommonOptions& o) {
   return hrc::LoadConfig(o.config_file, o.overrides);
-}
-
-// Writes `text` to `path`, atomically (temporary file, then rename). Throws on failure.
-inline void WriteFile(const std::string& path, const std::string& text) {
-  std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error(path + ": cannot write file");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error(path + ": cannot write file");
-  }
 }
 
 // Runs `body`, turning every error into one clear line on stderr and a non-zero exit.

@@ -249,7 +249,7 @@ int main(int argc, char** argv) {
       << ", \"collect_scaling\": " << learnN.collect_samples_per_s / learn1.collect_samples_per_s
       << "}\n}\n";
     std::cout << j.str();
-    if (!json_path.empty()) hrc_app::WriteFile(json_path, j.str());
+    if (!json_path.empty()) hrc::WriteFileAtomic(json_path, j.str());
     return 0;
   });
 }

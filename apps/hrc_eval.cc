@@ -69,13 +69,13 @@ int main(int argc, char** argv) {
           path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." + std::to_string(k) +
                  ".json";
         }
-        hrc_app::WriteFile(path, hrc::ToJson(r));
+        hrc::WriteFileAtomic(path, hrc::ToJson(r));
       }
       std::string rows = hrc::ToCsv(r);
       csv += csv.empty() ? rows : rows.substr(rows.find('\n') + 1);
       results.push_back(std::move(r));
     }
-    if (!csv_path.empty()) hrc_app::WriteFile(csv_path, csv);
+    if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, csv);
     std::cout << hrc::MarkdownTable(results);
     return 0;
   });

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 namespace hrc {
@@ -38,6 +40,18 @@ std::string JsonSummary(const Summary& s) {
 }
 
 }  // namespace
+
+void WriteFileAtomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error(path + ": cannot write file");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error(path + ": cannot write file");
+  }
+}
 
 int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
 

@@ -51,6 +51,10 @@ std::string MarkdownTable(const std::vector<EvalResult>& results);
 std::string ToJson(const EvalResult& result);
 std::string ToCsv(const EvalResult& result);
 
+// Writes `text` to `path` atomically (a temporary file, then rename), so readers never see a
+// partial file. Throws std::runtime_error naming the file on failure.
+void WriteFileAtomic(const std::string& path, const std::string& text);
+
 // Returns the number of hardware threads (at least 1).
 int HardwareThreads();
 

@@ -19,16 +19,6 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-void WriteAtomic(const fs::path& path, const std::string& text) {
-  fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error(path.string() + ": cannot write");
-  }
-  fs::rename(tmp, path);
-}
-
 std::string ReadFile(const fs::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot read");
@@ -81,9 +71,9 @@ TrainResult Train(const TrainOptions& options) {
     run >> key >> o.envs >> key >> o.seed;
   } else {
     fs::create_directories(dir);
-    WriteAtomic(dir / "config.yaml", ToYaml(o.config));
-    WriteAtomic(dir / "run.txt",
-                "envs " + std::to_string(o.envs) + "\nseed " + std::to_string(o.seed) + "\n");
+    WriteFileAtomic((dir / "config.yaml").string(), ToYaml(o.config));
+    WriteFileAtomic((dir / "run.txt").string(),
+                    "envs " + std::to_string(o.envs) + "\nseed " + std::to_string(o.seed) + "\n");
   }
   if (o.steps > 0) o.config.learner.total_steps = o.steps;
   const Config& config = o.config;
@@ -138,7 +128,7 @@ TrainResult Train(const TrainOptions& options) {
                   m.clip_fraction, m.explained_variance, m.learning_rate, m.epochs, m.collect_s,
                   m.update_s, sps);
     metrics += row;
-    WriteAtomic(dir / "metrics.csv", metrics);
+    WriteFileAtomic((dir / "metrics.csv").string(), metrics);
     if (update % lc.checkpoint_every == 0 || update == total_updates) {
       trainer.Save(ckpt.string(), env);
     }
@@ -165,9 +155,9 @@ TrainResult Train(const TrainOptions& options) {
       result.evaluation.push_back(Evaluate(
           config, name, [name] { return MakePolicy(name); }, episodes, seed, 0));
     }
-    WriteAtomic(dir / "eval.md", MarkdownTable(result.evaluation));
+    WriteFileAtomic((dir / "eval.md").string(), MarkdownTable(result.evaluation));
     for (const EvalResult& r : result.evaluation) {
-      WriteAtomic(dir / ("eval." + r.policy + ".json"), ToJson(r));
+      WriteFileAtomic((dir / ("eval." + r.policy + ".json")).string(), ToJson(r));
     }
   }
   result.wall_s = Now() - start;
