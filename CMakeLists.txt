@@ -50,12 +50,27 @@ target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES})
 target_compile_options(hrc_learner PRIVATE ${HRC_WARNINGS})
 
+# plots (gnuplot) and episode timelines: read the twin's state, never change it
+add_library(hrc_plot src/render/subprocess.cc src/render/timeline.cc src/render/plot.cc)
+target_link_libraries(hrc_plot PUBLIC hrc_twin)
+target_compile_options(hrc_plot PRIVATE ${HRC_WARNINGS})
+
+# the renderer: OSMesa only (no EGL, no GLFW: MuJoCo's GL loader would pick them), ffmpeg video
+find_library(OSMESA_LIBRARY OSMesa REQUIRED)
+find_path(OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
+add_library(hrc_renderer src/render/renderer.cc src/render/video.cc src/render/episode_video.cc)
+target_include_directories(hrc_renderer PRIVATE ${OSMESA_INCLUDE_DIR})
+target_link_libraries(hrc_renderer PUBLIC hrc_env hrc_plot PRIVATE ${OSMESA_LIBRARY})
+target_compile_options(hrc_renderer PRIVATE ${HRC_WARNINGS})
+
 # thin apps
-foreach(app hrc_eval hrc_bench hrc_train)
+foreach(app hrc_eval hrc_bench hrc_train hrc_render)
   add_executable(${app} apps/${app}.cc)
   target_link_libraries(${app} PRIVATE hrc_learner CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
 endforeach()
+target_link_libraries(hrc_train PRIVATE hrc_plot)
+target_link_libraries(hrc_render PRIVATE hrc_renderer)
 
 if(HRC_BUILD_TESTS)
   enable_testing()

@@ -5,11 +5,16 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "hrc/cell_model.h"
 #include "hrc/config.h"
+#include "hrc/eval.h"
+#include "hrc/policy.h"
+#include "hrc/ppo.h"
 
 namespace hrc_app {
 
@@ -52,6 +57,22 @@ inline bool PrintRequested(const CommonOptions& o, const hrc::Config& config) {
 // Loads the config described by `o` (throws hrc::ConfigError).
 inline hrc::Config LoadConfig(const CommonOptions& o) {
   return hrc::LoadConfig(o.config_file, o.overrides);
+}
+
+// Returns the baseline names as one comma-separated list.
+inline std::string PolicyNameList() {
+  std::string names;
+  for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
+  return names;
+}
+
+// Returns a factory for `policy`: a baseline by name, else a trained policy from a checkpoint
+// file or run folder. Throws std::runtime_error naming the option for anything else.
+inline hrc::PolicyFactory ResolvePolicy(const std::string& policy) {
+  if (hrc::MakePolicy(policy)) return [policy] { return hrc::MakePolicy(policy); };
+  if (std::filesystem::exists(policy)) return hrc::TrainedPolicyFactory(policy);
+  throw std::runtime_error("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
+                           ") and no such checkpoint or run folder");
 }
 
 // Runs `body`, turning every error into one clear line on stderr and a non-zero exit.

@@ -1,13 +1,10 @@
 // hrc_eval: evaluates policies over seeded episodes and prints the §9 metrics table.
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 
 #include "app_common.h"
 #include "hrc/eval.h"
 #include "hrc/observation.h"
-#include "hrc/policy.h"
-#include "hrc/ppo.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
@@ -17,8 +14,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1000;
   std::string json_path, csv_path;
   bool obs_table = false;
-  std::string names;
-  for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
+  const std::string names = hrc_app::PolicyNameList();
   app.add_option("--policy", policies,
                  "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
       ->take_all();
@@ -41,18 +37,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (policies.empty()) policies = {"greedy"};
-    // a baseline by name, else a trained policy: a checkpoint file or a run folder
     std::vector<hrc::PolicyFactory> factories;
-    for (const std::string& p : policies) {
-      if (hrc::MakePolicy(p)) {
-        factories.push_back([p] { return hrc::MakePolicy(p); });
-      } else if (std::filesystem::exists(p)) {
-        factories.push_back(hrc::TrainedPolicyFactory(p));
-      } else {
-        throw std::runtime_error("--policy '" + p + "': unknown policy (known: " + names +
-                                 ") and no such checkpoint or run folder");
-      }
-    }
+    for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p));
     std::vector<hrc::EvalResult> results;
     std::string csv;
     for (size_t k = 0; k < policies.size(); ++k) {

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "app_common.h"
+#include "hrc/plot.h"
 #include "hrc/ppo.h"
 #include "hrc/train.h"
 
@@ -39,6 +40,15 @@ int main(int argc, char** argv) {
     hrc::TrainResult r = hrc::Train(o);
     std::fprintf(stderr, "run %s: %ld steps in %.1f s wall (collect %.1f s, update %.1f s)\n",
                  r.run_dir.c_str(), r.timesteps, r.wall_s, r.collect_s, r.update_s);
+    // the learning curves; a missing gnuplot costs the picture, not the run
+    std::string png = r.run_dir + "/learning_curves.png";
+    try {
+      hrc::PlotLearningCurves({{r.run_dir, r.run_dir + "/metrics.csv"}}, png,
+                              "Masked PPO learning curves");
+      std::fprintf(stderr, "wrote %s\n", png.c_str());
+    } catch (const hrc::PlotError& e) {
+      std::fprintf(stderr, "warning: no learning-curve plot: %s\n", e.what());
+    }
     if (!r.evaluation.empty()) std::cout << hrc::MarkdownTable(r.evaluation);
     return 0;
   });

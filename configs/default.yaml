@@ -80,3 +80,11 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
 eval:                       # the evaluation at the end of hrc_train
   episodes: 20
   seed: 1000000             # never used in training
+render:                     # hrc_render: headless video of an evaluation episode
+  width: 640                # pixels, even (H.264 yuv420p)
+  height: 480
+  camera: overview          # overview | top | side (cameras of the cell model)
+  fps: 30                   # video frames per second
+  speed: 1                  # simulated seconds per video second
+  max_seconds: 0            # simulated seconds to render (0: the whole episode)
+  timeline_dt: 0.1          # simulated seconds between timeline samples

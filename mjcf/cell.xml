@@ -26,7 +26,7 @@
   </default>
   <worldbody>
     <light name="sun" pos="0 -1 4" dir="0 0.3 -1" directional="true" castshadow="false"/>
-    <camera name="overview" pos="0 -4.6 3.4" xyaxes="1 0 0 0 0.6 0.8"/>
+    <camera name="overview" pos="0 -5.4 6.8" xyaxes="1 0 0 0 0.8 0.6"/>
     <camera name="top" pos="0 -0.6 7.5" xyaxes="1 0 0 0 1 0"/>
     <camera name="side" pos="-5.2 -1.4 2.6" xyaxes="0.26 -0.97 0 0.45 0.12 0.88"/>
     <geom name="floor" type="plane" size="6 5 0.1" pos="0 -1 0" rgba="0.32 0.33 0.35 1"/>

@@ -65,6 +65,18 @@ Param Real(const std::string& key, Member member, double lo, double hi) {
 }
 
 template <typename Member>
+Param EvenInt(const std::string& key, Member member, int lo, int hi) {
+  return {key, "an even integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            int v;
+            if (!ParseInt(t, &v) || v < lo || v > hi || v % 2 != 0) return false;
+            member(*c) = v;
+            return true;
+          },
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); }};
+}
+
+template <typename Member>
 Param Int(const std::string& key, Member member, int lo, int hi) {
   return {key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
           [=](Config* c, const std::string& t) {
@@ -238,6 +250,20 @@ const std::vector<Param>& Schema() {
 
     p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
     p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
+
+    p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
+    p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
+    p.push_back({"render.camera", "a camera name of the cell model (overview, top, side)",
+                 [](Config* c, const std::string& t) {
+                   if (t.empty()) return false;
+                   c->render.camera = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.render.camera; }});
+    p.push_back(Real("render.fps", HRC_FIELD(render.fps), 1, 120));
+    p.push_back(Real("render.speed", HRC_FIELD(render.speed), 0.1, 1000));
+    p.push_back(Real("render.max_seconds", HRC_FIELD(render.max_seconds), 0, 36000));
+    p.push_back(Real("render.timeline_dt", HRC_FIELD(render.timeline_dt), 0.02, 60));
     return p;
   }();
   return schema;
@@ -316,6 +342,11 @@ void ApplyOverride(const std::string& assignment, Config* config) {
     throw ConfigError("--set '" + assignment + "': expected key.path=value");
   }
   SetKey("--set", assignment.substr(0, eq), assignment.substr(eq + 1), config);
+}
+
+void SetConfigKey(const std::string& source, const std::string& key, const std::string& value,
+                  Config* config) {
+  SetKey(source, key, value, config);
 }
 
 void Validate(const Config& c) {

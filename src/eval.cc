@@ -100,6 +100,19 @@ void Summarize(EvalResult* r) {
   r->success_rate = r->episodes.empty() ? 0 : double(success) / r->episodes.size();
 }
 
+EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed) {
+  policy->Reset(seed);
+  ResetResult rr = env->Reset(seed);
+  Observation obs = rr.obs;
+  ActionMask mask = rr.action_mask;
+  while (!env->done()) {
+    StepResult st = env->Step(policy->Act(*env, obs, mask));
+    obs = st.obs;
+    mask = st.action_mask;
+  }
+  return env->stats();
+}
+
 EvalResult Evaluate(const Config& config, const std::string& policy_name,
                     const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads) {
   EvalResult result;
@@ -118,17 +131,7 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
     Env env(cell, planner, config);
     std::unique_ptr<Policy> policy = make_policy();
     for (int i = next++; i < episodes; i = next++) {
-      uint64_t s = seed + static_cast<uint64_t>(i);
-      policy->Reset(s);
-      ResetResult rr = env.Reset(s);
-      Observation obs = rr.obs;
-      ActionMask mask = rr.action_mask;
-      while (!env.done()) {
-        StepResult st = env.Step(policy->Act(env, obs, mask));
-        obs = st.obs;
-        mask = st.action_mask;
-      }
-      result.episodes[i] = env.stats();
+      result.episodes[i] = RunEpisode(&env, policy.get(), seed + static_cast<uint64_t>(i));
     }
   };
   std::vector<std::thread> pool;

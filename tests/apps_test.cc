@@ -12,8 +12,9 @@ struct Outcome {
   std::string output;
 };
 
-Outcome RunApp(const std::string& args) {
-  std::string cmd = std::string(HRC_BINARY_DIR) + "/" + args + " 2>&1";
+// runs a shell command, capturing its output and error
+Outcome RunCommand(const std::string& command) {
+  std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   Outcome o{-1, ""};
   char buf[4096];
@@ -21,6 +22,11 @@ Outcome RunApp(const std::string& args) {
   int raw = pclose(p);
   o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return o;
+}
+
+// runs one of our apps with `args`
+Outcome RunApp(const std::string& args) {
+  return RunCommand(std::string(HRC_BINARY_DIR) + "/" + args);
 }
 
 std::string Temp(const std::string& name, const std::string& text) {
@@ -129,8 +135,45 @@ TEST(AppsTest, TrainWritesRunFolderAndResumes) {
   EXPECT_TRUE(std::ifstream(dir + "/checkpoint.pt").good());
 }
 
+TEST(AppsTest, RenderRejectsOddSize) {
+  std::string out = testing::TempDir() + "/odd.mp4";
+  ExpectError("hrc_render --policy greedy --out " + out + " --width 641",
+              "--width: key 'render.width' expects an even integer in [16, 4096], got '641'");
+  ExpectError("hrc_render --policy greedy --out " + out + " --set render.height=479",
+              "--set: key 'render.height' expects an even integer in [16, 4096], got '479'");
+}
+
+TEST(AppsTest, RenderRejectsUnknownCamera) {
+  ExpectError("hrc_render --policy greedy --out " + testing::TempDir() + "/c.mp4 --camera fisheye",
+              "render: camera 'fisheye': not in the model (cameras: overview, top, side)");
+}
+
+TEST(AppsTest, RenderRejectsMissingPolicy) {
+  ExpectError("hrc_render --policy /nonexistent/run --out " + testing::TempDir() + "/p.mp4",
+              "--policy '/nonexistent/run': unknown policy");
+}
+
+TEST(AppsTest, RenderNeedsAnOutput) {
+  ExpectError("hrc_render --policy greedy", "nothing to write: give --out FILE.mp4");
+}
+
+TEST(AppsTest, RenderWritesVideoWithExpectedFrameCount) {
+  std::string mp4 = testing::TempDir() + "/episode.mp4";
+  std::string png = testing::TempDir() + "/timeline.png";
+  Outcome o = RunApp("hrc_render --policy greedy --seed 3 --out " + mp4 +
+                     " --width 64 --height 48 --fps 10 --max-seconds 5 --timeline " + png);
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("50 frames 64x48 at 10 fps"), std::string::npos) << o.output;
+  Outcome probe = RunCommand(
+      "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+      "stream=codec_name,pix_fmt,nb_read_frames -of csv=p=0 " +
+      mp4);
+  EXPECT_EQ(probe.output, "h264,yuv420p,50\n");
+  EXPECT_TRUE(std::ifstream(png).good());
+}
+
 TEST(AppsTest, HelpWorks) {
-  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train"}) {
+  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render"}) {
     Outcome o = RunApp(std::string(app) + " --help");
     EXPECT_EQ(o.status, 0) << app;
     EXPECT_NE(o.output.find("--config"), std::string::npos) << app;

@@ -121,6 +121,17 @@ struct EvalConfig {
   long seed = 1000000;  // seeds never used in training (training uses seed + env + N * episode)
 };
 
+// What hrc_render draws and how fast the video runs.
+struct RenderConfig {
+  int width = 640;   // pixels, even
+  int height = 480;  // pixels, even
+  std::string camera = "overview";
+  double fps = 30;           // video frames per second
+  double speed = 1;          // simulated seconds per video second
+  double max_seconds = 0;    // simulated seconds rendered (0: the whole episode)
+  double timeline_dt = 0.1;  // simulated seconds between timeline samples
+};
+
 // The whole configuration. Defaults equal configs/default.yaml.
 struct Config {
   EnvConfig env;
@@ -131,6 +142,7 @@ struct Config {
   RewardConfig reward;
   LearnerConfig learner;
   EvalConfig eval;
+  RenderConfig render;
 };
 
 // One documented key of the configuration schema.
@@ -153,6 +165,11 @@ void ApplyYamlFile(const std::string& path, Config* config);
 
 // Applies one "key.path=value" override. Throws ConfigError on a bad key or value.
 void ApplyOverride(const std::string& assignment, Config* config);
+
+// Sets `key` to `value` (text as in YAML); `source` names the input in error messages (e.g. an
+// app's own option). Throws ConfigError on a bad key or value.
+void SetConfigKey(const std::string& source, const std::string& key, const std::string& value,
+                  Config* config);
 
 // Checks cross-key constraints (e.g. range min <= max). Throws ConfigError.
 void Validate(const Config& config);

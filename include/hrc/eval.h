@@ -36,6 +36,9 @@ struct EvalResult {
 // Makes a fresh policy for one worker thread.
 using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
 
+// Runs one episode of `policy` on `env` from `seed` to its end and returns its statistics.
+EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed);
+
 // Runs `episodes` episodes with seeds seed, seed+1, ... on `threads` threads (0: all cores).
 // Each worker owns its Env and policy; results do not depend on the thread count.
 EvalResult Evaluate(const Config& config, const std::string& policy_name,

@@ -1,0 +1,122 @@
+// hrc_render: renders an evaluation episode headless (OSMesa) into an H.264 MP4 with an
+// overlay, and optionally draws its timeline plot.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "app_common.h"
+#include "hrc/episode_video.h"
+#include "hrc/plot.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Render an evaluation episode of the HRC Twin cell headless into an H.264 MP4 with an "
+      "overlay (time, action, speed override, halts, SSM zones around the human)."};
+  hrc_app::CommonOptions common;
+  std::string policy = "proactive-rule", out, timeline_png, timeline_csv;
+  std::string camera, width, height, fps, speed, max_seconds;
+  uint64_t seed = 1000000;
+  app.add_option("--policy", policy,
+                 "baseline (" + hrc_app::PolicyNameList() + "), checkpoint file or run folder")
+      ->capture_default_str();
+  app.add_option("--seed", seed, "episode seed")->capture_default_str();
+  app.add_option("--out", out, "the MP4 to write (H.264, yuv420p)");
+  app.add_option("--camera", camera,
+                 "camera of the cell model (render.camera: overview, top, side)");
+  app.add_option("--width", width, "frame width in pixels, even (render.width)");
+  app.add_option("--height", height, "frame height in pixels, even (render.height)");
+  app.add_option("--fps", fps, "video frames per second (render.fps)");
+  app.add_option("--speed", speed, "simulated seconds per video second (render.speed)");
+  app.add_option("--max-seconds", max_seconds,
+                 "simulated seconds to render, 0: whole episode (render.max_seconds)");
+  app.add_option("--timeline", timeline_png, "also draw the episode timeline into this PNG");
+  app.add_option("--timeline-csv", timeline_csv, "also write the episode timeline as CSV");
+  std::vector<std::string> curve_runs;
+  std::string curves_png;
+  app.add_option("--curves", curve_runs,
+                 "training run folder(s) whose metrics.csv to draw as learning curves")
+      ->take_all();
+  app.add_option("--curves-out", curves_png, "the learning-curve PNG for --curves");
+  hrc_app::AddCommonOptions(&app, &common);
+  CLI11_PARSE(app, argc, argv);
+
+  return hrc_app::Run([&] {
+    hrc::Config config = hrc_app::LoadConfig(common);
+    // the app's own options are config keys too, validated the same way
+    const std::pair<const char*, std::string*> keys[] = {
+        {"camera", &camera}, {"width", &width}, {"height", &height},
+        {"fps", &fps},       {"speed", &speed}, {"max-seconds", &max_seconds}};
+    for (const auto& [option, value] : keys) {
+      if (value->empty()) continue;
+      std::string key = std::string("render.") + option;
+      if (key == "render.max-seconds") key = "render.max_seconds";
+      hrc::SetConfigKey(std::string("--") + option, key, *value, &config);
+    }
+    if (hrc_app::PrintRequested(common, config)) return 0;
+    if (curve_runs.empty() != curves_png.empty()) {
+      throw std::runtime_error("--curves RUN_DIR... and --curves-out FILE.png go together");
+    }
+    if ((!timeline_png.empty() || !curves_png.empty()) && !hrc::GnuplotAvailable()) {
+      throw std::runtime_error("plots need gnuplot (apt-get install -y gnuplot-nox)");
+    }
+    if (!curve_runs.empty()) {
+      std::vector<hrc::LearningRun> runs;
+      for (const std::string& dir : curve_runs) {
+        std::filesystem::path path = std::filesystem::path(dir).lexically_normal();
+        if (path.filename().empty()) path = path.parent_path();  // a trailing slash
+        std::string label = path.filename().string();
+        runs.push_back({label.empty() ? dir : label, dir + "/metrics.csv"});
+      }
+      hrc::PlotLearningCurves(runs, curves_png, "Masked PPO learning curves");
+      std::printf("wrote %s\n", curves_png.c_str());
+    }
+    if (out.empty() && timeline_png.empty() && timeline_csv.empty()) {
+      if (!curve_runs.empty()) return 0;
+      throw std::runtime_error(
+          "nothing to write: give --out FILE.mp4, --timeline FILE.png or --curves-out FILE.png");
+    }
+    hrc::PolicyFactory factory = hrc_app::ResolvePolicy(policy);
+    if (!out.empty()) {
+      // frame size and camera are input: check them before any work
+      auto cell = hrc::CellModel::Load(config.env.mjcf);
+      try {
+        hrc::ValidateRenderOptions(
+            cell->model(), {config.render.width, config.render.height, config.render.camera});
+      } catch (const hrc::RenderError& e) {
+        throw hrc::ConfigError(std::string("render: ") + e.what());
+      }
+    }
+    std::unique_ptr<hrc::Policy> p = factory();
+
+    hrc::EpisodeVideoOptions options;
+    options.render = config.render;
+    options.video_path = out;
+    options.render_frames = !out.empty();
+    hrc::EpisodeVideoResult r = hrc::RenderEpisode(config, policy, p.get(), seed, options);
+
+    const hrc::EpisodeStats& s = r.stats;
+    std::printf(
+        "episode seed %llu, policy %s, %s physics: cycle time %.2f min, %d halts, "
+        "min separation %.2f m, %s\n",
+        static_cast<unsigned long long>(seed), policy.c_str(), hrc::PhysicsName(config.env.physics),
+        s.sim_s / 60, s.halts, s.min_separation_m,
+        s.success ? "order complete" : "order not complete");
+    if (!out.empty()) {
+      std::printf(
+          "wrote %s: %d frames %dx%d at %g fps (%.1f s of video, %gx speed); "
+          "rendering %.1f frames/s, overall %.1f frames/s\n",
+          out.c_str(), r.frames, config.render.width, config.render.height, config.render.fps,
+          r.frames / config.render.fps, config.render.speed,
+          r.render_s > 0 ? r.frames / r.render_s : 0, r.frames / r.wall_s);
+    }
+    if (!timeline_csv.empty()) hrc::WriteFileAtomic(timeline_csv, hrc::TimelineCsv(r.timeline));
+    if (!timeline_png.empty()) {
+      char title[256];
+      std::snprintf(title, sizeof title, "Episode timeline: %s, seed %llu (%.1f min, %d halts)",
+                    policy.c_str(), static_cast<unsigned long long>(seed), s.sim_s / 60, s.halts);
+      hrc::PlotTimeline(r.timeline, timeline_png, title);
+      std::printf("wrote %s\n", timeline_png.c_str());
+    }
+    return 0;
+  });
+}

@@ -1,0 +1,143 @@
+#include "hrc/episode_video.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "hrc/cell_model.h"
+#include "hrc/eval.h"
+#include "hrc/human.h"
+#include "hrc/video.h"
+
+namespace hrc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// appends the outline of the human box grown by `r` (a rounded rectangle) as thin capsules
+void AddOutline(const std::array<double, 2>& center, double r, double width, const float rgba[4],
+                std::vector<mjvGeom>* geoms) {
+  const double hx = Human::kHalf[0], hy = Human::kHalf[1], z = 0.015;
+  const int arc = 6;  // segments per quarter circle
+  const double corner[4][2] = {{hx, hy}, {-hx, hy}, {-hx, -hy}, {hx, -hy}};
+  std::vector<std::array<double, 2>> points;
+  for (int c = 0; c < 4; ++c) {
+    for (int k = 0; k <= arc; ++k) {
+      double a = (c + double(k) / arc) * M_PI / 2;
+      points.push_back(
+          {center[0] + corner[c][0] + r * std::cos(a), center[1] + corner[c][1] + r * std::sin(a)});
+    }
+  }
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto& a = points[i];
+    const auto& b = points[(i + 1) % points.size()];
+    mjvGeom g;
+    mjv_initGeom(&g, mjGEOM_CAPSULE, nullptr, nullptr, nullptr, rgba);
+    mjv_makeConnector(&g, mjGEOM_CAPSULE, width, a[0], a[1], z, b[0], b[1], z);
+    g.category = mjCAT_DECOR;
+    g.emission = 0.6f;
+    geoms->push_back(g);
+  }
+}
+
+const char* ZoneName(SsmZone zone) {
+  return zone == SsmZone::kStop ? "stop" : zone == SsmZone::kSlow ? "slow" : "free";
+}
+
+}  // namespace
+
+FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name) {
+  FrameDecor decor;
+  const Ssm& ssm = twin.ssm();
+  SsmZone zone = ssm.Zone(twin.separation());
+  char text[128];
+  double t = twin.time();
+  std::snprintf(text, sizeof text, "%02d:%04.1f", static_cast<int>(t / 60), std::fmod(t, 60.0));
+  decor.overlay.push_back({"time", text});
+  decor.overlay.push_back({"policy", policy_name});
+  decor.overlay.push_back({"action", ActionName(twin.current_action())});
+  std::snprintf(text, sizeof text, "%.2f", twin.speed_override());
+  decor.overlay.push_back({"speed override", text});
+  if (twin.separation() < 100) {
+    std::snprintf(text, sizeof text, "%.2f m (%s)", twin.separation(), ZoneName(zone));
+  } else {
+    std::snprintf(text, sizeof text, "- (%s)", ZoneName(zone));
+  }
+  decor.overlay.push_back({"separation", text});
+  decor.overlay.push_back({"halts", std::to_string(twin.counters().halts)});
+  const Human& human = twin.human();
+  decor.overlay.push_back(
+      {"human", std::string(HumanTaskName(human.task())) + (human.walking() ? " (walking)" : "")});
+
+  // the zones around the human, coloured by the zone the robot is in
+  static const float kColour[3][4] = {
+      {0.15f, 0.75f, 0.3f, 1}, {1.0f, 0.65f, 0.0f, 1}, {0.9f, 0.1f, 0.1f, 1}};
+  const float* colour = kColour[static_cast<int>(zone)];
+  float faint[4] = {colour[0], colour[1], colour[2], 1};
+  for (int i = 0; i < 3; ++i) faint[i] = 0.55f * colour[i] + 0.45f;
+  AddOutline(human.position(), ssm.ProtectiveDistance(), 0.022, colour, &decor.geoms);
+  AddOutline(human.position(), ssm.SlowDistance(), 0.014, faint, &decor.geoms);
+  return decor;
+}
+
+EpisodeVideoResult RenderEpisode(const Config& config, const std::string& policy_name,
+                                 Policy* policy, uint64_t seed, const EpisodeVideoOptions& o) {
+  auto cell = CellModel::Load(config.env.mjcf);
+  auto planner = std::make_shared<const Planner>(cell, config.robot);
+  Env env(cell, planner, config);
+  const RenderConfig& rc = o.render;
+  RenderOptions ro{rc.width, rc.height, rc.camera};
+  std::optional<Renderer> renderer;
+  std::optional<VideoWriter> video;
+  if (o.render_frames) {
+    renderer.emplace(env.twin().model(), ro);
+    if (!o.video_path.empty()) video.emplace(o.video_path, rc.width, rc.height, rc.fps);
+  }
+
+  EpisodeVideoResult result;
+  TimelineRecorder recorder(rc.timeline_dt);
+  const double frame_dt = rc.speed / rc.fps;  // simulated seconds per frame
+  const double until = rc.max_seconds > 0 ? rc.max_seconds : 1e300;
+  double next_frame = 0;
+  // frames are drawn from a scratch mjData of their own: the twin's physics state is never
+  // touched (SyncScene only writes mocap poses and geom colours from the logical state, and no
+  // geom of the cell collides)
+  const mjModel* m = env.twin().model();
+  std::unique_ptr<mjData, void (*)(mjData*)> view(mj_makeData(m), mj_deleteData);
+  auto start = Clock::now();
+  env.on_tick = [&](const Twin& twin) {
+    recorder.Record(twin);
+    if (!renderer || twin.time() > until) return;
+    if (twin.time() + 1e-9 < next_frame) return;
+    auto t0 = Clock::now();
+    env.mutable_twin().SyncScene();
+    const mjData* d = twin.data();
+    mju_copy(view->qpos, d->qpos, m->nq);
+    mju_copy(view->mocap_pos, d->mocap_pos, 3 * m->nmocap);
+    mju_copy(view->mocap_quat, d->mocap_quat, 4 * m->nmocap);
+    mj_kinematics(m, view.get());
+    mj_camlight(m, view.get());
+    const auto& rgb = renderer->Render(m, view.get(), DecorateFrame(twin, policy_name));
+    result.render_s += Seconds(t0);
+    // a tick may cover several frames at slow speeds: repeat the frame
+    while (next_frame <= twin.time() + 1e-9 && next_frame < until - 1e-9) {
+      if (video) video->Write(rgb);
+      ++result.frames;
+      next_frame += frame_dt;
+    }
+  };
+  result.stats = RunEpisode(&env, policy, seed);
+  env.on_tick = nullptr;
+  if (video) video->Close();
+  result.wall_s = Seconds(start);
+  result.timeline = recorder.timeline();
+  return result;
+}
+
+}  // namespace hrc

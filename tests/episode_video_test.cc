@@ -1,0 +1,102 @@
+// Rendering an episode: the outcome is the same as without rendering; frames and overlay.
+#include "hrc/episode_video.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "hrc/eval.h"
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+class EpisodeVideoTest : public hrc_test::MujocoTest {};
+
+void ExpectSameStats(const EpisodeStats& a, const EpisodeStats& b) {
+  EXPECT_EQ(a.sim_s, b.sim_s);
+  EXPECT_EQ(a.halts, b.halts);
+  EXPECT_EQ(a.halted_s, b.halted_s);
+  EXPECT_EQ(a.slowed_s, b.slowed_s);
+  EXPECT_EQ(a.min_separation_m, b.min_separation_m);
+  EXPECT_EQ(a.waits, b.waits);
+  EXPECT_EQ(a.tool_changes, b.tool_changes);
+  EXPECT_EQ(a.decisions, b.decisions);
+  EXPECT_EQ(a.episode_return, b.episode_return);
+  EXPECT_EQ(a.success, b.success);
+  EXPECT_EQ(a.physics_steps, b.physics_steps);
+}
+
+// the episode rendered into a video has exactly the statistics of the same seed evaluated
+// without any renderer, in both fidelity modes
+TEST_F(EpisodeVideoTest, RenderingDoesNotChangeTheOutcome) {
+  for (const char* physics : {"kinematic", "dynamic"}) {
+    Config config = hrc_test::MakeConfig({std::string("env.physics=") + physics});
+    EvalResult plain = Evaluate(
+        config, "greedy", [] { return MakePolicy("greedy"); }, 1, 1000, 1);
+    EpisodeVideoOptions o;
+    o.render = config.render;
+    o.render.width = 64;
+    o.render.height = 48;
+    o.render.speed = 300;  // a frame per 10 simulated seconds
+    o.video_path = testing::TempDir() + "/episode_" + physics + ".mp4";
+    auto policy = MakePolicy("greedy");
+    EpisodeVideoResult r = RenderEpisode(config, "greedy", policy.get(), 1000, o);
+    SCOPED_TRACE(physics);
+    ExpectSameStats(r.stats, plain.episodes[0]);
+    EXPECT_NEAR(r.frames, r.stats.sim_s / 10, 2.0);
+    EXPECT_TRUE(std::filesystem::exists(o.video_path));
+    EXPECT_GT(r.render_s, 0);
+  }
+}
+
+TEST_F(EpisodeVideoTest, MaxSecondsCutsTheVideoNotTheEpisode) {
+  Config config = hrc_test::MakeConfig();
+  EpisodeVideoOptions o;
+  o.render = config.render;
+  o.render.width = 32;
+  o.render.height = 32;
+  o.render.fps = 10;
+  o.render.max_seconds = 6;  // 60 frames at 1x
+  auto policy = MakePolicy("greedy");
+  EpisodeVideoResult r = RenderEpisode(config, "greedy", policy.get(), 1000, o);
+  EXPECT_EQ(r.frames, 60);
+  EXPECT_TRUE(r.stats.success);
+  EXPECT_GT(r.stats.sim_s, 600);
+  EXPECT_NEAR(r.timeline.samples.back().t, r.stats.sim_s, 0.2);
+}
+
+TEST_F(EpisodeVideoTest, OverlayAndZonesFollowTheTwin) {
+  Config config = hrc_test::MakeConfig();
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  env.Reset(7);
+  FrameDecor d = DecorateFrame(env.twin(), "greedy");
+  std::map<std::string, std::string> overlay;
+  for (const OverlayLine& l : d.overlay) overlay[l.label] = l.value;
+  EXPECT_EQ(overlay["time"], "00:00.0");
+  EXPECT_EQ(overlay["policy"], "greedy");
+  EXPECT_EQ(overlay["action"], "wait");
+  EXPECT_EQ(overlay["halts"], "0");
+  EXPECT_EQ(overlay["speed override"], "1.00");
+  // two outlines around the human: S_p and the slowing distance
+  ASSERT_EQ(d.geoms.size() % 2, 0u);
+  ASSERT_GT(d.geoms.size(), 8u);
+  const auto& h = env.twin().human().position();
+  double far_inner = 0, far_outer = 0;
+  for (size_t i = 0; i < d.geoms.size(); ++i) {
+    double dx = d.geoms[i].pos[0] - h[0], dy = d.geoms[i].pos[1] - h[1];
+    double r = std::sqrt(dx * dx + dy * dy);
+    (i < d.geoms.size() / 2 ? far_inner : far_outer) =
+        std::max(i < d.geoms.size() / 2 ? far_inner : far_outer, r);
+  }
+  const Ssm& ssm = env.twin().ssm();
+  double corner = std::hypot(Human::kHalf[0], Human::kHalf[1]);
+  EXPECT_NEAR(far_inner, ssm.ProtectiveDistance() + corner, 0.02);
+  EXPECT_NEAR(far_outer, ssm.SlowDistance() + corner, 0.02);
+  // the robot is far from the human at the start: the zones are drawn green (free)
+  EXPECT_GT(d.geoms[0].rgba[1], d.geoms[0].rgba[0]);
+}
+
+}  // namespace
+}  // namespace hrc
