@@ -39,7 +39,8 @@ target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::T
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
-add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc)
+add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
+  src/sweep.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
@@ -64,12 +65,13 @@ target_link_libraries(hrc_renderer PUBLIC hrc_env hrc_plot PRIVATE ${OSMESA_LIBR
 target_compile_options(hrc_renderer PRIVATE ${HRC_WARNINGS})
 
 # thin apps
-foreach(app hrc_eval hrc_bench hrc_train hrc_render)
+foreach(app hrc_eval hrc_bench hrc_train hrc_render hrc_sweep)
   add_executable(${app} apps/${app}.cc)
   target_link_libraries(${app} PRIVATE hrc_learner CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
 endforeach()
 target_link_libraries(hrc_train PRIVATE hrc_plot)
+target_link_libraries(hrc_sweep PRIVATE hrc_plot)
 target_link_libraries(hrc_render PRIVATE hrc_renderer)
 
 if(HRC_BUILD_TESTS)

@@ -75,6 +75,17 @@ inline hrc::PolicyFactory ResolvePolicy(const std::string& policy) {
                            ") and no such checkpoint or run folder");
 }
 
+// Returns a short display name for `policy`: a baseline's name, or the run folder's name
+// (e.g. "proactive" for docs/runs/proactive/ or docs/runs/proactive/checkpoint.pt).
+inline std::string PolicyLabel(const std::string& policy) {
+  if (hrc::MakePolicy(policy)) return policy;
+  std::filesystem::path path = std::filesystem::path(policy).lexically_normal();
+  if (path.filename().empty()) path = path.parent_path();  // a trailing slash
+  if (std::filesystem::is_regular_file(path)) path = path.parent_path();
+  std::string name = path.filename().string();
+  return name.empty() || name == ".." || name == "." ? policy : name;
+}
+
 // Runs `body`, turning every error into one clear line on stderr and a non-zero exit.
 template <typename F>
 int Run(F&& body) {

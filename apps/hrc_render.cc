@@ -62,10 +62,7 @@ int main(int argc, char** argv) {
     if (!curve_runs.empty()) {
       std::vector<hrc::LearningRun> runs;
       for (const std::string& dir : curve_runs) {
-        std::filesystem::path path = std::filesystem::path(dir).lexically_normal();
-        if (path.filename().empty()) path = path.parent_path();  // a trailing slash
-        std::string label = path.filename().string();
-        runs.push_back({label.empty() ? dir : label, dir + "/metrics.csv"});
+        runs.push_back({hrc_app::PolicyLabel(dir), dir + "/metrics.csv"});
       }
       hrc::PlotLearningCurves(runs, curves_png, "Masked PPO learning curves");
       std::printf("wrote %s\n", curves_png.c_str());
@@ -92,7 +89,8 @@ int main(int argc, char** argv) {
     options.render = config.render;
     options.video_path = out;
     options.render_frames = !out.empty();
-    hrc::EpisodeVideoResult r = hrc::RenderEpisode(config, policy, p.get(), seed, options);
+    hrc::EpisodeVideoResult r =
+        hrc::RenderEpisode(config, hrc_app::PolicyLabel(policy), p.get(), seed, options);
 
     const hrc::EpisodeStats& s = r.stats;
     std::printf(

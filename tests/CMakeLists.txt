@@ -6,7 +6,7 @@ target_include_directories(hrc_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
-    vec_env gae ppo ppo_math timeline plot renderer video episode_video apps)
+    vec_env gae ppo ppo_math sweep timeline plot renderer video episode_video apps)
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)
   target_link_libraries(${name}_test PRIVATE hrc_learner hrc_renderer hrc_test_util
@@ -19,4 +19,4 @@ endforeach()
 # the math test includes the learner's internal torch header
 target_include_directories(ppo_math_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(ppo_math_test PRIVATE ${TORCH_LIBRARIES})
-add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render)
+add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep)

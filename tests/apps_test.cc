@@ -172,8 +172,40 @@ TEST(AppsTest, RenderWritesVideoWithExpectedFrameCount) {
   EXPECT_TRUE(std::ifstream(png).good());
 }
 
+TEST(AppsTest, SweepRejectsBadSpecs) {
+  ExpectError("hrc_sweep --policy greedy --sweep ssm.v_human=1:2",
+              "--sweep 'ssm.v_human=1:2': expected key=start:stop:step with three numbers");
+  ExpectError("hrc_sweep --policy greedy --sweep ssm.t_stop=0:1:0.5",
+              "--sweep: key 'ssm.t_stop' expects a number in");
+  ExpectError(
+      "hrc_sweep --policy greedy --sweep ssm.v_human=1:2:1 --sweep ssm.t_stop=0.2:0.3:0.1 "
+      "--sweep ssm.z_human=0:0.1:0.1",
+      "--sweep: at most two keys, got 3");
+  ExpectError("hrc_sweep --policy nosuch --sweep ssm.v_human=1:2:1",
+              "--policy 'nosuch': unknown policy");
+}
+
+TEST(AppsTest, SweepWritesCsvPlotAndParetoFront) {
+  std::string csv = testing::TempDir() + "/sweep.csv", png = testing::TempDir() + "/sweep.png";
+  Outcome o = RunApp(
+      "hrc_sweep --policy greedy --policy proactive-rule --sweep ssm.v_human=1.2:1.6:0.4 "
+      "--sweep ssm.t_stop=0.25:0.25:0.1 --episodes 2 --csv " +
+      csv + " --png " + png);
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("| greedy | v_human=1.2 t_stop=0.25 |"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("Pareto front of proactive-rule: ["), std::string::npos) << o.output;
+  std::ifstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("policy,physics,ssm.v_human,ssm.t_stop,episodes,", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 4);
+  EXPECT_TRUE(std::ifstream(png).good());
+}
+
 TEST(AppsTest, HelpWorks) {
-  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render"}) {
+  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render", "hrc_sweep"}) {
     Outcome o = RunApp(std::string(app) + " --help");
     EXPECT_EQ(o.status, 0) << app;
     EXPECT_NE(o.output.find("--config"), std::string::npos) << app;

@@ -46,7 +46,7 @@ struct TradeoffPoint {
   std::string label;  // the setting, e.g. "v_human=1.2"
   double cycle_time_min = 0, cycle_time_ci = 0;
   double halts = 0, halts_ci = 0;
-  bool pareto = false;  // on the Pareto front of (cycle time, halts) over all points
+  bool pareto = false;  // on its policy's Pareto front of (cycle time, halts)
 };
 
 // Draws cycle time against halts per episode with 95% CI bars, one line per policy, each point

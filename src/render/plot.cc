@@ -250,16 +250,23 @@ void PlotTradeoff(const std::vector<TradeoffPoint>& points, const std::string& p
   }
   s << "EOD\n";
   s << "set title " << Quote(title) << "\nset xlabel 'halts per episode'\n"
-    << "set ylabel 'cycle time (min)'\nset key outside right top\nset offsets graph 0.05, "
-       "graph 0.05, graph 0.05, graph 0.05\nplot ";
+    << "set ylabel 'cycle time (min)'\nset key top right opaque box\nset offsets graph 0.05, "
+       "graph 0.05, graph 0.05, graph 0.05\nset xrange [0:*]\nplot ";
   for (size_t k = 0; k < policies.size(); ++k) {
-    s << "$p" << k << " using 1:2:3:4 with xyerrorbars lt " << k + 1 << " lw 1 notitle, "
-      << "$p" << k << " using 1:2 with linespoints lt " << k + 1 << " pt 7 title "
+    int lt = static_cast<int>(2 * k % 8) + 1;  // every other colour: far apart
+    s << "$p" << k << " using 1:2:3:4 with xyerrorbars lt " << lt << " lw 1 notitle, "
+      << "$p" << k << " using 1:2 with linespoints lt " << lt << " pt 7 title "
       << Quote(policies[k]) << ", "
-      << "$p" << k << " using 1:2:5 with labels offset char 1,0.7 left font ',9' tc lt " << k + 1
+      << "$p" << k << " using 1:2:5 with labels offset char 0.8,0.6 left font ',9' tc lt " << lt
       << " notitle, ";
   }
-  s << "$pareto using 1:2 with points pt 6 ps 2.5 lc rgb '#000000' title 'Pareto front'\n";
+  bool any_pareto =
+      std::any_of(points.begin(), points.end(), [](const TradeoffPoint& p) { return p.pareto; });
+  if (any_pareto) {
+    s << "$pareto using 1:2 with points pt 6 ps 2.5 lc rgb '#000000' title 'Pareto front'\n";
+  } else {
+    s << "NaN notitle\n";
+  }
   RunGnuplot(s.str(), png);
 }
 

@@ -1,0 +1,225 @@
+#include "hrc/sweep.h"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "hrc/cell_model.h"
+#include "hrc/motion.h"
+
+namespace hrc {
+namespace {
+
+std::string Number(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+std::string Fixed(double v, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+bool ParseNumber(const std::string& text, double* out) {
+  char* end = nullptr;
+  *out = std::strtod(text.c_str(), &end);
+  return !text.empty() && end == text.c_str() + text.size() && std::isfinite(*out);
+}
+
+}  // namespace
+
+SweepAxis ParseSweepAxis(const std::string& spec, const Config& base) {
+  const std::string where = "--sweep '" + spec + "'";
+  size_t eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError(where + ": expected key=start:stop:step, e.g. ssm.v_human=1.0:2.0:0.25");
+  }
+  SweepAxis axis;
+  axis.key = spec.substr(0, eq);
+  std::vector<std::string> parts;
+  std::stringstream range(spec.substr(eq + 1));
+  for (std::string part; std::getline(range, part, ':');) parts.push_back(part);
+  double start, stop, step;
+  if (parts.size() != 3 || !ParseNumber(parts[0], &start) || !ParseNumber(parts[1], &stop) ||
+      !ParseNumber(parts[2], &step)) {
+    throw ConfigError(where + ": expected key=start:stop:step with three numbers");
+  }
+  if (!(step > 0) || stop < start) {
+    throw ConfigError(where + ": needs step > 0 and start <= stop");
+  }
+  double count = std::floor((stop - start) / step + 1e-9) + 1;
+  if (count > 1000) throw ConfigError(where + ": " + Number(count) + " values, at most 1000");
+  for (int i = 0; i < static_cast<int>(count); ++i) {
+    double v = start + i * step;
+    v = std::round(v * 1e9) / 1e9;  // 0.1 + 2 * 0.1 is 0.3, not 0.30000000000000004
+    Config probe = base;
+    SetConfigKey("--sweep", axis.key, Number(v), &probe);  // names the key and its range
+    axis.values.push_back(v);
+  }
+  return axis;
+}
+
+std::string SweepPoint::Label() const {
+  std::string label;
+  for (const auto& [key, value] : settings) {
+    size_t dot = key.rfind('.');
+    if (!label.empty()) label += ' ';
+    label.append(key, dot == std::string::npos ? 0 : dot + 1);
+    label += '=';
+    label += Number(value);
+  }
+  return label;
+}
+
+std::vector<SweepPoint> SweepGrid(const std::vector<SweepAxis>& axes) {
+  std::vector<SweepPoint> grid(1);
+  for (const SweepAxis& axis : axes) {
+    std::vector<SweepPoint> next;
+    for (const SweepPoint& p : grid) {
+      for (double v : axis.values) {
+        SweepPoint q = p;
+        q.settings.emplace_back(axis.key, v);
+        next.push_back(q);
+      }
+    }
+    grid = std::move(next);
+  }
+  return grid;
+}
+
+Config ApplyPoint(const Config& base, const SweepPoint& point) {
+  Config c = base;
+  for (const auto& [key, value] : point.settings) SetConfigKey("--sweep", key, Number(value), &c);
+  Validate(c);
+  return c;
+}
+
+std::vector<SweepRow> RunSweep(const Config& base, const std::vector<SweepPolicy>& policies,
+                               const std::vector<SweepPoint>& grid, int episodes, uint64_t seed,
+                               int threads, const std::function<void(int, int)>& progress) {
+  const int n_points = static_cast<int>(grid.size());
+  const int n_policies = static_cast<int>(policies.size());
+  std::vector<Config> configs;
+  for (const SweepPoint& p : grid) configs.push_back(ApplyPoint(base, p));
+
+  // the cell is shared; a planner per point (a swept key may change the robot's limits)
+  auto cell = CellModel::Load(base.env.mjcf);
+  std::vector<std::shared_ptr<const Planner>> planners;
+  for (const Config& c : configs)
+    planners.push_back(std::make_shared<const Planner>(cell, c.robot));
+
+  std::vector<SweepRow> rows;
+  for (const SweepPolicy& policy : policies) {
+    for (int k = 0; k < n_points; ++k) {
+      SweepRow row;
+      row.policy = policy.name;
+      row.point = grid[k];
+      row.result.policy = policy.name;
+      row.result.physics = PhysicsName(configs[k].env.physics);
+      row.result.seed = seed;
+      row.result.episodes.resize(episodes);
+      rows.push_back(std::move(row));
+    }
+  }
+
+  // jobs in (policy, point, episode) order: a worker keeps its env while the point stays
+  const int jobs = n_policies * n_points * episodes;
+  if (threads <= 0) threads = HardwareThreads();
+  threads = std::max(1, std::min(threads, jobs));
+  std::atomic<int> next{0}, done{0};
+  auto work = [&] {
+    std::unique_ptr<Env> env;
+    int env_point = -1;
+    std::vector<std::unique_ptr<Policy>> mine(n_policies);
+    for (int j = next++; j < jobs; j = next++) {
+      int row = j / episodes, episode = j % episodes;
+      int p = row / n_points, k = row % n_points;
+      if (k != env_point) {
+        env = std::make_unique<Env>(cell, planners[k], configs[k]);
+        env_point = k;
+      }
+      if (!mine[p]) mine[p] = policies[p].make();
+      rows[row].result.episodes[episode] =
+          RunEpisode(env.get(), mine[p].get(), seed + static_cast<uint64_t>(episode));
+      int finished = ++done;
+      if (progress) progress(finished, jobs);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (SweepRow& row : rows) Summarize(&row.result);
+  MarkParetoFronts(&rows);
+  return rows;
+}
+
+void MarkParetoFronts(std::vector<SweepRow>* rows) {
+  // only settings that finish as many orders as the policy's best setting are candidates
+  std::map<std::string, double> best_success;
+  for (const SweepRow& r : *rows) {
+    best_success[r.policy] = std::max(best_success[r.policy], r.result.success_rate);
+  }
+  auto candidate = [&](const SweepRow& r) {
+    return r.result.success_rate >= best_success[r.policy] - 1e-12;
+  };
+  for (SweepRow& a : *rows) {
+    a.pareto = candidate(a);
+    for (const SweepRow& b : *rows) {
+      if (!a.pareto) break;
+      if (&a == &b || a.policy != b.policy || !candidate(b)) continue;
+      double ca = a.result.cycle_time_min.mean, ha = a.result.halts.mean;
+      double cb = b.result.cycle_time_min.mean, hb = b.result.halts.mean;
+      if (cb <= ca && hb <= ha && (cb < ca || hb < ha)) {
+        a.pareto = false;
+        break;
+      }
+    }
+  }
+}
+
+std::string SweepCsv(const std::vector<SweepRow>& rows, const std::vector<SweepAxis>& axes) {
+  std::ostringstream s;
+  s << "policy,physics";
+  for (const SweepAxis& axis : axes) s << "," << axis.key;
+  const char* metrics[] = {"cycle_time_min",   "halts", "halted_s",    "slowed_s",
+                           "min_separation_m", "waits", "tool_changes"};
+  s << ",episodes";
+  for (const char* m : metrics) s << "," << m << "_mean," << m << "_std," << m << "_ci95";
+  s << ",success_rate,physics_faults,pareto\n";
+  for (const SweepRow& row : rows) {
+    const EvalResult& r = row.result;
+    s << row.policy << "," << r.physics;
+    for (const auto& setting : row.point.settings) s << "," << Number(setting.second);
+    s << "," << r.episodes.size();
+    for (const Summary* m : {&r.cycle_time_min, &r.halts, &r.halted_s, &r.slowed_s,
+                             &r.min_separation_m, &r.waits, &r.tool_changes}) {
+      s << "," << Number(m->mean) << "," << Number(m->std) << "," << Number(m->ci95);
+    }
+    s << "," << Number(r.success_rate) << "," << r.physics_faults << "," << (row.pareto ? 1 : 0)
+      << "\n";
+  }
+  return s.str();
+}
+
+std::string SweepMarkdown(const std::vector<SweepRow>& rows) {
+  std::ostringstream s;
+  s << "| policy | setting | cycle time (min) | halts / episode | success | Pareto |\n"
+    << "|---|---|---|---|---|---|\n";
+  for (const SweepRow& row : rows) {
+    const EvalResult& r = row.result;
+    s << "| " << row.policy << " | " << row.point.Label() << " | "
+      << Fixed(r.cycle_time_min.mean, 2) << " ± " << Fixed(r.cycle_time_min.ci95, 2) << " | "
+      << Fixed(r.halts.mean, 2) << " ± " << Fixed(r.halts.ci95, 2) << " | "
+      << Fixed(100 * r.success_rate, 0) << "% | " << (row.pareto ? "front" : "") << " |\n";
+  }
+  return s.str();
+}
+
+}  // namespace hrc
