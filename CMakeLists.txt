@@ -40,8 +40,8 @@ target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
 add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
-  src/sweep.cc)
-target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads)
+  src/sweep.cc src/regression.cc)
+target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
 # the learner: the only code that includes torch (ppo.cc; gae.cc and train.cc are torch-free)

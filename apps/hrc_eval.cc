@@ -5,6 +5,7 @@
 #include "app_common.h"
 #include "hrc/eval.h"
 #include "hrc/observation.h"
+#include "hrc/regression.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
@@ -26,6 +27,14 @@ int main(int argc, char** argv) {
                  "one file per policy, NAME inserted before .json)");
   app.add_option("--csv", csv_path, "write one CSV row per episode");
   app.add_flag("--obs-table", obs_table, "print the observation layout as Markdown and exit");
+  std::string baseline_path, physics_only;
+  bool bless = false;
+  app.add_option("--baseline", baseline_path,
+                 "regression check: evaluate the baseline file's policies on its seeds, print "
+                 "old vs new, exit 1 if a metric is outside tolerance");
+  app.add_flag("--bless", bless, "with --baseline: write the measured values as the new baseline");
+  app.add_option("--physics-only", physics_only, "with --baseline: check only this fidelity mode")
+      ->check(CLI::IsMember({"kinematic", "dynamic"}));
   hrc_app::AddCommonOptions(&app, &common);
   CLI11_PARSE(app, argc, argv);
 
@@ -35,6 +44,34 @@ int main(int argc, char** argv) {
     if (obs_table) {
       std::cout << hrc::ObservationTableMarkdown();
       return 0;
+    }
+    if (!baseline_path.empty()) {
+      hrc::Baseline baseline = hrc::LoadBaseline(baseline_path);
+      std::vector<hrc::EntryCheck> checks =
+          hrc::CheckBaseline(baseline, config, hrc_app::ResolvePolicy, threads, physics_only);
+      std::cout << hrc::RegressionReport(checks);
+      if (bless) {
+        hrc::WriteFileAtomic(baseline_path, hrc::BaselineYaml(hrc::Bless(baseline, checks)));
+        std::fprintf(stderr, "blessed %s with the values measured now\n", baseline_path.c_str());
+        return 0;
+      }
+      int failed = 0, total = 0;
+      for (const hrc::EntryCheck& c : checks) {
+        for (const hrc::MetricCheck& m : c.metrics) failed += !m.ok, ++total;
+      }
+      if (failed > 0) {
+        std::fprintf(stderr,
+                     "regression: %d of %d metrics outside tolerance (table above); if the "
+                     "change is intended, re-bless: hrc_eval --baseline %s --bless\n",
+                     failed, total, baseline_path.c_str());
+        return 1;
+      }
+      std::fprintf(stderr, "baseline %s: all %d metrics within tolerance\n", baseline_path.c_str(),
+                   total);
+      return 0;
+    }
+    if (bless || !physics_only.empty()) {
+      throw std::runtime_error("--bless and --physics-only need --baseline FILE");
     }
     if (policies.empty()) policies = {"greedy"};
     std::vector<hrc::PolicyFactory> factories;

@@ -6,7 +6,7 @@ target_include_directories(hrc_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
-    vec_env gae ppo ppo_math sweep timeline plot renderer video episode_video apps)
+    vec_env gae ppo ppo_math sweep regression timeline plot renderer video episode_video apps)
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)
   target_link_libraries(${name}_test PRIVATE hrc_learner hrc_renderer hrc_test_util
@@ -14,8 +14,16 @@ foreach(name ${HRC_TESTS})
   target_compile_options(${name}_test PRIVATE ${HRC_WARNINGS})
   target_compile_definitions(${name}_test PRIVATE
     HRC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HRC_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  if(NOT name STREQUAL "regression")
+    gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  endif()
 endforeach()
+# the committed baseline (tests/regression/baseline.yaml) runs under the label `regression`
+gtest_discover_tests(regression_test DISCOVERY_TIMEOUT 60 TEST_FILTER "-RegressionSuite.*"
+                     PROPERTIES LABELS unit)
+gtest_discover_tests(regression_test DISCOVERY_TIMEOUT 60 TEST_FILTER "RegressionSuite.*"
+                     TEST_PREFIX "regression:" PROPERTIES LABELS regression TIMEOUT 600)
+add_dependencies(regression_test hrc_eval)
 # the math test includes the learner's internal torch header
 target_include_directories(ppo_math_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(ppo_math_test PRIVATE ${TORCH_LIBRARIES})
