@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Regenerates everything in renders/ from the committed runs in docs/runs/ (needs a build:
+# scripts/setup.sh). About 5 minutes on 2 cores.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+b=build
+mkdir -p renders
+
+# a minute of video: the trained proactive policy, 4x speed, first 4 simulated minutes
+$b/hrc_render --policy docs/runs/proactive --seed 1000000 --speed 4 --max-seconds 240 \
+  --out renders/proactive_episode.mp4 --timeline renders/proactive_timeline.png
+ffmpeg -v error -y -ss 40 -i renders/proactive_episode.mp4 -frames:v 1 renders/proactive_frame.png
+# the same seed under the greedy heuristic, for comparison
+$b/hrc_render --policy greedy --seed 1000000 --timeline renders/greedy_timeline.png
+
+# learning curves of both committed runs
+$b/hrc_render --curves docs/runs/proactive docs/runs/greedy --curves-out renders/learning_curves.png
+
+# SSM trade-offs: a stricter assumed human speed, and a wider slowing band
+$b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactive \
+  --sweep ssm.v_human=1.0:2.4:0.2 --episodes 20 --seed 1000000 \
+  --csv renders/sweep_v_human.csv --png renders/tradeoff_v_human.png > renders/sweep_v_human.md
+$b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactive \
+  --sweep ssm.slow_margin=0.05:0.95:0.1 --episodes 20 --seed 1000000 \
+  --csv renders/sweep_slow_margin.csv --png renders/tradeoff_slow_margin.png \
+  > renders/sweep_slow_margin.md
+ls -la renders
