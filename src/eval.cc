@@ -22,14 +22,8 @@ double TQuantile(int dof) {
   return dof <= 30 ? t[dof - 1] : 1.96 + 2.4 / dof;
 }
 
-std::string Fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
-  return buf;
-}
-
 std::string Cell(const Summary& s, int digits) {
-  return Fixed(s.mean, digits) + " ± " + Fixed(s.ci95, digits);
+  return FormatFixed(s.mean, digits) + " ± " + FormatFixed(s.ci95, digits);
 }
 
 std::string JsonSummary(const Summary& s) {
@@ -40,6 +34,18 @@ std::string JsonSummary(const Summary& s) {
 }
 
 }  // namespace
+
+std::string FormatFixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
+  return buf;
+}
+
+std::string FormatSignificant(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+  return buf;
+}
 
 void WriteFileAtomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
@@ -154,7 +160,7 @@ std::string MarkdownTable(const std::vector<EvalResult>& results) {
       << Cell(r.cycle_time_min, 2) << " | " << Cell(r.halts, 2) << " | " << Cell(r.halted_s, 1)
       << " | " << Cell(r.slowed_s, 1) << " | " << Cell(r.min_separation_m, 3) << " | "
       << Cell(r.waits, 1) << " | " << Cell(r.tool_changes, 1) << " | "
-      << Fixed(100 * r.success_rate, 0) << "% |\n";
+      << FormatFixed(100 * r.success_rate, 0) << "% |\n";
   }
   return s.str();
 }

@@ -12,11 +12,7 @@
 namespace hrc {
 namespace {
 
-std::string Number(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
+std::string Number(double v) { return FormatSignificant(v, 6); }
 
 // reads a required number at `key` of `node` within [lo, hi]
 double ReadNumber(const YAML::Node& node, const std::string& key, const std::string& where,

@@ -14,17 +14,7 @@
 namespace hrc {
 namespace {
 
-std::string Number(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
-
-std::string Fixed(double v, int digits) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
+std::string Number(double v) { return FormatSignificant(v, 10); }
 
 bool ParseNumber(const std::string& text, double* out) {
   char* end = nullptr;
@@ -215,9 +205,9 @@ std::string SweepMarkdown(const std::vector<SweepRow>& rows) {
   for (const SweepRow& row : rows) {
     const EvalResult& r = row.result;
     s << "| " << row.policy << " | " << row.point.Label() << " | "
-      << Fixed(r.cycle_time_min.mean, 2) << " ± " << Fixed(r.cycle_time_min.ci95, 2) << " | "
-      << Fixed(r.halts.mean, 2) << " ± " << Fixed(r.halts.ci95, 2) << " | "
-      << Fixed(100 * r.success_rate, 0) << "% | " << (row.pareto ? "front" : "") << " |\n";
+      << FormatFixed(r.cycle_time_min.mean, 2) << " ± " << FormatFixed(r.cycle_time_min.ci95, 2)
+      << " | " << FormatFixed(r.halts.mean, 2) << " ± " << FormatFixed(r.halts.ci95, 2) << " | "
+      << FormatFixed(100 * r.success_rate, 0) << "% | " << (row.pareto ? "front" : "") << " |\n";
   }
   return s.str();
 }

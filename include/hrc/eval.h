@@ -58,6 +58,12 @@ std::string ToCsv(const EvalResult& result);
 // partial file. Throws std::runtime_error naming the file on failure.
 void WriteFileAtomic(const std::string& path, const std::string& text);
 
+// Formats `v` with `digits` decimals (printf %.*f), e.g. for tables.
+std::string FormatFixed(double v, int digits);
+
+// Formats `v` with at most `digits` significant digits (printf %.*g), e.g. for CSV and YAML.
+std::string FormatSignificant(double v, int digits);
+
 // Returns the number of hardware threads (at least 1).
 int HardwareThreads();
 
