@@ -4,6 +4,10 @@ include(GoogleTest)
 add_library(hrc_test_util INTERFACE)
 target_include_directories(hrc_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# temporary files go below the build tree, so that two checkouts testing at once never collide
+set(HRC_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test_tmp)
+file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
+
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
     vec_env gae ppo ppo_math sweep regression timeline plot renderer video episode_video apps)
@@ -15,14 +19,16 @@ foreach(name ${HRC_TESTS})
   target_compile_definitions(${name}_test PRIVATE
     HRC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HRC_BINARY_DIR="${CMAKE_BINARY_DIR}")
   if(NOT name STREQUAL "regression")
-    gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+    gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS unit ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
   endif()
 endforeach()
 # the committed baseline (tests/regression/baseline.yaml) runs under the label `regression`
 gtest_discover_tests(regression_test DISCOVERY_TIMEOUT 60 TEST_FILTER "-RegressionSuite.*"
-                     PROPERTIES LABELS unit)
+                     PROPERTIES LABELS unit ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
 gtest_discover_tests(regression_test DISCOVERY_TIMEOUT 60 TEST_FILTER "RegressionSuite.*"
-                     TEST_PREFIX "regression:" PROPERTIES LABELS regression TIMEOUT 600)
+                     TEST_PREFIX "regression:" PROPERTIES LABELS regression TIMEOUT 600
+                     ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
 add_dependencies(regression_test hrc_eval)
 # the math test includes the learner's internal torch header
 target_include_directories(ppo_math_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
