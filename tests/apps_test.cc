@@ -133,6 +133,11 @@ TEST(AppsTest, TrainWritesRunFolderAndResumes) {
   EXPECT_EQ(lines, 1 + 2);  // header + 2 updates of 2 envs x 32 steps
   EXPECT_TRUE(std::ifstream(dir + "/config.yaml").good());
   EXPECT_TRUE(std::ifstream(dir + "/checkpoint.pt").good());
+  // the learning curves are drawn at the end of every run
+  std::ifstream png(dir + "/learning_curves.png", std::ios::binary);
+  char magic[4] = {};
+  png.read(magic, 4);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG") << second.output;
 }
 
 TEST(AppsTest, RenderRejectsOddSize) {
