@@ -73,6 +73,7 @@ endforeach()
 target_link_libraries(hrc_train PRIVATE hrc_plot)
 target_link_libraries(hrc_sweep PRIVATE hrc_plot)
 target_link_libraries(hrc_render PRIVATE hrc_renderer)
+target_link_libraries(hrc_bench PRIVATE hrc_renderer)
 
 if(HRC_BUILD_TESTS)
   enable_testing()

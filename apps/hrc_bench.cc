@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "app_common.h"
+#include "hrc/episode_video.h"
 #include "hrc/eval.h"
 #include "hrc/ppo.h"
 #include "hrc/vec_env.h"
@@ -166,6 +167,25 @@ std::string Json(const ModeNumbers& n) {
   return buf;
 }
 
+struct RenderNumbers {
+  int frames = 0;
+  double render_fps = 0, overall_fps = 0;
+};
+
+// renders `frames` frames of a greedy episode (a frame per simulated 0.1 s) into an MP4 in /tmp
+RenderNumbers MeasureRender(const hrc::Config& config, int frames, uint64_t seed) {
+  hrc::EpisodeVideoOptions o;
+  o.render = config.render;
+  o.render.fps = 30;
+  o.render.speed = 3;
+  o.render.max_seconds = frames * o.render.speed / o.render.fps;
+  o.video_path = "/tmp/hrc_bench_render.mp4";
+  auto policy = hrc::MakePolicy("greedy");
+  hrc::EpisodeVideoResult r = hrc::RenderEpisode(config, "greedy", policy.get(), seed, o);
+  std::remove(o.video_path.c_str());
+  return {r.frames, r.frames / r.render_s, r.frames / r.frames_wall_s};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -188,6 +208,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1024));
   app.add_option("--learner-updates", learner_updates, "PPO iterations per learner measurement")
       ->check(CLI::Range(1, 1000));
+  int render_frames = 300;
+  app.add_option("--render-frames", render_frames,
+                 "frames of the render measurement (render.width x render.height; 0: skip)")
+      ->check(CLI::Range(0, 100000));
   app.add_option("--repeats", repeats, "interleaved rounds; the best of each figure is reported")
       ->check(CLI::Range(1, 100));
   hrc_app::AddCommonOptions(&app, &common);
@@ -233,6 +257,15 @@ int main(int argc, char** argv) {
     LearnerNumbers learn1 = MeasureLearner(kin, learner_envs, 1, learner_updates);
     LearnerNumbers learnN = MeasureLearner(kin, learner_envs, all, learner_updates);
 
+    // rendering: frames of a greedy episode at the configured size, with and without the
+    // H.264 encoding (a video in /tmp)
+    RenderNumbers render;
+    if (render_frames > 0) {
+      std::fprintf(stderr, "render: %d frames at %dx%d...\n", render_frames, config.render.width,
+                   config.render.height);
+      render = MeasureRender(kin, render_frames, seed);
+    }
+
     std::ostringstream j;
     j << "{\n  \"machine\": {\"cpu\": \"" << CpuName() << "\", \"threads\": " << all << "},\n"
       << "  \"mjcf\": \"" << cell->source() << "\",\n"
@@ -247,7 +280,11 @@ int main(int argc, char** argv) {
       << "  \"learner\": {\"envs\": " << learner_envs << ", \"n_steps\": " << config.learner.n_steps
       << ", \"one_thread\": " << Json(learn1) << ", \"all_threads\": " << Json(learnN)
       << ", \"collect_scaling\": " << learnN.collect_samples_per_s / learn1.collect_samples_per_s
-      << "}\n}\n";
+      << "},\n"
+      << "  \"render\": {\"width\": " << config.render.width
+      << ", \"height\": " << config.render.height << ", \"camera\": \"" << config.render.camera
+      << "\", \"frames\": " << render.frames << ", \"render_frames_per_s\": " << render.render_fps
+      << ", \"with_encoding_frames_per_s\": " << render.overall_fps << "}\n}\n";
     std::cout << j.str();
     if (!json_path.empty()) hrc::WriteFileAtomic(json_path, j.str());
     return 0;

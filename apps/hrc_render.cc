@@ -105,7 +105,8 @@ int main(int argc, char** argv) {
           "rendering %.1f frames/s, overall %.1f frames/s\n",
           out.c_str(), r.frames, config.render.width, config.render.height, config.render.fps,
           r.frames / config.render.fps, config.render.speed,
-          r.render_s > 0 ? r.frames / r.render_s : 0, r.frames / r.wall_s);
+          r.render_s > 0 ? r.frames / r.render_s : 0,
+          r.frames_wall_s > 0 ? r.frames / r.frames_wall_s : 0);
     }
     if (!timeline_csv.empty()) hrc::WriteFileAtomic(timeline_csv, hrc::TimelineCsv(r.timeline));
     if (!timeline_png.empty()) {

@@ -30,8 +30,9 @@ struct EpisodeVideoResult {
   EpisodeStats stats;  // of the whole episode (it runs to its end after max_seconds)
   Timeline timeline;
   int frames = 0;
-  double render_s = 0;  // wall time in scene update, GL rendering and read-back
-  double wall_s = 0;    // wall time of the whole episode incl. encoding
+  double render_s = 0;       // wall time in scene update, GL rendering and read-back
+  double frames_wall_s = 0;  // wall time from the start to the last frame (incl. encoding)
+  double wall_s = 0;         // wall time of the whole episode incl. encoding
 };
 
 // Runs one evaluation episode of `policy` from `seed` on the cell of `config`, rendering a

@@ -131,6 +131,7 @@ EpisodeVideoResult RenderEpisode(const Config& config, const std::string& policy
       ++result.frames;
       next_frame += frame_dt;
     }
+    result.frames_wall_s = Seconds(start);
   };
   result.stats = RunEpisode(&env, policy, seed);
   env.on_tick = nullptr;
