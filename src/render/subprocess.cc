@@ -38,8 +38,10 @@ Subprocess::Subprocess(const std::vector<std::string>& argv, std::string install
   close(log_fd);
   log_path_ = log_template;
 
+  // close-on-exec: other children (e.g. gnuplot while a video is open) must not inherit the
+  // write end, or this child would never see the end of its input
   int fds[2];
-  if (pipe(fds) != 0) throw std::runtime_error("cannot create a pipe for " + program_);
+  if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("cannot create a pipe for " + program_);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, fds[0], STDIN_FILENO);

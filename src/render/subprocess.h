@@ -11,12 +11,13 @@
 namespace hrc {
 
 // A child process started with `argv` (argv[0] looked up in PATH). Its standard input is a
-// pipe we write to; its standard output and error go to a temporary log file.
+// pipe we write to; its standard output and error go to a temporary log file. Starting one
+// sets SIGPIPE to ignored for the whole process (a write to a dead child then fails cleanly).
 // Not thread-safe: one thread owns a Subprocess.
 class Subprocess {
  public:
-  // Starts the program. Throws std::runtime_error if it cannot be started; a program missing
-  // from PATH is reported by Finish() (exit status 127) with `install_hint` in the message.
+  // Starts the program. Throws std::runtime_error if it cannot be started, with
+  // `install_hint` in the message when the program is not in PATH.
   Subprocess(const std::vector<std::string>& argv, std::string install_hint);
   ~Subprocess();
   Subprocess(const Subprocess&) = delete;
