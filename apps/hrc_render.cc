@@ -111,8 +111,9 @@ int main(int argc, char** argv) {
     if (!timeline_csv.empty()) hrc::WriteFileAtomic(timeline_csv, hrc::TimelineCsv(r.timeline));
     if (!timeline_png.empty()) {
       char title[256];
-      std::snprintf(title, sizeof title, "Episode timeline: %s, seed %llu (%.1f min, %d halts)",
-                    policy.c_str(), static_cast<unsigned long long>(seed), s.sim_s / 60, s.halts);
+      std::snprintf(title, sizeof title, "Episode timeline: %s, seed %llu (%.1f min, %d halt%s)",
+                    hrc_app::PolicyLabel(policy).c_str(), static_cast<unsigned long long>(seed),
+                    s.sim_s / 60, s.halts, s.halts == 1 ? "" : "s");
       hrc::PlotTimeline(r.timeline, timeline_png, title);
       std::printf("wrote %s\n", timeline_png.c_str());
     }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates everything in renders/ from the committed runs in docs/runs/ (needs a build:
-# scripts/setup.sh). About 5 minutes on 2 cores.
+# scripts/setup.sh). About 2 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 b=build
