@@ -79,6 +79,11 @@ TEST_F(EpisodeVideoTest, OverlayAndZonesFollowTheTwin) {
   EXPECT_EQ(overlay["action"], "wait");
   EXPECT_EQ(overlay["halts"], "0");
   EXPECT_EQ(overlay["speed override"], "1.00");
+  // the clock rolls over to the next minute when the seconds round up
+  while (env.twin().time() < 59.96) env.mutable_twin().Tick();
+  std::map<std::string, std::string> later;
+  for (const OverlayLine& l : DecorateFrame(env.twin(), "greedy").overlay) later[l.label] = l.value;
+  EXPECT_EQ(later["time"], "01:00.0");
   // two outlines around the human: S_p and the slowing distance
   ASSERT_EQ(d.geoms.size() % 2, 0u);
   ASSERT_GT(d.geoms.size(), 8u);

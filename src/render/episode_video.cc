@@ -57,7 +57,7 @@ FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name) {
   const Ssm& ssm = twin.ssm();
   SsmZone zone = ssm.Zone(twin.separation());
   char text[128];
-  double t = twin.time();
+  double t = std::round(twin.time() * 10) / 10;  // 59.96 s shows as 01:00.0, not 00:60.0
   std::snprintf(text, sizeof text, "%02d:%04.1f", static_cast<int>(t / 60), std::fmod(t, 60.0));
   decor.overlay.push_back({"time", text});
   decor.overlay.push_back({"policy", policy_name});
