@@ -67,10 +67,13 @@ inline std::string PolicyNameList() {
 }
 
 // Returns a factory for `policy`: a baseline by name, else a trained policy from a checkpoint
-// file or run folder. Throws std::runtime_error naming the option for anything else.
-inline hrc::PolicyFactory ResolvePolicy(const std::string& policy) {
+// file or run folder (acting as eval.sample_actions of `config` says). Throws
+// std::runtime_error naming the option for anything else.
+inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Config& config) {
   if (hrc::MakePolicy(policy)) return [policy] { return hrc::MakePolicy(policy); };
-  if (std::filesystem::exists(policy)) return hrc::TrainedPolicyFactory(policy);
+  if (std::filesystem::exists(policy)) {
+    return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions);
+  }
   throw std::runtime_error("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
                            ") and no such checkpoint or run folder");
 }

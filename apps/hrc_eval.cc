@@ -47,8 +47,9 @@ int main(int argc, char** argv) {
     }
     if (!baseline_path.empty()) {
       hrc::Baseline baseline = hrc::LoadBaseline(baseline_path);
-      std::vector<hrc::EntryCheck> checks =
-          hrc::CheckBaseline(baseline, config, hrc_app::ResolvePolicy, threads, physics_only);
+      std::vector<hrc::EntryCheck> checks = hrc::CheckBaseline(
+          baseline, config, [&](const std::string& p) { return hrc_app::ResolvePolicy(p, config); },
+          threads, physics_only);
       std::cout << hrc::RegressionReport(checks);
       if (bless) {
         hrc::WriteFileAtomic(baseline_path, hrc::BaselineYaml(hrc::Bless(baseline, checks)));
@@ -75,7 +76,7 @@ int main(int argc, char** argv) {
     }
     if (policies.empty()) policies = {"greedy"};
     std::vector<hrc::PolicyFactory> factories;
-    for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p));
+    for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p, config));
     std::vector<hrc::EvalResult> results;
     std::string csv;
     for (size_t k = 0; k < policies.size(); ++k) {

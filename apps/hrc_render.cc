@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
       throw std::runtime_error(
           "nothing to write: give --out FILE.mp4, --timeline FILE.png or --curves-out FILE.png");
     }
-    hrc::PolicyFactory factory = hrc_app::ResolvePolicy(policy);
+    hrc::PolicyFactory factory = hrc_app::ResolvePolicy(policy, config);
     if (!out.empty()) {
       // frame size and camera are input: check them before any work
       auto cell = hrc::CellModel::Load(config.env.mjcf);

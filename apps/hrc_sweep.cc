@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
     }
     std::vector<hrc::SweepPolicy> swept;
     for (const std::string& p : policies)
-      swept.push_back({hrc_app::PolicyLabel(p), hrc_app::ResolvePolicy(p)});
+      swept.push_back({hrc_app::PolicyLabel(p), hrc_app::ResolvePolicy(p, config)});
     std::vector<hrc::SweepPoint> grid = hrc::SweepGrid(axes);
 
     auto start = std::chrono::steady_clock::now();

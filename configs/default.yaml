@@ -80,6 +80,8 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
 eval:                       # the evaluation at the end of hrc_train
   episodes: 20
   seed: 1000000             # never used in training
+  sample_actions: false     # trained policies in every app: false: most likely valid action;
+                            # true: sampled from the masked distribution, seeded per episode
 render:                     # hrc_render: headless video of an evaluation episode
   width: 640                # pixels, even (H.264 yuv420p)
   height: 480

@@ -250,6 +250,7 @@ const std::vector<Param>& Schema() {
 
     p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
     p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
+    p.push_back(Bool("eval.sample_actions", HRC_FIELD(eval.sample_actions)));
 
     p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
     p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "hrc/eval.h"
 #include "hrc/rng.h"
@@ -215,6 +216,48 @@ TEST(PpoTest, TrainedPolicyActsValidlyInTheCell) {
   EvalResult r = Evaluate(c, "trained", TrainedPolicyFactory(path), 2, 50, 2);
   EXPECT_EQ(r.episodes.size(), 2u);
   EXPECT_GT(r.episodes[0].decisions, 0);
+
+  // sampling: only valid actions (Env::Step throws otherwise), reproducible per seed and
+  // thread count, and not the argmax policy
+  auto sampled = TrainedPolicyFactory(path, true);
+  EvalResult s1 = Evaluate(c, "sampled", sampled, 2, 50, 1);
+  EvalResult s2 = Evaluate(c, "sampled", sampled, 2, 50, 2);
+  for (int e = 0; e < 2; ++e) {
+    EXPECT_EQ(s1.episodes[e].sim_s, s2.episodes[e].sim_s);
+    EXPECT_EQ(s1.episodes[e].decisions, s2.episodes[e].decisions);
+  }
+  EXPECT_TRUE(s1.episodes[0].decisions != r.episodes[0].decisions ||
+              s1.episodes[0].sim_s != r.episodes[0].sim_s ||
+              s1.episodes[1].sim_s != r.episodes[1].sim_s);
+}
+
+TEST(PpoTest, SampledPolicyFollowsTheMaskedDistribution) {
+  // an untrained actor is near-uniform over the valid actions: a sampled policy visits several
+  // of them from one state, never an invalid one, and the argmax policy always the same one
+  Config c = ShortTraining();
+  std::string path = testing::TempDir() + "/untrained.pt";
+  {
+    VecEnv env(c, 1, 1, 1);
+    PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
+    env.Reset();
+    trainer.Save(path, env);
+  }
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  ResetResult rr = env.Reset(3);
+  std::set<int> sampled_actions, argmax_actions;
+  auto argmax = TrainedPolicyFactory(path)();
+  for (uint64_t seed = 0; seed < 200; ++seed) {
+    auto p = TrainedPolicyFactory(path, true)();
+    p->Reset(seed);
+    int a = p->Act(env, rr.obs, rr.action_mask);
+    ASSERT_TRUE(rr.action_mask[a]) << a;
+    sampled_actions.insert(a);
+    argmax_actions.insert(argmax->Act(env, rr.obs, rr.action_mask));
+  }
+  int valid = 0;
+  for (bool v : rr.action_mask) valid += v;
+  EXPECT_EQ(static_cast<int>(sampled_actions.size()), valid);
+  EXPECT_EQ(argmax_actions.size(), 1u);
 }
 
 }  // namespace

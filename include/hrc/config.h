@@ -119,6 +119,7 @@ struct LearnerConfig {
 struct EvalConfig {
   int episodes = 20;
   long seed = 1000000;  // seeds never used in training (training uses seed + env + N * episode)
+  bool sample_actions = false;  // trained policies: false acts with the most likely action
 };
 
 // What hrc_render draws and how fast the video runs.

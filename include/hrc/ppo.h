@@ -62,10 +62,13 @@ class PpoTrainer {
   std::unique_ptr<Impl> impl_;
 };
 
-// Returns a factory of policies that act greedily (most likely valid action) with the actor of
-// the checkpoint at `path` (a checkpoint file or a run folder holding checkpoint.pt). Checks
-// the checkpoint once; throws CheckpointError.
-std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path);
+// Returns a factory of policies that act with the actor of the checkpoint at `path` (a
+// checkpoint file or a run folder holding checkpoint.pt): the most likely valid action, or, with
+// `sample_actions`, an action drawn from the masked distribution with a random stream seeded by
+// the episode's seed (so results stay reproducible). Checks the checkpoint once; throws
+// CheckpointError.
+std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
+                                                              bool sample_actions = false);
 
 // Returns the checkpoint file for `path` (the file itself, or RUN_DIR/checkpoint.pt).
 std::string CheckpointPath(const std::string& path);

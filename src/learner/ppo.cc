@@ -324,10 +324,11 @@ std::string CheckpointPath(const std::string& path) {
 
 namespace {
 
-// acts with the most likely valid action of a trained actor
+// acts with the most likely valid action of a trained actor, or samples it
 class TrainedPolicy : public Policy {
  public:
-  TrainedPolicy(const std::string& bytes, int hidden) : net_(kObsDim, kNumActions, hidden) {
+  TrainedPolicy(const std::string& bytes, int hidden, bool sample)
+      : net_(kObsDim, kNumActions, hidden), sample_(sample) {
     torch::set_num_threads(1);
     std::istringstream in(bytes);
     torch::serialize::InputArchive a, model;
@@ -343,16 +344,34 @@ class TrainedPolicy : public Policy {
     uint8_t m[kNumActions];
     for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
     learner::MaskedCategorical dist(net_->Logits(o), MaskRows(m, 1, kNumActions));
-    return static_cast<int>(dist.Mode().item<int64_t>());
+    if (!sample_) return static_cast<int>(dist.Mode().item<int64_t>());
+    // inverse CDF over the valid actions only, so a masked action is never returned
+    torch::Tensor probs = dist.probs.reshape({kNumActions}).to(torch::kDouble);
+    const double* p = probs.data_ptr<double>();
+    double total = 0;
+    for (int a = 0; a < kNumActions; ++a) total += mask[a] ? p[a] : 0;
+    double u = rng_.Uniform() * total, c = 0;
+    int last = -1;
+    for (int a = 0; a < kNumActions; ++a) {
+      if (!mask[a]) continue;
+      last = a;
+      c += p[a];
+      if (u < c) return a;
+    }
+    return last;
   }
+  void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
 
  private:
   learner::ActorCritic net_;
+  bool sample_;
+  Rng rng_;
 };
 
 }  // namespace
 
-std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path) {
+std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
+                                                              bool sample_actions) {
   const std::string file = CheckpointPath(path);
   torch::serialize::InputArchive a = OpenCheckpoint(file);
   CheckShape(file, a, kObsDim, kNumActions, 0);
@@ -363,11 +382,13 @@ std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string&
   auto bytes = std::make_shared<std::string>((std::istreambuf_iterator<char>(in)),
                                              std::istreambuf_iterator<char>());
   try {
-    TrainedPolicy check(*bytes, hidden);
+    TrainedPolicy check(*bytes, hidden, sample_actions);
   } catch (const c10::Error&) {
     throw CheckpointError(file + ": checkpoint model does not load");
   }
-  return [bytes, hidden] { return std::make_unique<TrainedPolicy>(*bytes, hidden); };
+  return [bytes, hidden, sample_actions] {
+    return std::make_unique<TrainedPolicy>(*bytes, hidden, sample_actions);
+  };
 }
 
 }  // namespace hrc
