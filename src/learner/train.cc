@@ -150,7 +150,8 @@ TrainResult Train(const TrainOptions& options) {
     const int episodes = config.eval.episodes;
     const uint64_t seed = config.eval.seed;
     result.evaluation.push_back(
-        Evaluate(config, "trained", TrainedPolicyFactory(ckpt.string(), config.eval.sample_actions), episodes, seed, 0));
+        Evaluate(config, "trained", TrainedPolicyFactory(ckpt.string(), config.eval.sample_actions),
+                 episodes, seed, 0));
     for (std::string name : {"greedy", "proactive-rule"}) {
       result.evaluation.push_back(Evaluate(
           config, name, [name] { return MakePolicy(name); }, episodes, seed, 0));
