@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (!baseline_path.empty()) {
+      if (!policies.empty()) {
+        throw std::runtime_error(
+            "--baseline evaluates the baseline file's own policies; drop --policy");
+      }
       hrc::Baseline baseline = hrc::LoadBaseline(baseline_path);
       std::vector<hrc::EntryCheck> checks = hrc::CheckBaseline(
           baseline, config, [&](const std::string& p) { return hrc_app::ResolvePolicy(p, config); },

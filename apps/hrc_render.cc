@@ -43,14 +43,19 @@ int main(int argc, char** argv) {
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     // the app's own options are config keys too, validated the same way
-    const std::pair<const char*, std::string*> keys[] = {
-        {"camera", &camera}, {"width", &width}, {"height", &height},
-        {"fps", &fps},       {"speed", &speed}, {"max-seconds", &max_seconds}};
-    for (const auto& [option, value] : keys) {
-      if (value->empty()) continue;
-      std::string key = std::string("render.") + option;
-      if (key == "render.max-seconds") key = "render.max_seconds";
-      hrc::SetConfigKey(std::string("--") + option, key, *value, &config);
+    struct Option {
+      const char* option;
+      const char* key;
+      const std::string* value;
+    };
+    const Option render_options[] = {{"--camera", "render.camera", &camera},
+                                     {"--width", "render.width", &width},
+                                     {"--height", "render.height", &height},
+                                     {"--fps", "render.fps", &fps},
+                                     {"--speed", "render.speed", &speed},
+                                     {"--max-seconds", "render.max_seconds", &max_seconds}};
+    for (const Option& o : render_options) {
+      if (!o.value->empty()) hrc::SetConfigKey(o.option, o.key, *o.value, &config);
     }
     if (hrc_app::PrintRequested(common, config)) return 0;
     if (curve_runs.empty() != curves_png.empty()) {

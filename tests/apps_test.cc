@@ -209,6 +209,14 @@ TEST(AppsTest, SweepWritesCsvPlotAndParetoFront) {
   EXPECT_TRUE(std::ifstream(png).good());
 }
 
+TEST(AppsTest, BaselineOptionsAreChecked) {
+  ExpectError("hrc_eval --baseline /nonexistent/baseline.yaml",
+              "/nonexistent/baseline.yaml: cannot read baseline file");
+  ExpectError("hrc_eval --baseline x.yaml --policy greedy",
+              "--baseline evaluates the baseline file's own policies; drop --policy");
+  ExpectError("hrc_eval --bless", "--bless and --physics-only need --baseline FILE");
+}
+
 TEST(AppsTest, HelpWorks) {
   for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render", "hrc_sweep"}) {
     Outcome o = RunApp(std::string(app) + " --help");

@@ -203,16 +203,20 @@ TEST(PpoTest, BadCheckpointsGiveClearErrors) {
   EXPECT_NE(m.find("hidden 32; expected"), std::string::npos) << m;
 }
 
+// saves a policy for the cell after `updates` PPO iterations on two environments
+std::string SaveCellPolicy(const Config& c, const std::string& name, int updates) {
+  std::string path = testing::TempDir() + "/" + name;
+  VecEnv env(c, 2, 1, 1);
+  PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
+  env.Reset();
+  for (int u = 0; u < updates; ++u) trainer.Iterate(&env);
+  trainer.Save(path, env);
+  return path;
+}
+
 TEST(PpoTest, TrainedPolicyActsValidlyInTheCell) {
   Config c = ShortTraining();
-  std::string path = testing::TempDir() + "/cell_policy.pt";
-  {
-    VecEnv env(c, 2, 1, 1);
-    PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
-    env.Reset();
-    trainer.Iterate(&env);
-    trainer.Save(path, env);
-  }
+  std::string path = SaveCellPolicy(c, "cell_policy.pt", 1);
   EvalResult r = Evaluate(c, "trained", TrainedPolicyFactory(path), 2, 50, 2);
   EXPECT_EQ(r.episodes.size(), 2u);
   EXPECT_GT(r.episodes[0].decisions, 0);
@@ -235,19 +239,13 @@ TEST(PpoTest, SampledPolicyFollowsTheMaskedDistribution) {
   // an untrained actor is near-uniform over the valid actions: a sampled policy visits several
   // of them from one state, never an invalid one, and the argmax policy always the same one
   Config c = ShortTraining();
-  std::string path = testing::TempDir() + "/untrained.pt";
-  {
-    VecEnv env(c, 1, 1, 1);
-    PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
-    env.Reset();
-    trainer.Save(path, env);
-  }
+  std::string path = SaveCellPolicy(c, "untrained.pt", 0);
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
   ResetResult rr = env.Reset(3);
   std::set<int> sampled_actions, argmax_actions;
   auto argmax = TrainedPolicyFactory(path)();
+  auto p = TrainedPolicyFactory(path, true)();
   for (uint64_t seed = 0; seed < 200; ++seed) {
-    auto p = TrainedPolicyFactory(path, true)();
     p->Reset(seed);
     int a = p->Act(env, rr.obs, rr.action_mask);
     ASSERT_TRUE(rr.action_mask[a]) << a;

@@ -38,7 +38,7 @@ std::string Header(const std::string& output, int width, int height) {
   return s.str();
 }
 
-std::string Fixed(double v, int digits = 6) {
+std::string Number(double v, int digits = 6) {
   char b[64];
   std::snprintf(b, sizeof b, "%.*g", digits, v);
   return b;
@@ -93,8 +93,8 @@ std::string Segments(const Timeline& tl, Value value, Shade shade) {
     }
     double t0 = v[i].t / 60, t1 = (j + 1 < v.size() ? v[j + 1].t : v[j].t) / 60;
     int y = value(v[i]);
-    s << Fixed((t0 + t1) / 2) << " " << y << " " << Fixed(t0) << " " << Fixed(t1) << " " << y - 0.4
-      << " " << y + 0.4 << " " << (shade(v[i]) ? y + 1 : 9) << "\n";
+    s << Number((t0 + t1) / 2) << " " << y << " " << Number(t0) << " " << Number(t1) << " "
+      << y - 0.4 << " " << y + 0.4 << " " << (shade(v[i]) ? y + 1 : 9) << "\n";
     i = j + 1;
   }
   return s.str();
@@ -146,9 +146,9 @@ void PlotLearningCurves(const std::vector<LearningRun>& runs, const std::string&
     if (c["timesteps"].empty()) throw PlotError(runs[r].metrics_csv + ": no rows");
     s << "$run" << r << " << EOD\n";
     for (size_t i = 0; i < c["timesteps"].size(); ++i) {
-      s << Fixed(c["timesteps"][i] / 1e6) << " " << Fixed(c["ep_reward_mean"][i]) << " "
-        << Fixed(c["ep_length_mean"][i]) << " " << Fixed(c["ep_halts_mean"][i]) << " "
-        << Fixed(c["ep_cycle_time_min_mean"][i]) << "\n";
+      s << Number(c["timesteps"][i] / 1e6) << " " << Number(c["ep_reward_mean"][i]) << " "
+        << Number(c["ep_length_mean"][i]) << " " << Number(c["ep_halts_mean"][i]) << " "
+        << Number(c["ep_cycle_time_min_mean"][i]) << "\n";
     }
     s << "EOD\n";
   }
@@ -184,19 +184,19 @@ void PlotTimeline(const Timeline& tl, const std::string& png, const std::string&
     << "EOD\n";
   s << "$ssm << EOD\n";
   for (const TimelineSample& x : tl.samples) {
-    s << Fixed(x.t / 60) << " " << Fixed(x.speed_override, 4) << " "
-      << Fixed(std::min(x.separation, 5.0), 4) << "\n";
+    s << Number(x.t / 60) << " " << Number(x.speed_override, 4) << " "
+      << Number(std::min(x.separation, 5.0), 4) << "\n";
   }
   s << "EOD\n$halts << EOD\n";
   int halts = 0;
   for (const TimelineSample& x : tl.samples) {
-    if (x.halts > halts) s << Fixed(x.t / 60) << " 0\n";
+    if (x.halts > halts) s << Number(x.t / 60) << " 0\n";
     halts = x.halts;
   }
   s << "0 -1\nEOD\n";  // keeps the block non-empty; off the plotted range
   double t_end = tl.samples.back().t / 60;
   s << "set multiplot title " << Quote(title) << "\n"
-    << "set xrange [0:" << Fixed(t_end) << "]\nset lmargin 14\nset rmargin 10\n"
+    << "set xrange [0:" << Number(t_end) << "]\nset lmargin 14\nset rmargin 10\n"
     << "unset key\nset format x ''\nset style fill solid 0.9 noborder\n";
   // robot actions
   s << "set size 1,0.36\nset origin 0,0.58\nset ylabel 'robot action'\nset ytics (";
@@ -217,8 +217,8 @@ void PlotTimeline(const Timeline& tl, const std::string& png, const std::string&
     << "set key top left horizontal opaque\n"
     << "plot $ssm using 1:2 with lines lt 1 lw 1 title 'override', "
     << "$ssm using 1:3 axes x1y2 with lines lw 1 lc rgb '#707070' title 'separation', "
-    << Fixed(tl.protective_distance) << " axes x1y2 with lines lt 3 dt 2 title 'S_p', "
-    << Fixed(tl.slow_distance) << " axes x1y2 with lines lt 4 dt 2 title 'slowing', "
+    << Number(tl.protective_distance) << " axes x1y2 with lines lt 3 dt 2 title 'S_p', "
+    << Number(tl.slow_distance) << " axes x1y2 with lines lt 4 dt 2 title 'slowing', "
     << "$halts using 1:2 with points pt 9 ps 1.6 lc rgb '#D00000' title 'halt'\n"
     << "unset multiplot\n";
   RunGnuplot(s.str(), png);
@@ -239,14 +239,14 @@ void PlotTradeoff(const std::vector<TradeoffPoint>& points, const std::string& p
     s << "$p" << k << " << EOD\n";
     for (const TradeoffPoint& p : points) {
       if (p.policy != policies[k]) continue;
-      s << Fixed(p.halts) << " " << Fixed(p.cycle_time_min) << " " << Fixed(p.halts_ci) << " "
-        << Fixed(p.cycle_time_ci) << " \"" << p.label << "\"\n";
+      s << Number(p.halts) << " " << Number(p.cycle_time_min) << " " << Number(p.halts_ci) << " "
+        << Number(p.cycle_time_ci) << " \"" << p.label << "\"\n";
     }
     s << "EOD\n";
   }
   s << "$pareto << EOD\n";
   for (const TradeoffPoint& p : points) {
-    if (p.pareto) s << Fixed(p.halts) << " " << Fixed(p.cycle_time_min) << "\n";
+    if (p.pareto) s << Number(p.halts) << " " << Number(p.cycle_time_min) << "\n";
   }
   s << "EOD\n";
   s << "set title " << Quote(title) << "\nset xlabel 'halts per episode'\n"
