@@ -3,9 +3,12 @@
 #define HRC_APPS_APP_COMMON_H_
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,10 +16,27 @@
 #include "hrc/cell_model.h"
 #include "hrc/config.h"
 #include "hrc/eval.h"
+#include "hrc/file_io.h"
 #include "hrc/policy.h"
 #include "hrc/ppo.h"
+#include "hrc/train.h"
 
 namespace hrc_app {
+
+// The exit codes of every app (README "Exit codes").
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitRegression = 1,  // hrc_eval --baseline: a metric is outside its tolerance
+  kExitBadInput = 2,    // command line, config, MJCF, policy, checkpoint or run folder refused
+  kExitIoFault = 3,     // a file cannot be read or written (disk full, permissions), or a fault
+  kExitBusy = 4,        // the run folder is locked by another process
+};
+
+// A command line that cannot be acted on (exit kExitBadInput).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 // The options every app has.
 struct CommonOptions {
@@ -68,13 +88,13 @@ inline std::string PolicyNameList() {
 
 // Returns a factory for `policy`: a baseline by name, else a trained policy from a checkpoint
 // file or run folder (acting as eval.sample_actions of `config` says). Throws
-// std::runtime_error naming the option for anything else.
+// UsageError naming the option for anything else.
 inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Config& config) {
   if (hrc::MakePolicy(policy)) return [policy] { return hrc::MakePolicy(policy); };
   if (std::filesystem::exists(policy)) {
     return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions);
   }
-  throw std::runtime_error("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
+  throw UsageError("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
                            ") and no such checkpoint or run folder");
 }
 
@@ -89,20 +109,72 @@ inline std::string PolicyLabel(const std::string& policy) {
   return name.empty() || name == ".." || name == "." ? policy : name;
 }
 
-// Runs `body`, turning every error into one clear line on stderr and a non-zero exit.
+// Parses the command line; returns an exit code if the app should stop (0 after --help, 2 with
+// one error line for a bad command line), else nothing.
+inline std::optional<int> Parse(CLI::App* app, int argc, char** argv) {
+  try {
+    app->parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app->exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app->exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "error: %s (see --help)\n", e.what());
+    return kExitBadInput;
+  }
+  return std::nullopt;
+}
+
+// A CLI11 check that the option's text is a seed: a decimal integer in [0, 2^64 - 1] (CLI11
+// alone wraps "-1" and saturates larger values).
+inline const CLI::Validator& SeedCheck() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        const std::string rule = "expected an integer in [0, 18446744073709551615], got '" + text + "'";
+        if (text.empty() || text.size() > 20) return rule;
+        for (char c : text) {
+          if (c < '0' || c > '9') return rule;
+        }
+        errno = 0;
+        std::strtoull(text.c_str(), nullptr, 10);
+        return errno == ERANGE ? rule : std::string();
+      },
+      "SEED");
+  return check;
+}
+
+// Runs `body`, turning every error into one clear line on stderr and the exit code of its kind.
 template <typename F>
 int Run(F&& body) {
   try {
     return body();
   } catch (const hrc::ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
+    return kExitBadInput;
   } catch (const hrc::ModelError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
+    return kExitBadInput;
+  } catch (const hrc::CheckpointError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const hrc::RunFolderError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const hrc::BusyError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitBusy;
+  } catch (const hrc::IoError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitIoFault;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return kExitIoFault;
+  } catch (...) {
+    std::fprintf(stderr, "error: an unknown fault\n");
+    return kExitIoFault;
   }
 }
 

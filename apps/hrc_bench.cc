@@ -247,7 +247,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1000, 100000000));
   app.add_option("--threads", threads, "threads of the all-threads runs (0: all cores)")
       ->check(CLI::Range(0, 1024));
-  app.add_option("--seed", seed, "seed of the first episode");
+  app.add_option("--seed", seed, "seed of the first episode")->check(hrc_app::SeedCheck());
   app.add_option("--learner-envs", learner_envs, "environments of the learner measurement")
       ->check(CLI::Range(1, 1024));
   app.add_option("--learner-updates", learner_updates, "PPO iterations per learner measurement")
@@ -259,11 +259,12 @@ int main(int argc, char** argv) {
   app.add_option("--repeats", repeats, "interleaved rounds; the best of each figure is reported")
       ->check(CLI::Range(1, 100));
   hrc_app::AddCommonOptions(&app, &common);
-  CLI11_PARSE(app, argc, argv);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
+    if (!json_path.empty()) hrc::PrepareOutputFile("--json", json_path);
     const int all = threads > 0 ? threads : hrc::HardwareThreads();
     auto cell = hrc::CellModel::Load(config.env.mjcf);
     std::string mjcf_path = config.env.mjcf;

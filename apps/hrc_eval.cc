@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
                  "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
       ->take_all();
   app.add_option("--episodes", episodes, "episodes per policy")->check(CLI::Range(1, 100000));
-  app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)");
+  app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)")->check(hrc_app::SeedCheck());
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   app.add_option("--json", json_path,
                  "write the metrics as JSON (last policy if several: "
@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--physics-only", physics_only, "with --baseline: check only this fidelity mode")
       ->check(CLI::IsMember({"kinematic", "dynamic"}));
   hrc_app::AddCommonOptions(&app, &common);
-  CLI11_PARSE(app, argc, argv);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
@@ -48,10 +48,11 @@ int main(int argc, char** argv) {
     }
     if (!baseline_path.empty()) {
       if (!policies.empty()) {
-        throw std::runtime_error(
+        throw hrc_app::UsageError(
             "--baseline evaluates the baseline file's own policies; drop --policy");
       }
       hrc::Baseline baseline = hrc::LoadBaseline(baseline_path);
+      if (bless) hrc::PrepareOutputFile("--baseline", baseline_path);
       std::vector<hrc::EntryCheck> checks = hrc::CheckBaseline(
           baseline, config, [&](const std::string& p) { return hrc_app::ResolvePolicy(p, config); },
           threads, physics_only);
@@ -77,11 +78,24 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (bless || !physics_only.empty()) {
-      throw std::runtime_error("--bless and --physics-only need --baseline FILE");
+      throw hrc_app::UsageError("--bless and --physics-only need --baseline FILE");
     }
     if (policies.empty()) policies = {"greedy"};
     std::vector<hrc::PolicyFactory> factories;
     for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p, config));
+    // every output is checked before the work starts
+    std::vector<std::string> json_paths;
+    for (size_t k = 0; k < policies.size() && !json_path.empty(); ++k) {
+      std::string path = json_path;
+      if (policies.size() > 1) {
+        size_t dot = path.rfind(".json");
+        path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." + std::to_string(k) +
+               ".json";
+      }
+      hrc::PrepareOutputFile("--json", path);
+      json_paths.push_back(path);
+    }
+    if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     std::vector<hrc::EvalResult> results;
     std::string csv;
     for (size_t k = 0; k < policies.size(); ++k) {
@@ -91,15 +105,7 @@ int main(int argc, char** argv) {
       if (r.physics_faults > 0) {
         std::fprintf(stderr, "warning: %d episodes ended by a physics fault\n", r.physics_faults);
       }
-      if (!json_path.empty()) {
-        std::string path = json_path;
-        if (policies.size() > 1) {
-          size_t dot = path.rfind(".json");
-          path = (dot == std::string::npos ? path : path.substr(0, dot)) + "." + std::to_string(k) +
-                 ".json";
-        }
-        hrc::WriteFileAtomic(path, hrc::ToJson(r));
-      }
+      if (!json_paths.empty()) hrc::WriteFileAtomic(json_paths[k], hrc::ToJson(r));
       std::string rows = hrc::ToCsv(r);
       csv += csv.empty() ? rows : rows.substr(rows.find('\n') + 1);
       results.push_back(std::move(r));

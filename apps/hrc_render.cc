@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   app.add_option("--policy", policy,
                  "baseline (" + hrc_app::PolicyNameList() + "), checkpoint file or run folder")
       ->capture_default_str();
-  app.add_option("--seed", seed, "episode seed")->capture_default_str();
+  app.add_option("--seed", seed, "episode seed")->check(hrc_app::SeedCheck())->capture_default_str();
   app.add_option("--out", out, "the MP4 to write (H.264, yuv420p)");
   app.add_option("--camera", camera,
                  "camera of the cell model (render.camera: overview, top, side)");
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
       ->take_all();
   app.add_option("--curves-out", curves_png, "the learning-curve PNG for --curves");
   hrc_app::AddCommonOptions(&app, &common);
-  CLI11_PARSE(app, argc, argv);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
@@ -59,10 +59,18 @@ int main(int argc, char** argv) {
     }
     if (hrc_app::PrintRequested(common, config)) return 0;
     if (curve_runs.empty() != curves_png.empty()) {
-      throw std::runtime_error("--curves RUN_DIR... and --curves-out FILE.png go together");
+      throw hrc_app::UsageError("--curves RUN_DIR... and --curves-out FILE.png go together");
     }
     if ((!timeline_png.empty() || !curves_png.empty()) && !hrc::GnuplotAvailable()) {
       throw std::runtime_error("plots need gnuplot (apt-get install -y gnuplot-nox)");
+    }
+    // every output is checked before the work starts
+    const std::pair<const char*, const std::string*> outputs[] = {{"--out", &out},
+                                                                   {"--timeline", &timeline_png},
+                                                                   {"--timeline-csv", &timeline_csv},
+                                                                   {"--curves-out", &curves_png}};
+    for (const auto& [option, path] : outputs) {
+      if (!path->empty()) hrc::PrepareOutputFile(option, *path);
     }
     if (!curve_runs.empty()) {
       std::vector<hrc::LearningRun> runs;
@@ -74,7 +82,7 @@ int main(int argc, char** argv) {
     }
     if (out.empty() && timeline_png.empty() && timeline_csv.empty()) {
       if (!curve_runs.empty()) return 0;
-      throw std::runtime_error(
+      throw hrc_app::UsageError(
           "nothing to write: give --out FILE.mp4, --timeline FILE.png or --curves-out FILE.png");
     }
     hrc::PolicyFactory factory = hrc_app::ResolvePolicy(policy, config);

@@ -28,13 +28,13 @@ int main(int argc, char** argv) {
   app.add_option("--episodes", episodes, "episodes per policy and grid point")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  app.add_option("--seed", seed, "seed of the first episode (the same seeds at every point)")
+  app.add_option("--seed", seed, "seed of the first episode (the same seeds at every point)")->check(hrc_app::SeedCheck())
       ->capture_default_str();
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   app.add_option("--csv", csv_path, "write one CSV row per (policy, grid point)");
   app.add_option("--png", png_path, "draw the trade-off plot (cycle time vs halts) into this PNG");
   hrc_app::AddCommonOptions(&app, &common);
-  CLI11_PARSE(app, argc, argv);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
     if (!png_path.empty() && !hrc::GnuplotAvailable()) {
       throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
     }
+    // every output is checked before the work starts
+    if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
+    if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);
     std::vector<hrc::SweepPolicy> swept;
     for (const std::string& p : policies)
       swept.push_back({hrc_app::PolicyLabel(p), hrc_app::ResolvePolicy(p, config)});

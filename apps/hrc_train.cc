@@ -18,23 +18,34 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   app.add_option("--steps", steps, "total environment steps (overrides learner.total_steps)")
       ->check(CLI::Range(1L, 100000000000L));
-  app.add_option("--seed", o.seed, "seed: weights, sampling and env i's episodes seed+i+N*k");
+  app.add_option("--seed", o.seed, "seed: weights, sampling and env i's episodes seed+i+N*k")->check(hrc_app::SeedCheck());
   app.add_option("--out", o.out_dir, "run folder (config, metrics.csv, checkpoint.pt, eval)");
-  app.add_option("--resume", resume, "continue the run in this folder from its checkpoint");
+  app.add_option("--resume", resume,
+                 "continue the run in this folder from its checkpoint, with its own config, "
+                 "envs and seed (--steps may extend it)");
+  app.add_flag("--force", o.force, "replace the run already in --out (its files are removed)");
   bool no_eval = false, quiet = false;
   app.add_flag("--no-eval", no_eval, "skip the final evaluation against the baselines");
   app.add_flag("--quiet", quiet, "no live progress line");
   hrc_app::AddCommonOptions(&app, &common);
-  CLI11_PARSE(app, argc, argv);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
-    o.config = hrc_app::LoadConfig(common);
-    if (hrc_app::PrintRequested(common, o.config)) return 0;
-    o.steps = steps;
     if (!resume.empty()) {
+      // a run resumes as it started: what would change it is refused, not ignored
+      for (const char* flag : {"--out", "--envs", "--seed", "--config", "--set", "--force"}) {
+        if (app.count(flag) > 0) {
+          throw hrc_app::UsageError(std::string(flag) + " cannot be given with --resume: the run "
+                                    "continues with the config, envs and seed stored in " +
+                                    resume + " (only --steps, --threads, --no-eval, --quiet)");
+        }
+      }
       o.out_dir = resume;
       o.resume = true;
     }
+    o.config = hrc_app::LoadConfig(common);
+    if (hrc_app::PrintRequested(common, o.config)) return 0;
+    o.steps = steps;
     o.evaluate = !no_eval;
     o.progress = !quiet;
     hrc::TrainResult r = hrc::Train(o);

@@ -75,6 +75,13 @@ CellLayout ReadLayout(const mjModel* m, const std::string& source) {
   return layout;
 }
 
+// a number as the MJCF would spell it
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
 }  // namespace
 
 const std::array<PlaceInfo, kNumPlaces>& PlaceTable() {
@@ -155,6 +162,17 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
 
   const mjModel* m = cell->model_;
   const std::string& src = cell->source_;
+  // the physics options the twin depends on
+  const double dt = m->opt.timestep;
+  if (!std::isfinite(dt) || dt < kMinTimestep || dt > kMaxTimestep) {
+    throw ModelError(src + ": option timestep=" + Num(dt) + " is outside [" +
+                     Num(kMinTimestep) + ", " + Num(kMaxTimestep) +
+                     "] s (the twin's physics step)");
+  }
+  if (m->opt.integrator != mjINT_EULER && m->opt.integrator != mjINT_IMPLICIT) {
+    throw ModelError(src + ": option integrator must be Euler or implicit (the integrators the "
+                     "dynamic mode is verified with), got " + (m->opt.integrator == mjINT_RK4 ? "RK4" : "another"));
+  }
   static const char* joints[kRobotDof] = {"rail",    "shoulder_pan", "shoulder_lift", "elbow",
                                           "wrist_1", "wrist_2",      "wrist_3"};
   for (int i = 0; i < kRobotDof; ++i) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "default_config_yaml.h"
+#include "hrc/file_io.h"
 
 namespace hrc {
 namespace {
@@ -292,9 +293,18 @@ void SetKey(const std::string& source, const std::string& key, const std::string
 void Walk(const YAML::Node& node, const std::string& prefix, const std::string& source,
           Config* config) {
   if (node.IsMap()) {
+    // yaml-cpp keeps repeated keys of a mapping: refuse them instead of letting one win
+    std::map<std::string, int> seen;  // key -> line
     for (const auto& kv : node) {
       std::string name = kv.first.as<std::string>();
-      Walk(kv.second, prefix.empty() ? name : prefix + "." + name, source, config);
+      std::string key = prefix.empty() ? name : prefix + "." + name;
+      const int line = kv.first.Mark().line + 1;
+      auto [at, fresh] = seen.emplace(name, line);
+      if (!fresh) {
+        throw ConfigError(source + ": line " + std::to_string(line) + ": duplicate key '" + key +
+                          "' (first given at line " + std::to_string(at->second) + ")");
+      }
+      Walk(kv.second, key, source, config);
     }
     return;
   }
@@ -330,11 +340,13 @@ void ApplyYaml(const std::string& text, const std::string& source, Config* confi
 }
 
 void ApplyYamlFile(const std::string& path, Config* config) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot read config file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  ApplyYaml(buffer.str(), path, config);
+  std::string text;
+  try {
+    text = ReadFile(path, "config file");
+  } catch (const IoError& e) {
+    throw ConfigError(e.what());  // a config that cannot be read is bad input
+  }
+  ApplyYaml(text, path, config);
 }
 
 void ApplyOverride(const std::string& assignment, Config* config) {

@@ -49,18 +49,6 @@ std::string FormatSignificant(double v, int digits) {
   return buf;
 }
 
-void WriteFileAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error(path + ": cannot write file");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw std::runtime_error(path + ": cannot write file");
-  }
-}
-
 int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
 Summary Summarize(const std::vector<double>& v) {

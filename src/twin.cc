@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <type_traits>
@@ -132,7 +133,18 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
       human_(config.human, process_, cell_->layout()) {
   const mjModel* m = cell_->model();
   data_ = mj_makeData(m);
-  substeps_ = std::max(1, static_cast<int>(std::lround(config_.env.control_dt / m->opt.timestep)));
+  // a control tick is a whole number of physics steps
+  const double steps = config_.env.control_dt / m->opt.timestep;
+  substeps_ = static_cast<int>(std::lround(steps));
+  if (substeps_ < 1 || std::abs(steps - substeps_) > 1e-6 * steps) {
+    mj_deleteData(data_);
+    char buf[160];
+    std::snprintf(buf, sizeof(buf),
+                  ": option timestep=%g must divide env.control_dt=%g (a control tick is a whole "
+                  "number of physics steps)",
+                  m->opt.timestep, config_.env.control_dt);
+    throw ModelError(cell_->source() + buf);
+  }
   for (int i = 0; i < kRobotDof; ++i) {
     const mjtNum* bias = m->actuator_biasprm + mjNBIAS * cell_->actuator[i];
     servo_lead_[i] = bias[1] != 0 ? bias[2] / bias[1] : 0;  // kv / kp

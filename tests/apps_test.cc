@@ -1,49 +1,22 @@
 // The apps' handling of bad input (README "Apps"): one clear message and a non-zero exit.
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
+#include "app_runner.h"
+
 namespace {
 
-struct Outcome {
-  int status;
-  std::string output;
-};
+using hrc_test::Outcome;
+using hrc_test::RunApp;
+using hrc_test::RunCommand;
+using hrc_test::Temp;
 
-// runs a shell command, capturing its output and error
-Outcome RunCommand(const std::string& command) {
-  std::string cmd = command + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  Outcome o{-1, ""};
-  char buf[4096];
-  while (size_t n = std::fread(buf, 1, sizeof(buf), p)) o.output.append(buf, n);
-  int raw = pclose(p);
-  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return o;
-}
-
-// runs one of our apps with `args`
-Outcome RunApp(const std::string& args) {
-  return RunCommand(std::string(HRC_BINARY_DIR) + "/" + args);
-}
-
-std::string Temp(const std::string& name, const std::string& text) {
-  std::string path = testing::TempDir() + "/" + name;
-  std::ofstream(path) << text;
-  return path;
-}
-
+// bad input: exit 2 and one line holding `message`
 void ExpectError(const std::string& args, const std::string& message) {
-  Outcome o = RunApp(args);
-  EXPECT_NE(o.status, 0) << args;
-  EXPECT_GT(o.status, 0) << "crashed: " << args;
-  EXPECT_NE(o.output.find(message), std::string::npos) << args << "\n" << o.output;
-  // one clear message: a single error line
-  size_t lines = 0;
-  for (char c : o.output) lines += c == '\n';
-  EXPECT_LE(lines, 2u) << o.output;
+  hrc_test::ExpectFailure(args, hrc_test::kExitBadInput, {message});
 }
 
 TEST(AppsTest, MissingConfigFile) {
@@ -119,6 +92,7 @@ TEST(AppsTest, CorruptCheckpointForEval) {
 
 TEST(AppsTest, TrainWritesRunFolderAndResumes) {
   std::string dir = testing::TempDir() + "/app_run";
+  std::filesystem::remove_all(dir);
   std::string common =
       " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
       "--set learner.checkpoint_every=1 --set env.time_limit_min=3";

@@ -67,6 +67,28 @@ TEST_F(CellModelTest, ModelWithoutRobotIsRejected) {
       << m;
 }
 
+TEST_F(CellModelTest, PhysicsOptionsAreValidated) {
+  const std::string xml = DefaultCellXml();
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = xml;
+    text.replace(text.find(from), from.size(), to);
+    return WriteTemp("options.xml", text);
+  };
+  for (const char* dt : {"0", "-0.004", "0.5", "1e-9", "0.011"}) {
+    std::string path = with("timestep=\"0.004\"", std::string("timestep=\"") + dt + "\"");
+    std::string m = LoadError(path);
+    EXPECT_NE(m.find(path + ": option timestep="), std::string::npos) << m;
+    EXPECT_NE(m.find("is outside [0.0005, 0.01] s"), std::string::npos) << m;
+  }
+  std::string path = with("integrator=\"Euler\"", "integrator=\"RK4\"");
+  EXPECT_EQ(LoadError(path), path + ": option integrator must be Euler or implicit (the "
+                                    "integrators the dynamic mode is verified with), got RK4");
+  for (const char* ok : {"timestep=\"0.0005\"", "timestep=\"0.01\"", "integrator=\"implicit\""}) {
+    std::string from = std::string(ok).find("timestep") == 0 ? "timestep=\"0.004\"" : "integrator=\"Euler\"";
+    EXPECT_EQ(LoadError(with(from, ok)), "") << ok;
+  }
+}
+
 TEST_F(CellModelTest, IkReachesTargetWithToolDown) {
   auto cell = hrc_test::Cell();
   JointVector seed = hrc_test::DefaultPlanner()->Home(0.3);

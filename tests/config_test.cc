@@ -71,6 +71,21 @@ TEST(ConfigTest, MissingFileIsNamed) {
   EXPECT_NE(m.find("/nonexistent/cfg.yaml: cannot read config file"), std::string::npos) << m;
 }
 
+TEST(ConfigTest, FolderGivenAsConfigFileIsRejected) {
+  std::string m = Message([] { LoadConfig(testing::TempDir(), {}); });
+  EXPECT_NE(m.find(": cannot read config file (a directory)"), std::string::npos) << m;
+}
+
+TEST(ConfigTest, DuplicateKeysAndSectionsAreRejected) {
+  Config c;
+  std::string m = Message([&] { ApplyYaml("ssm:\n  v_human: 1\n  v_human: 2\n", "d.yaml", &c); });
+  EXPECT_EQ(m, "d.yaml: line 3: duplicate key 'ssm.v_human' (first given at line 2)");
+  m = Message([&] { ApplyYaml("ssm:\n  v_human: 1\nssm:\n  t_stop: 1\n", "d.yaml", &c); });
+  EXPECT_EQ(m, "d.yaml: line 3: duplicate key 'ssm' (first given at line 1)");
+  // the same leaf name in two sections is no duplicate
+  EXPECT_NO_THROW(ApplyYaml("human:\n  desk_s: {min: 50, max: 60}\nrender:\n  fps: 30\n", "ok.yaml", &c));
+}
+
 TEST(ConfigTest, RangeMinAboveMaxIsRejected) {
   std::string m = Message([] { LoadConfig("", {"human.desk_s.min=100", "human.desk_s.max=50"}); });
   EXPECT_NE(m.find("'human.desk_s' needs min <= max"), std::string::npos) << m;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
 #include <set>
 
@@ -159,7 +160,7 @@ TEST(PpoTest, ResumeFromCheckpointContinuesExactly) {
     PpoTrainer tb(c.learner, kObsDim, kNumActions, 8);
     b.Reset();
     for (int u = 0; u < 2; ++u) tb.Iterate(&b);
-    tb.Save(path, b);
+    tb.Save(path, &b);
   }
   VecEnv r(c, 3, 1, 8);
   PpoTrainer tr(c.learner, kObsDim, kNumActions, 8);
@@ -193,7 +194,7 @@ TEST(PpoTest, BadCheckpointsGiveClearErrors) {
   // wrong shape: a toy checkpoint (obs 4, actions 4) for the cell's policy (63, 9)
   std::string toy_ckpt = dir + "/toy.pt";
   toy.Reset();
-  trainer.Save(toy_ckpt, toy);
+  trainer.Save(toy_ckpt, &toy);
   m = CheckpointError([&] { TrainedPolicyFactory(toy_ckpt); });
   EXPECT_NE(m.find("checkpoint has obs_dim 4, n_actions 4"), std::string::npos) << m;
   LearnerConfig wide = SmallConfig();
@@ -203,6 +204,76 @@ TEST(PpoTest, BadCheckpointsGiveClearErrors) {
   EXPECT_NE(m.find("hidden 32; expected"), std::string::npos) << m;
 }
 
+TEST(PpoTest, CheckpointCarriesRunStateAndChecksum) {
+  std::string path = testing::TempDir() + "/run_state.pt";
+  ToyEnv toy(2);
+  toy.Reset();
+  PpoTrainer trainer(SmallConfig(), 4, 4, 0);
+  const std::string run_state("bytes\0of the run", 17);
+  trainer.Save(path, &toy, run_state);
+  EXPECT_EQ(ReadCheckpointRunState(path), run_state);
+  PpoTrainer back(SmallConfig(), 4, 4, 5);
+  EXPECT_EQ(back.Load(path, nullptr), run_state);
+  EXPECT_EQ(back.Parameters(), trainer.Parameters());
+  // any flipped byte of the payload is caught by the checksum (or breaks the archive)
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (size_t at : {bytes.size() / 3, bytes.size() / 2}) {
+    std::string damaged = bytes;
+    damaged[at] ^= 1;
+    std::string bad = testing::TempDir() + "/flipped.pt";
+    std::ofstream(bad, std::ios::binary) << damaged;
+    std::string m = CheckpointError([&] { back.Load(bad, nullptr); });
+    EXPECT_TRUE(m.find(bad + ": checksum mismatch") == 0 || m.find(bad + ": not a HRC") == 0)
+        << m;
+  }
+}
+
+TEST(PpoTest, NonFiniteParametersAreRefused) {
+  std::string path = testing::TempDir() + "/nan_toy.pt";
+  PpoTrainer trainer(SmallConfig(), 4, 4, 0);
+  std::vector<float> p = trainer.Parameters();
+  p.back() = std::nanf("");
+  trainer.SetParameters(p);
+  trainer.Save(path, nullptr);
+  PpoTrainer back(SmallConfig(), 4, 4, 0);
+  std::string m = CheckpointError([&] { back.Load(path, nullptr); });
+  EXPECT_NE(m.find(path + ": parameter '"), std::string::npos) << m;
+  EXPECT_NE(m.find("holds NaN or Inf values; the checkpoint is refused"), std::string::npos) << m;
+  EXPECT_THROW(trainer.SetParameters({1.0f}), std::invalid_argument);
+}
+
+TEST(PpoTest, CheckpointWithoutEnvironmentsIsNotResumable) {
+  std::string path = testing::TempDir() + "/no_envs.pt";
+  PpoTrainer trainer(SmallConfig(), 4, 4, 0);
+  trainer.Save(path, nullptr);
+  ToyEnv toy(2);
+  std::string m = CheckpointError([&] { PpoTrainer(SmallConfig(), 4, 4, 0).Load(path, &toy); });
+  EXPECT_NE(m.find("holds no environment state; it can be evaluated but not resumed"),
+            std::string::npos)
+      << m;
+}
+
+TEST(PpoTest, FailedSaveKeepsThePreviousCheckpoint) {
+  std::string path = testing::TempDir() + "/kept.pt";
+  PpoTrainer trainer(SmallConfig(), 4, 4, 0);
+  trainer.Save(path, nullptr, "first");
+  // a folder where the temporary file would go makes the write fail
+  std::filesystem::remove_all(path + ".tmp");
+  std::filesystem::create_directories(path + ".tmp");
+  EXPECT_THROW(trainer.Save(path, nullptr, "second"), IoError);
+  std::filesystem::remove_all(path + ".tmp");
+  EXPECT_EQ(ReadCheckpointRunState(path), "first");
+}
+
+TEST(PpoTest, CommittedVersionOneCheckpointStillEvaluates) {
+  // docs/runs/proactive was written by checkpoint version 1 (no envelope, no checksum)
+  const std::string run = HRC_SOURCE_DIR "/docs/runs/proactive";
+  EXPECT_NO_THROW(TrainedPolicyFactory(run));
+  std::string m = CheckpointError([&] { ReadCheckpointRunState(run + "/checkpoint.pt"); });
+  EXPECT_NE(m.find("written by an older version"), std::string::npos) << m;
+}
+
 // saves a policy for the cell after `updates` PPO iterations on two environments
 std::string SaveCellPolicy(const Config& c, const std::string& name, int updates) {
   std::string path = testing::TempDir() + "/" + name;
@@ -210,7 +281,7 @@ std::string SaveCellPolicy(const Config& c, const std::string& name, int updates
   PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
   env.Reset();
   for (int u = 0; u < updates; ++u) trainer.Iterate(&env);
-  trainer.Save(path, env);
+  trainer.Save(path, &env);
   return path;
 }
 

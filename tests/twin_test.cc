@@ -227,20 +227,44 @@ TEST_F(TwinTest, RestoreRefusesAStateOfAnotherModel) {
 }
 
 TEST(TwinFaultTest, PhysicsBlowUpIsDetected) {
-  // an unstable time step for the servos: the twin reports a fault instead of crashing
+  // a servo far too stiff for the time step: the twin reports a fault instead of crashing
   std::string xml = DefaultCellXml();
-  std::string from = "timestep=\"0.004\"";
-  xml.replace(xml.find(from), from.size(), "timestep=\"0.1\"");
+  std::string from = "joint=\"wrist_3\" gainprm=\"800\" biasprm=\"0 -800 -40\"";
+  ASSERT_NE(xml.find(from), std::string::npos);
+  xml.replace(xml.find(from), from.size(), "joint=\"wrist_3\" gainprm=\"1e9\" biasprm=\"0 -1e9 -10\"");
   std::string path = testing::TempDir() + "/unstable.xml";
   std::ofstream(path) << xml;
   auto cell = CellModel::Load(path);
   auto planner = std::make_shared<const Planner>(cell, RobotConfig{});
-  Config c = hrc_test::MakeConfig({"env.physics=dynamic", "env.control_dt=0.1"});
+  Config c = hrc_test::MakeConfig({"env.physics=dynamic"});
   Twin twin(cell, planner, c);
   twin.Reset(0);
   twin.StartAction(kPieceAToBoxL);
   for (int i = 0; i < 2000 && !twin.physics_fault(); ++i) twin.Tick();
   EXPECT_TRUE(twin.physics_fault());
+}
+
+TEST(TwinFaultTest, TimestepMustDivideTheControlTick) {
+  std::string xml = DefaultCellXml();
+  std::string from = "timestep=\"0.004\"";
+  xml.replace(xml.find(from), from.size(), "timestep=\"0.003\"");
+  std::string path = testing::TempDir() + "/dt3ms.xml";
+  std::ofstream(path) << xml;
+  auto cell = CellModel::Load(path);
+  auto planner = std::make_shared<const Planner>(cell, RobotConfig{});
+  try {
+    Twin twin(cell, planner, hrc_test::MakeConfig({}));
+    FAIL();
+  } catch (const ModelError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": option timestep=0.003 must divide env.control_dt=0.02 (a control tick is "
+                     "a whole number of physics steps)");
+  }
+  // 0.002 divides it
+  xml.replace(xml.find("timestep=\"0.003\""), 17, "timestep=\"0.002\"");
+  std::ofstream(path) << xml;
+  cell = CellModel::Load(path);
+  EXPECT_NO_THROW(Twin(cell, planner, hrc_test::MakeConfig({})));
 }
 
 }  // namespace

@@ -27,6 +27,9 @@ class MujocoError : public std::runtime_error {
 };
 
 constexpr int kRobotDof = 7;  // rail + 6 arm joints
+// the physics step a cell's MJCF may set (option timestep, seconds)
+constexpr double kMinTimestep = 0.0005;
+constexpr double kMaxTimestep = 0.01;
 using JointVector = std::array<double, kRobotDof>;
 
 // Returns the embedded default cell MJCF (mjcf/cell.xml at build time).

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hrc/config.h"
+#include "hrc/file_io.h"
 #include "hrc/env.h"
 #include "hrc/policy.h"
 
@@ -54,10 +55,6 @@ std::string MarkdownTable(const std::vector<EvalResult>& results);
 // Formats one result as JSON (schema in README) and as CSV (one row per episode).
 std::string ToJson(const EvalResult& result);
 std::string ToCsv(const EvalResult& result);
-
-// Writes `text` to `path` atomically (a temporary file, then rename), so readers never see a
-// partial file. Throws std::runtime_error naming the file on failure.
-void WriteFileAtomic(const std::string& path, const std::string& text);
 
 // Formats `v` with `digits` decimals (printf %.*f), e.g. for tables.
 std::string FormatFixed(double v, int digits);

@@ -44,11 +44,15 @@ class PpoTrainer {
 
   long timesteps() const;
 
-  // Writes model, optimizer, RNG, step counts and the environments' state to `path` atomically.
-  void Save(const std::string& path, const BatchEnv& env) const;
+  // Writes model, optimizer, RNG, step counts, the environments' state (none if `env` is null)
+  // and the caller's `run_state` bytes to `path` atomically, inside an envelope with a checksum.
+  // Throws IoError (the old file stays intact) if the file cannot be written.
+  void Save(const std::string& path, const BatchEnv* env, const std::string& run_state = "") const;
 
-  // Restores what Save wrote, including the environments (throws CheckpointError).
-  void Load(const std::string& path, BatchEnv* env);
+  // Restores what Save wrote, including the environments if `env` is not null, and returns the
+  // run state. Refuses (CheckpointError naming the file) a damaged file (checksum), another
+  // shape, NaN/Inf parameters, and, with `env`, a checkpoint without environment snapshots.
+  std::string Load(const std::string& path, BatchEnv* env);
 
   // Writes the most likely valid action for each of `n` observations (rows of obs_dim floats,
   // masks of num_actions bytes) into `actions`.
@@ -56,6 +60,10 @@ class PpoTrainer {
 
   // Returns all network parameters flattened (for tests).
   std::vector<float> Parameters() const;
+
+  // Replaces all network parameters by `values`, flattened as Parameters() returns them (for
+  // tests). Throws std::invalid_argument if the count differs.
+  void SetParameters(const std::vector<float>& values);
 
  private:
   struct Impl;
@@ -65,10 +73,14 @@ class PpoTrainer {
 // Returns a factory of policies that act with the actor of the checkpoint at `path` (a
 // checkpoint file or a run folder holding checkpoint.pt): the most likely valid action, or, with
 // `sample_actions`, an action drawn from the masked distribution with a random stream seeded by
-// the episode's seed (so results stay reproducible). Checks the checkpoint once; throws
-// CheckpointError.
+// the episode's seed (so results stay reproducible). Checks the checkpoint once (checksum,
+// shapes, finite parameters); throws CheckpointError naming the file.
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
                                                               bool sample_actions = false);
+
+// Returns the run state Save stored in the checkpoint at `path`, after checking its checksum.
+// Throws CheckpointError.
+std::string ReadCheckpointRunState(const std::string& path);
 
 // Returns the checkpoint file for `path` (the file itself, or RUN_DIR/checkpoint.pt).
 std::string CheckpointPath(const std::string& path);

@@ -3,22 +3,35 @@
 #ifndef HRC_TRAIN_H_
 #define HRC_TRAIN_H_
 
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "hrc/config.h"
 #include "hrc/eval.h"
+#include "hrc/file_io.h"
 
 namespace hrc {
 
+// Thrown when a run folder cannot be used as asked: it holds another run (and no --force), it is
+// not a run folder, its config was edited since the checkpoint, or the step budget is below the
+// steps already made. The message names the folder or file and what to do.
+class RunFolderError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 struct TrainOptions {
+  // config, envs and seed of a new run; a resumed run uses the ones stored in its checkpoint
   Config config;
   int envs = 8;
-  int threads = 0;  // 0: all cores
   uint64_t seed = 0;
-  long steps = 0;  // total environment steps; 0: config learner.total_steps (also on resume)
+  int threads = 0;  // 0: all cores (results do not depend on it)
+  long steps = 0;   // total environment steps; 0: config learner.total_steps (resume: the run's)
   std::string out_dir = "runs/latest";
   bool resume = false;   // continue the run in out_dir from its checkpoint
+  bool force = false;    // a new run may replace the run files already in out_dir
   bool evaluate = true;  // evaluate against the baselines at the end
   bool progress = true;  // live progress line on stderr
 };
@@ -28,9 +41,14 @@ struct TrainResult {
   long timesteps = 0;
   double wall_s = 0, collect_s = 0, update_s = 0;
   std::vector<EvalResult> evaluation;  // trained policy first, then the baselines
+  // the run folder's lock, held until the result is destroyed so the caller can finish writing
+  // into the folder (e.g. plots)
+  std::shared_ptr<FileLock> lock;
 };
 
-// Runs (or resumes) a training run. Throws ConfigError, ModelError or CheckpointError.
+// Runs (or resumes) a training run in its own, locked run folder. Throws ConfigError,
+// ModelError, CheckpointError, RunFolderError, BusyError (folder locked by another process) or
+// IoError.
 TrainResult Train(const TrainOptions& options);
 
 }  // namespace hrc

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "hrc/file_io.h"
 #include "hrc/gae.h"
 #include "hrc/rng.h"
 #include "ppo_math.h"
@@ -15,7 +16,9 @@
 namespace hrc {
 namespace {
 
-constexpr int64_t kCheckpointVersion = 1;
+// version 1: the learner's archive alone; 2: inside an envelope with a checksum, plus run state
+constexpr int64_t kCheckpointVersion = 2;
+constexpr int64_t kEnvelopeTag = 0x4852437450544b31;  // "HRCtPTK1"
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -27,6 +30,21 @@ torch::Tensor FloatRows(const float* data, int rows, int cols) {
 
 torch::Tensor MaskRows(const uint8_t* data, int rows, int cols) {
   return torch::from_blob(const_cast<uint8_t*>(data), {rows, cols}, torch::kUInt8).to(torch::kBool);
+}
+
+// a byte string as a uint8 tensor
+torch::Tensor Bytes(const std::string& bytes) {
+  return torch::from_blob(const_cast<char*>(bytes.data()), {int64_t(bytes.size())}, torch::kUInt8)
+      .clone();
+}
+
+// a uint8 tensor of a checkpoint back into a byte string
+std::string FromBytes(const std::string& path, const std::string& what, torch::Tensor t) {
+  if (t.scalar_type() != torch::kUInt8 || t.dim() != 1) {
+    throw CheckpointError(path + ": " + what + " is not a byte string");
+  }
+  t = t.contiguous();
+  return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), t.numel());
 }
 
 }  // namespace
@@ -217,7 +235,20 @@ std::vector<float> PpoTrainer::Parameters() const {
   return out;
 }
 
-void PpoTrainer::Save(const std::string& path, const BatchEnv& env) const {
+void PpoTrainer::SetParameters(const std::vector<float>& values) {
+  torch::NoGradGuard no_grad;
+  size_t at = 0;
+  for (torch::Tensor& p : impl_->net->parameters()) {
+    const size_t n = p.numel();
+    if (at + n > values.size()) throw std::invalid_argument("SetParameters: too few values");
+    p.copy_(torch::from_blob(const_cast<float*>(values.data() + at), p.sizes(), torch::kFloat));
+    at += n;
+  }
+  if (at != values.size()) throw std::invalid_argument("SetParameters: too many values");
+}
+
+void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
+                      const std::string& run_state) const {
   const Impl& m = *impl_;
   torch::serialize::OutputArchive a;
   a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.obs_dim), int64_t(m.n_actions),
@@ -233,42 +264,94 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv& env) const {
   a.write("progress", torch::tensor({int64_t(m.timesteps), int64_t(m.updates)}));
   std::vector<int64_t> starts(m.last_episode_starts.begin(), m.last_episode_starts.end());
   a.write("last_episode_starts", torch::tensor(starts.empty() ? std::vector<int64_t>{} : starts));
-  auto env_state = env.SaveState();
+  std::vector<std::string> env_state = env ? env->SaveState() : std::vector<std::string>{};
   a.write("env_count", torch::tensor({int64_t(env_state.size())}));
   for (size_t i = 0; i < env_state.size(); ++i) {
     // the environment's snapshot as raw bytes
-    std::string& bytes = env_state[i];
-    a.write("env_state_" + std::to_string(i),
-            torch::from_blob(bytes.data(), {int64_t(bytes.size())}, torch::kUInt8).clone());
+    a.write("env_state_" + std::to_string(i), Bytes(env_state[i]));
   }
-  const std::string tmp = path + ".tmp";
-  a.save_to(tmp);
-  std::filesystem::rename(tmp, path);
+  a.write("run_state", Bytes(run_state));
+  // the envelope: the archive above as one byte string and its checksum
+  std::ostringstream inner;
+  a.save_to(inner);
+  const std::string payload = inner.str();
+  torch::serialize::OutputArchive envelope;
+  envelope.write("format", torch::tensor({kEnvelopeTag, kCheckpointVersion}));
+  envelope.write("payload", Bytes(payload));
+  envelope.write("checksum", torch::tensor({static_cast<int64_t>(Fnv1a64(payload))}));
+  std::ostringstream file;
+  envelope.save_to(file);
+  WriteFileAtomic(path, file.str());
 }
 
 namespace {
 
-torch::serialize::InputArchive OpenCheckpoint(const std::string& path) {
-  if (!std::ifstream(path)) throw CheckpointError(path + ": cannot read checkpoint");
-  torch::serialize::InputArchive a;
+// An opened checkpoint: the archive that holds the learner, and the bytes it was read from.
+struct OpenedCheckpoint {
+  torch::serialize::InputArchive archive;
+  std::shared_ptr<const std::string> bytes;  // the archive's serialized form
+  bool legacy = false;                       // version 1: no checksum, no run state
+};
+
+// reads `path`, checks the envelope's checksum and opens the archive inside
+OpenedCheckpoint OpenCheckpoint(const std::string& path) {
+  std::string file;
   try {
-    a.load_from(path);
+    file = ReadFile(path, "checkpoint");
+  } catch (const IoError& e) {
+    throw CheckpointError(e.what());
+  }
+  OpenedCheckpoint out;
+  try {
+    torch::serialize::InputArchive envelope;
+    envelope.load_from(file.data(), file.size());
+    torch::Tensor format, payload, checksum;
+    if (!envelope.try_read("format", format)) {
+      // version 1 wrote the learner's archive directly, without an envelope
+      out.archive.load_from(file.data(), file.size());
+      out.bytes = std::make_shared<const std::string>(std::move(file));
+      out.legacy = true;
+      return out;
+    }
+    if (format.numel() != 2 || format[0].item<int64_t>() != kEnvelopeTag) {
+      throw CheckpointError(path + ": not a HRC Twin checkpoint (unknown envelope)");
+    }
+    if (format[1].item<int64_t>() != kCheckpointVersion) {
+      throw CheckpointError(path + ": checkpoint version " +
+                            std::to_string(format[1].item<int64_t>()) +
+                            " not supported (this build reads versions 1 and " +
+                            std::to_string(kCheckpointVersion) + ")");
+    }
+    if (!envelope.try_read("payload", payload) || !envelope.try_read("checksum", checksum) ||
+        payload.scalar_type() != torch::kUInt8 || checksum.numel() != 1) {
+      throw CheckpointError(path + ": checkpoint is incomplete (no payload or checksum)");
+    }
+    payload = payload.contiguous();
+    auto data = std::make_shared<std::string>(reinterpret_cast<const char*>(payload.data_ptr()),
+                                              payload.numel());
+    const uint64_t stored = static_cast<uint64_t>(checksum[0].item<int64_t>());
+    const uint64_t computed = Fnv1a64(*data);
+    if (stored != computed) {
+      throw CheckpointError(path + ": checksum mismatch (stored " + HexDigest(stored) +
+                            ", computed " + HexDigest(computed) + "): the file is damaged");
+    }
+    out.archive.load_from(data->data(), data->size());
+    out.bytes = std::move(data);
   } catch (const c10::Error&) {
     throw CheckpointError(path + ": not a HRC Twin checkpoint (corrupt or wrong format)");
   }
-  return a;
+  return out;
 }
 
-void CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
-                int n_actions, int hidden) {
+// checks the metadata; returns the hidden width the checkpoint was trained with
+int CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
+               int n_actions, int hidden) {
   torch::Tensor meta;
-  try {
-    a.read("meta", meta);
-  } catch (const c10::Error&) {
+  if (!a.try_read("meta", meta) || meta.scalar_type() != torch::kLong || meta.dim() != 1) {
     throw CheckpointError(path + ": not a HRC Twin checkpoint (no metadata)");
   }
   auto v = meta.accessor<int64_t, 1>();
-  if (meta.numel() != 4 || v[0] != kCheckpointVersion) {
+  if (meta.numel() != 4 || v[0] < 1 || v[0] > kCheckpointVersion) {
     throw CheckpointError(path + ": checkpoint version not supported");
   }
   if (v[1] != obs_dim || v[2] != n_actions || (hidden > 0 && v[3] != hidden)) {
@@ -278,21 +361,43 @@ void CheckShape(const std::string& path, torch::serialize::InputArchive& a, int 
                           ", n_actions " + std::to_string(n_actions) +
                           (hidden > 0 ? ", hidden " + std::to_string(hidden) : ""));
   }
+  if (v[3] < 1 || v[3] > 65536) {
+    throw CheckpointError(path + ": checkpoint has hidden width " + std::to_string(v[3]));
+  }
+  return static_cast<int>(v[3]);
+}
+
+// refuses a network holding NaN or Inf: it would act on garbage
+void CheckFinite(const std::string& path, const learner::ActorCritic& net) {
+  for (const auto& p : net->named_parameters()) {
+    if (!torch::isfinite(p.value()).all().item<bool>()) {
+      throw CheckpointError(path + ": parameter '" + p.key() +
+                            "' holds NaN or Inf values; the checkpoint is refused");
+    }
+  }
 }
 
 }  // namespace
 
-void PpoTrainer::Load(const std::string& path, BatchEnv* env) {
+std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
   Impl& m = *impl_;
-  torch::serialize::InputArchive a = OpenCheckpoint(path);
+  OpenedCheckpoint opened = OpenCheckpoint(path);
+  torch::serialize::InputArchive& a = opened.archive;
   CheckShape(path, a, m.obs_dim, m.n_actions, m.cfg.hidden);
+  if (opened.legacy && env) {
+    throw CheckpointError(path +
+                          ": written by an older version (no checksum, no environment "
+                          "snapshots); it can be evaluated but not resumed");
+  }
+  std::string run_state;
   try {
     torch::serialize::InputArchive model, optim;
     a.read("model", model);
     a.read("optimizer", optim);
     m.net->load(model);
+    CheckFinite(path, m.net);
     m.optimizer->load(optim);
-    torch::Tensor rng, progress, starts, count;
+    torch::Tensor rng, progress, starts, count, run;
     a.read("rng", rng);
     a.read("progress", progress);
     a.read("last_episode_starts", starts);
@@ -306,23 +411,21 @@ void PpoTrainer::Load(const std::string& path, BatchEnv* env) {
     for (int64_t i = 0; i < starts.numel(); ++i) {
       m.last_episode_starts.push_back(static_cast<uint8_t>(starts[i].item<int64_t>()));
     }
+    if (!opened.legacy) {
+      a.read("run_state", run);
+      run_state = FromBytes(path, "run state", run);
+    }
     if (env) {
-      std::vector<std::string> env_state(count[0].item<int64_t>());
+      const int64_t n = count[0].item<int64_t>();
+      if (n == 0) {
+        throw CheckpointError(path + ": holds no environment state; it can be evaluated but not "
+                                     "resumed");
+      }
+      std::vector<std::string> env_state(n);
       for (size_t i = 0; i < env_state.size(); ++i) {
         torch::Tensor e;
-        try {
-          a.read("env_state_" + std::to_string(i), e);
-        } catch (const c10::Error&) {
-          throw CheckpointError(path +
-                                ": written by an older version (environment action histories, "
-                                "not snapshots); it can be evaluated but not resumed");
-        }
-        if (e.scalar_type() != torch::kUInt8 || e.dim() != 1) {
-          throw CheckpointError(path + ": environment state " + std::to_string(i) +
-                                " is not a byte string");
-        }
-        e = e.contiguous();
-        env_state[i].assign(reinterpret_cast<const char*>(e.data_ptr<uint8_t>()), e.numel());
+        a.read("env_state_" + std::to_string(i), e);
+        env_state[i] = FromBytes(path, "environment state " + std::to_string(i), e);
       }
       env->LoadState(env_state);
     }
@@ -331,6 +434,23 @@ void PpoTrainer::Load(const std::string& path, BatchEnv* env) {
   } catch (const std::invalid_argument& e) {
     throw CheckpointError(path + ": " + e.what());
   }
+  return run_state;
+}
+
+std::string ReadCheckpointRunState(const std::string& path) {
+  OpenedCheckpoint opened = OpenCheckpoint(path);
+  if (opened.legacy) {
+    throw CheckpointError(path +
+                          ": written by an older version (no checksum, no environment "
+                          "snapshots); it can be evaluated but not resumed");
+  }
+  torch::Tensor run;
+  try {
+    opened.archive.read("run_state", run);
+  } catch (const c10::Error&) {
+    throw CheckpointError(path + ": checkpoint is incomplete or corrupt");
+  }
+  return FromBytes(path, "run state", run);
 }
 
 std::string CheckpointPath(const std::string& path) {
@@ -346,9 +466,8 @@ class TrainedPolicy : public Policy {
   TrainedPolicy(const std::string& bytes, int hidden, bool sample)
       : net_(kObsDim, kNumActions, hidden), sample_(sample) {
     torch::set_num_threads(1);
-    std::istringstream in(bytes);
     torch::serialize::InputArchive a, model;
-    a.load_from(in);
+    a.load_from(bytes.data(), bytes.size());
     a.read("model", model);
     net_->load(model);
     net_->eval();
@@ -377,6 +496,7 @@ class TrainedPolicy : public Policy {
     return last;
   }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
+  const learner::ActorCritic& net() const { return net_; }
 
  private:
   learner::ActorCritic net_;
@@ -389,16 +509,12 @@ class TrainedPolicy : public Policy {
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
                                                               bool sample_actions) {
   const std::string file = CheckpointPath(path);
-  torch::serialize::InputArchive a = OpenCheckpoint(file);
-  CheckShape(file, a, kObsDim, kNumActions, 0);
-  torch::Tensor meta;
-  a.read("meta", meta);
-  const int hidden = static_cast<int>(meta[3].item<int64_t>());
-  std::ifstream in(file, std::ios::binary);
-  auto bytes = std::make_shared<std::string>((std::istreambuf_iterator<char>(in)),
-                                             std::istreambuf_iterator<char>());
+  OpenedCheckpoint opened = OpenCheckpoint(file);
+  const int hidden = CheckShape(file, opened.archive, kObsDim, kNumActions, 0);
+  std::shared_ptr<const std::string> bytes = opened.bytes;
   try {
     TrainedPolicy check(*bytes, hidden, sample_actions);
+    CheckFinite(file, check.net());
   } catch (const c10::Error&) {
     throw CheckpointError(file + ": checkpoint model does not load");
   }

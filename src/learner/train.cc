@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "hrc/byte_io.h"
+#include "hrc/file_io.h"
 #include "hrc/ppo.h"
 #include "hrc/vec_env.h"
 
@@ -19,31 +21,114 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot read");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 const char* kMetricsHeader =
     "update,timesteps,ep_reward_mean,ep_length_mean,ep_halts_mean,ep_cycle_time_min_mean,"
     "ep_success_rate,episodes,policy_loss,value_loss,entropy,approx_kl,clip_fraction,"
     "explained_variance,learning_rate,epochs,collect_s,update_s,steps_per_s\n";
 
-// keeps the header and the rows of updates <= `last_update`
-std::string TrimMetrics(const std::string& text, int last_update) {
-  std::istringstream in(text);
-  std::string line, out;
-  std::getline(in, line);
-  out = kMetricsHeader;
-  while (std::getline(in, line)) {
-    if (!line.empty() && std::stoi(line.substr(0, line.find(','))) <= last_update) {
-      out += line + "\n";
+// the files a run folder holds (and --force replaces)
+bool IsRunFile(const std::string& name) {
+  static const char* kFiles[] = {"config.yaml", "run.yaml",   "run.txt",    "metrics.csv",
+                                 "checkpoint.pt", "eval.md", "learning_curves.png"};
+  for (const char* f : kFiles) {
+    if (name == f || name == std::string(f) + ".tmp") return true;
+  }
+  return name.rfind("eval.", 0) == 0 && name.size() > 10 &&
+         name.compare(name.size() - 5, 5, ".json") == 0;
+}
+
+// what a checkpoint stores of the run beside the learner: everything a resume needs to continue
+// exactly as the uninterrupted run would have
+struct RunState {
+  std::string config_yaml;  // the whole config, including the step budget
+  int envs = 0;
+  uint64_t seed = 0;
+  std::string metrics;                 // metrics.csv up to the checkpoint
+  std::vector<EpisodeStats> window;    // the last 100 episodes behind the metrics
+};
+
+constexpr uint64_t kRunStateTag = 0x48524352554e3031;  // "HRCRUN01"
+
+std::string ToBytes(const RunState& r) {
+  ByteWriter w;
+  w.Put(kRunStateTag);
+  w.PutVector(std::vector<char>(r.config_yaml.begin(), r.config_yaml.end()));
+  w.Put<int64_t>(r.envs);
+  w.Put(r.seed);
+  w.PutVector(std::vector<char>(r.metrics.begin(), r.metrics.end()));
+  w.PutVector(r.window);
+  return w.bytes();
+}
+
+RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
+  ByteReader in(bytes, path + ": run state");
+  if (bytes.empty()) {
+    throw CheckpointError(path + ": holds no run state (saved outside hrc_train); it can be "
+                                 "evaluated but not resumed");
+  }
+  if (in.Get<uint64_t>() != kRunStateTag) in.Fail();
+  RunState r;
+  std::vector<char> text = in.GetVector<char>();
+  r.config_yaml.assign(text.begin(), text.end());
+  r.envs = static_cast<int>(in.Get<int64_t>());
+  r.seed = in.Get<uint64_t>();
+  text = in.GetVector<char>();
+  r.metrics.assign(text.begin(), text.end());
+  r.window = in.GetVector<EpisodeStats>();
+  if (!in.done()) in.Fail();
+  return r;
+}
+
+// a config without its step budget (the one key a resume may change), for comparisons
+std::string BudgetFree(Config c) {
+  c.learner.total_steps = 0;
+  return ToYaml(c);
+}
+
+// refuses a config file edited since the checkpoint, naming the first key that differs
+void CheckSameConfig(const std::string& file, const Config& on_disk, const Config& trained) {
+  if (BudgetFree(on_disk) == BudgetFree(trained)) return;
+  std::vector<ConfigKeyInfo> a = DescribeConfig(on_disk), b = DescribeConfig(trained);
+  for (size_t k = 0; k < a.size(); ++k) {
+    if (a[k].value != b[k].value && a[k].key != "learner.total_steps") {
+      throw RunFolderError(file + ": key '" + a[k].key + "' is " + a[k].value +
+                           " but the checkpoint was trained with " + b[k].value +
+                           "; a run resumes with the config it started with (start a new run "
+                           "to change it)");
     }
   }
-  return out;
+}
+
+std::string RunYaml(int envs, uint64_t seed) {
+  return "# the run's environment copies and seed (the config is config.yaml)\nenvs: " +
+         std::to_string(envs) + "\nseed: " + std::to_string(seed) + "\n";
+}
+
+// prepares a new run folder: refuses one that holds another run unless `force`, and refuses a
+// folder that is not a run folder at all
+void PrepareNewRunFolder(const fs::path& dir, bool force) {
+  std::vector<std::string> run_files, other_files;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name == ".lock") continue;
+    (IsRunFile(name) ? run_files : other_files).push_back(name);
+  }
+  auto list = [](const std::vector<std::string>& names) {
+    std::string s;
+    for (size_t i = 0; i < names.size() && i < 4; ++i) s += (i ? ", " : "") + names[i];
+    return s + (names.size() > 4 ? ", ..." : "");
+  };
+  if (!other_files.empty()) {
+    throw RunFolderError("--out " + dir.string() + ": exists and is not a run folder (holds " +
+                         list(other_files) + "); choose a new or empty folder");
+  }
+  if (run_files.empty()) return;
+  if (!force) {
+    throw RunFolderError("--out " + dir.string() + ": holds a run already (" + list(run_files) +
+                         "); continue it with --resume " + dir.string() +
+                         ", or replace it with --force");
+  }
+  for (const std::string& name : run_files) fs::remove(dir / name);
 }
 
 std::string Clock(double s) {
@@ -62,31 +147,69 @@ TrainResult Train(const TrainOptions& options) {
   fs::path dir = o.out_dir;
   result.run_dir = dir.string();
   fs::path ckpt = dir / "checkpoint.pt";
+  std::string metrics = kMetricsHeader;
+  std::deque<EpisodeStats> recent;  // the last 100 episodes, for the metrics
+  RunState resumed;
   if (o.resume) {
-    // a resumed run keeps its own config, environments and seed
+    // a resumed run keeps the config, environments and seed it was started with
     if (!fs::exists(ckpt)) throw CheckpointError(ckpt.string() + ": no checkpoint to resume from");
-    o.config = LoadConfig((dir / "config.yaml").string(), {});
-    std::istringstream run(ReadFile(dir / "run.txt"));
-    std::string key;
-    run >> key >> o.envs >> key >> o.seed;
+    result.lock = std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
+    resumed = RunStateFromBytes(ckpt.string(), ReadCheckpointRunState(ckpt.string()));
+    Config trained;
+    ApplyYaml(resumed.config_yaml, ckpt.string() + " (its config)", &trained);
+    const std::string config_file = (dir / "config.yaml").string();
+    CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
+    if (ReadFile((dir / "run.yaml").string(), "run file") != RunYaml(resumed.envs, resumed.seed)) {
+      throw RunFolderError((dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
+                           std::to_string(resumed.envs) + ", seed " +
+                           std::to_string(resumed.seed) + "; a run resumes as it started");
+    }
+    o.config = trained;
+    o.envs = resumed.envs;
+    o.seed = resumed.seed;
+    metrics = resumed.metrics;
+    recent.assign(resumed.window.begin(), resumed.window.end());
   } else {
-    fs::create_directories(dir);
-    WriteFileAtomic((dir / "config.yaml").string(), ToYaml(o.config));
-    WriteFileAtomic((dir / "run.txt").string(),
-                    "envs " + std::to_string(o.envs) + "\nseed " + std::to_string(o.seed) + "\n");
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec || !fs::is_directory(dir)) {
+      throw IoError("--out " + dir.string() + ": cannot create the run folder (" +
+                    (ec ? ec.message() : "not a directory") + ")");
+    }
+    result.lock = std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
+    PrepareNewRunFolder(dir, o.force);
   }
   if (o.steps > 0) o.config.learner.total_steps = o.steps;
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
   VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed);
   PpoTrainer trainer(lc, env.obs_dim(), env.num_actions(), o.seed);
-  std::string metrics = kMetricsHeader;
   int update = 0;
+  const long per_update = long(lc.n_steps) * o.envs;
+  const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
   if (o.resume) {
     trainer.Load(ckpt.string(), &env);
-    update = static_cast<int>(trainer.timesteps() / (long(lc.n_steps) * o.envs));
-    if (fs::exists(dir / "metrics.csv"))
-      metrics = TrimMetrics(ReadFile(dir / "metrics.csv"), update);
+    update = static_cast<int>(trainer.timesteps() / per_update);
+    if (lc.total_steps < trainer.timesteps()) {
+      throw RunFolderError("--steps " + std::to_string(lc.total_steps) + ": below the " +
+                           std::to_string(trainer.timesteps()) + " steps the run in " +
+                           dir.string() + " has made");
+    }
+    if (update == total_updates && fs::exists(dir / "eval.md")) {
+      throw RunFolderError(dir.string() + ": the run is complete (" +
+                           std::to_string(trainer.timesteps()) + " steps); extend it with "
+                           "--resume " + dir.string() + " --steps S, S > " +
+                           std::to_string(trainer.timesteps()));
+    }
+    // metrics.csv is rewritten from the checkpoint's copy; say so if the file disagreed
+    std::string on_disk;
+    if (fs::exists(dir / "metrics.csv")) on_disk = ReadFile((dir / "metrics.csv").string());
+    if (on_disk.compare(0, metrics.size(), metrics) != 0) {
+      std::fprintf(stderr,
+                   "note: %s/metrics.csv differs from the checkpoint's record of it; rewritten "
+                   "from the checkpoint\n",
+                   dir.c_str());
+    }
     if (o.progress) {
       std::fprintf(stderr, "resumed %s at %ld steps (update %d)\n", dir.c_str(),
                    trainer.timesteps(), update);
@@ -94,10 +217,15 @@ TrainResult Train(const TrainOptions& options) {
   } else {
     env.Reset();
   }
+  // the whole run configuration, including the step budget, as resume will use it
+  WriteFileAtomic((dir / "config.yaml").string(), ToYaml(config));
+  WriteFileAtomic((dir / "run.yaml").string(), RunYaml(o.envs, o.seed));
+  WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+  RunState run;
+  run.envs = o.envs;
+  run.seed = o.seed;
+  run.config_yaml = ToYaml(config);
 
-  std::deque<EpisodeStats> recent;  // the last 100 episodes, for the metrics
-  const long per_update = long(lc.n_steps) * o.envs;
-  const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
   const double loop_start = Now();
   const long steps_at_start = trainer.timesteps();
   while (update < total_updates) {
@@ -130,7 +258,9 @@ TrainResult Train(const TrainOptions& options) {
     metrics += row;
     WriteFileAtomic((dir / "metrics.csv").string(), metrics);
     if (update % lc.checkpoint_every == 0 || update == total_updates) {
-      trainer.Save(ckpt.string(), env);
+      run.metrics = metrics;
+      run.window.assign(recent.begin(), recent.end());
+      trainer.Save(ckpt.string(), &env, ToBytes(run));
     }
     if (o.progress) {
       double rate = (trainer.timesteps() - steps_at_start) / (Now() - loop_start);

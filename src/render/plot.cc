@@ -21,12 +21,13 @@ std::string Quote(const std::string& s) {
   return q + "'";
 }
 
-// the terminal, output and colours every plot shares
+// the terminal, output and colours every plot shares; gnuplot draws into OUTPUT.part, which
+// RunGnuplot moves into place only when the plot succeeded
 std::string Header(const std::string& output, int width, int height) {
   std::ostringstream s;
   s << "set terminal pngcairo noenhanced size " << width << "," << height
     << " font 'DejaVu Sans,11'\n"
-    << "set output " << Quote(output) << "\n"
+    << "set output " << Quote(output + ".part") << "\n"
     << "set grid lc rgb '#d8d8d8'\n"
     << "set border lc rgb '#404040'\n";
   // one colour per action / task index, colour-blind friendly (Okabe-Ito plus greys)
@@ -109,8 +110,9 @@ void RunGnuplot(const std::string& script, const std::string& png) {
   if (!parent.empty() && !std::filesystem::is_directory(parent)) {
     throw PlotError("plot " + png + ": folder " + parent.string() + " does not exist");
   }
+  const std::string part = png + ".part";
   std::error_code ec;
-  std::filesystem::remove(png, ec);
+  std::filesystem::remove(part, ec);
   int status;
   std::string failure;
   try {
@@ -126,11 +128,21 @@ void RunGnuplot(const std::string& script, const std::string& png) {
       failure = "gnuplot: " + tail;
     }
   } catch (const std::exception& e) {
+    std::filesystem::remove(part, ec);
     throw PlotError("plot " + png + ": " + e.what());
   }
-  if (status != 0) throw PlotError("plot " + png + ": " + failure);
-  if (!std::filesystem::exists(png) || std::filesystem::file_size(png) == 0) {
-    throw PlotError("plot " + png + ": gnuplot wrote no image");
+  if (status == 0 && (!std::filesystem::exists(part) || std::filesystem::file_size(part) == 0)) {
+    status = 1;
+    failure = "gnuplot wrote no image";
+  }
+  if (status == 0) std::filesystem::rename(part, png, ec);
+  if (status == 0 && ec) {
+    status = 1;
+    failure = "cannot move it into place: " + ec.message();
+  }
+  if (status != 0) {
+    std::filesystem::remove(part, ec);
+    throw PlotError("plot " + png + ": " + failure);
   }
 }
 

@@ -73,7 +73,11 @@ void VideoWriter::Close() {
     throw VideoError("video " + path_ + ": " + message);
   }
   std::filesystem::rename(temp_path_, path_, ec);
-  if (ec) throw VideoError("video " + path_ + ": cannot move it into place: " + ec.message());
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(temp_path_, ignored);
+    throw VideoError("video " + path_ + ": cannot move it into place: " + ec.message());
+  }
 }
 
 }  // namespace hrc

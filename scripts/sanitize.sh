@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# Builds HRC Twin with sanitizers and runs the unit tests under them (labels `regression` and
+# `slow` are left out).
+#
+#   scripts/sanitize.sh [asan|tsan|all]     (default: all)
+#
+#   asan: AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer) into build-asan/
+#   tsan: ThreadSanitizer into build-tsan/
+#
+# The two builds run one after the other, never at once (each is a full build: libtorch headers
+# cost ~40 s per translation unit). The apps tests run the built binaries, so the apps are
+# sanitized too. Every report goes to a log file below <build>/sanitizer-logs/ (also the ones of
+# child processes whose output a test captures, and of the gtest discovery run at build time);
+# the script prints them and fails if there is any, besides failing on any failed test.
+# Uninstrumented system libraries (libtorch, MuJoCo, libgomp, ...) are kept quiet by the
+# suppression files in scripts/sanitizers/ (each entry says why it is not our code); reports in
+# our code (src/, include/, apps/, tests/) are never suppressed.
+#
+# Needs the packages of scripts/setup.sh (it does not run apt). Environment:
+#   SANITIZE_JOBS   build and test parallelism (default 2)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root="$(pwd)"
+
+mode="${1:-all}"
+case "$mode" in
+  asan | tsan | all) ;;
+  -h | --help)
+    awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"
+    exit 0
+    ;;
+  *)
+    echo "usage: $0 [asan|tsan|all]" >&2
+    exit 2
+    ;;
+esac
+jobs="${SANITIZE_JOBS:-2}"
+supp="$root/scripts/sanitizers"
+
+# compiler and linker flags of each build (GCC 12, libasan8/libubsan1/libtsan2)
+common_flags="-g -fno-omit-frame-pointer"
+asan_flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined $common_flags"
+tsan_flags="-fsanitize=thread $common_flags"
+
+# wall time of each phase, printed as it ends and again in the summary
+summary=()
+failed=0
+now() { date +%s.%N; }
+elapsed() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
+record() {  # record NAME START STATUS
+  local line
+  line="$(printf '%-12s %8s s  %s' "$1" "$(elapsed "$2")" "$3")"
+  echo "== $line"
+  summary+=("$line")
+}
+
+# prints every sanitizer report written below $1; returns 1 if there is one
+check_logs() {
+  local dir="$1" found=0 f
+  for f in "$dir"/*; do
+    [ -s "$f" ] || continue
+    found=1
+    echo "---- sanitizer report: ${f#"$root"/}"
+    cat "$f"
+  done
+  return $((found ? 1 : 0))
+}
+
+run_sanitizer() {  # run_sanitizer NAME FLAGS
+  local name="$1" flags="$2"
+  local build="$root/build-$name"
+  local logs="$build/sanitizer-logs"
+  local t status
+
+  # runtime options, set for the build too: gtest_discover_tests runs the test binaries then
+  local log="log_path=$logs/$name:log_exe_name=1"
+  if [ "$name" = asan ]; then
+    export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:print_stacktrace=1:detect_leaks=1"
+    ASAN_OPTIONS+=":detect_stack_use_after_return=1:check_initialization_order=1"
+    ASAN_OPTIONS+=":strict_string_checks=1:$log"
+    export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:$log"
+    export LSAN_OPTIONS="print_suppressions=0"
+    if [ -f "$supp/lsan.supp" ]; then LSAN_OPTIONS+=":suppressions=$supp/lsan.supp"; fi
+    unset TSAN_OPTIONS
+  else
+    export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=4"
+    TSAN_OPTIONS+=":print_suppressions=0:$log"
+    if [ -f "$supp/tsan.supp" ]; then TSAN_OPTIONS+=":suppressions=$supp/tsan.supp"; fi
+    unset ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS
+  fi
+  mkdir -p "$logs"
+  rm -f "$logs"/*
+
+  echo "== $name: configure + build into ${build#"$root"/} (-j$jobs)"
+  t="$(now)"
+  status=ok
+  if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
+      -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DCMAKE_MODULE_LINKER_FLAGS="$flags" \
+      || ! cmake --build "$build" -j"$jobs"; then
+    status=FAILED
+  fi
+  if ! check_logs "$logs"; then status="FAILED (sanitizer report during the build)"; fi
+  record "$name build" "$t" "$status"
+  if [ "$status" != ok ]; then
+    failed=1
+    return 0
+  fi
+
+  echo "== $name: unit tests"
+  rm -f "$logs"/*
+  t="$(now)"
+  status=ok
+  if ! ctest --test-dir "$build" -L unit -LE 'slow|regression' --output-on-failure -j"$jobs"; then
+    status="FAILED (tests)"
+  fi
+  if ! check_logs "$logs"; then status="FAILED (sanitizer reports in ${logs#"$root"/})"; fi
+  record "$name test" "$t" "$status"
+  [ "$status" = ok ] || failed=1
+}
+
+total="$(now)"
+if [ "$mode" = asan ] || [ "$mode" = all ]; then run_sanitizer asan "$asan_flags"; fi
+if [ "$mode" = tsan ] || [ "$mode" = all ]; then run_sanitizer tsan "$tsan_flags"; fi
+record total "$total" "$([ "$failed" = 0 ] && echo ok || echo FAILED)"
+
+echo
+echo "== summary (wall time)"
+printf '   %s\n' "${summary[@]}"
+exit "$failed"

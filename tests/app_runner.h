@@ -1,0 +1,72 @@
+// Runs the built apps from tests and checks how they fail: exit code and one clear message.
+#ifndef HRC_TESTS_APP_RUNNER_H_
+#define HRC_TESTS_APP_RUNNER_H_
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <initializer_list>
+#include <string>
+
+namespace hrc_test {
+
+// What a command did: its exit code (-1 if killed by a signal) and its output and errors.
+struct Outcome {
+  int status;
+  std::string output;
+};
+
+// Runs a shell command, capturing its output and error.
+inline Outcome RunCommand(const std::string& command) {
+  std::string cmd = command + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Outcome o{-1, ""};
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof(buf), p)) o.output.append(buf, n);
+  int raw = pclose(p);
+  o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return o;
+}
+
+// Runs one of our apps with `args` ("hrc_eval --policy greedy").
+inline Outcome RunApp(const std::string& args) {
+  return RunCommand(std::string(HRC_BINARY_DIR) + "/" + args);
+}
+
+// Writes `text` to a file named `name` in the test's temporary folder; returns its path.
+inline std::string Temp(const std::string& name, const std::string& text) {
+  std::string path = testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Returns the content of `path` ("" if missing).
+inline std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Expects `args` to fail with exit code `code` and one error line holding every key word.
+inline Outcome ExpectFailure(const std::string& args, int code,
+                             std::initializer_list<std::string> words) {
+  Outcome o = RunApp(args);
+  EXPECT_EQ(o.status, code) << args << "\n" << o.output;
+  for (const std::string& w : words) {
+    EXPECT_NE(o.output.find(w), std::string::npos) << args << "\n" << o.output;
+  }
+  // one clear message: a single error line (MuJoCo may add one warning line)
+  size_t lines = 0;
+  for (char c : o.output) lines += c == '\n';
+  EXPECT_LE(lines, 2u) << o.output;
+  EXPECT_NE(o.output.find("error: "), std::string::npos) << o.output;
+  return o;
+}
+
+// Exit codes of the apps (README "Exit codes").
+constexpr int kExitRegression = 1, kExitBadInput = 2, kExitIoFault = 3, kExitBusy = 4;
+
+}  // namespace hrc_test
+
+#endif  // HRC_TESTS_APP_RUNNER_H_
