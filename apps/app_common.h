@@ -95,7 +95,7 @@ inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Co
     return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions);
   }
   throw UsageError("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
-                           ") and no such checkpoint or run folder");
+                   ") and no such checkpoint or run folder");
 }
 
 // Returns a short display name for `policy`: a baseline's name, or the run folder's name
@@ -130,7 +130,8 @@ inline std::optional<int> Parse(CLI::App* app, int argc, char** argv) {
 inline const CLI::Validator& SeedCheck() {
   static const CLI::Validator check(
       [](std::string& text) -> std::string {
-        const std::string rule = "expected an integer in [0, 18446744073709551615], got '" + text + "'";
+        const std::string rule =
+            "expected an integer in [0, 18446744073709551615], got '" + text + "'";
         if (text.empty() || text.size() > 20) return rule;
         for (char c : text) {
           if (c < '0' || c > '9') return rule;

@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
                  "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
       ->take_all();
   app.add_option("--episodes", episodes, "episodes per policy")->check(CLI::Range(1, 100000));
-  app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)")->check(hrc_app::SeedCheck());
+  app.add_option("--seed", seed, "seed of the first episode (episode i uses seed + i)")
+      ->check(hrc_app::SeedCheck());
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   app.add_option("--json", json_path,
                  "write the metrics as JSON (last policy if several: "

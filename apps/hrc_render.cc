@@ -19,7 +19,9 @@ int main(int argc, char** argv) {
   app.add_option("--policy", policy,
                  "baseline (" + hrc_app::PolicyNameList() + "), checkpoint file or run folder")
       ->capture_default_str();
-  app.add_option("--seed", seed, "episode seed")->check(hrc_app::SeedCheck())->capture_default_str();
+  app.add_option("--seed", seed, "episode seed")
+      ->check(hrc_app::SeedCheck())
+      ->capture_default_str();
   app.add_option("--out", out, "the MP4 to write (H.264, yuv420p)");
   app.add_option("--camera", camera,
                  "camera of the cell model (render.camera: overview, top, side)");
@@ -66,9 +68,9 @@ int main(int argc, char** argv) {
     }
     // every output is checked before the work starts
     const std::pair<const char*, const std::string*> outputs[] = {{"--out", &out},
-                                                                   {"--timeline", &timeline_png},
-                                                                   {"--timeline-csv", &timeline_csv},
-                                                                   {"--curves-out", &curves_png}};
+                                                                  {"--timeline", &timeline_png},
+                                                                  {"--timeline-csv", &timeline_csv},
+                                                                  {"--curves-out", &curves_png}};
     for (const auto& [option, path] : outputs) {
       if (!path->empty()) hrc::PrepareOutputFile(option, *path);
     }

@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("--episodes", episodes, "episodes per policy and grid point")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  app.add_option("--seed", seed, "seed of the first episode (the same seeds at every point)")->check(hrc_app::SeedCheck())
+  app.add_option("--seed", seed, "seed of the first episode (the same seeds at every point)")
+      ->check(hrc_app::SeedCheck())
       ->capture_default_str();
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   app.add_option("--csv", csv_path, "write one CSV row per (policy, grid point)");

@@ -18,7 +18,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   app.add_option("--steps", steps, "total environment steps (overrides learner.total_steps)")
       ->check(CLI::Range(1L, 100000000000L));
-  app.add_option("--seed", o.seed, "seed: weights, sampling and env i's episodes seed+i+N*k")->check(hrc_app::SeedCheck());
+  app.add_option("--seed", o.seed, "seed: weights, sampling and env i's episodes seed+i+N*k")
+      ->check(hrc_app::SeedCheck());
   app.add_option("--out", o.out_dir, "run folder (config, metrics.csv, checkpoint.pt, eval)");
   app.add_option("--resume", resume,
                  "continue the run in this folder from its checkpoint, with its own config, "
@@ -35,7 +36,8 @@ int main(int argc, char** argv) {
       // a run resumes as it started: what would change it is refused, not ignored
       for (const char* flag : {"--out", "--envs", "--seed", "--config", "--set", "--force"}) {
         if (app.count(flag) > 0) {
-          throw hrc_app::UsageError(std::string(flag) + " cannot be given with --resume: the run "
+          throw hrc_app::UsageError(std::string(flag) +
+                                    " cannot be given with --resume: the run "
                                     "continues with the config, envs and seed stored in " +
                                     resume + " (only --steps, --threads, --no-eval, --quiet)");
         }

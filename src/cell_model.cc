@@ -165,13 +165,14 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
   // the physics options the twin depends on
   const double dt = m->opt.timestep;
   if (!std::isfinite(dt) || dt < kMinTimestep || dt > kMaxTimestep) {
-    throw ModelError(src + ": option timestep=" + Num(dt) + " is outside [" +
-                     Num(kMinTimestep) + ", " + Num(kMaxTimestep) +
-                     "] s (the twin's physics step)");
+    throw ModelError(src + ": option timestep=" + Num(dt) + " is outside [" + Num(kMinTimestep) +
+                     ", " + Num(kMaxTimestep) + "] s (the twin's physics step)");
   }
   if (m->opt.integrator != mjINT_EULER && m->opt.integrator != mjINT_IMPLICIT) {
-    throw ModelError(src + ": option integrator must be Euler or implicit (the integrators the "
-                     "dynamic mode is verified with), got " + (m->opt.integrator == mjINT_RK4 ? "RK4" : "another"));
+    throw ModelError(src +
+                     ": option integrator must be Euler or implicit (the integrators the "
+                     "dynamic mode is verified with), got " +
+                     (m->opt.integrator == mjINT_RK4 ? "RK4" : "another"));
   }
   static const char* joints[kRobotDof] = {"rail",    "shoulder_pan", "shoulder_lift", "elbow",
                                           "wrist_1", "wrist_2",      "wrist_3"};

@@ -81,10 +81,12 @@ TEST_F(CellModelTest, PhysicsOptionsAreValidated) {
     EXPECT_NE(m.find("is outside [0.0005, 0.01] s"), std::string::npos) << m;
   }
   std::string path = with("integrator=\"Euler\"", "integrator=\"RK4\"");
-  EXPECT_EQ(LoadError(path), path + ": option integrator must be Euler or implicit (the "
-                                    "integrators the dynamic mode is verified with), got RK4");
+  EXPECT_EQ(LoadError(path), path +
+                                 ": option integrator must be Euler or implicit (the "
+                                 "integrators the dynamic mode is verified with), got RK4");
   for (const char* ok : {"timestep=\"0.0005\"", "timestep=\"0.01\"", "integrator=\"implicit\""}) {
-    std::string from = std::string(ok).find("timestep") == 0 ? "timestep=\"0.004\"" : "integrator=\"Euler\"";
+    std::string from =
+        std::string(ok).find("timestep") == 0 ? "timestep=\"0.004\"" : "integrator=\"Euler\"";
     EXPECT_EQ(LoadError(with(from, ok)), "") << ok;
   }
 }

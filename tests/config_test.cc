@@ -83,7 +83,8 @@ TEST(ConfigTest, DuplicateKeysAndSectionsAreRejected) {
   m = Message([&] { ApplyYaml("ssm:\n  v_human: 1\nssm:\n  t_stop: 1\n", "d.yaml", &c); });
   EXPECT_EQ(m, "d.yaml: line 3: duplicate key 'ssm' (first given at line 1)");
   // the same leaf name in two sections is no duplicate
-  EXPECT_NO_THROW(ApplyYaml("human:\n  desk_s: {min: 50, max: 60}\nrender:\n  fps: 30\n", "ok.yaml", &c));
+  EXPECT_NO_THROW(
+      ApplyYaml("human:\n  desk_s: {min: 50, max: 60}\nrender:\n  fps: 30\n", "ok.yaml", &c));
 }
 
 TEST(ConfigTest, RangeMinAboveMaxIsRejected) {

@@ -118,8 +118,7 @@ TEST(FileIoTest, FileLockIsExclusiveAcrossProcessesAndFreedOnExit) {
       try {
         FileLock second(path, "run folder x");
       } catch (const BusyError& e) {
-        return std::string(e.what()).find("run folder x is in use by another process") == 0 ? 0
-                                                                                            : 2;
+        return std::string(e.what()).find("run folder x is in use by another process") == 0 ? 0 : 2;
       }
       return 1;
     });

@@ -60,23 +60,24 @@ std::string CellWith(const std::string& name, const std::string& from, const std
 }
 
 // whether a private mount namespace with a tmpfs can be made here (for the disk-full cases)
-bool TmpfsAvailable() { return RunCommand("unshare -rm sh -c 'mount -t tmpfs none /mnt'").status == 0; }
+bool TmpfsAvailable() {
+  return RunCommand("unshare -rm sh -c 'mount -t tmpfs none /mnt'").status == 0;
+}
 
 // runs `script` (sh) with `dir` mounted as a tmpfs of `kb` KiB in a private mount namespace,
 // then lists what `dir` holds (the listing follows the line "LISTING")
 Outcome OnSmallDisk(const std::string& dir, int kb, const std::string& script) {
   fs::create_directories(dir);
-  return RunCommand("unshare -rm sh -c 'mount -t tmpfs -o size=" + std::to_string(kb) +
-                    "k none " + dir + " && " + script + "; rc=$?; echo LISTING; ls -A " + dir +
-                    "; exit $rc'");
+  return RunCommand("unshare -rm sh -c 'mount -t tmpfs -o size=" + std::to_string(kb) + "k none " +
+                    dir + " && " + script + "; rc=$?; echo LISTING; ls -A " + dir + "; exit $rc'");
 }
 
 // --- command line -------------------------------------------------------------------------
 
 TEST(HostileTest, NegativeAndOversizedSeedsAreRefused) {
-  for (const char* app : {"hrc_eval", "hrc_sweep --policy greedy --sweep ssm.v_human=1:2:1",
-                          "hrc_train --out /nonexistent/x", "hrc_render --out /tmp/x.mp4",
-                          "hrc_bench"}) {
+  for (const char* app :
+       {"hrc_eval", "hrc_sweep --policy greedy --sweep ssm.v_human=1:2:1",
+        "hrc_train --out /nonexistent/x", "hrc_render --out /tmp/x.mp4", "hrc_bench"}) {
     ExpectFailure(std::string(app) + " --seed -1", kExitBadInput,
                   {"--seed", "expected an integer in [0, 18446744073709551615]", "'-1'"});
   }
@@ -106,7 +107,8 @@ TEST(HostileTest, DuplicateYamlKeysAndSectionsAreRefused) {
   ExpectFailure("hrc_eval --config " + keys, kExitBadInput,
                 {keys + ": line 3: duplicate key 'ssm.v_human'", "first given at line 2"});
   std::string sections =
-      Temp("dup_sections.yaml", "ssm:\n  v_human: 1.6\nenv:\n  time_limit_min: 30\nssm:\n  slow_margin: 0.3\n");
+      Temp("dup_sections.yaml",
+           "ssm:\n  v_human: 1.6\nenv:\n  time_limit_min: 30\nssm:\n  slow_margin: 0.3\n");
   ExpectFailure("hrc_eval --config " + sections, kExitBadInput,
                 {sections + ": line 5: duplicate key 'ssm'", "first given at line 1"});
 }
@@ -157,14 +159,15 @@ TEST(HostileTest, NanWeightsAreRefusedAtLoadWithManyThreads) {
   for (const std::string& ckpt : {nan, inf}) {
     ExpectFailure("hrc_eval --policy " + ckpt + " --episodes 3 --threads 2", kExitBadInput,
                   {ckpt + ": parameter '", "holds NaN or Inf values"});
-    ExpectFailure("hrc_sweep --policy " + ckpt + " --sweep ssm.v_human=1:2:1 --episodes 2 "
-                  "--threads 2",
+    ExpectFailure("hrc_sweep --policy " + ckpt +
+                      " --sweep ssm.v_human=1:2:1 --episodes 2 "
+                      "--threads 2",
                   kExitBadInput, {ckpt + ": parameter '", "NaN or Inf"});
   }
   // the same network with finite weights evaluates
   std::string fine = CheckpointWithWeight("finite.pt", 0.5f);
-  Outcome o = RunApp("hrc_eval --policy " + fine +
-                     " --episodes 2 --threads 2 --set env.time_limit_min=2");
+  Outcome o =
+      RunApp("hrc_eval --policy " + fine + " --episodes 2 --threads 2 --set env.time_limit_min=2");
   EXPECT_EQ(o.status, 0) << o.output;
 }
 
@@ -243,9 +246,9 @@ TEST(HostileTest, FlagsThatWouldChangeAResumedRunAreRefused) {
   std::string dir = Fresh("resume_flags") + "/run";
   ASSERT_EQ(RunApp("hrc_train --steps 64 --out " + dir + kTinyRun).status, 0);
   std::string config = Temp("other.yaml", "ssm:\n  v_human: 2.0\n");
-  for (const std::string& flag : {std::string("--envs 4"), std::string("--seed 3"),
-                                  std::string("--set ssm.v_human=2"), "--config " + config,
-                                  std::string("--out x"), std::string("--force")}) {
+  for (const std::string& flag :
+       {std::string("--envs 4"), std::string("--seed 3"), std::string("--set ssm.v_human=2"),
+        "--config " + config, std::string("--out x"), std::string("--force")}) {
     ExpectFailure("hrc_train --resume " + dir + " " + flag, kExitBadInput,
                   {flag.substr(0, flag.find(' ')) + " cannot be given with --resume"});
   }
@@ -260,9 +263,9 @@ TEST(HostileTest, EditedRunConfigIsRefusedOnResume) {
   yaml.replace(at, 11, "n_steps: 64");
   std::ofstream(dir + "/config.yaml") << yaml;
   std::string metrics = Slurp(dir + "/metrics.csv");
-  ExpectFailure("hrc_train --resume " + dir + " --steps 256", kExitBadInput,
-                {dir + "/config.yaml: key 'learner.n_steps' is 64",
-                 "checkpoint was trained with 32"});
+  ExpectFailure(
+      "hrc_train --resume " + dir + " --steps 256", kExitBadInput,
+      {dir + "/config.yaml: key 'learner.n_steps' is 64", "checkpoint was trained with 32"});
   EXPECT_EQ(Slurp(dir + "/metrics.csv"), metrics);  // no rows lost
 }
 
@@ -310,10 +313,14 @@ int Lines(const std::string& path) {
 
 TEST(HostileTest, KilledAndResumedRunGivesTheUninterruptedMetrics) {
   const std::string base = Fresh("killed");
-  const std::vector<std::string> options = {
-      "--steps", "8192", "--envs", "2", "--quiet", "--no-eval", "--threads", "2",
-      "--set", "learner.n_steps=256", "--set", "learner.hidden=16",
-      "--set", "learner.checkpoint_every=3", "--set", "env.time_limit_min=3"};
+  const std::vector<std::string> options = {"--steps",   "8192",
+                                            "--envs",    "2",
+                                            "--quiet",   "--no-eval",
+                                            "--threads", "2",
+                                            "--set",     "learner.n_steps=256",
+                                            "--set",     "learner.hidden=16",
+                                            "--set",     "learner.checkpoint_every=3",
+                                            "--set",     "env.time_limit_min=3"};
   auto args = [&](const std::string& out) {
     std::vector<std::string> a = {std::string(HRC_BINARY_DIR) + "/hrc_train", "--out", out};
     a.insert(a.end(), options.begin(), options.end());
@@ -362,12 +369,16 @@ TEST(HostileTest, UnwritableOutputsAreRefusedBeforeTheWork) {
                 {"--csv " + bad + ".csv: cannot create its folder"});
   ExpectFailure("hrc_eval --episodes 100000 --json " + bad + ".json", kExitIoFault,
                 {"--json " + bad + ".json"});
-  ExpectFailure("hrc_sweep --policy greedy --sweep ssm.v_human=0.8:2.4:0.1 --episodes 100000 "
-                "--csv " + bad + ".csv",
-                kExitIoFault, {"--csv " + bad + ".csv"});
-  ExpectFailure("hrc_sweep --policy greedy --sweep ssm.v_human=0.8:2.4:0.1 --episodes 100000 "
-                "--png " + bad + ".png",
-                kExitIoFault, {"--png " + bad + ".png"});
+  ExpectFailure(
+      "hrc_sweep --policy greedy --sweep ssm.v_human=0.8:2.4:0.1 --episodes 100000 "
+      "--csv " +
+          bad + ".csv",
+      kExitIoFault, {"--csv " + bad + ".csv"});
+  ExpectFailure(
+      "hrc_sweep --policy greedy --sweep ssm.v_human=0.8:2.4:0.1 --episodes 100000 "
+      "--png " +
+          bad + ".png",
+      kExitIoFault, {"--png " + bad + ".png"});
   ExpectFailure("hrc_train --out " + bad + kTinyRun, kExitIoFault, {"--out " + bad});
   ExpectFailure("hrc_bench --json " + bad + ".json", kExitIoFault, {"--json " + bad});
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30);
@@ -377,8 +388,8 @@ TEST(HostileTest, UnwritableOutputsAreRefusedBeforeTheWork) {
   EXPECT_FALSE(fs::exists(dir + ".part"));
   ExpectFailure("hrc_eval --episodes 2 --csv " + dir, kExitIoFault, {"is a directory"});
   // missing folders of an output are created
-  Outcome o = RunApp("hrc_eval --episodes 1 --set env.time_limit_min=1 --csv " + dir +
-                     "/new/deeper/x.csv");
+  Outcome o =
+      RunApp("hrc_eval --episodes 1 --set env.time_limit_min=1 --csv " + dir + "/new/deeper/x.csv");
   EXPECT_EQ(o.status, 0) << o.output;
   EXPECT_TRUE(fs::exists(dir + "/new/deeper/x.csv"));
 }
@@ -389,18 +400,22 @@ TEST(HostileTest, FullDiskFailsCleanlyAndLeavesNoPartialFile) {
   // the disk is full before the evaluation writes its JSON
   Outcome eval = OnSmallDisk(dir, 64,
                              "(dd if=/dev/zero of=" + dir + "/fill bs=4k 2>/dev/null; true) && " +
-                                 HRC_BINARY_DIR + "/hrc_eval --episodes 2 --set "
-                                 "env.time_limit_min=1 --json " + dir + "/eval.json");
+                                 HRC_BINARY_DIR +
+                                 "/hrc_eval --episodes 2 --set "
+                                 "env.time_limit_min=1 --json " +
+                                 dir + "/eval.json");
   EXPECT_EQ(eval.status, kExitIoFault) << eval.output;
-  EXPECT_NE(eval.output.find("error: " + dir + "/eval.json: cannot write (No space left on device)"),
-            std::string::npos)
+  EXPECT_NE(
+      eval.output.find("error: " + dir + "/eval.json: cannot write (No space left on device)"),
+      std::string::npos)
       << eval.output;
   std::string listing = eval.output.substr(eval.output.find("LISTING"));
   EXPECT_EQ(listing.find("eval.json"), std::string::npos) << listing;  // no 0-byte file, no .tmp
 
   // the run folder fills up when the first checkpoint is written
-  Outcome train = OnSmallDisk(dir, 256, std::string(HRC_BINARY_DIR) + "/hrc_train --steps 64 --out " +
-                                            dir + "/run" + kTinyRun);
+  Outcome train = OnSmallDisk(
+      dir, 256,
+      std::string(HRC_BINARY_DIR) + "/hrc_train --steps 64 --out " + dir + "/run" + kTinyRun);
   EXPECT_EQ(train.status, kExitIoFault) << train.output;
   EXPECT_NE(train.output.find("error: " + dir + "/run/checkpoint.pt: cannot write (No space left"),
             std::string::npos)

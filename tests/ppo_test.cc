@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 
@@ -224,8 +224,7 @@ TEST(PpoTest, CheckpointCarriesRunStateAndChecksum) {
     std::string bad = testing::TempDir() + "/flipped.pt";
     std::ofstream(bad, std::ios::binary) << damaged;
     std::string m = CheckpointError([&] { back.Load(bad, nullptr); });
-    EXPECT_TRUE(m.find(bad + ": checksum mismatch") == 0 || m.find(bad + ": not a HRC") == 0)
-        << m;
+    EXPECT_TRUE(m.find(bad + ": checksum mismatch") == 0 || m.find(bad + ": not a HRC") == 0) << m;
   }
 }
 

@@ -231,7 +231,8 @@ TEST(TwinFaultTest, PhysicsBlowUpIsDetected) {
   std::string xml = DefaultCellXml();
   std::string from = "joint=\"wrist_3\" gainprm=\"800\" biasprm=\"0 -800 -40\"";
   ASSERT_NE(xml.find(from), std::string::npos);
-  xml.replace(xml.find(from), from.size(), "joint=\"wrist_3\" gainprm=\"1e9\" biasprm=\"0 -1e9 -10\"");
+  xml.replace(xml.find(from), from.size(),
+              "joint=\"wrist_3\" gainprm=\"1e9\" biasprm=\"0 -1e9 -10\"");
   std::string path = testing::TempDir() + "/unstable.xml";
   std::ofstream(path) << xml;
   auto cell = CellModel::Load(path);
@@ -257,8 +258,9 @@ TEST(TwinFaultTest, TimestepMustDivideTheControlTick) {
     FAIL();
   } catch (const ModelError& e) {
     EXPECT_EQ(std::string(e.what()),
-              path + ": option timestep=0.003 must divide env.control_dt=0.02 (a control tick is "
-                     "a whole number of physics steps)");
+              path +
+                  ": option timestep=0.003 must divide env.control_dt=0.02 (a control tick is "
+                  "a whole number of physics steps)");
   }
   // 0.002 divides it
   xml.replace(xml.find("timestep=\"0.003\""), 17, "timestep=\"0.002\"");

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "hrc/config.h"
-#include "hrc/file_io.h"
 #include "hrc/env.h"
+#include "hrc/file_io.h"
 #include "hrc/policy.h"
 
 namespace hrc {

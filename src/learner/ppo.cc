@@ -418,8 +418,9 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
     if (env) {
       const int64_t n = count[0].item<int64_t>();
       if (n == 0) {
-        throw CheckpointError(path + ": holds no environment state; it can be evaluated but not "
-                                     "resumed");
+        throw CheckpointError(path +
+                              ": holds no environment state; it can be evaluated but not "
+                              "resumed");
       }
       std::vector<std::string> env_state(n);
       for (size_t i = 0; i < env_state.size(); ++i) {

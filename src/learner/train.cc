@@ -28,8 +28,9 @@ const char* kMetricsHeader =
 
 // the files a run folder holds (and --force replaces)
 bool IsRunFile(const std::string& name) {
-  static const char* kFiles[] = {"config.yaml", "run.yaml",   "run.txt",    "metrics.csv",
-                                 "checkpoint.pt", "eval.md", "learning_curves.png"};
+  static const char* kFiles[] = {"config.yaml",        "run.yaml",      "run.txt",
+                                 "metrics.csv",        "checkpoint.pt", "eval.md",
+                                 "learning_curves.png"};
   for (const char* f : kFiles) {
     if (name == f || name == std::string(f) + ".tmp") return true;
   }
@@ -43,8 +44,8 @@ struct RunState {
   std::string config_yaml;  // the whole config, including the step budget
   int envs = 0;
   uint64_t seed = 0;
-  std::string metrics;                 // metrics.csv up to the checkpoint
-  std::vector<EpisodeStats> window;    // the last 100 episodes behind the metrics
+  std::string metrics;               // metrics.csv up to the checkpoint
+  std::vector<EpisodeStats> window;  // the last 100 episodes behind the metrics
 };
 
 constexpr uint64_t kRunStateTag = 0x48524352554e3031;  // "HRCRUN01"
@@ -63,8 +64,9 @@ std::string ToBytes(const RunState& r) {
 RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
   ByteReader in(bytes, path + ": run state");
   if (bytes.empty()) {
-    throw CheckpointError(path + ": holds no run state (saved outside hrc_train); it can be "
-                                 "evaluated but not resumed");
+    throw CheckpointError(path +
+                          ": holds no run state (saved outside hrc_train); it can be "
+                          "evaluated but not resumed");
   }
   if (in.Get<uint64_t>() != kRunStateTag) in.Fail();
   RunState r;
@@ -153,7 +155,8 @@ TrainResult Train(const TrainOptions& options) {
   if (o.resume) {
     // a resumed run keeps the config, environments and seed it was started with
     if (!fs::exists(ckpt)) throw CheckpointError(ckpt.string() + ": no checkpoint to resume from");
-    result.lock = std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
+    result.lock =
+        std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
     resumed = RunStateFromBytes(ckpt.string(), ReadCheckpointRunState(ckpt.string()));
     Config trained;
     ApplyYaml(resumed.config_yaml, ckpt.string() + " (its config)", &trained);
@@ -161,8 +164,8 @@ TrainResult Train(const TrainOptions& options) {
     CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
     if (ReadFile((dir / "run.yaml").string(), "run file") != RunYaml(resumed.envs, resumed.seed)) {
       throw RunFolderError((dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
-                           std::to_string(resumed.envs) + ", seed " +
-                           std::to_string(resumed.seed) + "; a run resumes as it started");
+                           std::to_string(resumed.envs) + ", seed " + std::to_string(resumed.seed) +
+                           "; a run resumes as it started");
     }
     o.config = trained;
     o.envs = resumed.envs;
@@ -176,7 +179,8 @@ TrainResult Train(const TrainOptions& options) {
       throw IoError("--out " + dir.string() + ": cannot create the run folder (" +
                     (ec ? ec.message() : "not a directory") + ")");
     }
-    result.lock = std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
+    result.lock =
+        std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
     PrepareNewRunFolder(dir, o.force);
   }
   if (o.steps > 0) o.config.learner.total_steps = o.steps;
@@ -197,9 +201,10 @@ TrainResult Train(const TrainOptions& options) {
     }
     if (update == total_updates && fs::exists(dir / "eval.md")) {
       throw RunFolderError(dir.string() + ": the run is complete (" +
-                           std::to_string(trainer.timesteps()) + " steps); extend it with "
-                           "--resume " + dir.string() + " --steps S, S > " +
-                           std::to_string(trainer.timesteps()));
+                           std::to_string(trainer.timesteps()) +
+                           " steps); extend it with "
+                           "--resume " +
+                           dir.string() + " --steps S, S > " + std::to_string(trainer.timesteps()));
     }
     // metrics.csv is rewritten from the checkpoint's copy; say so if the file disagreed
     std::string on_disk;
