@@ -13,6 +13,7 @@ find_package(mujoco REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 
 set(HRC_WARNINGS -Wall -Wextra -Werror -Wno-missing-field-initializers)
 
@@ -41,7 +42,8 @@ target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 # the environment and baseline policies on top of the twin
 add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
   src/sweep.cc src/regression.cc)
-target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp)
+target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
+                      nlohmann_json::nlohmann_json)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
 # the learner: the only code that includes torch (ppo.cc; gae.cc and train.cc are torch-free)
@@ -74,7 +76,7 @@ endforeach()
 target_link_libraries(hrc_train PRIVATE hrc_plot)
 target_link_libraries(hrc_sweep PRIVATE hrc_plot)
 target_link_libraries(hrc_render PRIVATE hrc_renderer)
-target_link_libraries(hrc_bench PRIVATE hrc_renderer)
+target_link_libraries(hrc_bench PRIVATE hrc_renderer nlohmann_json::nlohmann_json)
 
 if(HRC_BUILD_TESTS)
   enable_testing()

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
@@ -120,14 +121,12 @@ LearnerNumbers MeasureLearner(const hrc::Config& config, int envs, int threads, 
   return n;
 }
 
-std::string Json(const LearnerNumbers& n) {
-  char buf[256];
-  std::snprintf(buf, sizeof(buf),
-                "{\"collect_samples_per_s\": %.0f, \"update_samples_per_s\": %.0f, "
-                "\"collect_share\": %.3f, \"update_share\": %.3f, \"samples_per_s\": %.0f}",
-                n.collect_samples_per_s, n.update_samples_per_s, n.collect_share,
-                1 - n.collect_share, n.total_per_s);
-  return buf;
+nlohmann::ordered_json Json(const LearnerNumbers& n) {
+  return {{"collect_samples_per_s", n.collect_samples_per_s},
+          {"update_samples_per_s", n.update_samples_per_s},
+          {"collect_share", n.collect_share},
+          {"update_share", 1 - n.collect_share},
+          {"samples_per_s", n.total_per_s}};
 }
 
 std::string CpuName() {
@@ -158,13 +157,10 @@ ModeNumbers Measure(const hrc::Config& config, int episodes, int threads, uint64
   return n;
 }
 
-std::string Json(const ModeNumbers& n) {
-  char buf[256];
-  std::snprintf(buf, sizeof(buf),
-                "{\"decisions_per_s\": %.1f, \"realtime_factor\": %.1f, "
-                "\"physics_steps_per_s\": %.0f}",
-                n.decisions_per_s, n.realtime_factor, n.physics_steps_per_s);
-  return buf;
+nlohmann::ordered_json Json(const ModeNumbers& n) {
+  return {{"decisions_per_s", n.decisions_per_s},
+          {"realtime_factor", n.realtime_factor},
+          {"physics_steps_per_s", n.physics_steps_per_s}};
 }
 
 struct RenderNumbers {
@@ -314,33 +310,40 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "state: snapshot + restore of an environment...\n");
     StateNumbers state_kin = MeasureState(kin, seed), state_dyn = MeasureState(dyn, seed);
 
-    std::ostringstream j;
-    j << "{\n  \"machine\": {\"cpu\": \"" << CpuName() << "\", \"threads\": " << all << "},\n"
-      << "  \"mjcf\": \"" << cell->source() << "\",\n"
-      << "  \"testspeed_steps_per_s\": " << paired.reference << ",\n"
-      << "  \"mujoco_testspeed_cli_steps_per_s\": " << cli << ",\n"
-      << "  \"physics_steps_per_s\": " << paired.twin << ",\n"
-      << "  \"physics_vs_testspeed\": " << paired.ratio << ",\n"
-      << "  \"kinematic\": {\"one_thread\": " << Json(kin1) << ", \"all_threads\": " << Json(kinN)
-      << ", \"scaling\": " << kinN.decisions_per_s / kin1.decisions_per_s << "},\n"
-      << "  \"dynamic\": {\"one_thread\": " << Json(dyn1) << ", \"all_threads\": " << Json(dynN)
-      << ", \"scaling\": " << dynN.decisions_per_s / dyn1.decisions_per_s << "},\n"
-      << "  \"learner\": {\"envs\": " << learner_envs << ", \"n_steps\": " << config.learner.n_steps
-      << ", \"one_thread\": " << Json(learn1) << ", \"all_threads\": " << Json(learnN)
-      << ", \"collect_scaling\": " << learnN.collect_samples_per_s / learn1.collect_samples_per_s
-      << "},\n"
-      << "  \"state\": {\"snapshot_restore_us_kinematic\": " << state_kin.snapshot_restore_us
-      << ", \"snapshot_restore_us_dynamic\": " << state_dyn.snapshot_restore_us
-      << ", \"snapshot_us\": " << state_kin.snapshot_us
-      << ", \"physics_state_bytes\": " << state_kin.state_bytes
-      << ", \"env_bytes\": " << state_kin.env_bytes
-      << ", \"shared_model_bytes\": " << state_kin.shared_model_bytes << "},\n"
-      << "  \"render\": {\"width\": " << config.render.width
-      << ", \"height\": " << config.render.height << ", \"camera\": \"" << config.render.camera
-      << "\", \"frames\": " << render.frames << ", \"render_frames_per_s\": " << render.render_fps
-      << ", \"with_encoding_frames_per_s\": " << render.overall_fps << "}\n}\n";
-    std::cout << j.str();
-    if (!json_path.empty()) hrc::WriteFileAtomic(json_path, j.str());
+    nlohmann::ordered_json j;
+    j["machine"] = {{"cpu", CpuName()}, {"threads", all}};
+    j["mjcf"] = cell->source();
+    j["testspeed_steps_per_s"] = paired.reference;
+    j["mujoco_testspeed_cli_steps_per_s"] = cli;
+    j["physics_steps_per_s"] = paired.twin;
+    j["physics_vs_testspeed"] = paired.ratio;
+    j["kinematic"] = {{"one_thread", Json(kin1)},
+                      {"all_threads", Json(kinN)},
+                      {"scaling", kinN.decisions_per_s / kin1.decisions_per_s}};
+    j["dynamic"] = {{"one_thread", Json(dyn1)},
+                    {"all_threads", Json(dynN)},
+                    {"scaling", dynN.decisions_per_s / dyn1.decisions_per_s}};
+    j["learner"] = {
+        {"envs", learner_envs},
+        {"n_steps", config.learner.n_steps},
+        {"one_thread", Json(learn1)},
+        {"all_threads", Json(learnN)},
+        {"collect_scaling", learnN.collect_samples_per_s / learn1.collect_samples_per_s}};
+    j["state"] = {{"snapshot_restore_us_kinematic", state_kin.snapshot_restore_us},
+                  {"snapshot_restore_us_dynamic", state_dyn.snapshot_restore_us},
+                  {"snapshot_us", state_kin.snapshot_us},
+                  {"physics_state_bytes", state_kin.state_bytes},
+                  {"env_bytes", state_kin.env_bytes},
+                  {"shared_model_bytes", state_kin.shared_model_bytes}};
+    j["render"] = {{"width", config.render.width},
+                   {"height", config.render.height},
+                   {"camera", config.render.camera},
+                   {"frames", render.frames},
+                   {"render_frames_per_s", render.render_fps},
+                   {"with_encoding_frames_per_s", render.overall_fps}};
+    const std::string text = j.dump(2) + "\n";
+    std::cout << text;
+    if (!json_path.empty()) hrc::WriteFileAtomic(json_path, text);
     return 0;
   });
 }

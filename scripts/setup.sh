@@ -5,7 +5,7 @@ cd "$(dirname "$0")/.."
 
 # renderer: OSMesa (headless GL), ffmpeg (H.264 MP4), gnuplot-nox + a font (PNG plots)
 packages=(cmake g++ make libmujoco-dev libmujoco-samples libqhull-dev libyaml-cpp-dev
-          libcli11-dev libgtest-dev libtorch-dev libosmesa6-dev ffmpeg gnuplot-nox
+          libcli11-dev nlohmann-json3-dev libgtest-dev libtorch-dev libosmesa6-dev ffmpeg gnuplot-nox
           fonts-dejavu-core)
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi

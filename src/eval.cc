@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -28,11 +29,8 @@ std::string Cell(const Summary& s, int digits) {
   return FormatFixed(s.mean, digits) + " ± " + FormatFixed(s.ci95, digits);
 }
 
-std::string JsonSummary(const Summary& s) {
-  char buf[160];
-  std::snprintf(buf, sizeof(buf), "{\"mean\": %.6g, \"std\": %.6g, \"ci95\": %.6g}", s.mean, s.std,
-                s.ci95);
-  return buf;
+nlohmann::ordered_json JsonSummary(const Summary& s) {
+  return {{"mean", s.mean}, {"std", s.std}, {"ci95", s.ci95}};
 }
 
 }  // namespace
@@ -159,24 +157,25 @@ std::string MarkdownTable(const std::vector<EvalResult>& results) {
 }
 
 std::string ToJson(const EvalResult& r) {
-  std::ostringstream s;
-  s << "{\n  \"policy\": \"" << r.policy << "\",\n  \"episodes\": " << r.episodes.size()
-    << ",\n  \"seed\": " << r.seed << ",\n  \"env\": {\"obs_dim\": " << kObsDim
-    << ", \"n_actions\": " << kNumActions << ", \"physics\": \"" << r.physics << "\"},\n"
-    << "  \"metrics\": {\n"
-    << "    \"cycle_time_min\": " << JsonSummary(r.cycle_time_min) << ",\n"
-    << "    \"halts\": " << JsonSummary(r.halts) << ",\n"
-    << "    \"halted_s\": " << JsonSummary(r.halted_s) << ",\n"
-    << "    \"slowed_s\": " << JsonSummary(r.slowed_s) << ",\n"
-    << "    \"min_separation_m\": " << JsonSummary(r.min_separation_m) << ",\n"
-    << "    \"waits\": " << JsonSummary(r.waits) << ",\n"
-    << "    \"tool_changes\": " << JsonSummary(r.tool_changes) << ",\n"
-    << "    \"episode_return\": " << JsonSummary(r.episode_return) << ",\n"
-    << "    \"opposite_side_share\": " << JsonSummary(r.opposite_side_share) << ",\n"
-    << "    \"success_rate\": " << r.success_rate << ",\n"
-    << "    \"physics_faults\": " << r.physics_faults << "\n  },\n"
-    << "  \"wall_s\": " << r.wall_s << "\n}\n";
-  return s.str();
+  // nlohmann/json escapes names and writes non-finite numbers as null: always valid JSON
+  nlohmann::ordered_json j;
+  j["policy"] = r.policy;
+  j["episodes"] = r.episodes.size();
+  j["seed"] = r.seed;
+  j["env"] = {{"obs_dim", kObsDim}, {"n_actions", kNumActions}, {"physics", r.physics}};
+  j["metrics"] = {{"cycle_time_min", JsonSummary(r.cycle_time_min)},
+                  {"halts", JsonSummary(r.halts)},
+                  {"halted_s", JsonSummary(r.halted_s)},
+                  {"slowed_s", JsonSummary(r.slowed_s)},
+                  {"min_separation_m", JsonSummary(r.min_separation_m)},
+                  {"waits", JsonSummary(r.waits)},
+                  {"tool_changes", JsonSummary(r.tool_changes)},
+                  {"episode_return", JsonSummary(r.episode_return)},
+                  {"opposite_side_share", JsonSummary(r.opposite_side_share)},
+                  {"success_rate", r.success_rate},
+                  {"physics_faults", r.physics_faults}};
+  j["wall_s"] = r.wall_s;
+  return j.dump(2) + "\n";
 }
 
 std::string ToCsv(const EvalResult& r) {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -198,6 +199,20 @@ TEST(HostileTest, CheckpointWithoutRunStateCannotBeResumed) {
   fs::copy_file(CheckpointWithWeight("plain.pt", 0.5f), dir + "/checkpoint.pt");
   ExpectFailure("hrc_train --resume " + dir, kExitBadInput,
                 {dir + "/checkpoint.pt: holds no run state", "not resumed"});
+}
+
+TEST(HostileTest, JsonStaysValidForAnyPolicyPath) {
+  // a run folder whose name needs escaping in JSON
+  std::string dir = Fresh("json") + "/we\"ird\\name";
+  fs::create_directories(dir);
+  fs::copy_file(CheckpointWithWeight("json.pt", 0.5f), dir + "/checkpoint.pt");
+  std::string json = testing::TempDir() + "/weird.json";
+  Outcome o = RunApp("hrc_eval --episodes 1 --set env.time_limit_min=1 --policy '" + dir +
+                     "' --json " + json);
+  ASSERT_EQ(o.status, 0) << o.output;
+  nlohmann::json j = nlohmann::json::parse(Slurp(json));  // throws if invalid
+  EXPECT_EQ(j["policy"], dir);
+  EXPECT_EQ(j["metrics"]["success_rate"], 0.0);
 }
 
 // --- run folders --------------------------------------------------------------------------
