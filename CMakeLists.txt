@@ -41,7 +41,7 @@ target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
 add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
-  src/sweep.cc src/regression.cc)
+  src/sweep.cc src/regression.cc src/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})

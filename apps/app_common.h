@@ -19,6 +19,7 @@
 #include "hrc/file_io.h"
 #include "hrc/policy.h"
 #include "hrc/ppo.h"
+#include "hrc/rollout.h"
 #include "hrc/train.h"
 
 namespace hrc_app {
@@ -83,7 +84,7 @@ inline hrc::Config LoadConfig(const CommonOptions& o) {
 inline std::string PolicyNameList() {
   std::string names;
   for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  return names;
+  return names + ", rollout, clairvoyant";
 }
 
 // Returns a factory for `policy`: a baseline by name, else a trained policy from a checkpoint
@@ -91,6 +92,17 @@ inline std::string PolicyNameList() {
 // UsageError naming the option for anything else.
 inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Config& config) {
   if (hrc::MakePolicy(policy)) return [policy] { return hrc::MakePolicy(policy); };
+  if (policy == "rollout" || policy == "clairvoyant") {
+    // the planner over its base policy (planner.base is never itself a planner: the schema)
+    hrc::PolicyFactory base = ResolvePolicy(config.planner.base, config);
+    hrc::PlannerConfig planner = config.planner;
+    if (policy == "clairvoyant") planner.copies = 1;  // exact copies are all alike
+    const hrc::RolloutFuture future =
+        policy == "rollout" ? hrc::RolloutFuture::kSampled : hrc::RolloutFuture::kExact;
+    return [planner, base, future] {
+      return std::make_unique<hrc::RolloutPolicy>(planner, base, future);
+    };
+  }
   if (std::filesystem::exists(policy)) {
     return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions);
   }

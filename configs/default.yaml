@@ -82,6 +82,12 @@ eval:                       # the evaluation at the end of hrc_train
   seed: 1000000             # never used in training
   sample_actions: false     # trained policies in every app: false: most likely valid action;
                             # true: sampled from the masked distribution, seeded per episode
+planner:                    # policies rollout / clairvoyant: model-predictive scheduling
+  copies: 4                 # K: sampled human futures per action (clairvoyant: exact copies)
+  horizon_s: 3600           # H: simulated seconds each branch runs past the decision (3600:
+                            # to the end of the episode, the rollout algorithm proper)
+  base: greedy              # continues each branch: greedy, proactive-rule, random or a checkpoint
+  threads: 1                # threads for one decision's branches (0: all cores)
 render:                     # hrc_render: headless video of an evaluation episode
   width: 640                # pixels, even (H.264 yuv420p)
   height: 480

@@ -66,6 +66,12 @@ check_logs() {
   return $((found ? 1 : 0))
 }
 
+# our sources newer than file $1
+changed_since() {
+  find "$root/src" "$root/include" "$root/apps" "$root/tests" "$root/configs" "$root/mjcf" \
+    "$root/CMakeLists.txt" -newer "$1" -type f 2>/dev/null | sed "s|^$root/||"
+}
+
 run_sanitizer() {  # run_sanitizer NAME FLAGS
   local name="$1" flags="$2"
   local build="$root/build-$name"
@@ -96,9 +102,23 @@ run_sanitizer() {  # run_sanitizer NAME FLAGS
   status=ok
   if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
-      -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DCMAKE_MODULE_LINKER_FLAGS="$flags" \
-      || ! cmake --build "$build" -j"$jobs"; then
+      -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DCMAKE_MODULE_LINKER_FLAGS="$flags"; then
     status=FAILED
+  else
+    # a source edited while the build ran leaves objects built against two versions of a
+    # header (an ODR mismatch that sanitizers then report as memory errors): build again until
+    # no source is newer than the build's start
+    local stamp="$build/.sanitize-build-start" round
+    for round in 1 2 3 4; do
+      touch "$stamp"
+      if ! cmake --build "$build" -j"$jobs"; then
+        status=FAILED
+        break
+      fi
+      if [ -z "$(changed_since "$stamp")" ]; then break; fi
+      echo "== $name: sources changed during the build:" $(changed_since "$stamp")
+      if [ "$round" = 4 ]; then status="FAILED (sources keep changing during the build)"; fi
+    done
   fi
   if ! check_logs "$logs"; then status="FAILED (sanitizer report during the build)"; fi
   record "$name build" "$t" "$status"

@@ -253,6 +253,18 @@ const std::vector<Param>& Schema() {
     p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
     p.push_back(Bool("eval.sample_actions", HRC_FIELD(eval.sample_actions)));
 
+    p.push_back(Int("planner.copies", HRC_FIELD(planner.copies), 1, 256));
+    p.push_back(Real("planner.horizon_s", HRC_FIELD(planner.horizon_s), 1, 3600));
+    p.push_back({"planner.base",
+                 "greedy | proactive-rule | random | a checkpoint file or run folder",
+                 [](Config* c, const std::string& t) {
+                   if (t.empty() || t == "rollout" || t == "clairvoyant") return false;
+                   c->planner.base = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.planner.base; }});
+    p.push_back(Int("planner.threads", HRC_FIELD(planner.threads), 0, 1024));
+
     p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
     p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
     p.push_back({"render.camera", "a camera name of the cell model (overview, top, side)",

@@ -122,6 +122,16 @@ struct EvalConfig {
   bool sample_actions = false;  // trained policies: false acts with the most likely action
 };
 
+// The rollout planner (policies `rollout` and `clairvoyant`): at each decision every valid action
+// is simulated forward on `copies` forks of the twin, continued by the `base` policy for
+// `horizon_s` simulated seconds and scored with the environment's reward.
+struct PlannerConfig {
+  int copies = 4;               // K: sampled human futures per action (clairvoyant: exact copies)
+  double horizon_s = 3600;      // H: simulated seconds each branch runs past the decision
+  std::string base = "greedy";  // the policy that continues each branch: a baseline or checkpoint
+  int threads = 1;              // threads for the branches of one decision (0: all cores)
+};
+
 // What hrc_render draws and how fast the video runs.
 struct RenderConfig {
   int width = 640;   // pixels, even
@@ -143,6 +153,7 @@ struct Config {
   RewardConfig reward;
   LearnerConfig learner;
   EvalConfig eval;
+  PlannerConfig planner;
   RenderConfig render;
 };
 

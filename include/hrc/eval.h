@@ -35,9 +35,6 @@ struct EvalResult {
   double wall_s = 0;  // running the episodes (model loading excluded)
 };
 
-// Makes a fresh policy for one worker thread.
-using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
-
 // Runs one episode of `policy` on `env` from `seed` to its end and returns its statistics.
 EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed);
 

@@ -3,7 +3,9 @@
 #define HRC_POLICY_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,7 +22,16 @@ class Policy {
   // Returns a valid action for the current decision. Heuristics may look at the twin; learned
   // policies use only `obs` and `mask`.
   virtual int Act(const Env& env, const Observation& obs, const ActionMask& mask) = 0;
+  // Returns the policy's estimate of the discounted return from `obs` (a learned critic), or
+  // nothing for policies without one.
+  virtual std::optional<double> Value(const Observation& obs) {
+    (void)obs;
+    return std::nullopt;
+  }
 };
+
+// Makes a fresh policy instance (one per environment or thread).
+using PolicyFactory = std::function<std::unique_ptr<Policy>()>;
 
 // Uniform over valid actions.
 class RandomPolicy : public Policy {

@@ -168,6 +168,9 @@ class Twin {
   const Ssm& ssm() const { return ssm_; }
   const Planner& planner() const { return *planner_; }
   const CellModel& cell() const { return *cell_; }
+  // The shared model and motion planner, for making more twins of the same cell.
+  const std::shared_ptr<const CellModel>& shared_cell() const { return cell_; }
+  const std::shared_ptr<const Planner>& shared_planner() const { return planner_; }
   const Config& config() const { return config_; }
   const TwinCounters& counters() const { return s_.counters; }
   const mjModel* model() const { return cell_->model(); }

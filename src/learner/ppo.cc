@@ -497,6 +497,11 @@ class TrainedPolicy : public Policy {
     return last;
   }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
+  std::optional<double> Value(const Observation& obs) override {
+    torch::NoGradGuard no_grad;
+    torch::Tensor o = torch::from_blob(const_cast<float*>(obs.data()), {1, kObsDim}, torch::kFloat);
+    return net_->Value(o).item<double>();
+  }
   const learner::ActorCritic& net() const { return net_; }
 
  private:

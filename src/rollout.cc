@@ -1,0 +1,110 @@
+#include "hrc/rollout.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "hrc/rng.h"
+
+namespace hrc {
+namespace {
+
+// the human seed of copy `k` at decision `decision` of the episode seeded `seed`: a function of
+// these three only (not of the thread that runs the branch)
+uint64_t BranchSeed(uint64_t seed, long decision, int k) {
+  Rng rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  uint64_t h = rng.Next();
+  rng.Seed(h ^ (static_cast<uint64_t>(decision) * 0xbf58476d1ce4e5b9ULL));
+  h = rng.Next();
+  rng.Seed(h ^ (static_cast<uint64_t>(k) * 0x94d049bb133111ebULL));
+  return rng.Next();
+}
+
+}  // namespace
+
+RolloutPolicy::RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future)
+    : config_(config), make_base_(std::move(base)), future_(future) {
+  pool_ = std::make_unique<ThreadPool>(config_.threads);
+  for (int w = 0; w < pool_->size(); ++w) base_.push_back(make_base_());
+}
+
+RolloutPolicy::~RolloutPolicy() = default;
+
+void RolloutPolicy::Reset(uint64_t seed) {
+  episode_seed_ = seed;
+  decision_ = 0;
+}
+
+double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint64_t human_seed,
+                             long* steps) {
+  Env& env = *scratch_[worker];
+  Policy& base = *base_[worker];
+  if (future_ == RolloutFuture::kExact) {
+    env.Restore(state);
+  } else {
+    env.Fork(state, human_seed);
+  }
+  // the base policy's own randomness (random base) follows the branch too
+  base.Reset(human_seed);
+  const double end = state.twin.logic.time + config_.horizon_s;
+  StepResult r = env.Step(action);
+  double score = r.reward;
+  long n = 1;
+  while (!r.terminated && !r.truncated && env.twin().time() < end) {
+    r = env.Step(base.Act(env, r.obs, r.action_mask));
+    score += r.reward;
+    ++n;
+  }
+  if (!r.terminated && !r.truncated) {
+    if (std::optional<double> v = base.Value(r.obs)) score += *v;
+  }
+  *steps = n;
+  return score;
+}
+
+int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask& mask) {
+  (void)obs;
+  // scratch environments of the evaluated env's cell, made once
+  if (scratch_cell_ != &env.twin().cell()) {
+    scratch_.clear();
+    for (int w = 0; w < pool_->size(); ++w) {
+      scratch_.push_back(std::make_unique<Env>(env.twin().shared_cell(),
+                                               env.twin().shared_planner(), env.twin().config()));
+    }
+    scratch_cell_ = &env.twin().cell();
+  }
+  env.Snapshot(&state_);
+  std::vector<int> actions;
+  for (int a = 0; a < kNumActions; ++a) {
+    if (mask[a]) actions.push_back(a);
+  }
+  if (actions.empty()) throw std::invalid_argument("rollout: no valid action at this decision");
+  const int copies = config_.copies;
+  const int n = static_cast<int>(actions.size()) * copies;
+  std::vector<double> scores(n);
+  std::vector<long> steps(n);
+  pool_->ParallelFor(n, [&](int i, int worker) {
+    const int a = actions[i / copies], k = i % copies;
+    scores[i] = Branch(worker, state_, a, BranchSeed(episode_seed_, decision_, k), &steps[i]);
+  });
+  // the best mean score; ties: the lowest action index
+  last_ = RolloutDecision{};
+  last_.score.fill(std::numeric_limits<double>::quiet_NaN());
+  double best = -std::numeric_limits<double>::infinity();
+  for (size_t j = 0; j < actions.size(); ++j) {
+    double sum = 0;
+    for (int k = 0; k < copies; ++k) sum += scores[j * copies + k];
+    const double mean = sum / copies;
+    last_.score[actions[j]] = mean;
+    if (mean > best) {
+      best = mean;
+      last_.action = actions[j];
+    }
+  }
+  last_.branches = n;
+  for (long s : steps) last_.env_steps += s;
+  ++decision_;
+  return last_.action;
+}
+
+}  // namespace hrc

@@ -1,0 +1,148 @@
+#include "hrc/rollout.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "hrc/eval.h"
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+PolicyFactory Baseline(const std::string& name) {
+  return [name] { return MakePolicy(name); };
+}
+
+// a short scenario: one crate of A within 12 minutes
+Config Small(std::vector<std::string> more = {}) {
+  std::vector<std::string> o = {"process.order_crates_a=1", "process.order_crates_b=0",
+                                "env.time_limit_min=12", "planner.copies=2"};
+  o.insert(o.end(), more.begin(), more.end());
+  return hrc_test::MakeConfig(o);
+}
+
+// the actions `policy` takes over the episode of `seed`, checking each against the mask
+std::vector<int> Actions(const Config& c, Policy* policy, uint64_t seed) {
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  policy->Reset(seed);
+  ResetResult r = env.Reset(seed);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  std::vector<int> actions;
+  while (!env.done()) {
+    int a = policy->Act(env, obs, mask);
+    EXPECT_TRUE(a >= 0 && a < kNumActions && mask[a]) << "invalid action " << a;
+    if (a < 0 || a >= kNumActions || !mask[a]) break;
+    actions.push_back(a);
+    StepResult s = env.Step(a);
+    obs = s.obs;
+    mask = s.action_mask;
+  }
+  return actions;
+}
+
+class RolloutTest : public hrc_test::MujocoTest {};
+
+TEST_F(RolloutTest, NeverReturnsAnInvalidActionAndFinishes) {
+  Config c = Small({"planner.horizon_s=120"});
+  for (RolloutFuture f : {RolloutFuture::kSampled, RolloutFuture::kExact}) {
+    RolloutPolicy planner(c.planner, Baseline("greedy"), f);
+    EXPECT_GT(Actions(c, &planner, 7).size(), 10u);
+    EXPECT_GE(planner.last_decision().branches, 2);
+  }
+}
+
+TEST_F(RolloutTest, ExactCopiesEqualClairvoyant) {
+  Config c = Small({"planner.horizon_s=90"});
+  PlannerConfig one = c.planner, three = c.planner;
+  one.copies = 1;
+  three.copies = 3;
+  RolloutPolicy clairvoyant(one, Baseline("greedy"), RolloutFuture::kExact);
+  RolloutPolicy copies(three, Baseline("greedy"), RolloutFuture::kExact);
+  EXPECT_EQ(Actions(c, &copies, 11), Actions(c, &clairvoyant, 11));
+}
+
+TEST_F(RolloutTest, DeterministicForASeedAndIndependentOfThreads) {
+  Config c = Small({"planner.horizon_s=60"});
+  PlannerConfig threaded = c.planner;
+  threaded.threads = 3;
+  RolloutPolicy a(c.planner, Baseline("random"), RolloutFuture::kSampled);
+  RolloutPolicy b(c.planner, Baseline("random"), RolloutFuture::kSampled);
+  RolloutPolicy t(threaded, Baseline("random"), RolloutFuture::kSampled);
+  std::vector<int> first = Actions(c, &a, 5);
+  EXPECT_EQ(Actions(c, &b, 5), first);
+  EXPECT_EQ(Actions(c, &t, 5), first);
+  EXPECT_EQ(Actions(c, &a, 5), first);  // the same instance again, after Reset
+}
+
+TEST_F(RolloutTest, PlanningNeverChangesTheEvaluatedEpisode) {
+  // greedy's episode, once plain and once with a planner consulted (and ignored) at every
+  // decision: the human's trajectory and every statistic stay the same
+  Config c = Small({"planner.horizon_s=60"});
+  auto run = [&](bool consult) {
+    Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+    RolloutPolicy planner(c.planner, Baseline("greedy"), RolloutFuture::kSampled);
+    GreedyPolicy greedy;
+    planner.Reset(3);
+    ResetResult r = env.Reset(3);
+    Observation obs = r.obs;
+    ActionMask mask = r.action_mask;
+    std::vector<double> human;
+    while (!env.done()) {
+      if (consult) planner.Act(env, obs, mask);
+      StepResult s = env.Step(greedy.Act(env, obs, mask));
+      obs = s.obs;
+      mask = s.action_mask;
+      human.push_back(env.twin().human().position[0]);
+      human.push_back(env.twin().human().position[1]);
+    }
+    human.push_back(env.stats().sim_s);
+    human.push_back(env.stats().halts);
+    human.push_back(env.stats().episode_return);
+    return human;
+  };
+  EXPECT_EQ(run(true), run(false));
+}
+
+TEST_F(RolloutTest, ClairvoyantImprovesOnItsBase) {
+  // the rollout algorithm's improvement property: with the exact model and a horizon to the end
+  // of the episode, its return is never below the base policy's
+  Config c = Small({"planner.horizon_s=3600"});
+  for (const char* base : {"greedy", "proactive-rule"}) {
+    PlannerConfig p = c.planner;
+    p.copies = 1;
+    EvalResult with = Evaluate(
+        c, "clairvoyant",
+        [p, base] {
+          return std::make_unique<RolloutPolicy>(p, Baseline(base), RolloutFuture::kExact);
+        },
+        3, 20, 2);
+    EvalResult alone = Evaluate(c, base, Baseline(base), 3, 20, 2);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_GE(with.episodes[i].episode_return, alone.episodes[i].episode_return - 1e-9)
+          << base << " episode " << i;
+    }
+  }
+}
+
+TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
+  auto message = [](const std::string& o) {
+    try {
+      LoadConfig("", {o});
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message("planner.copies=0"),
+            "--set: key 'planner.copies' expects an integer in [1, 256], got '0'");
+  EXPECT_EQ(message("planner.horizon_s=-5"),
+            "--set: key 'planner.horizon_s' expects a number in [1, 3600], got '-5'");
+  EXPECT_NE(message("planner.base=rollout").find("key 'planner.base' expects greedy"),
+            std::string::npos);
+  EXPECT_NE(message("planner.threads=-1").find("planner.threads"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hrc
