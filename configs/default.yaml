@@ -7,6 +7,8 @@ env:
   time_limit_min: 60        # episode truncation, simulated minutes
   max_wait_s: 15            # a Wait ends at the latest after this long, s
   terminate_on_halt: false  # end the episode (terminated) at the first halt
+  skip_free_ticks: true     # kinematic mode: skip SSM work while the robot is provably free
+                            # (bit-identical results, faster)
 process:
   box_capacity: 6
   crate_capacity: 4

@@ -176,6 +176,7 @@ const std::vector<Param>& Schema() {
     p.push_back(Real("env.time_limit_min", HRC_FIELD(env.time_limit_min), 1, 600));
     p.push_back(Real("env.max_wait_s", HRC_FIELD(env.max_wait_s), 0.5, 300));
     p.push_back(Bool("env.terminate_on_halt", HRC_FIELD(env.terminate_on_halt)));
+    p.push_back(Bool("env.skip_free_ticks", HRC_FIELD(env.skip_free_ticks)));
 
     p.push_back(Int("process.box_capacity", HRC_FIELD(process.box_capacity), 1, 6));
     p.push_back(Int("process.crate_capacity", HRC_FIELD(process.crate_capacity), 1, 4));

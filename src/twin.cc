@@ -149,6 +149,32 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
     const mjtNum* bias = m->actuator_biasprm + mjNBIAS * cell_->actuator[i];
     servo_lead_[i] = bias[1] != 0 ? bias[2] / bias[1] : 0;  // kv / kp
   }
+  // reach of each joint over the SSM geometry: for a hinge, the distance from its anchor to any
+  // point of a geom's bounding capsule below it, bounded by the chain of body offsets (triangle
+  // inequality, so it holds in every pose); a slide moves every point by its own travel
+  std::vector<int> geoms = cell_->robot_geoms;
+  for (int g : cell_->geom_tool) geoms.push_back(g);
+  for (int g : cell_->geom_payload) geoms.push_back(g);
+  mj_forward(m, data_);
+  for (int i = 0; i < kRobotDof; ++i) {
+    const int j = m->dof_jntid[cell_->dof_adr[i]];
+    if (m->jnt_type[j] == mjJNT_SLIDE) {
+      reach_[i] = 1;
+      continue;
+    }
+    const int body = m->jnt_bodyid[j];
+    for (int g : geoms) {
+      const Capsule c = GeomCapsule(m, data_, g);
+      const double extent = 0.5 * mju_dist3(c.p0, c.p1) + c.radius;
+      double chain = mju_norm3(m->jnt_pos + 3 * j) + mju_norm3(m->geom_pos + 3 * g) + extent;
+      int b = m->geom_bodyid[g];
+      while (b != body && b > 0) {
+        chain += mju_norm3(m->body_pos + 3 * b);
+        b = m->body_parentid[b];
+      }
+      if (b == body) reach_[i] = std::max(reach_[i], chain);
+    }
+  }
 }
 
 Twin::~Twin() { mj_deleteData(data_); }
@@ -166,11 +192,14 @@ void Twin::Reset(uint64_t seed) {
     data_->ctrl[cell_->actuator[i]] = s_.q_ref[i];
   }
   mj_forward(m, data_);
+  pose_stale_ = separation_stale_ = false;
+  Uncertify();
   s_.separation = ComputeSeparation();
   s_.counters.min_separation = s_.separation;
 }
 
 void Twin::Snapshot(TwinState* out) const {
+  Settle();
   out->logic = s_;
   out->physics.Save(model(), data_);
 }
@@ -184,6 +213,8 @@ TwinState Twin::Snapshot() const {
 void Twin::Restore(const TwinState& state) {
   state.physics.Restore(model(), data_);
   s_ = state.logic;
+  pose_stale_ = separation_stale_ = false;
+  Uncertify();
 }
 
 void Twin::Fork(const TwinState& state, uint64_t human_seed) {
@@ -192,7 +223,10 @@ void Twin::Fork(const TwinState& state, uint64_t human_seed) {
   human_.DrawWeights(&s_.human);
 }
 
-void Twin::HoldHuman(int zone, double seconds) { human_.Hold(zone, seconds, &s_.human); }
+void Twin::HoldHuman(int zone, double seconds) {
+  human_.Hold(zone, seconds, &s_.human);
+  Uncertify();
+}
 
 MotionPlan Twin::PlanFor(int action) const {
   return planner_->Plan(action, s_.process, s_.q_ref[0], process_.CrateToShip(s_.process));
@@ -207,6 +241,7 @@ void Twin::StartAction(MotionPlan plan) {
 }
 
 void Twin::ApplyEvent(const Segment& seg) {
+  Uncertify();  // the payload or tool, so the SSM geometry, may change
   ProcessState& state = s_.process;
   switch (seg.event) {
     case SegmentEvent::kPickPiece:
@@ -273,8 +308,10 @@ void Twin::Advance(double dtau) {
   }
 }
 
-void Twin::SetPose() {
-  for (int i = 0; i < kRobotDof; ++i) data_->qpos[cell_->qpos_adr[i]] = s_.q_ref[i];
+void Twin::SetPose() { SetPose(s_.q_ref); }
+
+void Twin::SetPose(const JointVector& q) {
+  for (int i = 0; i < kRobotDof; ++i) data_->qpos[cell_->qpos_adr[i]] = q[i];
   cell_->RobotKinematics(data_);  // the rest of the cell does not move with the robot
 }
 
@@ -304,8 +341,26 @@ void Twin::Tick() {
   ++c.ticks;
   human_.Step(dt, &s_.process, &s_.human);
 
+  if (CanSkipSsm()) {
+    // the separation stays in the free zone and above the episode's minimum: the override stays
+    // exactly 1 and no counter changes, so only the robot's reference moves (its pose and the
+    // separation are computed when something reads them)
+    ++skipped_ticks_;
+    separation_stale_ = true;
+    separation_q_ = s_.q_ref;  // a tick measures the separation before the robot advances
+    if (s_.busy) {
+      const JointVector before_q = s_.q_ref;
+      Advance(dt * s_.override);
+      if (s_.q_ref != before_q) pose_stale_ = true;
+    }
+    return;
+  }
+
   // SSM: separation at the current pose sets the override, with ramp limits
-  s_.separation = ComputeSeparation();
+  SettlePose();
+  s_.separation = SeparationAtPose();
+  separation_stale_ = false;
+  certificate_ = {true, s_.separation, s_.q_ref, s_.human.position};
   const double before = s_.override;
   s_.override = ssm_.Ramp(s_.override, ssm_.TargetOverride(s_.separation), dt);
   c.min_separation = std::min(c.min_separation, s_.separation);
@@ -335,7 +390,48 @@ Aabb Twin::HumanBox() const {
   return Aabb{{p[0], p[1], half[2]}, {half[0], half[1], half[2]}};
 }
 
+bool Twin::CanSkipSsm() const {
+  if (!config_.env.skip_free_ticks || config_.env.physics != Physics::kKinematic ||
+      !certificate_.valid || s_.override != 1.0) {
+    return false;
+  }
+  // how far the robot's geometry and the human box may have moved since the certificate
+  double moved = std::hypot(s_.human.position[0] - certificate_.human[0],
+                            s_.human.position[1] - certificate_.human[1]);
+  for (int i = 0; i < kRobotDof; ++i)
+    moved += reach_[i] * std::abs(s_.q_ref[i] - certificate_.q[i]);
+  // a margin far above rounding keeps the bound conservative
+  const double bound = certificate_.separation - moved - 1e-9;
+  return bound >= ssm_.SlowDistance() && bound >= s_.counters.min_separation;
+}
+
+void Twin::SettlePose() const {
+  if (!pose_stale_) return;
+  // a Twin is driven by one thread; settling only computes what ticking would have stored
+  Twin* self = const_cast<Twin*>(this);
+  self->SetPose();
+  self->pose_stale_ = false;
+}
+
+void Twin::Settle() const {
+  if (!separation_stale_ && !pose_stale_) return;
+  Twin* self = const_cast<Twin*>(this);
+  if (separation_stale_) {
+    // the stored separation is the one of the last tick: at the pose before its advance
+    self->SetPose(separation_q_);
+    self->s_.separation = SeparationAtPose();
+    self->separation_stale_ = false;
+    self->pose_stale_ = separation_q_ != s_.q_ref;
+  }
+  SettlePose();
+}
+
 double Twin::ComputeSeparation() const {
+  SettlePose();
+  return SeparationAtPose();
+}
+
+double Twin::SeparationAtPose() const {
   const mjModel* m = model();
   const Aabb box = HumanBox();
   double best = 1e9;
@@ -369,6 +465,7 @@ double Twin::ComputeSeparation() const {
 }
 
 void Twin::TcpPosition(double tcp[3]) const {
+  SettlePose();
   mju_copy3(tcp, data_->site_xpos + 3 * cell_->tcp_site);
 }
 

@@ -179,3 +179,67 @@ TEST_F(EnvTest, ObservationStaysInNormalizedRange) {
 
 }  // namespace
 }  // namespace hrc
+
+namespace hrc {
+namespace {
+
+// every decision's observation and reward, and the end of the episode, for one episode
+std::vector<std::string> Trace(bool skip, const char* policy_name, uint64_t seed) {
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(),
+          hrc_test::MakeConfig({std::string("env.skip_free_ticks=") + (skip ? "true" : "false"),
+                                "env.time_limit_min=20"}));
+  std::unique_ptr<Policy> policy = MakePolicy(policy_name);
+  policy->Reset(seed);
+  ResetResult r = env.Reset(seed);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  std::vector<std::string> trace;
+  auto bytes = [](const auto& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
+  };
+  while (!env.done()) {
+    StepResult s = env.Step(policy->Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+    trace.push_back(bytes(obs) + std::string(reinterpret_cast<const char*>(&s.reward), 8));
+  }
+  // the end: statistics, the twin's logic and MuJoCo's kinematics
+  const EpisodeStats& st = env.stats();
+  const Twin& t = env.twin();
+  const std::vector<double> end = {st.sim_s,
+                                   double(st.halts),
+                                   st.halted_s,
+                                   st.slowed_s,
+                                   st.min_separation_m,
+                                   st.episode_return,
+                                   double(st.decisions),
+                                   double(st.ticks),
+                                   t.separation(),
+                                   t.time(),
+                                   t.human().position[0],
+                                   t.human().position[1]};
+  trace.push_back(bytes(end) + bytes(t.q_ref()));
+  const mjModel* m = t.model();
+  const mjData* d = t.data();
+  trace.push_back(std::string(reinterpret_cast<const char*>(d->qpos), 8 * m->nq) +
+                  std::string(reinterpret_cast<const char*>(d->xpos), 24 * m->nbody) +
+                  std::string(reinterpret_cast<const char*>(d->geom_xpos), 24 * m->ngeom) +
+                  std::string(reinterpret_cast<const char*>(d->site_xpos), 24 * m->nsite));
+  return trace;
+}
+
+TEST_F(EnvTest, SkippingFreeTicksIsBitIdentical) {
+  for (const char* policy : {"greedy", "proactive-rule", "random"}) {
+    for (uint64_t seed : {1u, 2u}) {
+      std::vector<std::string> skipped = Trace(true, policy, seed);
+      std::vector<std::string> ticked = Trace(false, policy, seed);
+      ASSERT_EQ(skipped.size(), ticked.size()) << policy << " seed " << seed;
+      for (size_t i = 0; i < skipped.size(); ++i) {
+        ASSERT_EQ(skipped[i], ticked[i]) << policy << " seed " << seed << " decision " << i;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hrc

@@ -30,6 +30,9 @@ struct EnvConfig {
   double time_limit_min = 60;
   double max_wait_s = 15;
   bool terminate_on_halt = false;
+  // kinematic mode: skip the SSM distance and the robot's forward kinematics on ticks where a
+  // bound proves the robot stays in the free zone (results are bit-identical either way)
+  bool skip_free_ticks = true;
 };
 
 struct ProcessConfig {

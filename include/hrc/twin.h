@@ -143,6 +143,9 @@ class Twin {
   // Returns the separation between the human volume and the robot (links, tool, payload), m.
   double ComputeSeparation() const;
 
+  // Returns how many ticks skipped the SSM distance (env.skip_free_ticks), for benchmarks.
+  long skipped_ticks() const { return skipped_ticks_; }
+
   // Returns the human volume as a box.
   Aabb HumanBox() const;
 
@@ -150,7 +153,10 @@ class Twin {
   bool busy() const { return s_.busy; }
   double time() const { return s_.time; }
   double speed_override() const { return s_.override; }
-  double separation() const { return s_.separation; }
+  double separation() const {
+    Settle();
+    return s_.separation;
+  }
   bool physics_fault() const { return s_.fault; }
   int current_action() const { return s_.busy ? s_.plan.action : kWait; }
   const Segment* current_segment() const { return s_.busy ? &s_.plan.segments[s_.seg] : nullptr; }
@@ -174,12 +180,26 @@ class Twin {
   const Config& config() const { return config_; }
   const TwinCounters& counters() const { return s_.counters; }
   const mjModel* model() const { return cell_->model(); }
-  const mjData* data() const { return data_; }
+  const mjData* data() const {
+    Settle();
+    return data_;
+  }
 
  private:
+  // lazy work of skipped ticks (kinematic mode): the pose and separation a read needs are
+  // brought up to date first, so every read sees what ticking every step would have given
+  void Settle() const;
+  void SettlePose() const;
+  double SeparationAtPose() const;
+  // whether a bound proves this tick's separation keeps the robot in the free zone and cannot
+  // lower the episode's minimum separation
+  bool CanSkipSsm() const;
+  // forgets the free-zone certificate (the robot's geometry or the human jumped)
+  void Uncertify() { certificate_.valid = false; }
   void Advance(double dtau);
   void ApplyEvent(const Segment& seg);
   void SetPose();
+  void SetPose(const JointVector& q);
   void StepPhysics(double dt);
 
   // immutable after construction
@@ -192,9 +212,27 @@ class Twin {
   int substeps_ = 1;
   double servo_lead_[kRobotDof] = {};
 
+  // per robot joint: how far any point of the SSM geometry (links, tool, payload) can move per
+  // unit of that joint's motion, m/rad or m/m (a pose-independent bound)
+  JointVector reach_{};
+
   // the state
   TwinLogic s_;
   mjData* data_ = nullptr;
+
+  // not state (never changes a result, only saves work): the last exact separation with the
+  // joints and human position it was computed at, and what skipped ticks left to do
+  struct FreeZoneCertificate {
+    bool valid = false;
+    double separation = 0;
+    JointVector q{};
+    Point2 human{};
+  };
+  FreeZoneCertificate certificate_;
+  bool pose_stale_ = false;        // data_ lags q_ref
+  bool separation_stale_ = false;  // s_.separation lags: it is the one at separation_q_
+  JointVector separation_q_{};
+  long skipped_ticks_ = 0;
 };
 
 }  // namespace hrc
