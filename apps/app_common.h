@@ -156,35 +156,26 @@ inline const CLI::Validator& SeedCheck() {
   return check;
 }
 
+// Returns the exit code of an error of the kind of `e`.
+inline int ExitCodeOf(const std::exception& e) {
+  if (dynamic_cast<const hrc::BusyError*>(&e)) return kExitBusy;
+  if (dynamic_cast<const hrc::IoError*>(&e)) return kExitIoFault;
+  if (dynamic_cast<const hrc::ConfigError*>(&e) || dynamic_cast<const hrc::ModelError*>(&e) ||
+      dynamic_cast<const hrc::CheckpointError*>(&e) ||
+      dynamic_cast<const hrc::RunFolderError*>(&e) || dynamic_cast<const UsageError*>(&e)) {
+    return kExitBadInput;
+  }
+  return kExitIoFault;  // anything else is a fault
+}
+
 // Runs `body`, turning every error into one clear line on stderr and the exit code of its kind.
 template <typename F>
 int Run(F&& body) {
   try {
     return body();
-  } catch (const hrc::ConfigError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const hrc::ModelError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const hrc::CheckpointError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const hrc::RunFolderError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const hrc::BusyError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitBusy;
-  } catch (const hrc::IoError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitIoFault;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitIoFault;
+    return ExitCodeOf(e);
   } catch (...) {
     std::fprintf(stderr, "error: an unknown fault\n");
     return kExitIoFault;
