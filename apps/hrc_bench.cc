@@ -13,6 +13,7 @@
 #include "hrc/episode_video.h"
 #include "hrc/eval.h"
 #include "hrc/ppo.h"
+#include "hrc/rollout.h"
 #include "hrc/vec_env.h"
 
 namespace {
@@ -178,6 +179,53 @@ struct StateNumbers {
   long shared_model_bytes = 0;  // the mjModel all environments share (per env before sharing)
 };
 
+// the rollout planner's decision latency at the config's planner.* setting
+struct PlannerNumbers {
+  int threads = 0, decisions = 0;
+  double median_s = 0, p95_s = 0, max_s = 0;
+};
+
+// times `decisions` decisions of `rollout` over an episode that the greedy policy drives (so
+// every decision is taken from the same states whatever the planner picks)
+PlannerNumbers MeasurePlanner(hrc::Config config, int threads, int decisions, uint64_t seed) {
+  config.planner.threads = threads;
+  auto cell = hrc::CellModel::Load(config.env.mjcf);
+  auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
+  hrc::Env env(cell, planner, config);
+  hrc::RolloutPolicy rollout(
+      config.planner, [] { return hrc::MakePolicy("greedy"); }, hrc::RolloutFuture::kSampled);
+  hrc::GreedyPolicy greedy;
+  rollout.Reset(seed);
+  hrc::ResetResult r = env.Reset(seed);
+  hrc::Observation obs = r.obs;
+  hrc::ActionMask mask = r.action_mask;
+  std::vector<double> t;
+  for (int i = 0; i < decisions && !env.done(); ++i) {
+    auto start = std::chrono::steady_clock::now();
+    rollout.Act(env, obs, mask);
+    t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    hrc::StepResult s = env.Step(greedy.Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+  }
+  std::sort(t.begin(), t.end());
+  PlannerNumbers n;
+  n.threads = threads;
+  n.decisions = static_cast<int>(t.size());
+  n.median_s = t[t.size() / 2];
+  n.p95_s = t[std::min(t.size() - 1, t.size() * 95 / 100)];
+  n.max_s = t.back();
+  return n;
+}
+
+nlohmann::ordered_json Json(const PlannerNumbers& n) {
+  return {{"threads", n.threads},
+          {"decisions", n.decisions},
+          {"median_s", n.median_s},
+          {"p95_s", n.p95_s},
+          {"max_s", n.max_s}};
+}
+
 StateNumbers MeasureState(const hrc::Config& config, uint64_t seed) {
   auto cell = hrc::CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
@@ -248,7 +296,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1024));
   app.add_option("--learner-updates", learner_updates, "PPO iterations per learner measurement")
       ->check(CLI::Range(1, 1000));
-  int render_frames = 300;
+  int render_frames = 300, planner_decisions = 40;
+  app.add_option("--planner-decisions", planner_decisions,
+                 "decisions of the rollout planner timed for its latency")
+      ->check(CLI::Range(1, 100000));
   app.add_option("--render-frames", render_frames,
                  "frames of the render measurement (render.width x render.height; 0: skip)")
       ->check(CLI::Range(0, 100000));
@@ -274,8 +325,11 @@ int main(int argc, char** argv) {
     hrc::Config dyn = config, kin = config;
     dyn.env.physics = hrc::Physics::kDynamic;
     kin.env.physics = hrc::Physics::kKinematic;
+    // the kinematic mode without skipping free ticks, for the skip's speed-up in the same run
+    hrc::Config kin_ticked = kin;
+    kin_ticked.env.skip_free_ticks = false;
     double cli = -1;
-    ModeNumbers dyn1, kin1, dynN, kinN;
+    ModeNumbers dyn1, kin1, dynN, kinN, kin1_ticked;
     auto best = [](ModeNumbers* keep, const ModeNumbers& n) {
       if (n.decisions_per_s > keep->decisions_per_s) *keep = n;
     };
@@ -288,6 +342,7 @@ int main(int argc, char** argv) {
       best(&dyn1, Measure(dyn, episodes, 1, seed));
       best(&dynN, Measure(dyn, episodes * all, all, seed));
       best(&kin1, Measure(kin, episodes, 1, seed));
+      best(&kin1_ticked, Measure(kin_ticked, episodes, 1, seed));
       best(&kinN, Measure(kin, episodes * all, all, seed));
     }
     std::fprintf(stderr, "paired physics rounds: reference vs twin dynamic mode...\n");
@@ -307,6 +362,12 @@ int main(int argc, char** argv) {
       render = MeasureRender(kin, render_frames, seed);
     }
 
+    std::fprintf(stderr,
+                 "planner: decision latency of rollout (K %d, H %g s), 1 and %d threads...\n",
+                 config.planner.copies, config.planner.horizon_s, all);
+    PlannerNumbers plan1 = MeasurePlanner(kin, 1, planner_decisions, seed);
+    PlannerNumbers planN = MeasurePlanner(kin, all, planner_decisions, seed);
+
     std::fprintf(stderr, "state: snapshot + restore of an environment...\n");
     StateNumbers state_kin = MeasureState(kin, seed), state_dyn = MeasureState(dyn, seed);
 
@@ -317,6 +378,9 @@ int main(int argc, char** argv) {
     j["mujoco_testspeed_cli_steps_per_s"] = cli;
     j["physics_steps_per_s"] = paired.twin;
     j["physics_vs_testspeed"] = paired.ratio;
+    j["kinematic_every_tick"] = {
+        {"one_thread", Json(kin1_ticked)},
+        {"skip_speedup", kin1.decisions_per_s / kin1_ticked.decisions_per_s}};
     j["kinematic"] = {{"one_thread", Json(kin1)},
                       {"all_threads", Json(kinN)},
                       {"scaling", kinN.decisions_per_s / kin1.decisions_per_s}};
@@ -329,6 +393,11 @@ int main(int argc, char** argv) {
         {"one_thread", Json(learn1)},
         {"all_threads", Json(learnN)},
         {"collect_scaling", learnN.collect_samples_per_s / learn1.collect_samples_per_s}};
+    j["planner"] = {{"copies", config.planner.copies},
+                    {"horizon_s", config.planner.horizon_s},
+                    {"base", "greedy"},
+                    {"one_thread", Json(plan1)},
+                    {"all_threads", Json(planN)}};
     j["state"] = {{"snapshot_restore_us_kinematic", state_kin.snapshot_restore_us},
                   {"snapshot_restore_us_dynamic", state_dyn.snapshot_restore_us},
                   {"snapshot_us", state_kin.snapshot_us},
