@@ -9,10 +9,12 @@
 #
 # The two builds run one after the other, never at once (each is a full build: libtorch headers
 # cost ~40 s per translation unit). The apps tests run the built binaries, so the apps are
-# sanitized too. Every report goes to a log file below <build>/sanitizer-logs/ (also the ones of
-# child processes whose output a test captures, and of the gtest discovery run at build time);
-# the script prints them and fails if there is any, besides failing on any failed test.
-# Uninstrumented system libraries (libtorch, MuJoCo, libgomp, ...) are kept quiet by the
+# sanitized too. ASan/LSan/TSan reports go to log files below <build>/sanitizer-logs/ (also the
+# ones of child processes whose output a test captures, and of the gtest discovery run at build
+# time), UBSan's to the tests' output; the script prints them and fails if there is any,
+# besides failing on any failed test. A source edited while the build runs (someone else at
+# work in the tree) makes it build again before testing.
+# Uninstrumented system libraries (so far only Mesa's libOSMesa) are kept quiet by the
 # suppression files in scripts/sanitizers/ (each entry says why it is not our code); reports in
 # our code (src/, include/, apps/, tests/) are never suppressed.
 #
@@ -35,6 +37,7 @@ case "$mode" in
     ;;
 esac
 jobs="${SANITIZE_JOBS:-2}"
+ulimit -c 0  # no core files from aborting sanitizers
 supp="$root/scripts/sanitizers"
 
 # compiler and linker flags of each build (GCC 12, libasan8/libubsan1/libtsan2)
@@ -54,15 +57,21 @@ record() {  # record NAME START STATUS
   summary+=("$line")
 }
 
-# prints every sanitizer report written below $1; returns 1 if there is one
+# prints every sanitizer report written below $1 (and UBSan's in ctest log $2, if given);
+# returns 1 if there is one
 check_logs() {
-  local dir="$1" found=0 f
+  local dir="$1" ctest_log="${2:-}" found=0 f
   for f in "$dir"/*; do
     [ -s "$f" ] || continue
     found=1
     echo "---- sanitizer report: ${f#"$root"/}"
     cat "$f"
   done
+  if [ -n "$ctest_log" ] && [ -f "$ctest_log" ] && grep -q "runtime error: " "$ctest_log"; then
+    found=1
+    echo "---- UBSan reports in ${ctest_log#"$root"/}:"
+    grep -A 24 "runtime error: " "$ctest_log"
+  fi
   return $((found ? 1 : 0))
 }
 
@@ -84,7 +93,10 @@ run_sanitizer() {  # run_sanitizer NAME FLAGS
     export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:print_stacktrace=1:detect_leaks=1"
     ASAN_OPTIONS+=":detect_stack_use_after_return=1:check_initialization_order=1"
     ASAN_OPTIONS+=":strict_string_checks=1:$log"
-    export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:$log"
+    # GCC's libubsan ignores log_path next to libasan: its reports go to stderr, and it aborts
+    # (so that a test that expects an app to fail still sees a crash, not an ordinary exit 1);
+    # the script finds them in ctest's log (Testing/Temporary/LastTest.log)
+    export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1"
     export LSAN_OPTIONS="print_suppressions=0"
     if [ -f "$supp/lsan.supp" ]; then LSAN_OPTIONS+=":suppressions=$supp/lsan.supp"; fi
     unset TSAN_OPTIONS
@@ -128,13 +140,16 @@ run_sanitizer() {  # run_sanitizer NAME FLAGS
   fi
 
   echo "== $name: unit tests"
-  rm -f "$logs"/*
+  rm -f "$logs"/* "$build/Testing/Temporary/LastTest.log"
   t="$(now)"
   status=ok
   if ! ctest --test-dir "$build" -L unit -LE 'slow|regression' --output-on-failure -j"$jobs"; then
     status="FAILED (tests)"
   fi
-  if ! check_logs "$logs"; then status="FAILED (sanitizer reports in ${logs#"$root"/})"; fi
+  if ! check_logs "$logs" "$build/Testing/Temporary/LastTest.log"; then
+    if [ "$status" = ok ]; then status="FAILED (sanitizer reports)"
+    else status="FAILED (tests, sanitizer reports)"; fi
+  fi
   record "$name test" "$t" "$status"
   [ "$status" = ok ] || failed=1
 }

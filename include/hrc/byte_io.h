@@ -26,6 +26,7 @@ class ByteWriter {
   void PutVector(const std::vector<T>& values) {
     static_assert(std::is_trivially_copyable_v<T>);
     Put<uint64_t>(values.size());
+    if (values.empty()) return;  // data() may be null
     bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
   }
   const std::string& bytes() const { return bytes_; }
@@ -54,7 +55,8 @@ class ByteReader {
     const uint64_t n = Get<uint64_t>();
     if (n > (bytes_.size() - at_) / sizeof(T)) Fail();
     std::vector<T> values(n);
-    std::memcpy(values.data(), bytes_.data() + at_, n * sizeof(T));
+    if (n > 0)
+      std::memcpy(values.data(), bytes_.data() + at_, n * sizeof(T));  // data() may be null
     at_ += n * sizeof(T);
     return values;
   }
