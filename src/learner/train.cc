@@ -162,7 +162,13 @@ TrainResult Train(const TrainOptions& options) {
     ApplyYaml(resumed.config_yaml, ckpt.string() + " (its config)", &trained);
     const std::string config_file = (dir / "config.yaml").string();
     CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
-    if (ReadFile((dir / "run.yaml").string(), "run file") != RunYaml(resumed.envs, resumed.seed)) {
+    std::string run_yaml;
+    try {
+      run_yaml = ReadFile((dir / "run.yaml").string(), "run file");
+    } catch (const IoError& e) {
+      throw RunFolderError(e.what());  // a run folder without its run file is bad input
+    }
+    if (run_yaml != RunYaml(resumed.envs, resumed.seed)) {
       throw RunFolderError((dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
                            std::to_string(resumed.envs) + ", seed " + std::to_string(resumed.seed) +
                            "; a run resumes as it started");
