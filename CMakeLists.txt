@@ -41,7 +41,7 @@ target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
 add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
-  src/sweep.cc src/regression.cc src/rollout.cc)
+  src/sweep.cc src/frontier.cc src/regression.cc src/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
@@ -68,13 +68,14 @@ target_link_libraries(hrc_renderer PUBLIC hrc_env hrc_plot PRIVATE ${OSMESA_LIBR
 target_compile_options(hrc_renderer PRIVATE ${HRC_WARNINGS})
 
 # thin apps
-foreach(app hrc_eval hrc_bench hrc_train hrc_render hrc_sweep)
+foreach(app hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier)
   add_executable(${app} apps/${app}.cc)
   target_link_libraries(${app} PRIVATE hrc_learner CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
 endforeach()
 target_link_libraries(hrc_train PRIVATE hrc_plot)
 target_link_libraries(hrc_sweep PRIVATE hrc_plot)
+target_link_libraries(hrc_frontier PRIVATE hrc_plot)
 target_link_libraries(hrc_render PRIVATE hrc_renderer)
 target_link_libraries(hrc_bench PRIVATE hrc_renderer nlohmann_json::nlohmann_json)
 

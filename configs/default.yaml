@@ -85,9 +85,15 @@ eval:                       # the evaluation at the end of hrc_train
   sample_actions: false     # trained policies in every app: false: most likely valid action;
                             # true: sampled from the masked distribution, seeded per episode
 planner:                    # policies rollout / clairvoyant: model-predictive scheduling
-  copies: 4                 # K: sampled human futures per action (clairvoyant: exact copies)
-  horizon_s: 3600           # H: simulated seconds each branch runs past the decision (3600:
-                            # to the end of the episode, the rollout algorithm proper)
+  copies: 16                # K: sampled human futures per action (clairvoyant: exact copies)
+  horizon_s: 30             # H: simulated seconds each branch runs past the decision
+  safety_window_s: 0        # W: seconds from the decision a branch runs under SSM (its first
+                            # action always does); later the robot ignores the human, so 0
+                            # charges halts and proximity to the action itself (>= H: all of it)
+  work_piece_s: 7.25        # value of a branch's end state under a baseline base: the reward of
+  work_box_s: 20.7          # the work left minus its nominal robot seconds per piece, box (its
+  work_crate_s: 15.2        # move and the tool changes it implies) and crate (measured: greedy
+                            # with SSM bypassed, 8 episodes); all 0: no value
   base: greedy              # continues each branch: greedy, proactive-rule, random or a checkpoint
   threads: 1                # threads for one decision's branches (0: all cores)
 render:                     # hrc_render: headless video of an evaluation episode

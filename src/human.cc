@@ -86,7 +86,16 @@ void Human::Reset(const ProcessState& state, uint64_t seed, HumanState* h) const
   StartTask(state, h);
 }
 
+void Human::KeyTaskStreams(uint64_t key, HumanState* h) const {
+  h->task_key = key | 1;  // never 0 (0: one sequential stream)
+  h->tasks_started = 0;
+}
+
 void Human::StartTask(const ProcessState& s, HumanState* h) const {
+  if (h->task_key != 0) {
+    h->rng.Seed(h->task_key ^ (static_cast<uint64_t>(h->tasks_started) * 0x9e3779b97f4a7c15ULL));
+  }
+  ++h->tasks_started;
   // weights depend on the line state: a full open box, a low feeder, an empty slot
   const int cap = process_->config().feeder_capacity;
   const int box_cap = process_->config().box_capacity;

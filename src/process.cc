@@ -66,6 +66,16 @@ bool Process::OrderComplete(const ProcessState& s) const {
   return s.shipped[kTypeA] >= order_a_ && s.shipped[kTypeB] >= order_b_;
 }
 
+WorkLeft Process::Remaining(const ProcessState& s) const {
+  const int crates = order_a_ + order_b_;
+  const int boxes = crates * config_.crate_capacity;
+  WorkLeft left;
+  left.pieces = std::max(0, boxes * config_.box_capacity - s.pieces_placed[0] - s.pieces_placed[1]);
+  left.boxes = std::max(0, boxes - s.boxes_delivered);
+  left.crates = std::max(0, crates - s.shipped[0] - s.shipped[1]);
+  return left;
+}
+
 double Process::Progress(const ProcessState& s) const {
   double total_boxes = (order_a_ + order_b_) * config_.crate_capacity;
   double total = total_boxes + order_a_ + order_b_;

@@ -20,6 +20,19 @@ uint64_t BranchSeed(uint64_t seed, long decision, int k) {
   return rng.Next();
 }
 
+// the value of `env`'s state for a base without one: what the remaining work earns (progress
+// rewards and the order bonus) minus its nominal robot time at the living penalty, so that a
+// branch that did more work by its horizon is credited with the time it saved
+double WorkValue(const Env& env, const PlannerConfig& planner) {
+  const RewardConfig& w = env.twin().config().reward;
+  const WorkLeft left = env.twin().process().Remaining(env.twin().state());
+  const double seconds = left.pieces * planner.work_piece_s + left.boxes * planner.work_box_s +
+                         left.crates * planner.work_crate_s;
+  if (seconds == 0) return 0;  // no value configured
+  return w.piece * left.pieces + w.box * left.boxes + w.crate * left.crates + w.order +
+         w.w_time * seconds;
+}
+
 }  // namespace
 
 RolloutPolicy::RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future)
@@ -46,17 +59,28 @@ double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint
   }
   // the base policy's own randomness (random base) follows the branch too
   base.Reset(human_seed);
-  const double end = state.twin.logic.time + config_.horizon_s;
+  const double t0 = state.twin.logic.time;
+  const double end = t0 + config_.horizon_s;
+  const double window_end = t0 + config_.safety_window_s;
   StepResult r = env.Step(action);
   double score = r.reward;
   long n = 1;
   while (!r.terminated && !r.truncated && env.twin().time() < end) {
+    // past the safety window the robot ignores the human: the branch's remaining length is
+    // what the action changed, without the noise of later halts in a sampled future
+    if (!env.twin().ssm_bypassed() && env.twin().time() >= window_end) {
+      env.mutable_twin().BypassSsm();
+    }
     r = env.Step(base.Act(env, r.obs, r.action_mask));
     score += r.reward;
     ++n;
   }
   if (!r.terminated && !r.truncated) {
-    if (std::optional<double> v = base.Value(r.obs)) score += *v;
+    if (std::optional<double> v = base.Value(r.obs)) {
+      score += *v;
+    } else {
+      score += WorkValue(env, config_);
+    }
   }
   *steps = n;
   return score;
@@ -67,9 +91,12 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
   // scratch environments of the evaluated env's cell, made once
   if (scratch_cell_ != &env.twin().cell()) {
     scratch_.clear();
+    // branches run on the kinematic twin (the planner's model), whatever the episode's physics
+    Config model = env.twin().config();
+    model.env.physics = Physics::kKinematic;
     for (int w = 0; w < pool_->size(); ++w) {
-      scratch_.push_back(std::make_unique<Env>(env.twin().shared_cell(),
-                                               env.twin().shared_planner(), env.twin().config()));
+      scratch_.push_back(
+          std::make_unique<Env>(env.twin().shared_cell(), env.twin().shared_planner(), model));
     }
     scratch_cell_ = &env.twin().cell();
   }

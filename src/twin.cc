@@ -193,6 +193,7 @@ void Twin::Reset(uint64_t seed) {
   }
   mj_forward(m, data_);
   pose_stale_ = separation_stale_ = false;
+  ssm_bypassed_ = false;
   Uncertify();
   s_.separation = ComputeSeparation();
   s_.counters.min_separation = s_.separation;
@@ -214,13 +215,23 @@ void Twin::Restore(const TwinState& state) {
   state.physics.Restore(model(), data_);
   s_ = state.logic;
   pose_stale_ = separation_stale_ = false;
+  ssm_bypassed_ = false;
   Uncertify();
+}
+
+void Twin::BypassSsm() {
+  if (config_.env.physics != Physics::kKinematic) {
+    throw std::logic_error("Twin::BypassSsm: what-if simulation runs in kinematic mode only");
+  }
+  ssm_bypassed_ = true;
+  s_.override = 1;
 }
 
 void Twin::Fork(const TwinState& state, uint64_t human_seed) {
   Restore(state);
   s_.human.rng.Seed(human_seed);
   human_.DrawWeights(&s_.human);
+  human_.KeyTaskStreams(human_seed, &s_.human);
 }
 
 void Twin::HoldHuman(int zone, double seconds) {
@@ -341,18 +352,15 @@ void Twin::Tick() {
   ++c.ticks;
   human_.Step(dt, &s_.process, &s_.human);
 
+  if (ssm_bypassed_) {
+    TickWithoutSsm(dt);
+    return;
+  }
   if (CanSkipSsm()) {
     // the separation stays in the free zone and above the episode's minimum: the override stays
-    // exactly 1 and no counter changes, so only the robot's reference moves (its pose and the
-    // separation are computed when something reads them)
+    // exactly 1 and no counter changes
     ++skipped_ticks_;
-    separation_stale_ = true;
-    separation_q_ = s_.q_ref;  // a tick measures the separation before the robot advances
-    if (s_.busy) {
-      const JointVector before_q = s_.q_ref;
-      Advance(dt * s_.override);
-      if (s_.q_ref != before_q) pose_stale_ = true;
-    }
+    TickWithoutSsm(dt);
     return;
   }
 
@@ -381,6 +389,18 @@ void Twin::Tick() {
     const JointVector before_q = s_.q_ref;
     Advance(dt * s_.override);
     if (s_.q_ref != before_q) SetPose();  // dwells do not move the robot
+  }
+}
+
+void Twin::TickWithoutSsm(double dt) {
+  // only the robot's reference moves; its pose and the separation are computed when something
+  // reads them
+  separation_stale_ = true;
+  separation_q_ = s_.q_ref;  // a tick measures the separation before the robot advances
+  if (s_.busy) {
+    const JointVector before_q = s_.q_ref;
+    Advance(dt * s_.override);
+    if (s_.q_ref != before_q) pose_stale_ = true;
   }
 }
 

@@ -183,6 +183,31 @@ TEST(AppsTest, SweepWritesCsvPlotAndParetoFront) {
   EXPECT_TRUE(std::ifstream(png).good());
 }
 
+TEST(AppsTest, FrontierTablesPlotsAndRefusesBadPoints) {
+  std::string csv = testing::TempDir() + "/frontier.csv",
+              png = testing::TempDir() + "/frontier.png";
+  Outcome o = RunApp(
+      "hrc_frontier --point greedy --point rollout@planner.copies=2@reward.lambda=0.01 "
+      "--point 'short|clairvoyant@planner.horizon_s=20' --bound short --episodes 2 --set "
+      "process.order_crates_b=0 --csv " +
+      csv + " --png " + png);
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("| greedy | - |"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("| rollout | copies=2 lambda=0.01 |"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("| short | horizon_s=20 |"), std::string::npos) << o.output;
+  std::ifstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("policy,setting,physics,episodes,", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+  EXPECT_TRUE(std::ifstream(png).good());
+  ExpectError("hrc_frontier --point rollout@planner.horizon_s=0",
+              "--point: key 'planner.horizon_s' expects a number in [1, 3600], got '0'");
+  ExpectError("hrc_frontier --point nosuch", "--policy 'nosuch': unknown policy");
+}
+
 TEST(AppsTest, BaselineOptionsAreChecked) {
   ExpectError("hrc_eval --baseline /nonexistent/baseline.yaml",
               "/nonexistent/baseline.yaml: cannot read baseline file");

@@ -98,6 +98,52 @@ TEST(HumanTest, SameSeedSameTrajectoryAndStateIsAValue) {
   }
 }
 
+TEST(HumanTest, KeyedTaskStreamsShareEachTasksDraws) {
+  // two forks with the same key whose streams were used differently before: from the next task
+  // on they draw the same numbers (the planner's common random numbers)
+  Process process{ProcessConfig{}};
+  Human fsm(HumanConfig{}, process, Layout());
+  ProcessState s = process.Initial();
+  HumanState a, b;
+  fsm.Reset(s, 3, &a);
+  fsm.Reset(s, 4, &b);
+  for (int i = 0; i < 7; ++i) b.rng.Next();
+  fsm.KeyTaskStreams(99, &a);
+  fsm.KeyTaskStreams(99, &b);
+  ProcessState sa = s, sb = s;
+  auto next_task = [&](HumanState* h, ProcessState* st) {
+    const long started = h->tasks_started;
+    while (h->tasks_started == started) fsm.Step(0.02, st, h);
+  };
+  for (int k = 0; k < 5; ++k) {
+    next_task(&a, &sa);
+    next_task(&b, &sb);
+    EXPECT_EQ(a.task, b.task) << "task " << k;
+    EXPECT_EQ(a.speed, b.speed) << "task " << k;
+    EXPECT_EQ(a.legs[0].work_s, b.legs[0].work_s) << "task " << k;
+  }
+  // another key draws other numbers; an unkeyed stream is what it was
+  HumanState c;
+  fsm.Reset(s, 3, &c);
+  fsm.KeyTaskStreams(100, &c);
+  ProcessState sc = s;
+  next_task(&c, &sc);
+  HumanState d, e;
+  fsm.Reset(s, 3, &d);
+  fsm.Reset(s, 3, &e);
+  ProcessState sd = s, se = s;
+  next_task(&d, &sd);
+  next_task(&e, &se);
+  EXPECT_EQ(d.speed, e.speed);
+  EXPECT_EQ(d.task_key, 0u);
+  HumanState a1;
+  fsm.Reset(s, 3, &a1);
+  fsm.KeyTaskStreams(99, &a1);
+  ProcessState s1 = s;
+  next_task(&a1, &s1);
+  EXPECT_NE(c.speed, a1.speed);
+}
+
 TEST(HumanTest, RouteAndTimeLeft) {
   Process process{ProcessConfig{}};
   HumanConfig config;

@@ -19,6 +19,26 @@ TEST_F(ProcessTest, InitialMaskAllowsPiecesToEmptyBoxesOnly) {
   for (int a : {kBoxLToCrate, kBoxRToCrate, kCrateOut}) EXPECT_FALSE(m[a]) << ActionName(a);
 }
 
+TEST_F(ProcessTest, RemainingWorkCountsDownToNothing) {
+  // default order: 2 + 2 crates of 4 boxes of 6 pieces
+  WorkLeft left = process_.Remaining(s_);
+  EXPECT_EQ(left.pieces, 96);
+  EXPECT_EQ(left.boxes, 16);
+  EXPECT_EQ(left.crates, 4);
+  s_.pieces_placed = {30, 6};
+  s_.boxes_delivered = 5;
+  s_.shipped = {1, 0};
+  left = process_.Remaining(s_);
+  EXPECT_EQ(left.pieces, 60);
+  EXPECT_EQ(left.boxes, 11);
+  EXPECT_EQ(left.crates, 3);
+  s_.pieces_placed = {48, 48};
+  s_.boxes_delivered = 16;
+  s_.shipped = {2, 2};
+  left = process_.Remaining(s_);
+  EXPECT_EQ(left.pieces + left.boxes + left.crates, 0);
+}
+
 TEST_F(ProcessTest, SingleTypeConstraint) {
   process_.PlacePiece(&s_, kLeft, kTypeA);
   ActionMask m = process_.Mask(s_);

@@ -142,6 +142,10 @@ TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
   EXPECT_NE(message("planner.base=rollout").find("key 'planner.base' expects greedy"),
             std::string::npos);
   EXPECT_NE(message("planner.threads=-1").find("planner.threads"), std::string::npos);
+  EXPECT_EQ(message("planner.safety_window_s=-1"),
+            "--set: key 'planner.safety_window_s' expects a number in [0, 3600], got '-1'");
+  EXPECT_EQ(message("planner.work_box_s=nan"),
+            "--set: key 'planner.work_box_s' expects a number in [0, 600], got 'nan'");
 }
 
 }  // namespace

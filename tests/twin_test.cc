@@ -216,6 +216,48 @@ TEST_F(TwinTest, HumanForkKeepsThePresentAndDrawsANewHumanFuture) {
   EXPECT_TRUE(RunTicks(&a, 2000, 8) == RunTicks(&b, 2000, 8));
 }
 
+TEST_F(TwinTest, BypassedSsmIgnoresTheHumanUntilRestore) {
+  // the human works at slot L, right where A->L places: under SSM the robot slows or halts
+  Config c = hrc_test::MakeConfig({});
+  Twin guarded(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  Twin bypassed(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  guarded.Reset(0);
+  guarded.HoldHuman(kZoneSlotL, 600);
+  const TwinState start = guarded.Snapshot();
+  bypassed.Restore(start);
+  bypassed.BypassSsm();
+  EXPECT_TRUE(bypassed.ssm_bypassed());
+  auto run = [](Twin* t) {
+    t->StartAction(kPieceAToBoxL);
+    int ticks = 0;
+    while (t->busy() && ticks < 100000) {
+      t->Tick();
+      ++ticks;
+    }
+    return ticks;
+  };
+  const double nominal = bypassed.PlanFor(kPieceAToBoxL).duration;
+  const int slow = run(&guarded), fast = run(&bypassed);
+  EXPECT_GT(guarded.counters().slowed_s + guarded.counters().halted_s, 1.0);
+  // bypassed: full speed, nothing counted, the same work done
+  EXPECT_LT(fast, slow);
+  EXPECT_EQ(bypassed.counters().halts, 0);
+  EXPECT_EQ(bypassed.counters().slowed_s, 0);
+  EXPECT_EQ(bypassed.counters().proximity_s, 0);
+  EXPECT_EQ(bypassed.state().pieces_placed, guarded.state().pieces_placed);
+  // the nominal duration of the plan
+  EXPECT_NEAR(fast * c.env.control_dt, nominal, c.env.control_dt);
+  // a restore brings SSM back: the same future as the guarded twin
+  bypassed.Restore(start);
+  EXPECT_FALSE(bypassed.ssm_bypassed());
+  EXPECT_EQ(run(&bypassed), slow);
+  // what-if simulation is kinematic only
+  Twin dynamic(hrc_test::Cell(), hrc_test::DefaultPlanner(),
+               hrc_test::MakeConfig({"env.physics=dynamic"}));
+  dynamic.Reset(0);
+  EXPECT_THROW(dynamic.BypassSsm(), std::logic_error);
+}
+
 TEST_F(TwinTest, RestoreRefusesAStateOfAnotherModel) {
   Twin a(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
   a.Reset(1);

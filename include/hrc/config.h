@@ -127,10 +127,19 @@ struct EvalConfig {
 
 // The rollout planner (policies `rollout` and `clairvoyant`): at each decision every valid action
 // is simulated forward on `copies` forks of the twin, continued by the `base` policy for
-// `horizon_s` simulated seconds and scored with the environment's reward.
+// `horizon_s` simulated seconds and scored with the environment's reward. Branches run on the
+// kinematic twin whatever the evaluated episode's physics.
 struct PlannerConfig {
-  int copies = 4;               // K: sampled human futures per action (clairvoyant: exact copies)
-  double horizon_s = 3600;      // H: simulated seconds each branch runs past the decision
+  int copies = 16;             // K: sampled human futures per action (clairvoyant: exact copies)
+  double horizon_s = 30;       // H: simulated seconds each branch runs past the decision
+  double safety_window_s = 0;  // W: seconds from the decision a branch runs under SSM (its first
+                               // action always does); later the robot ignores the human
+  // the value of a branch's end state where the base has none (a baseline): the reward the
+  // remaining work would earn minus its nominal robot time, s per piece, box (its move to the
+  // crate and the tool changes it implies) and crate; 0 everywhere: no value
+  double work_piece_s = 7.25;
+  double work_box_s = 20.7;
+  double work_crate_s = 15.2;
   std::string base = "greedy";  // the policy that continues each branch: a baseline or checkpoint
   int threads = 1;              // threads for the branches of one decision (0: all cores)
 };

@@ -68,6 +68,9 @@ struct HumanState {
   bool walking = false;
   double speed = 1, work_left = 0;
   Rng rng;  // the human's random stream (tasks, durations, speeds)
+  // nonzero (forks): each task reseeds `rng` from this key and its index (Human::KeyTaskStreams)
+  uint64_t task_key = 0;
+  long tasks_started = 0;
 
   // Returns the zone of the current leg's destination.
   int target_zone() const { return legs[leg].zone; }
@@ -92,6 +95,12 @@ class Human {
   // Re-draws the per-episode weights from their configured ranges with the human's own stream
   // (forks use this after reseeding, so they cannot know the episode's true weights).
   void DrawWeights(HumanState* h) const;
+
+  // From the next task on, task k draws from a stream of its own, seeded from `key` and k,
+  // instead of continuing one sequential stream. Two forks with the same key whose line states
+  // differ (so whose humans may choose different tasks) still share every task's random numbers:
+  // the planner's branches compare actions on common futures.
+  void KeyTaskStreams(uint64_t key, HumanState* h) const;
 
   // Advances the human by `dt` seconds. Applies task effects to `state`; returns true if the
   // process state changed.

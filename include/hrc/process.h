@@ -31,6 +31,13 @@ struct ProcessState {
   int tool = kComponentGripper;
 };
 
+// The order's work still to do.
+struct WorkLeft {
+  int pieces = 0;  // pieces to place into boxes
+  int boxes = 0;   // boxes to move into crates
+  int crates = 0;  // crates to ship
+};
+
 // Applies the process rules to a ProcessState. Stateless apart from capacities.
 class Process {
  public:
@@ -48,6 +55,9 @@ class Process {
 
   // Returns whether any productive action (not Wait, not tool change) is valid with `tool`.
   bool AnyProductive(const ProcessState& state, int tool) const;
+
+  // Returns the work the order still needs in `state`.
+  WorkLeft Remaining(const ProcessState& state) const;
 
   // Returns the crate station (type) that kCrateOut would serve, or -1 if no crate is full.
   int CrateToShip(const ProcessState& state) const;

@@ -143,6 +143,13 @@ class Twin {
   // Returns the separation between the human volume and the robot (links, tool, payload), m.
   double ComputeSeparation() const;
 
+  // What-if simulation (the rollout planner past its safety window): from now until the next
+  // Reset, Restore or Fork the robot ignores the human, moving at full speed without computing
+  // the separation, so no halt, slowdown or proximity is counted. Kinematic mode only (throws
+  // std::logic_error in dynamic mode). Never used to evaluate an episode.
+  void BypassSsm();
+  bool ssm_bypassed() const { return ssm_bypassed_; }
+
   // Returns how many ticks skipped the SSM distance (env.skip_free_ticks), for benchmarks.
   long skipped_ticks() const { return skipped_ticks_; }
 
@@ -196,6 +203,8 @@ class Twin {
   bool CanSkipSsm() const;
   // forgets the free-zone certificate (the robot's geometry or the human jumped)
   void Uncertify() { certificate_.valid = false; }
+  // the tick of a robot whose separation is not computed (skipped or bypassed)
+  void TickWithoutSsm(double dt);
   void Advance(double dtau);
   void ApplyEvent(const Segment& seg);
   void SetPose();
@@ -233,6 +242,7 @@ class Twin {
   bool separation_stale_ = false;  // s_.separation lags: it is the one at separation_q_
   JointVector separation_q_{};
   long skipped_ticks_ = 0;
+  bool ssm_bypassed_ = false;  // what-if only; Reset, Restore and Fork clear it
 };
 
 }  // namespace hrc

@@ -1,0 +1,93 @@
+// hrc_frontier: evaluates scheduling policies (each with its own settings, e.g. the planner's
+// trade-off knob) on the same seeds and reports the Pareto front of cycle time against halts
+// and each policy's gap to a bound policy (the clairvoyant planner) at equal or fewer halts.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "app_common.h"
+#include "hrc/frontier.h"
+#include "hrc/plot.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Evaluate policies on the same seeds: Pareto front of cycle time vs halts and every "
+      "policy's gap to the bound (the clairvoyant planner) at equal or fewer halts."};
+  hrc_app::CommonOptions common;
+  std::vector<std::string> points;
+  std::string bound = "clairvoyant", csv_path, png_path;
+  int episodes = 50, threads = 0;
+  uint64_t seed = 1000000;
+  app.add_option("--point", points,
+                 "[NAME|]POLICY[@key=value...]: a baseline (" + hrc_app::PolicyNameList() +
+                     "), checkpoint or run folder, with settings, e.g. "
+                     "rollout@reward.lambda=0.01; repeat")
+      ->take_all()
+      ->required();
+  app.add_option("--bound", bound, "the policy whose points bound the others")
+      ->capture_default_str();
+  app.add_option("--episodes", episodes, "episodes per point")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--seed", seed, "seed of the first episode (the same seeds at every point)")
+      ->check(hrc_app::SeedCheck())
+      ->capture_default_str();
+  app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+  app.add_option("--csv", csv_path, "write one CSV row per point");
+  app.add_option("--png", png_path, "draw cycle time vs halts with 95% CIs and the front");
+  hrc_app::AddCommonOptions(&app, &common);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
+
+  return hrc_app::Run([&] {
+    hrc::Config config = hrc_app::LoadConfig(common);
+    if (hrc_app::PrintRequested(common, config)) return 0;
+    if (!png_path.empty() && !hrc::GnuplotAvailable()) {
+      throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
+    }
+    // every point and output is checked before the work starts
+    std::vector<hrc::FrontierRow> rows;
+    std::vector<hrc::PolicyFactory> factories;
+    for (const std::string& text : points) {
+      hrc::FrontierRow row;
+      row.spec = hrc::ParseFrontierSpec(text, config);
+      const std::string& p = row.spec.policy;
+      if (!row.spec.name.empty()) {
+        row.label = row.spec.name;
+      } else if (hrc::MakePolicy(p) || p == "rollout" || p == "clairvoyant") {
+        row.label = p;
+      } else {
+        row.label = "PPO " + hrc_app::PolicyLabel(p);  // a checkpoint or run folder
+      }
+      factories.push_back(
+          hrc_app::ResolvePolicy(row.spec.policy, hrc::ApplySpec(config, row.spec)));
+      rows.push_back(std::move(row));
+    }
+    if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
+    if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);
+
+    for (size_t i = 0; i < rows.size(); ++i) {
+      hrc::FrontierRow& row = rows[i];
+      row.result = hrc::Evaluate(hrc::ApplySpec(config, row.spec), row.label, factories[i],
+                                 episodes, seed, threads);
+      std::fprintf(stderr, "%s %s: %d episodes in %.1f s wall\n", row.label.c_str(),
+                   row.spec.SettingLabel().c_str(), episodes, row.result.wall_s);
+    }
+    hrc::MarkFrontier(bound, &rows);
+    std::cout << hrc::FrontierMarkdown(rows);
+    if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, hrc::FrontierCsv(rows));
+    if (!png_path.empty()) {
+      std::vector<hrc::TradeoffPoint> plotted;
+      for (const hrc::FrontierRow& r : rows) {
+        const hrc::EvalResult& e = r.result;
+        plotted.push_back({r.label, r.spec.SettingLabel(), e.cycle_time_min.mean,
+                           e.cycle_time_min.ci95, e.halts.mean, e.halts.ci95, r.front});
+      }
+      hrc::PlotTradeoff(plotted, png_path,
+                        "Scheduling frontier: " + std::to_string(episodes) +
+                            " episodes from seed " + std::to_string(seed) + " (" +
+                            hrc::PhysicsName(config.env.physics) + "), circled: Pareto front");
+      std::fprintf(stderr, "wrote %s\n", png_path.c_str());
+    }
+    return 0;
+  });
+}
