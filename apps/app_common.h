@@ -3,6 +3,7 @@
 #define HRC_APPS_APP_COMMON_H_
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -78,6 +79,35 @@ inline bool PrintRequested(const CommonOptions& o, const hrc::Config& config) {
 // Loads the config described by `o` (throws hrc::ConfigError).
 inline hrc::Config LoadConfig(const CommonOptions& o) {
   return hrc::LoadConfig(o.config_file, o.overrides);
+}
+
+// Loads the config described by `o` with `profile` (a YAML file) applied after --config and
+// before --set (throws hrc::ConfigError).
+inline hrc::Config LoadConfigWithProfile(const CommonOptions& o, const std::string& profile) {
+  hrc::Config c = hrc::LoadConfig(o.config_file, {});
+  hrc::ApplyYamlFile(profile, &c);
+  for (const std::string& assignment : o.overrides) hrc::ApplyOverride(assignment, &c);
+  hrc::Validate(c);
+  return c;
+}
+
+// Returns the *.yaml files of folder `dir`, sorted. Throws UsageError if it is no folder or
+// holds none.
+inline std::vector<std::string> ProfileFiles(const std::string& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw UsageError("--profiles " + dir + ": not a folder");
+  }
+  std::vector<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (entry.is_regular_file() && entry.path().extension() == ".yaml") {
+      files.push_back(entry.path().string());
+    }
+  }
+  if (ec) throw UsageError("--profiles " + dir + ": cannot list (" + ec.message() + ")");
+  if (files.empty()) throw UsageError("--profiles " + dir + ": no *.yaml profile in it");
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 // Returns the baseline names as one comma-separated list.

@@ -395,6 +395,7 @@ int main(int argc, char** argv) {
         {"collect_scaling", learnN.collect_samples_per_s / learn1.collect_samples_per_s}};
     j["planner"] = {{"copies", config.planner.copies},
                     {"horizon_s", config.planner.horizon_s},
+                    {"safety_window_s", config.planner.safety_window_s},
                     {"base", "greedy"},
                     {"one_thread", Json(plan1)},
                     {"all_threads", Json(planN)}};

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
   hrc_app::CommonOptions common;
   std::vector<std::string> policies;
+  std::string profiles_dir;
   int episodes = 20, threads = 0;
   uint64_t seed = 1000;
   std::string json_path, csv_path;
@@ -28,6 +29,9 @@ int main(int argc, char** argv) {
                  "write the metrics as JSON (last policy if several: "
                  "one file per policy, NAME inserted before .json)");
   app.add_option("--csv", csv_path, "write one CSV row per episode");
+  app.add_option("--profiles", profiles_dir,
+                 "evaluate every policy under each *.yaml in this folder (operator profiles, "
+                 "applied after --config, before --set): one row per profile and policy");
   app.add_flag("--obs-table", obs_table, "print the observation layout as Markdown and exit");
   std::string baseline_path, physics_only;
   bool bless = false;
@@ -82,6 +86,36 @@ int main(int argc, char** argv) {
       throw hrc_app::UsageError("--bless and --physics-only need --baseline FILE");
     }
     if (policies.empty()) policies = {"greedy"};
+    if (!profiles_dir.empty()) {
+      if (!json_path.empty() || !csv_path.empty()) {
+        throw hrc_app::UsageError("--profiles prints one table; drop --json and --csv");
+      }
+      std::vector<std::string> files = hrc_app::ProfileFiles(profiles_dir);
+      // every profile and policy is loaded before the work starts
+      std::vector<hrc::Config> configs;
+      std::vector<std::vector<hrc::PolicyFactory>> made;
+      for (const std::string& f : files) {
+        configs.push_back(hrc_app::LoadConfigWithProfile(common, f));
+        made.emplace_back();
+        for (const std::string& p : policies)
+          made.back().push_back(hrc_app::ResolvePolicy(p, configs.back()));
+      }
+      std::vector<hrc::EvalResult> results;
+      std::vector<std::string> labels;
+      for (size_t i = 0; i < files.size(); ++i) {
+        const std::string name = std::filesystem::path(files[i]).stem().string();
+        for (size_t k = 0; k < policies.size(); ++k) {
+          hrc::EvalResult r =
+              hrc::Evaluate(configs[i], policies[k], made[i][k], episodes, seed, threads);
+          std::fprintf(stderr, "%s / %s: %d episodes in %.1f s wall\n", name.c_str(),
+                       policies[k].c_str(), episodes, r.wall_s);
+          results.push_back(std::move(r));
+          labels.push_back(name);
+        }
+      }
+      std::cout << hrc::MarkdownTable(results, "profile", labels);
+      return 0;
+    }
     std::vector<hrc::PolicyFactory> factories;
     for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p, config));
     // every output is checked before the work starts

@@ -22,8 +22,7 @@ int main(int argc, char** argv) {
                  "[NAME|]POLICY[@key=value...]: a baseline (" + hrc_app::PolicyNameList() +
                      "), checkpoint or run folder, with settings, e.g. "
                      "rollout@reward.lambda=0.01; repeat")
-      ->take_all()
-      ->required();
+      ->take_all();
   app.add_option("--bound", bound, "the policy whose points bound the others")
       ->capture_default_str();
   app.add_option("--episodes", episodes, "episodes per point")
@@ -35,6 +34,9 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (0: all cores)")->check(CLI::Range(0, 1024));
   app.add_option("--csv", csv_path, "write one CSV row per point");
   app.add_option("--png", png_path, "draw cycle time vs halts with 95% CIs and the front");
+  std::string replot;
+  app.add_option("--replot", replot,
+                 "redraw --png and print the table from a CSV this app wrote (no evaluation)");
   hrc_app::AddCommonOptions(&app, &common);
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
@@ -44,8 +46,18 @@ int main(int argc, char** argv) {
     if (!png_path.empty() && !hrc::GnuplotAvailable()) {
       throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
     }
+    if (replot.empty() && points.empty()) throw hrc_app::UsageError("--point is required");
+    if (!replot.empty() && (!points.empty() || !csv_path.empty())) {
+      throw hrc_app::UsageError("--replot redraws a CSV; drop --point and --csv");
+    }
     // every point and output is checked before the work starts
     std::vector<hrc::FrontierRow> rows;
+    if (!replot.empty()) {
+      rows = hrc::ReadFrontierCsv(hrc::ReadFile(replot), replot);
+      episodes = static_cast<int>(rows[0].result.episodes.size());
+      config.env.physics =
+          rows[0].result.physics == "dynamic" ? hrc::Physics::kDynamic : hrc::Physics::kKinematic;
+    }
     std::vector<hrc::PolicyFactory> factories;
     for (const std::string& text : points) {
       hrc::FrontierRow row;
@@ -65,27 +77,44 @@ int main(int argc, char** argv) {
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);
 
-    for (size_t i = 0; i < rows.size(); ++i) {
+    for (size_t i = 0; i < rows.size() && replot.empty(); ++i) {
       hrc::FrontierRow& row = rows[i];
       row.result = hrc::Evaluate(hrc::ApplySpec(config, row.spec), row.label, factories[i],
                                  episodes, seed, threads);
       std::fprintf(stderr, "%s %s: %d episodes in %.1f s wall\n", row.label.c_str(),
                    row.spec.SettingLabel().c_str(), episodes, row.result.wall_s);
     }
-    hrc::MarkFrontier(bound, &rows);
+    if (replot.empty()) hrc::MarkFrontier(bound, &rows);
     std::cout << hrc::FrontierMarkdown(rows);
     if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, hrc::FrontierCsv(rows));
     if (!png_path.empty()) {
+      // points are labelled with the settings that vary along their line; a point that finishes
+      // less than half of its orders is no operating point and stays in the table only
       std::vector<hrc::TradeoffPoint> plotted;
       for (const hrc::FrontierRow& r : rows) {
         const hrc::EvalResult& e = r.result;
-        plotted.push_back({r.label, r.spec.SettingLabel(), e.cycle_time_min.mean,
+        if (e.success_rate < 0.5) continue;
+        hrc::FrontierSpec varying = r.spec;
+        varying.settings.clear();
+        for (const auto& setting : r.spec.settings) {
+          for (const hrc::FrontierRow& other : rows) {
+            if (other.label != r.label) continue;
+            bool same = false;
+            for (const auto& o : other.spec.settings) same = same || o == setting;
+            if (!same) {
+              varying.settings.push_back(setting);
+              break;
+            }
+          }
+        }
+        plotted.push_back({r.label, varying.SettingLabel(), e.cycle_time_min.mean,
                            e.cycle_time_min.ci95, e.halts.mean, e.halts.ci95, r.front});
       }
       hrc::PlotTradeoff(plotted, png_path,
                         "Scheduling frontier: " + std::to_string(episodes) +
                             " episodes from seed " + std::to_string(seed) + " (" +
-                            hrc::PhysicsName(config.env.physics) + "), circled: Pareto front");
+                            hrc::PhysicsName(config.env.physics) +
+                            "); circled: Pareto front; success >= 50% only");
       std::fprintf(stderr, "wrote %s\n", png_path.c_str());
     }
     return 0;

@@ -140,13 +140,21 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
   return result;
 }
 
-std::string MarkdownTable(const std::vector<EvalResult>& results) {
+std::string MarkdownTable(const std::vector<EvalResult>& results, const std::string& label_header,
+                          const std::vector<std::string>& labels) {
+  if (!labels.empty() && labels.size() != results.size()) {
+    throw std::invalid_argument("MarkdownTable: one label per result");
+  }
   std::ostringstream s;
+  if (!labels.empty()) s << "| " << label_header << " ";
   s << "| policy | physics | episodes | cycle time (min) | halts / episode | halted (s) | slowed "
        "(s) "
        "| min separation (m) | waits | tool changes | success |\n";
+  if (!labels.empty()) s << "|---";
   s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const EvalResult& r : results) {
+  for (size_t i = 0; i < results.size(); ++i) {
+    const EvalResult& r = results[i];
+    if (!labels.empty()) s << "| " << labels[i] << " ";
     s << "| " << r.policy << " | " << r.physics << " | " << r.episodes.size() << " | "
       << Cell(r.cycle_time_min, 2) << " | " << Cell(r.halts, 2) << " | " << Cell(r.halted_s, 1)
       << " | " << Cell(r.slowed_s, 1) << " | " << Cell(r.min_separation_m, 3) << " | "

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <sstream>
+#include <stdexcept>
 
 namespace hrc {
 namespace {
@@ -127,6 +128,53 @@ std::string FrontierCsv(const std::vector<FrontierRow>& rows) {
     s << "\n";
   }
   return s.str();
+}
+
+std::vector<FrontierRow> ReadFrontierCsv(const std::string& text, const std::string& source) {
+  std::vector<FrontierRow> rows;
+  std::stringstream in(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1) continue;  // the header
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) f.push_back(cell);
+    if (!line.empty() && line.back() == ',') f.push_back("");
+    const std::string where = source + ":" + std::to_string(number) + ": ";
+    if (f.size() != 13) {
+      throw ConfigError(where + std::to_string(f.size()) + " columns, expected 13");
+    }
+    FrontierRow r;
+    r.label = f[0];
+    r.spec.policy = f[0];
+    std::stringstream settings(f[1]);
+    for (std::string s; settings >> s;) {
+      const size_t eq = s.find('=');
+      if (eq == std::string::npos) throw ConfigError(where + "setting '" + s + "'");
+      r.spec.settings.emplace_back(s.substr(0, eq), s.substr(eq + 1));
+    }
+    r.result.policy = f[0];
+    r.result.physics = f[2];
+    try {
+      r.result.episodes.resize(std::stoi(f[3]));
+      r.result.cycle_time_min.mean = std::stod(f[4]);
+      r.result.cycle_time_min.ci95 = std::stod(f[5]);
+      r.result.halts.mean = std::stod(f[6]);
+      r.result.halts.ci95 = std::stod(f[7]);
+      r.result.success_rate = std::stod(f[8]);
+      r.front = f[9] == "1";
+      r.bound = f[10] == "1";
+      if (!f[11].empty()) r.bound_min = std::stod(f[11]);
+    } catch (const std::logic_error&) {
+      throw ConfigError(where + "a number column does not hold a number");
+    }
+    rows.push_back(std::move(r));
+  }
+  if (rows.empty()) throw ConfigError(source + ": no rows");
+  return rows;
 }
 
 }  // namespace hrc

@@ -208,6 +208,27 @@ TEST(AppsTest, FrontierTablesPlotsAndRefusesBadPoints) {
   ExpectError("hrc_frontier --point nosuch", "--policy 'nosuch': unknown policy");
 }
 
+TEST(AppsTest, ProfilesGiveOneRowPerProfileAndPolicy) {
+  const std::string dir = testing::TempDir() + "/profiles";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/fast.yaml") << "human:\n  walk_speed: {min: 1.6, max: 1.8}\n";
+  std::ofstream(dir + "/strict.yaml") << "ssm:\n  v_human: 2.2\n";
+  std::ofstream(dir + "/notes.txt") << "not a profile\n";
+  Outcome o = RunApp("hrc_eval --profiles " + dir +
+                     " --policy greedy --policy proactive-rule --episodes 1 --set "
+                     "process.order_crates_b=0");
+  ASSERT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("| profile | policy |"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("| fast | greedy |"), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("| strict | proactive-rule |"), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("notes"), std::string::npos) << o.output;
+  // a bad profile names its file and key; a folder without profiles is refused
+  std::ofstream(dir + "/zbad.yaml") << "ssm:\n  v_human: -1\n";
+  ExpectError("hrc_eval --profiles " + dir, "zbad.yaml");
+  ExpectError("hrc_eval --profiles " + dir + "/fast.yaml", "not a folder");
+  ExpectError("hrc_eval --profiles " + dir + " --csv x.csv", "--profiles prints one table");
+}
+
 TEST(AppsTest, BaselineOptionsAreChecked) {
   ExpectError("hrc_eval --baseline /nonexistent/baseline.yaml",
               "/nonexistent/baseline.yaml: cannot read baseline file");

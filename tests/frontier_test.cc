@@ -93,5 +93,32 @@ TEST(FrontierTest, MarksTheFrontAndTheBoundAtEqualOrFewerHalts) {
       << FrontierCsv(rows);
 }
 
+TEST(FrontierTest, CsvReadsBackForRedrawing) {
+  std::vector<FrontierRow> rows = {Row("greedy", 25.5, 17.0), Row("clairvoyant", 26.3, 0.0)};
+  rows[1].spec.settings = {{"reward.lambda", "0.005"}};
+  rows[0].result.episodes.resize(50);
+  rows[1].result.episodes.resize(50);
+  rows[0].result.physics = rows[1].result.physics = "dynamic";
+  MarkFrontier("clairvoyant", &rows);
+  std::vector<FrontierRow> back = ReadFrontierCsv(FrontierCsv(rows), "f.csv");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].label, "clairvoyant");
+  EXPECT_EQ(back[1].spec.SettingLabel(), "lambda=0.005");
+  EXPECT_EQ(back[0].result.episodes.size(), 50u);
+  EXPECT_EQ(back[0].result.physics, "dynamic");
+  EXPECT_DOUBLE_EQ(back[0].result.cycle_time_min.mean, 25.5);
+  EXPECT_EQ(back[0].front, rows[0].front);
+  EXPECT_TRUE(back[1].bound);
+  EXPECT_EQ(FrontierMarkdown(back), FrontierMarkdown(rows));
+  try {
+    ReadFrontierCsv("header\ngreedy,,dynamic,50,x,1,2,3,1,0,0,,\n", "f.csv");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "f.csv:2: a number column does not hold a number");
+  }
+  EXPECT_THROW(ReadFrontierCsv("header\ngreedy,1,2\n", "f.csv"), ConfigError);
+  EXPECT_THROW(ReadFrontierCsv("header\n", "f.csv"), ConfigError);
+}
+
 }  // namespace
 }  // namespace hrc

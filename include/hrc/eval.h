@@ -46,8 +46,11 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
 // Fills the summaries of `result` from its episodes.
 void Summarize(EvalResult* result);
 
-// Formats results as a Markdown table (one row per result).
-std::string MarkdownTable(const std::vector<EvalResult>& results);
+// Formats results as a Markdown table (one row per result). With `labels` (one per result),
+// a first column headed `label_header` holds them (e.g. the operator profile).
+std::string MarkdownTable(const std::vector<EvalResult>& results,
+                          const std::string& label_header = "",
+                          const std::vector<std::string>& labels = {});
 
 // Formats one result as JSON (schema in README) and as CSV (one row per episode).
 std::string ToJson(const EvalResult& result);

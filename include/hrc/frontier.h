@@ -57,6 +57,11 @@ std::string FrontierMarkdown(const std::vector<FrontierRow>& rows);
 // Formats the rows as CSV (one row each; the bound columns empty where there is none).
 std::string FrontierCsv(const std::vector<FrontierRow>& rows);
 
+// Reads rows back from FrontierCsv text (for redrawing without evaluating again): labels,
+// settings (short keys), means, CIs, success, front, bound and bound_min. Throws
+// ConfigError naming `source`, the line and the problem.
+std::vector<FrontierRow> ReadFrontierCsv(const std::string& text, const std::string& source);
+
 }  // namespace hrc
 
 #endif  // HRC_FRONTIER_H_

@@ -265,7 +265,8 @@ void PlotTradeoff(const std::vector<TradeoffPoint>& points, const std::string& p
     << "set ylabel 'cycle time (min)'\nset key top right opaque box\nset offsets graph 0.05, "
        "graph 0.05, graph 0.05, graph 0.05\nset xrange [0:*]\nplot ";
   for (size_t k = 0; k < policies.size(); ++k) {
-    int lt = static_cast<int>(2 * k % 8) + 1;  // every other colour: far apart
+    // every other colour (far apart) while that gives each line its own
+    int lt = static_cast<int>(policies.size() <= 4 ? 2 * k % 8 : k % 8) + 1;
     s << "$p" << k << " using 1:2:3:4 with xyerrorbars lt " << lt << " lw 1 notitle, "
       << "$p" << k << " using 1:2 with linespoints lt " << lt << " pt 7 title "
       << Quote(policies[k]) << ", "
