@@ -35,8 +35,10 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv_path, "write one CSV row per point");
   app.add_option("--png", png_path, "draw cycle time vs halts with 95% CIs and the front");
   std::string replot;
-  app.add_option("--replot", replot,
-                 "redraw --png and print the table from a CSV this app wrote (no evaluation)");
+  app.add_option(
+      "--replot", replot,
+      "redraw --png and print the table from a CSV this app wrote, or rows of several (no "
+      "evaluation)");
   hrc_app::AddCommonOptions(&app, &common);
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
@@ -84,7 +86,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s %s: %d episodes in %.1f s wall\n", row.label.c_str(),
                    row.spec.SettingLabel().c_str(), episodes, row.result.wall_s);
     }
-    if (replot.empty()) hrc::MarkFrontier(bound, &rows);
+    if (replot.empty()) {
+      hrc::MarkFrontier(bound, &rows);
+    } else {
+      hrc::MarkFront(&rows);  // rows may have been gathered from several runs
+    }
     std::cout << hrc::FrontierMarkdown(rows);
     if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, hrc::FrontierCsv(rows));
     if (!png_path.empty()) {

@@ -88,8 +88,10 @@ planner:                    # policies rollout / clairvoyant: model-predictive s
   copies: 16                # K: sampled human futures per action (clairvoyant: exact copies)
   horizon_s: 30             # H: simulated seconds each branch runs past the decision
   safety_window_s: 0        # W: seconds from the decision a branch runs under SSM (its first
-                            # action always does); later the robot ignores the human, so 0
-                            # charges halts and proximity to the action itself (>= H: all of it)
+                            # action always does); later the robot ignores the human (>= H: all)
+  charge_next_motion: false # true: SSM stays on until a branch's first productive motion has
+                            # run, so a Wait is charged for the motion it leads to (never stalls
+                            # under a strict SSM, more halts on the default cell; README)
   work_piece_s: 7.25        # value of a branch's end state under a baseline base: the reward of
   work_box_s: 20.7          # the work left minus its nominal robot seconds per piece, box (its
   work_crate_s: 15.2        # move and the tool changes it implies) and crate (measured: greedy

@@ -257,6 +257,7 @@ const std::vector<Param>& Schema() {
     p.push_back(Int("planner.copies", HRC_FIELD(planner.copies), 1, 256));
     p.push_back(Real("planner.horizon_s", HRC_FIELD(planner.horizon_s), 1, 3600));
     p.push_back(Real("planner.safety_window_s", HRC_FIELD(planner.safety_window_s), 0, 3600));
+    p.push_back(Bool("planner.charge_next_motion", HRC_FIELD(planner.charge_next_motion)));
     p.push_back(Real("planner.work_piece_s", HRC_FIELD(planner.work_piece_s), 0, 600));
     p.push_back(Real("planner.work_box_s", HRC_FIELD(planner.work_box_s), 0, 600));
     p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600));

@@ -58,13 +58,17 @@ Config ApplySpec(const Config& base, const FrontierSpec& spec) {
 }
 
 void MarkFrontier(const std::string& bound_policy, std::vector<FrontierRow>* rows) {
+  for (FrontierRow& a : *rows) a.bound = a.spec.policy == bound_policy;
+  MarkFront(rows);
+}
+
+void MarkFront(std::vector<FrontierRow>* rows) {
   double best_success = 0;
   for (const FrontierRow& r : *rows) best_success = std::max(best_success, r.result.success_rate);
   auto candidate = [&](const FrontierRow& r) {
     return r.result.success_rate >= best_success - 1e-12;
   };
   for (FrontierRow& a : *rows) {
-    a.bound = a.spec.policy == bound_policy;
     a.front = candidate(a);
     const double ca = a.result.cycle_time_min.mean, ha = a.result.halts.mean;
     for (const FrontierRow& b : *rows) {

@@ -63,15 +63,21 @@ double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint
   const double end = t0 + config_.horizon_s;
   const double window_end = t0 + config_.safety_window_s;
   StepResult r = env.Step(action);
+  // with planner.charge_next_motion SSM stays on until the branch's first productive motion has
+  // run under it: a Wait or a tool change is charged for the motion it leads to, so waiting
+  // never dodges the risk
+  bool moved = IsProductive(action) || !config_.charge_next_motion;
   double score = r.reward;
   long n = 1;
   while (!r.terminated && !r.truncated && env.twin().time() < end) {
     // past the safety window the robot ignores the human: the branch's remaining length is
     // what the action changed, without the noise of later halts in a sampled future
-    if (!env.twin().ssm_bypassed() && env.twin().time() >= window_end) {
+    if (moved && !env.twin().ssm_bypassed() && env.twin().time() >= window_end) {
       env.mutable_twin().BypassSsm();
     }
-    r = env.Step(base.Act(env, r.obs, r.action_mask));
+    const int a = base.Act(env, r.obs, r.action_mask);
+    r = env.Step(a);
+    moved = moved || IsProductive(a);
     score += r.reward;
     ++n;
   }

@@ -210,6 +210,7 @@ TEST(AppsTest, FrontierTablesPlotsAndRefusesBadPoints) {
 
 TEST(AppsTest, ProfilesGiveOneRowPerProfileAndPolicy) {
   const std::string dir = testing::TempDir() + "/profiles";
+  std::filesystem::remove_all(dir);  // a bad profile of an earlier run would stay
   std::filesystem::create_directories(dir);
   std::ofstream(dir + "/fast.yaml") << "human:\n  walk_speed: {min: 1.6, max: 1.8}\n";
   std::ofstream(dir + "/strict.yaml") << "ssm:\n  v_human: 2.2\n";

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <vector>
 
 #include "hrc/eval.h"
@@ -123,6 +124,22 @@ TEST_F(RolloutTest, ClairvoyantImprovesOnItsBase) {
       EXPECT_GE(with.episodes[i].episode_return, alone.episodes[i].episode_return - 1e-9)
           << base << " episode " << i;
     }
+  }
+}
+
+TEST_F(RolloutTest, WaitingNeverDodgesTheRiskOfTheNextMotion) {
+  // under a strict SSM commissioning every motion near the human risks a halt; with
+  // planner.charge_next_motion a Wait's branch is charged for the motion it leads to, so the
+  // planner does not wait until the time limit
+  Config c =
+      Small({"ssm.v_human=2.0", "ssm.t_reaction=0.15", "ssm.t_stop=0.3", "ssm.c_intrusion=0.15",
+             "ssm.slow_margin=0.5", "env.time_limit_min=20", "planner.charge_next_motion=true"});
+  RolloutPolicy planner(c.planner, Baseline("greedy"), RolloutFuture::kSampled);
+  for (uint64_t seed : {1u, 2u}) {
+    EpisodeStats stats =
+        RunEpisode(std::make_unique<Env>(hrc_test::Cell(), hrc_test::DefaultPlanner(), c).get(),
+                   &planner, seed);
+    EXPECT_TRUE(stats.success) << "seed " << seed << ": " << stats.waits << " waits";
   }
 }
 

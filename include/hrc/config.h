@@ -130,10 +130,14 @@ struct EvalConfig {
 // `horizon_s` simulated seconds and scored with the environment's reward. Branches run on the
 // kinematic twin whatever the evaluated episode's physics.
 struct PlannerConfig {
-  int copies = 16;             // K: sampled human futures per action (clairvoyant: exact copies)
-  double horizon_s = 30;       // H: simulated seconds each branch runs past the decision
-  double safety_window_s = 0;  // W: seconds from the decision a branch runs under SSM (its first
-                               // action always does); later the robot ignores the human
+  int copies = 16;        // K: sampled human futures per action (clairvoyant: exact copies)
+  double horizon_s = 30;  // H: simulated seconds each branch runs past the decision
+  // W: seconds from the decision a branch runs under SSM (its first action always does);
+  // later the robot ignores the human
+  double safety_window_s = 0;
+  // also keep SSM on until the branch's first productive motion has run: a Wait or tool change
+  // is charged for the motion it leads to (never stalls under a strict SSM; more halts)
+  bool charge_next_motion = false;
   // the value of a branch's end state where the base has none (a baseline): the reward the
   // remaining work would earn minus its nominal robot time, s per piece, box (its move to the
   // crate and the tool changes it implies) and crate; 0 everywhere: no value

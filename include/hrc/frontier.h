@@ -50,6 +50,9 @@ struct FrontierRow {
 // `bound_policy` with mean halts at most the row's (and success at least the row's).
 void MarkFrontier(const std::string& bound_policy, std::vector<FrontierRow>* rows);
 
+// The same with the rows' `bound` flags as they are (e.g. read back from a CSV).
+void MarkFront(std::vector<FrontierRow>* rows);
+
 // Formats the rows as a Markdown table: cycle time and halts with 95% CIs, success, the front,
 // the bound at equal or fewer halts and the gap to it (min and %).
 std::string FrontierMarkdown(const std::vector<FrontierRow>& rows);
