@@ -109,7 +109,7 @@ TEST_F(RolloutTest, PlanningNeverChangesTheEvaluatedEpisode) {
 TEST_F(RolloutTest, ClairvoyantImprovesOnItsBase) {
   // the rollout algorithm's improvement property: with the exact model and a horizon to the end
   // of the episode, its return is never below the base policy's
-  Config c = Small({"planner.horizon_s=3600"});
+  Config c = Small({"planner.horizon_s=3600", "planner.safety_window_s=3600"});
   for (const char* base : {"greedy", "proactive-rule"}) {
     PlannerConfig p = c.planner;
     p.copies = 1;
