@@ -45,6 +45,7 @@ RolloutPolicy::~RolloutPolicy() = default;
 
 void RolloutPolicy::Reset(uint64_t seed) {
   episode_seed_ = seed;
+  check_config_ = true;  // the next episode may run under another config (e.g. in a sweep)
   decision_ = 0;
 }
 
@@ -94,8 +95,15 @@ double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint
 
 int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask& mask) {
   (void)obs;
-  // scratch environments of the evaluated env's cell, made once
-  if (scratch_cell_ != &env.twin().cell()) {
+  // scratch environments of the evaluated env's cell and config, made again when they change
+  bool remake = scratch_cell_ != &env.twin().cell();
+  if (check_config_) {
+    std::string yaml = ToYaml(env.twin().config());
+    remake = remake || yaml != scratch_config_;
+    scratch_config_ = std::move(yaml);
+    check_config_ = false;
+  }
+  if (remake) {
     scratch_.clear();
     // branches run on the kinematic twin (the planner's model), whatever the episode's physics
     Config model = env.twin().config();

@@ -143,6 +143,17 @@ TEST_F(RolloutTest, WaitingNeverDodgesTheRiskOfTheNextMotion) {
   }
 }
 
+TEST_F(RolloutTest, PlansUnderTheConfigOfTheEpisodeItServes) {
+  // one planner instance serving episodes of two configs (as in a sweep) plans each with its own
+  // config, the same as a fresh planner would
+  Config a = Small({"planner.horizon_s=30"});
+  Config b = Small({"planner.horizon_s=30", "ssm.v_human=2.4", "reward.lambda=0.1"});
+  RolloutPolicy reused(a.planner, Baseline("greedy"), RolloutFuture::kSampled);
+  Actions(a, &reused, 5);
+  RolloutPolicy fresh(b.planner, Baseline("greedy"), RolloutFuture::kSampled);
+  EXPECT_EQ(Actions(b, &reused, 6), Actions(b, &fresh, 6));
+}
+
 TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
   auto message = [](const std::string& o) {
     try {

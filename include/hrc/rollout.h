@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "hrc/config.h"
@@ -74,6 +75,8 @@ class RolloutPolicy : public Policy {
   std::vector<std::unique_ptr<Env>> scratch_;
   std::vector<std::unique_ptr<Policy>> base_;
   const CellModel* scratch_cell_ = nullptr;  // the cell the scratch environments were made for
+  std::string scratch_config_;               // and their config (YAML), checked once per episode
+  bool check_config_ = true;                 // set by Reset
   EnvState state_;
   RolloutDecision last_;
 };
