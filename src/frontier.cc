@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hrc/sweep.h"
+
 namespace hrc {
 namespace {
 
@@ -14,10 +16,8 @@ std::string Fixed(double v, int digits) { return FormatFixed(v, digits); }
 std::string FrontierSpec::SettingLabel() const {
   std::string label;
   for (const auto& [key, value] : settings) {
-    size_t dot = key.rfind('.');
     if (!label.empty()) label += ' ';
-    label.append(key, dot == std::string::npos ? 0 : dot + 1);
-    label += '=' + value;
+    label += ShortKey(key) + '=' + value;
   }
   return label;
 }

@@ -56,14 +56,16 @@ SweepAxis ParseSweepAxis(const std::string& spec, const Config& base) {
   return axis;
 }
 
+std::string ShortKey(const std::string& key) {
+  const size_t dot = key.rfind('.');
+  return dot == std::string::npos ? key : key.substr(dot + 1);
+}
+
 std::string SweepPoint::Label() const {
   std::string label;
   for (const auto& [key, value] : settings) {
-    size_t dot = key.rfind('.');
     if (!label.empty()) label += ' ';
-    label.append(key, dot == std::string::npos ? 0 : dot + 1);
-    label += '=';
-    label += Number(value);
+    label += ShortKey(key) + '=' + Number(value);
   }
   return label;
 }

@@ -23,6 +23,9 @@ struct SweepAxis {
 // checked against the config schema on a copy of `base`. Throws ConfigError naming the spec.
 SweepAxis ParseSweepAxis(const std::string& spec, const Config& base);
 
+// Returns `key` without its section, e.g. "v_human" for "ssm.v_human" (for labels).
+std::string ShortKey(const std::string& key);
+
 // One grid point: a value for each swept key.
 struct SweepPoint {
   std::vector<std::pair<std::string, double>> settings;
