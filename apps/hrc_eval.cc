@@ -52,9 +52,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (!baseline_path.empty()) {
-      if (!policies.empty()) {
-        throw hrc_app::UsageError(
-            "--baseline evaluates the baseline file's own policies; drop --policy");
+      if (!policies.empty() || !profiles_dir.empty()) {
+        throw hrc_app::UsageError("--baseline evaluates the baseline file's own policies; drop " +
+                                  std::string(policies.empty() ? "--profiles" : "--policy"));
       }
       hrc::Baseline baseline = hrc::LoadBaseline(baseline_path);
       if (bless) hrc::PrepareOutputFile("--baseline", baseline_path);

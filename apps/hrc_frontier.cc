@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
     // every point and output is checked before the work starts
     std::vector<hrc::FrontierRow> rows;
     if (!replot.empty()) {
+      if (!std::filesystem::is_regular_file(replot)) {
+        throw hrc_app::UsageError("--replot " + replot + ": no such file");
+      }
       rows = hrc::ReadFrontierCsv(hrc::ReadFile(replot), replot);
       episodes = static_cast<int>(rows[0].result.episodes.size());
       config.env.physics =

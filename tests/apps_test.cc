@@ -228,6 +228,9 @@ TEST(AppsTest, ProfilesGiveOneRowPerProfileAndPolicy) {
   ExpectError("hrc_eval --profiles " + dir, "zbad.yaml");
   ExpectError("hrc_eval --profiles " + dir + "/fast.yaml", "not a folder");
   ExpectError("hrc_eval --profiles " + dir + " --csv x.csv", "--profiles prints one table");
+  ExpectError("hrc_eval --profiles " + dir + " --baseline tests/regression/baseline.yaml",
+              "drop --profiles");
+  ExpectError("hrc_frontier --replot /nonexistent.csv", "--replot /nonexistent.csv: no such file");
 }
 
 TEST(AppsTest, BaselineOptionsAreChecked) {
