@@ -14,6 +14,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 set(HRC_WARNINGS -Wall -Wextra -Werror -Wno-missing-field-initializers)
 
@@ -48,9 +49,10 @@ target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
 # the learner: the only code that includes torch (ppo.cc; gae.cc and train.cc are torch-free)
 find_package(Torch REQUIRED)
-add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/train.cc)
+add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc
+  src/learner/train.cc)
 target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
 target_compile_options(hrc_learner PRIVATE ${HRC_WARNINGS})
 
 # plots (gnuplot) and episode timelines: read the twin's state, never change it

@@ -352,6 +352,8 @@ int main(int argc, char** argv) {
                  learner_updates, learner_envs, config.learner.n_steps, all);
     LearnerNumbers learn1 = MeasureLearner(kin, learner_envs, 1, learner_updates);
     LearnerNumbers learnN = MeasureLearner(kin, learner_envs, all, learner_updates);
+    const hrc::UpdateFloor floor =
+        hrc::MeasureUpdateFloor(config.learner, hrc::kObsDim, hrc::kNumActions);
 
     // rendering: frames of a greedy episode at the configured size, with and without the
     // H.264 encoding (a video in /tmp)
@@ -392,7 +394,12 @@ int main(int argc, char** argv) {
         {"n_steps", config.learner.n_steps},
         {"one_thread", Json(learn1)},
         {"all_threads", Json(learnN)},
-        {"collect_scaling", learnN.collect_samples_per_s / learn1.collect_samples_per_s}};
+        {"collect_scaling", learnN.collect_samples_per_s / learn1.collect_samples_per_s},
+        {"update_flops_per_sample_epoch", floor.flops_per_sample},
+        {"gemm_gflops", floor.gemm_gflops},
+        {"update_floor_samples_per_s", floor.samples_per_s(config.learner.n_epochs)},
+        {"update_vs_floor",
+         learn1.update_samples_per_s / floor.samples_per_s(config.learner.n_epochs)}};
     j["planner"] = {{"copies", config.planner.copies},
                     {"horizon_s", config.planner.horizon_s},
                     {"safety_window_s", config.planner.safety_window_s},

@@ -5,8 +5,8 @@ cd "$(dirname "$0")/.."
 
 # renderer: OSMesa (headless GL), ffmpeg (H.264 MP4), gnuplot-nox + a font (PNG plots)
 packages=(cmake g++ make libmujoco-dev libmujoco-samples libqhull-dev libyaml-cpp-dev
-          libcli11-dev nlohmann-json3-dev libgtest-dev libtorch-dev libosmesa6-dev ffmpeg gnuplot-nox
-          fonts-dejavu-core)
+          libcli11-dev nlohmann-json3-dev libeigen3-dev libgtest-dev libtorch-dev libosmesa6-dev
+          ffmpeg gnuplot-nox fonts-dejavu-core)
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
 $sudo apt-get update

@@ -62,6 +62,24 @@ void VecEnv::Reset() {
 void VecEnv::Step(const int* actions) {
   // each job steps its own environment and writes only that environment's rows
   pool_.ParallelFor(num_envs(), [this, actions](int i, int) { StepOne(i, actions[i]); });
+  ReportFaults();
+}
+
+void VecEnv::Run(int steps, RowActor* actor) {
+  pool_.ParallelFor(num_envs(), [this, steps, actor](int i, int) {
+    float* obs = obs_.data() + i * kObsDim;
+    uint8_t* mask = mask_.data() + i * kNumActions;
+    for (int t = 0; t < steps; ++t) {
+      StepOne(i, actor->Act(i, t, obs, mask));
+      const bool ended = terminated_[i] || truncated_[i];
+      actor->Observe(i, t, reward_[i], terminated_[i], truncated_[i],
+                     ended ? final_obs_.data() + i * kObsDim : nullptr);
+    }
+  });
+  ReportFaults();
+}
+
+void VecEnv::ReportFaults() {
   int faults = 0;
   for (int f : fault_count_) faults += f;
   if (faults > physics_faults_) {

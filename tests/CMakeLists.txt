@@ -10,7 +10,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
-    vec_env gae ppo ppo_math sweep regression timeline plot renderer video episode_video scene apps
+    vec_env gae ppo ppo_math ppo_grad sweep regression timeline plot renderer video episode_video scene apps
     thread_pool file_io hostile rollout frontier)
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)
@@ -31,8 +31,10 @@ gtest_discover_tests(regression_test DISCOVERY_TIMEOUT 60 TEST_FILTER "Regressio
                      TEST_PREFIX "regression:" PROPERTIES LABELS regression TIMEOUT 600
                      ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
 add_dependencies(regression_test hrc_eval)
-# the math test includes the learner's internal torch header
-target_include_directories(ppo_math_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(ppo_math_test PRIVATE ${TORCH_LIBRARIES})
+# the math tests include the learner's internal torch and Eigen headers
+foreach(name ppo_math ppo_grad)
+  target_include_directories(${name}_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+  target_link_libraries(${name}_test PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
+endforeach()
 add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier)
 add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier)

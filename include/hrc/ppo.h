@@ -70,6 +70,20 @@ class PpoTrainer {
   std::unique_ptr<Impl> impl_;
 };
 
+// What the update phase costs at the least: the floating-point operations of one sample in one
+// epoch (forward and backward of actor and critic, counted as 2 per multiply-add of the layers,
+// backward as twice the forward), and the matrix-product rate this machine reaches on the
+// minibatch's shapes with the update's own Eigen kernels (GFLOP/s, one thread, measured for
+// about `seconds`). Their ratio bounds the update's samples per second from above.
+struct UpdateFloor {
+  double flops_per_sample = 0, gemm_gflops = 0;
+  double samples_per_s(int n_epochs) const {
+    return gemm_gflops * 1e9 / (flops_per_sample * n_epochs);
+  }
+};
+UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num_actions,
+                               double seconds = 0.5);
+
 // Returns a factory of policies that act with the actor of the checkpoint at `path` (a
 // checkpoint file or a run folder holding checkpoint.pt): the most likely valid action, or, with
 // `sample_actions`, an action drawn from the masked distribution with a random stream seeded by

@@ -26,6 +26,9 @@ class VecEnv : public BatchEnv {
   int num_actions() const override { return kNumActions; }
   void Reset() override;
   void Step(const int* actions) override;
+  // Runs each environment's `steps` steps as one job on the pool (no barrier between steps), so
+  // both cores stay busy while the actor works; bit-identical to the default for any threads.
+  void Run(int steps, RowActor* actor) override;
   const float* obs() const override { return obs_.data(); }
   const uint8_t* action_mask() const override { return mask_.data(); }
   const float* reward() const override { return reward_.data(); }
@@ -44,6 +47,8 @@ class VecEnv : public BatchEnv {
  private:
   void ResetOne(int i);
   void StepOne(int i, int action);
+  // warns once about physics faults counted since the last report
+  void ReportFaults();
 
   Config config_;
   uint64_t seed_;

@@ -11,13 +11,16 @@
 #include "hrc/file_io.h"
 #include "hrc/gae.h"
 #include "hrc/rng.h"
+#include "ppo_grad.h"
 #include "ppo_math.h"
+#include "row_net.h"
 
 namespace hrc {
 namespace {
 
-// version 1: the learner's archive alone; 2: inside an envelope with a checksum, plus run state
-constexpr int64_t kCheckpointVersion = 2;
+// version 1: the learner's archive alone; 2: inside an envelope with a checksum, plus run state;
+// 3: the flat Adam state and one sampling stream per environment (2 evaluates, never resumes)
+constexpr int64_t kCheckpointVersion = 3;
 constexpr int64_t kEnvelopeTag = 0x4852437450544b31;  // "HRCtPTK1"
 
 double Now() {
@@ -52,26 +55,139 @@ std::string FromBytes(const std::string& path, const std::string& what, torch::T
 struct PpoTrainer::Impl {
   LearnerConfig cfg;
   int obs_dim, n_actions;
+  uint64_t seed;
   learner::ActorCritic net;
-  std::unique_ptr<torch::optim::Adam> optimizer;
-  Rng rng;
+  // all parameters live in one flat tensor (the modules' parameters are views of it) that the
+  // Eigen update step works on, in learner::NetShape's layout
+  learner::NetShape shape;
+  learner::PpoGradient gradient;
+  torch::Tensor flat, flat_grad, adam_m, adam_v;
+  int64_t adam_step = 0;
+  Rng rng;                    // minibatch shuffling
+  std::vector<Rng> env_rngs;  // action sampling, one stream per environment
+  learner::RowNet row_net;    // the torch-free copy collection acts with
   long timesteps = 0;
   int updates = 0;
   std::vector<uint8_t> last_episode_starts;  // per env, 1 before the first step
 
-  Impl(const LearnerConfig& c, int obs, int actions, uint64_t seed)
-      : cfg(c), obs_dim(obs), n_actions(actions), net(nullptr), rng(seed) {
+  Impl(const LearnerConfig& c, int obs, int actions, uint64_t s)
+      : cfg(c),
+        obs_dim(obs),
+        n_actions(actions),
+        seed(s),
+        net(nullptr),
+        shape{obs, c.hidden, actions},
+        gradient(shape),
+        rng(s) {
     torch::set_num_threads(1);
     torch::manual_seed(seed);
     net = learner::ActorCritic(obs_dim, n_actions, cfg.hidden);
-    optimizer = std::make_unique<torch::optim::Adam>(
-        net->parameters(), torch::optim::AdamOptions(cfg.learning_rate).eps(1e-5));
+    Flatten();
+    adam_m = torch::zeros_like(flat);
+    adam_v = torch::zeros_like(flat);
   }
 
-  void SetLearningRate(double lr) {
-    for (auto& group : optimizer->param_groups()) {
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+  // makes every parameter a view of `flat`, keeping the values; needed again after loading a
+  // module, which replaces the parameters' storage
+  void Flatten() {
+    torch::NoGradGuard no_grad;
+    std::vector<torch::Tensor> params = net->parameters();
+    int64_t total = 0;
+    for (const torch::Tensor& p : params) total += p.numel();
+    if (total != shape.size()) throw std::logic_error("PpoTrainer: parameter layout differs");
+    flat = torch::empty({total});
+    flat_grad = torch::zeros({total});
+    int64_t at = 0;
+    for (torch::Tensor& p : params) {
+      const int64_t n = p.numel();
+      flat.narrow(0, at, n).copy_(p.detach().flatten());
+      p.set_data(flat.narrow(0, at, n).view(p.sizes()));
+      at += n;
     }
+  }
+
+  // copies the torch network into the row network collection acts with
+  void SyncRowNet() {
+    torch::NoGradGuard no_grad;
+    const torch::nn::Linear* layers[6] = {&net->pi1, &net->pi2, &net->pi_out,
+                                          &net->vf1, &net->vf2, &net->vf_out};
+    for (int k = 0; k < 6; ++k) {
+      torch::Tensor w = (*layers[k])->weight.detach().contiguous();
+      torch::Tensor b = (*layers[k])->bias.detach().contiguous();
+      learner::RowLayer& l = row_net.layers[k];
+      l.weight =
+          Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+              w.data_ptr<float>(), w.size(0), w.size(1));
+      l.bias = Eigen::Map<const Eigen::VectorXf>(b.data_ptr<float>(), b.numel());
+    }
+  }
+
+  // one sampling stream per environment, seeded by the trainer's seed and the index
+  void SeedEnvRngs(int n) {
+    env_rngs.clear();
+    for (int i = 0; i < n; ++i) env_rngs.emplace_back(seed ^ (0x9e3779b97f4a7c15ULL * (i + 1)));
+  }
+};
+
+// The rollout buffers of one iteration, [T][N] rows, and the actor that fills them from the
+// environments' worker threads: each call writes only its environment's rows and draws only
+// from its environment's stream.
+struct RolloutRows : RowActor {
+  static constexpr int kAction = learner::kColAction, kLogProb = learner::kColLogProb,
+                       kValue = learner::kColValue, kAdvantage = learner::kColAdvantage,
+                       kReturn = learner::kColReturn;
+  int N, D, A;
+  double gamma;
+  const learner::RowNet& net;
+  std::vector<Rng>& env_rngs;
+  std::vector<uint8_t>& last_episode_starts;
+  std::vector<float> packed;  // per row: obs (D), action, log prob, value, advantage, return
+  std::vector<float> rewards, values, advantages, returns;
+  std::vector<uint8_t> masks, starts;
+
+  RolloutRows(int t, int n, int d, int a, double g, const learner::RowNet& row_net,
+              std::vector<Rng>& rngs, std::vector<uint8_t>& starts_before)
+      : N(n),
+        D(d),
+        A(a),
+        gamma(g),
+        net(row_net),
+        env_rngs(rngs),
+        last_episode_starts(starts_before),
+        packed(size_t(t) * n * (d + learner::kRowExtra)),
+        rewards(size_t(t) * n),
+        values(size_t(t) * n),
+        advantages(size_t(t) * n),
+        returns(size_t(t) * n),
+        masks(size_t(t) * n * a),
+        starts(size_t(t) * n) {}
+
+  float* Row(size_t row) { return packed.data() + row * (D + learner::kRowExtra); }
+
+  int Act(int env, int t, const float* obs, const uint8_t* mask) override {
+    const size_t row = size_t(t) * N + env;
+    float* r = Row(row);
+    std::copy(obs, obs + D, r);
+    std::copy(mask, mask + A, masks.begin() + row * A);
+    starts[row] = last_episode_starts[env];
+    std::vector<float> logits(A);
+    float value;
+    net.Forward(obs, logits.data(), &value);
+    learner::RowDistribution dist(logits.data(), mask, A);
+    const int a = env_rngs[env].Categorical(dist.probs.data(), A);
+    if (!mask[a]) throw std::logic_error("PpoTrainer: sampled an invalid action");
+    r[D + kAction] = static_cast<float>(a);
+    r[D + kLogProb] = static_cast<float>(dist.LogProb(logits.data(), a));
+    r[D + kValue] = values[row] = value;
+    return a;
+  }
+
+  void Observe(int env, int t, float reward, bool terminated, bool truncated,
+               const float* final_obs) override {
+    // a truncated episode is bootstrapped from V(final observation)
+    if (truncated && !terminated) reward += static_cast<float>(gamma * net.Value(final_obs));
+    rewards[size_t(t) * N + env] = reward;
+    last_episode_starts[env] = terminated || truncated;
   }
 };
 
@@ -90,78 +206,36 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
     throw std::invalid_argument("PpoTrainer: environment shape does not match the network");
   }
   if (m.last_episode_starts.size() != static_cast<size_t>(N)) m.last_episode_starts.assign(N, 1);
+  if (m.env_rngs.size() != static_cast<size_t>(N)) m.SeedEnvRngs(N);
   UpdateMetrics out;
 
   // learning rate: constant, or linear to zero over total_steps
   double lr = c.learning_rate;
   if (c.anneal_lr) lr *= std::max(0.0, 1.0 - double(m.timesteps) / c.total_steps);
-  m.SetLearningRate(lr);
   out.learning_rate = lr;
 
-  // rollout: [T][N] buffers
+  // rollout: every environment acts with the row network in its own worker job
   double t0 = Now();
-  std::vector<float> obs(size_t(T) * N * D), rewards(size_t(T) * N), values(size_t(T) * N),
-      log_probs(size_t(T) * N), advantages(size_t(T) * N), returns(size_t(T) * N);
-  std::vector<uint8_t> masks(size_t(T) * N * A), starts(size_t(T) * N);
-  std::vector<int64_t> actions(size_t(T) * N);
-  std::vector<int> step_actions(N);
-  {
-    torch::NoGradGuard no_grad;
-    for (int t = 0; t < T; ++t) {
-      std::copy(env->obs(), env->obs() + N * D, obs.begin() + size_t(t) * N * D);
-      std::copy(env->action_mask(), env->action_mask() + N * A, masks.begin() + size_t(t) * N * A);
-      std::copy(m.last_episode_starts.begin(), m.last_episode_starts.end(),
-                starts.begin() + size_t(t) * N);
-      torch::Tensor o = FloatRows(env->obs(), N, D);
-      learner::MaskedCategorical dist(m.net->Logits(o), MaskRows(env->action_mask(), N, A));
-      torch::Tensor v = m.net->Value(o);
-      torch::Tensor probs = dist.probs.to(torch::kDouble).contiguous();
-      const double* p = probs.data_ptr<double>();
-      for (int i = 0; i < N; ++i) {
-        int a = m.rng.Categorical(p + size_t(i) * A, A);
-        if (!env->action_mask()[i * A + a]) {
-          throw std::logic_error("PpoTrainer: sampled an invalid action");
-        }
-        step_actions[i] = a;
-        actions[size_t(t) * N + i] = a;
-      }
-      torch::Tensor lp =
-          dist.LogProb(torch::from_blob(actions.data() + size_t(t) * N, {N}, torch::kInt64));
-      std::copy(v.data_ptr<float>(), v.data_ptr<float>() + N, values.begin() + size_t(t) * N);
-      std::copy(lp.data_ptr<float>(), lp.data_ptr<float>() + N, log_probs.begin() + size_t(t) * N);
-
-      env->Step(step_actions.data());
-      float* r = rewards.data() + size_t(t) * N;
-      std::copy(env->reward(), env->reward() + N, r);
-      bool any_truncated = false;
-      for (int i = 0; i < N; ++i) any_truncated |= env->truncated()[i] && !env->terminated()[i];
-      if (any_truncated) {  // bootstrap truncated episodes from V(final observation)
-        torch::Tensor fv = m.net->Value(FloatRows(env->final_obs(), N, D));
-        AddTruncationBootstrap(r, env->terminated(), env->truncated(), fv.data_ptr<float>(), N,
-                               c.gamma);
-      }
-      for (int i = 0; i < N; ++i) {
-        m.last_episode_starts[i] = env->terminated()[i] || env->truncated()[i];
-      }
-    }
-    torch::Tensor last_v = m.net->Value(FloatRows(env->obs(), N, D));
-    ComputeGae(rewards.data(), values.data(), starts.data(), last_v.data_ptr<float>(),
-               m.last_episode_starts.data(), T, N, c.gamma, c.gae_lambda, advantages.data(),
-               returns.data());
+  m.SyncRowNet();
+  RolloutRows rows(T, N, D, A, c.gamma, m.row_net, m.env_rngs, m.last_episode_starts);
+  env->Run(T, &rows);
+  std::vector<float> last_v(N);
+  for (int i = 0; i < N; ++i) last_v[i] = m.row_net.Value(env->obs() + size_t(i) * D);
+  ComputeGae(rows.rewards.data(), rows.values.data(), rows.starts.data(), last_v.data(),
+             m.last_episode_starts.data(), T, N, c.gamma, c.gae_lambda, rows.advantages.data(),
+             rows.returns.data());
+  const int64_t B = int64_t(T) * N, W = D + learner::kRowExtra;
+  for (int64_t i = 0; i < B; ++i) {
+    rows.Row(i)[D + RolloutRows::kAdvantage] = rows.advantages[i];
+    rows.Row(i)[D + RolloutRows::kReturn] = rows.returns[i];
   }
   m.timesteps += long(T) * N;
   out.collect_s = Now() - t0;
 
-  // update: n_epochs over shuffled minibatches
+  // update: n_epochs over shuffled minibatches, one gather per minibatch
   t0 = Now();
-  const int64_t B = int64_t(T) * N;
-  torch::Tensor all_obs = torch::from_blob(obs.data(), {B, D}, torch::kFloat);
-  torch::Tensor all_masks = torch::from_blob(masks.data(), {B, A}, torch::kUInt8).to(torch::kBool);
-  torch::Tensor all_actions = torch::from_blob(actions.data(), {B}, torch::kInt64);
-  torch::Tensor all_logp = torch::from_blob(log_probs.data(), {B}, torch::kFloat);
-  torch::Tensor all_values = torch::from_blob(values.data(), {B}, torch::kFloat);
-  torch::Tensor all_adv = torch::from_blob(advantages.data(), {B}, torch::kFloat);
-  torch::Tensor all_ret = torch::from_blob(returns.data(), {B}, torch::kFloat);
+  learner::PpoCoefficients coef{c.clip_range, c.clip_range_vf, c.ent_coef, c.vf_coef,
+                                c.normalize_advantage};
   std::vector<int64_t> order(B);
   double pg_sum = 0, vf_sum = 0, ent_sum = 0, clip_sum = 0, kl_sum = 0;
   int batches = 0;
@@ -171,29 +245,21 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
     for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[m.rng.Next() % (i + 1)]);
     for (int64_t start = 0; start < B; start += c.batch_size) {
       int64_t n = std::min<int64_t>(c.batch_size, B - start);
-      torch::Tensor idx = torch::from_blob(order.data() + start, {n}, torch::kInt64);
-      torch::Tensor o = all_obs.index_select(0, idx);
-      learner::MaskedCategorical dist(m.net->Logits(o), all_masks.index_select(0, idx));
-      torch::Tensor logp = dist.LogProb(all_actions.index_select(0, idx));
-      torch::Tensor v = m.net->Value(o);
-      torch::Tensor adv = all_adv.index_select(0, idx);
-      if (c.normalize_advantage && n > 1) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
-      learner::PpoLosses l = learner::ComputePpoLosses(
-          logp, all_logp.index_select(0, idx), adv, v, all_values.index_select(0, idx),
-          all_ret.index_select(0, idx), dist.Entropy(), c.clip_range, c.clip_range_vf, c.ent_coef,
-          c.vf_coef);
+      learner::MinibatchStats l = m.gradient.Compute(
+          m.flat.data_ptr<float>(), rows.packed.data(), rows.masks.data(), order.data() + start,
+          static_cast<int>(n), coef, m.flat_grad.data_ptr<float>());
       kl_sum += l.approx_kl;
       if (c.target_kl > 0 && l.approx_kl > 1.5 * c.target_kl) {
         keep_training = false;
         break;
       }
-      m.optimizer->zero_grad();
-      l.total.backward();
-      torch::nn::utils::clip_grad_norm_(m.net->parameters(), c.max_grad_norm);
-      m.optimizer->step();
-      pg_sum += l.policy.item<double>();
-      vf_sum += l.value.item<double>();
-      ent_sum += l.entropy.item<double>();
+      learner::ClipGradNorm(m.flat_grad.data_ptr<float>(), m.flat.numel(), c.max_grad_norm);
+      learner::AdamStep(m.flat.data_ptr<float>(), m.flat_grad.data_ptr<float>(),
+                        m.adam_m.data_ptr<float>(), m.adam_v.data_ptr<float>(), m.flat.numel(),
+                        ++m.adam_step, lr, 1e-5);
+      pg_sum += l.policy;
+      vf_sum += l.value;
+      ent_sum += l.entropy;
       clip_sum += l.clip_fraction;
       ++batches;
     }
@@ -210,6 +276,9 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
     out.approx_kl = kl_sum / batches;
   }
   {
+    torch::Tensor all_rows = torch::from_blob(rows.packed.data(), {B, W}, torch::kFloat);
+    torch::Tensor all_ret = all_rows.select(1, D + RolloutRows::kReturn);
+    torch::Tensor all_values = all_rows.select(1, D + RolloutRows::kValue);
     torch::Tensor var_y = all_ret.var();
     out.explained_variance =
         var_y.item<double>() == 0 ? 0 : 1 - ((all_ret - all_values).var() / var_y).item<double>();
@@ -253,14 +322,22 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
   torch::serialize::OutputArchive a;
   a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.obs_dim), int64_t(m.n_actions),
                                  int64_t(m.cfg.hidden)}));
-  torch::serialize::OutputArchive model, optim;
+  torch::serialize::OutputArchive model;
   m.net->save(model);
-  m.optimizer->save(optim);
   a.write("model", model);
-  a.write("optimizer", optim);
-  std::array<uint64_t, 4> s = m.rng.state();
-  std::vector<int64_t> words(s.begin(), s.end());
-  a.write("rng", torch::tensor(words));
+  a.write("adam_m", m.adam_m);
+  a.write("adam_v", m.adam_v);
+  a.write("adam_step", torch::tensor({m.adam_step}));
+  auto words = [](const Rng& r) {
+    std::array<uint64_t, 4> s = r.state();
+    return std::vector<int64_t>(s.begin(), s.end());
+  };
+  a.write("rng", torch::tensor(words(m.rng)));
+  std::vector<int64_t> env_words;
+  for (const Rng& r : m.env_rngs) {
+    for (int64_t w : words(r)) env_words.push_back(w);
+  }
+  a.write("env_rngs", torch::tensor(env_words.empty() ? std::vector<int64_t>{} : env_words));
   a.write("progress", torch::tensor({int64_t(m.timesteps), int64_t(m.updates)}));
   std::vector<int64_t> starts(m.last_episode_starts.begin(), m.last_episode_starts.end());
   a.write("last_episode_starts", torch::tensor(starts.empty() ? std::vector<int64_t>{} : starts));
@@ -291,6 +368,7 @@ struct OpenedCheckpoint {
   torch::serialize::InputArchive archive;
   std::shared_ptr<const std::string> bytes;  // the archive's serialized form
   bool legacy = false;                       // version 1: no checksum, no run state
+  int64_t version = 1;
 };
 
 // reads `path`, checks the envelope's checksum and opens the archive inside
@@ -316,10 +394,11 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path) {
     if (format.numel() != 2 || format[0].item<int64_t>() != kEnvelopeTag) {
       throw CheckpointError(path + ": not a HRC Twin checkpoint (unknown envelope)");
     }
-    if (format[1].item<int64_t>() != kCheckpointVersion) {
+    out.version = format[1].item<int64_t>();
+    if (out.version < 2 || out.version > kCheckpointVersion) {
       throw CheckpointError(path + ": checkpoint version " +
                             std::to_string(format[1].item<int64_t>()) +
-                            " not supported (this build reads versions 1 and " +
+                            " not supported (this build reads versions 1 to " +
                             std::to_string(kCheckpointVersion) + ")");
     }
     if (!envelope.try_read("payload", payload) || !envelope.try_read("checksum", checksum) ||
@@ -389,14 +468,39 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
                           ": written by an older version (no checksum, no environment "
                           "snapshots); it can be evaluated but not resumed");
   }
+  if (opened.version < kCheckpointVersion && env) {
+    throw CheckpointError(path + ": written by checkpoint version " +
+                          std::to_string(opened.version) +
+                          " (another optimizer layout); it can be evaluated but not resumed");
+  }
   std::string run_state;
   try {
-    torch::serialize::InputArchive model, optim;
+    torch::serialize::InputArchive model;
     a.read("model", model);
-    a.read("optimizer", optim);
     m.net->load(model);
     CheckFinite(path, m.net);
-    m.optimizer->load(optim);
+    m.Flatten();  // loading replaced the parameters' storage
+    if (opened.version >= 3) {
+      torch::Tensor adam_m, adam_v, adam_step, env_rngs;
+      a.read("adam_m", adam_m);
+      a.read("adam_v", adam_v);
+      a.read("adam_step", adam_step);
+      a.read("env_rngs", env_rngs);
+      if (adam_m.sizes() != m.flat.sizes() || adam_v.sizes() != m.flat.sizes() ||
+          env_rngs.numel() % 4 != 0) {
+        throw CheckpointError(path + ": optimizer state of another shape");
+      }
+      m.adam_m = adam_m.clone();
+      m.adam_v = adam_v.clone();
+      m.adam_step = adam_step[0].item<int64_t>();
+      m.env_rngs.clear();
+      for (int64_t k = 0; k < env_rngs.numel(); k += 4) {
+        std::array<uint64_t, 4> s;
+        for (int j = 0; j < 4; ++j) s[j] = static_cast<uint64_t>(env_rngs[k + j].item<int64_t>());
+        m.env_rngs.emplace_back();
+        m.env_rngs.back().set_state(s);
+      }
+    }
     torch::Tensor rng, progress, starts, count, run;
     a.read("rng", rng);
     a.read("progress", progress);
@@ -436,6 +540,32 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
     throw CheckpointError(path + ": " + e.what());
   }
   return run_state;
+}
+
+UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num_actions,
+                               double seconds) {
+  const learner::NetShape shape{obs_dim, config.hidden, num_actions};
+  UpdateFloor out;
+  double macs = 0;
+  for (int k = 0; k < 6; ++k) macs += double(shape.in(k)) * shape.out(k);
+  out.flops_per_sample = 3 * 2 * macs;
+  // the first layer's product on a minibatch, as the update runs it
+  const int n = config.batch_size, h = config.hidden;
+  learner::RowMatrix x = learner::RowMatrix::Random(n, obs_dim);
+  learner::RowMatrix w = learner::RowMatrix::Random(h, obs_dim), y(n, h);
+  long reps = 0;
+  const double t0 = Now();
+  double t = t0;
+  while (t - t0 < seconds) {
+    for (int i = 0; i < 100; ++i) {
+      y.noalias() = x * w.transpose();
+      x(0, 0) += 1e-9f * y(0, 0);  // keeps the products from being optimized away
+    }
+    reps += 100;
+    t = Now();
+  }
+  out.gemm_gflops = 2.0 * n * obs_dim * h * reps / (t - t0) / 1e9;
+  return out;
 }
 
 std::string ReadCheckpointRunState(const std::string& path) {

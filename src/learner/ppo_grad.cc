@@ -1,0 +1,169 @@
+#include "ppo_grad.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hrc::learner {
+namespace {
+
+using ConstMatrixMap = Eigen::Map<const RowMatrix>;
+using MatrixMap = Eigen::Map<RowMatrix>;
+
+}  // namespace
+
+int64_t NetShape::offset(int k) const {
+  int64_t at = 0;
+  for (int j = 0; j < k; ++j) at += int64_t(out(j)) * in(j) + out(j);
+  return at;
+}
+
+void PpoGradient::Forward(const float* params, int k, RowMatrix* h1, RowMatrix* h2,
+                          RowMatrix* y) const {
+  auto weight = [&](int j) { return ConstMatrixMap(params + s_.offset(j), s_.out(j), s_.in(j)); };
+  auto bias = [&](int j) {
+    return Eigen::Map<const Eigen::RowVectorXf>(params + s_.offset(j) + s_.out(j) * s_.in(j),
+                                                s_.out(j));
+  };
+  h1->noalias() = x_ * weight(k).transpose();
+  h1->rowwise() += bias(k);
+  *h1 = h1->array().tanh();
+  h2->noalias() = *h1 * weight(k + 1).transpose();
+  h2->rowwise() += bias(k + 1);
+  *h2 = h2->array().tanh();
+  y->noalias() = *h2 * weight(k + 2).transpose();
+  y->rowwise() += bias(k + 2);
+}
+
+void PpoGradient::Backward(const float* params, int k, const RowMatrix& h1, const RowMatrix& h2,
+                           const RowMatrix& dy, RowMatrix* dh1, RowMatrix* dh2, float* grad) const {
+  auto weight = [&](int j) { return ConstMatrixMap(params + s_.offset(j), s_.out(j), s_.in(j)); };
+  auto dweight = [&](int j) { return MatrixMap(grad + s_.offset(j), s_.out(j), s_.in(j)); };
+  auto dbias = [&](int j) {
+    return Eigen::Map<Eigen::RowVectorXf>(grad + s_.offset(j) + s_.out(j) * s_.in(j), s_.out(j));
+  };
+  // output layer
+  dweight(k + 2).noalias() += dy.transpose() * h2;
+  dbias(k + 2) += dy.colwise().sum();
+  // second hidden layer, through tanh' = 1 - h^2
+  dh2->noalias() = dy * weight(k + 2);
+  *dh2 = dh2->array() * (1 - h2.array().square());
+  dweight(k + 1).noalias() += dh2->transpose() * h1;
+  dbias(k + 1) += dh2->colwise().sum();
+  // first hidden layer
+  dh1->noalias() = *dh2 * weight(k + 1);
+  *dh1 = dh1->array() * (1 - h1.array().square());
+  dweight(k).noalias() += dh1->transpose() * x_;
+  dbias(k) += dh1->colwise().sum();
+}
+
+MinibatchStats PpoGradient::Compute(const float* params, const float* rows, const uint8_t* masks,
+                                    const int64_t* idx, int n, const PpoCoefficients& coef,
+                                    float* grad) {
+  const int D = s_.obs_dim, A = s_.n_actions, W = D + kRowExtra;
+  // gather the minibatch
+  x_.resize(n, D);
+  mask_.resize(size_t(n) * A);
+  for (Eigen::VectorXd& column : columns_) column.resize(n);
+  for (int r = 0; r < n; ++r) {
+    const float* row = rows + idx[r] * W;
+    std::copy(row, row + D, x_.row(r).data());
+    for (int k = 0; k < kRowExtra; ++k) columns_[k](r) = row[D + k];
+    std::copy(masks + idx[r] * A, masks + idx[r] * A + A, mask_.begin() + size_t(r) * A);
+  }
+  // both networks forward
+  Forward(params, 0, &ph1_, &ph2_, &logits_);
+  Forward(params, 3, &vh1_, &vh2_, &value_);
+
+  // advantages, normalized over the minibatch (unbiased std, as torch's std())
+  Eigen::VectorXd adv = columns_[kColAdvantage];
+  if (coef.normalize_advantage && n > 1) {
+    const double mean = adv.mean();
+    const double std = std::sqrt((adv.array() - mean).square().sum() / (n - 1));
+    adv = (adv.array() - mean) / (std + 1e-8);
+  }
+
+  // per row: masked log-softmax, clipped surrogate, entropy, value loss and their gradients
+  MinibatchStats out;
+  dlogits_.setZero(n, A);
+  dvalue_.resize(n, 1);
+  const double eps = coef.clip_range, inv_n = 1.0 / n;
+  std::vector<double> logp(A), p(A);
+  for (int r = 0; r < n; ++r) {
+    const uint8_t* mask = mask_.data() + size_t(r) * A;
+    double max_z = -INFINITY;
+    for (int j = 0; j < A; ++j) {
+      if (mask[j]) max_z = std::max(max_z, double(logits_(r, j)));
+    }
+    double sum = 0;
+    for (int j = 0; j < A; ++j) sum += mask[j] ? std::exp(double(logits_(r, j)) - max_z) : 0;
+    const double lse = max_z + std::log(sum);
+    double entropy = 0;
+    for (int j = 0; j < A; ++j) {
+      logp[j] = mask[j] ? double(logits_(r, j)) - lse : 0;
+      p[j] = mask[j] ? std::exp(logp[j]) : 0;
+      entropy -= p[j] * logp[j];
+    }
+    const int a = static_cast<int>(columns_[kColAction](r));
+    const double log_ratio = logp[a] - columns_[kColLogProb](r);
+    const double ratio = std::exp(log_ratio);
+    const double clipped = std::clamp(ratio, 1 - eps, 1 + eps);
+    const double s1 = adv(r) * ratio, s2 = adv(r) * clipped;
+    const bool in_range = ratio >= 1 - eps && ratio <= 1 + eps;
+    // torch.min sends the gradient to the smaller term (half to each on a tie); the clamped
+    // term passes it only inside the clip range
+    const double through = s1 < s2 ? 1.0 : s1 > s2 ? double(in_range) : 0.5 + 0.5 * in_range;
+    out.policy -= std::min(s1, s2) * inv_n;
+    out.entropy -= entropy * inv_n;
+    out.clip_fraction += (std::abs(ratio - 1) > eps) * inv_n;
+    out.approx_kl += ((ratio - 1) - log_ratio) * inv_n;
+    const double g = -adv(r) * ratio * through * inv_n;  // d policy loss / d log pi(a)
+    for (int j = 0; j < A; ++j) {
+      if (!mask[j]) continue;
+      const double d_entropy = coef.ent_coef * inv_n * p[j] * (logp[j] + entropy);
+      dlogits_(r, j) = static_cast<float>(g * ((j == a) - p[j]) + d_entropy);
+    }
+    // value loss, with optional clipping around the rollout's value
+    const double v = value_(r, 0), old_v = columns_[kColValue](r), ret = columns_[kColReturn](r);
+    double vc = v, pass = 1;
+    if (coef.clip_range_vf > 0) {
+      vc = old_v + std::clamp(v - old_v, -coef.clip_range_vf, coef.clip_range_vf);
+      pass = std::abs(v - old_v) <= coef.clip_range_vf;
+    }
+    out.value += (ret - vc) * (ret - vc) * inv_n;
+    dvalue_(r, 0) = static_cast<float>(coef.vf_coef * 2 * inv_n * (vc - ret) * pass);
+  }
+
+  // both networks backward
+  std::fill(grad, grad + s_.size(), 0.f);
+  Backward(params, 0, ph1_, ph2_, dlogits_, &d1_, &d2_, grad);
+  Backward(params, 3, vh1_, vh2_, dvalue_, &d1_, &d2_, grad);
+  return out;
+}
+
+double ClipGradNorm(float* grad, int64_t n, double max_norm) {
+  double sq = 0;
+  for (int64_t i = 0; i < n; ++i) sq += double(grad[i]) * grad[i];
+  const double norm = std::sqrt(sq);
+  const double coef = max_norm / (norm + 1e-6);
+  if (coef < 1) {
+    const float c = static_cast<float>(coef);
+    for (int64_t i = 0; i < n; ++i) grad[i] *= c;
+  }
+  return norm;
+}
+
+void AdamStep(float* params, const float* grad, float* m, float* v, int64_t n, int64_t step,
+              double lr, double eps) {
+  constexpr float kBeta1 = 0.9f, kBeta2 = 0.999f;
+  const double bias1 = 1 - std::pow(0.9, double(step));
+  const double bias2 = 1 - std::pow(0.999, double(step));
+  const float step_size = static_cast<float>(lr / bias1);
+  const float root_bias2 = static_cast<float>(std::sqrt(bias2)), e = static_cast<float>(eps);
+  for (int64_t i = 0; i < n; ++i) {
+    m[i] = m[i] * kBeta1 + grad[i] * (1 - kBeta1);
+    v[i] = v[i] * kBeta2 + (1 - kBeta2) * grad[i] * grad[i];
+    params[i] -= step_size * m[i] / (std::sqrt(v[i]) / root_bias2 + e);
+  }
+}
+
+}  // namespace hrc::learner

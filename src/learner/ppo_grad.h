@@ -1,0 +1,80 @@
+// The Masked-PPO minibatch step in Eigen (torch-free): losses, their gradient with respect to all
+// actor-critic parameters, global-norm clipping and Adam, on one flat parameter vector. The math
+// is that of ppo_math.h (sb3-contrib MaskablePPO), which the tests hold it to; it exists because
+// Debian's libtorch links a generic BLAS (a 64x64 matrix product takes ~130 us there, ~18 us in
+// Eigen), which made the update phase most of a training run. Internal to the learner.
+#ifndef HRC_SRC_LEARNER_PPO_GRAD_H_
+#define HRC_SRC_LEARNER_PPO_GRAD_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace hrc::learner {
+
+using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The flat layout of learner::ActorCritic's parameters(), in its order: pi1, pi2, pi_out, vf1,
+// vf2, vf_out, each weight [out, in] row-major followed by its bias [out].
+struct NetShape {
+  int obs_dim = 0, hidden = 0, n_actions = 0;
+
+  // Returns the number of floats of layer k's weight (in x out) and where it starts; its bias
+  // follows the weight.
+  int in(int k) const { return k == 0 || k == 3 ? obs_dim : hidden; }
+  int out(int k) const { return k == 2 ? n_actions : k == 5 ? 1 : hidden; }
+  int64_t offset(int k) const;
+  int64_t size() const { return offset(6); }
+};
+
+// The columns of one rollout row (after obs_dim observation floats).
+enum RowColumn { kColAction = 0, kColLogProb, kColValue, kColAdvantage, kColReturn, kRowExtra };
+
+// The PPO coefficients of a minibatch step.
+struct PpoCoefficients {
+  double clip_range = 0.2, clip_range_vf = 0, ent_coef = 0, vf_coef = 0.5;
+  bool normalize_advantage = true;
+};
+
+// What one minibatch measured: the losses (entropy as the loss term, -mean entropy) and the
+// clipping and KL statistics, as ComputePpoLosses reports them.
+struct MinibatchStats {
+  double policy = 0, value = 0, entropy = 0, clip_fraction = 0, approx_kl = 0;
+};
+
+// Computes one minibatch's losses and writes their gradient into `grad` (size() floats). The
+// minibatch is rows[idx[0..n)] of a rollout whose rows hold obs_dim + kRowExtra floats and
+// whose masks hold n_actions bytes per row. Keeps its work matrices between calls (no
+// allocation once they have grown). Not thread-safe: one instance per thread.
+class PpoGradient {
+ public:
+  explicit PpoGradient(const NetShape& shape) : s_(shape) {}
+
+  MinibatchStats Compute(const float* params, const float* rows, const uint8_t* masks,
+                         const int64_t* idx, int n, const PpoCoefficients& coef, float* grad);
+
+ private:
+  // forward of one MLP (layers k, k+1, k+2) on x: h1, h2 and the output
+  void Forward(const float* params, int k, RowMatrix* h1, RowMatrix* h2, RowMatrix* y) const;
+  // backward of that MLP from dy, adding into grad; dh1/dh2 are scratch
+  void Backward(const float* params, int k, const RowMatrix& h1, const RowMatrix& h2,
+                const RowMatrix& dy, RowMatrix* dh1, RowMatrix* dh2, float* grad) const;
+
+  NetShape s_;
+  RowMatrix x_, ph1_, ph2_, logits_, vh1_, vh2_, value_, dlogits_, dvalue_, d1_, d2_;
+  Eigen::VectorXd columns_[kRowExtra];  // the minibatch's action, log prob, value, ...
+  std::vector<uint8_t> mask_;
+};
+
+// Scales `grad` so that its Euclidean norm is at most max_norm (as clip_grad_norm_ does over all
+// parameters: factor max_norm / (norm + 1e-6) when below 1). Returns the norm before clipping.
+double ClipGradNorm(float* grad, int64_t n, double max_norm);
+
+// torch::optim::Adam's step (betas 0.9 / 0.999, no weight decay) on flat vectors; `step` counts
+// the steps taken, this one included.
+void AdamStep(float* params, const float* grad, float* m, float* v, int64_t n, int64_t step,
+              double lr, double eps);
+
+}  // namespace hrc::learner
+
+#endif  // HRC_SRC_LEARNER_PPO_GRAD_H_

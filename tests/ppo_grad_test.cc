@@ -1,0 +1,170 @@
+// The Eigen minibatch step against torch autograd on the reference math of ppo_math.h.
+#include "../src/learner/ppo_grad.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../src/learner/ppo_math.h"
+#include "hrc/rng.h"
+
+namespace hrc::learner {
+namespace {
+
+constexpr int kObs = 7, kHidden = 16, kActions = 5;
+
+std::vector<float> Flat(ActorCritic& net) {
+  std::vector<float> out;
+  for (const torch::Tensor& p : net->parameters()) {
+    torch::Tensor f = p.detach().flatten().contiguous();
+    out.insert(out.end(), f.data_ptr<float>(), f.data_ptr<float>() + f.numel());
+  }
+  return out;
+}
+
+std::vector<float> FlatGrad(ActorCritic& net) {
+  std::vector<float> out;
+  for (const torch::Tensor& p : net->parameters()) {
+    torch::Tensor f = p.grad().flatten().contiguous();
+    out.insert(out.end(), f.data_ptr<float>(), f.data_ptr<float>() + f.numel());
+  }
+  return out;
+}
+
+// a rollout of `n` rows whose old log probabilities lie off the network's so that some ratios
+// fall outside the clip range, with random masks (each row keeps its action valid)
+struct Rollout {
+  std::vector<float> rows;
+  std::vector<uint8_t> masks;
+};
+
+Rollout MakeRollout(ActorCritic& net, int n, uint64_t seed) {
+  Rng rng(seed);
+  Rollout r;
+  r.rows.resize(size_t(n) * (kObs + kRowExtra));
+  r.masks.resize(size_t(n) * kActions);
+  for (int i = 0; i < n; ++i) {
+    float* row = r.rows.data() + size_t(i) * (kObs + kRowExtra);
+    for (int k = 0; k < kObs; ++k) row[k] = static_cast<float>(2 * rng.Uniform() - 1);
+    const int a = static_cast<int>(rng.Next() % kActions);
+    for (int j = 0; j < kActions; ++j) r.masks[i * kActions + j] = j == a || rng.Uniform() < 0.6;
+    torch::NoGradGuard no_grad;
+    torch::Tensor o = torch::from_blob(row, {1, kObs}, torch::kFloat);
+    torch::Tensor m = torch::from_blob(r.masks.data() + i * kActions, {1, kActions}, torch::kUInt8);
+    MaskedCategorical d(net->Logits(o), m);
+    row[kObs + kColAction] = static_cast<float>(a);
+    row[kObs + kColLogProb] = d.LogProb(torch::tensor({int64_t(a)})).item<float>() +
+                              static_cast<float>(0.6 * (2 * rng.Uniform() - 1));
+    row[kObs + kColValue] = net->Value(o).item<float>() + static_cast<float>(rng.Uniform() - 0.5);
+    row[kObs + kColAdvantage] = static_cast<float>(3 * (rng.Uniform() - 0.5));
+    row[kObs + kColReturn] = static_cast<float>(2 * (rng.Uniform() - 0.5));
+  }
+  return r;
+}
+
+// the reference: the minibatch loss as PpoTrainer computed it with torch autograd
+PpoLosses TorchLosses(ActorCritic& net, const Rollout& r, const std::vector<int64_t>& idx,
+                      const PpoCoefficients& c) {
+  const int64_t B = int64_t(r.masks.size()) / kActions, n = int64_t(idx.size());
+  torch::Tensor rows =
+      torch::from_blob(const_cast<float*>(r.rows.data()), {B, kObs + kRowExtra}, torch::kFloat);
+  torch::Tensor masks =
+      torch::from_blob(const_cast<uint8_t*>(r.masks.data()), {B, kActions}, torch::kUInt8);
+  torch::Tensor ix = torch::tensor(idx);
+  torch::Tensor batch = rows.index_select(0, ix);
+  torch::Tensor o = batch.narrow(1, 0, kObs);
+  auto col = [&](int k) { return batch.select(1, kObs + k); };
+  MaskedCategorical dist(net->Logits(o), masks.index_select(0, ix));
+  torch::Tensor logp = dist.LogProb(col(kColAction).to(torch::kLong));
+  torch::Tensor adv = col(kColAdvantage);
+  if (c.normalize_advantage && n > 1) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+  return ComputePpoLosses(logp, col(kColLogProb), adv, net->Value(o), col(kColValue),
+                          col(kColReturn), dist.Entropy(), c.clip_range, c.clip_range_vf,
+                          c.ent_coef, c.vf_coef);
+}
+
+class PpoGradientTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(PpoGradientTest, LossesAndGradientMatchTorchAutograd) {
+  torch::manual_seed(3);
+  ActorCritic net(kObs, kActions, kHidden);
+  // larger output weights than the init, so that the policy is far from uniform
+  {
+    torch::NoGradGuard no_grad;
+    net->pi_out->weight.mul_(100);
+  }
+  const Rollout r = MakeRollout(net, 40, 11);
+  const std::vector<int64_t> idx = {3, 17, 0, 25, 39, 8, 8, 12, 30, 21, 5, 14};
+  PpoCoefficients c{0.2, GetParam(), 0.01, 0.5, true};
+
+  PpoLosses ref = TorchLosses(net, r, idx, c);
+  ref.total.backward();
+  const std::vector<float> want = FlatGrad(net);
+
+  NetShape shape{kObs, kHidden, kActions};
+  ASSERT_EQ(shape.size(), int64_t(want.size()));
+  const std::vector<float> params = Flat(net);
+  std::vector<float> grad(shape.size(), 7.f);  // overwritten, not accumulated
+  PpoGradient step(shape);
+  for (int pass = 0; pass < 2; ++pass) {  // the second pass reuses the work matrices
+    MinibatchStats s = step.Compute(params.data(), r.rows.data(), r.masks.data(), idx.data(),
+                                    int(idx.size()), c, grad.data());
+    EXPECT_NEAR(s.policy, ref.policy.item<double>(), 1e-5);
+    EXPECT_NEAR(s.value, ref.value.item<double>(), 1e-5);
+    EXPECT_NEAR(s.entropy, ref.entropy.item<double>(), 1e-5);
+    EXPECT_NEAR(s.clip_fraction, ref.clip_fraction, 1e-9);
+    EXPECT_NEAR(s.approx_kl, ref.approx_kl, 1e-5);
+  }
+  EXPECT_GT(ref.clip_fraction, 0.1);  // the clipped branch is exercised
+  double scale = 0;
+  for (float g : want) scale = std::max(scale, double(std::abs(g)));
+  ASSERT_GT(scale, 1e-3);
+  for (size_t i = 0; i < want.size(); ++i) {
+    ASSERT_NEAR(grad[i], want[i], 1e-4 * scale) << "parameter " << i;
+  }
+}
+
+// without and with value clipping
+INSTANTIATE_TEST_SUITE_P(ValueClip, PpoGradientTest, ::testing::Values(0.0, 0.2));
+
+TEST(NetShapeTest, LayoutIsTheActorCriticsParameterOrder) {
+  ActorCritic net(kObs, kActions, kHidden);
+  NetShape shape{kObs, kHidden, kActions};
+  std::vector<torch::Tensor> p = net->parameters();
+  ASSERT_EQ(p.size(), 12u);
+  int64_t at = 0;
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(shape.offset(k), at);
+    EXPECT_EQ(p[2 * k].size(0), shape.out(k));
+    EXPECT_EQ(p[2 * k].size(1), shape.in(k));
+    at += p[2 * k].numel() + p[2 * k + 1].numel();
+  }
+  EXPECT_EQ(shape.size(), at);
+}
+
+TEST(ClipGradNormTest, ScalesOnlyAboveTheLimit) {
+  std::vector<float> g = {3, 4};
+  EXPECT_NEAR(ClipGradNorm(g.data(), 2, 1.0), 5.0, 1e-12);
+  EXPECT_NEAR(g[0], 3 / (5 + 1e-6), 1e-6);
+  EXPECT_NEAR(g[1], 4 / (5 + 1e-6), 1e-6);
+  std::vector<float> small = {0.3f, 0.4f};
+  ClipGradNorm(small.data(), 2, 1.0);
+  EXPECT_EQ(small[0], 0.3f);
+  EXPECT_EQ(small[1], 0.4f);
+}
+
+TEST(AdamStepTest, MatchesTorchAdamOverSeveralSteps) {
+  torch::Tensor p = torch::tensor({0.5f, -1.0f, 2.0f}, torch::requires_grad());
+  torch::optim::Adam adam({p}, torch::optim::AdamOptions(0.01).eps(1e-5));
+  std::vector<float> ours = {0.5f, -1.0f, 2.0f}, m(3, 0.f), v(3, 0.f);
+  const float grads[3][3] = {{0.1f, -0.2f, 0.3f}, {1.0f, 0.0f, -0.5f}, {-0.3f, 0.7f, 0.01f}};
+  for (int step = 0; step < 3; ++step) {
+    p.mutable_grad() = torch::from_blob(const_cast<float*>(grads[step]), {3}).clone();
+    adam.step();
+    AdamStep(ours.data(), grads[step], m.data(), v.data(), 3, step + 1, 0.01, 1e-5);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(ours[i], p[i].item<float>(), 1e-6) << step;
+  }
+}
+
+}  // namespace
+}  // namespace hrc::learner
