@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -10,6 +11,7 @@
 
 #include "default_config_yaml.h"
 #include "hrc/file_io.h"
+#include "hrc/rng.h"
 
 namespace hrc {
 namespace {
@@ -21,6 +23,7 @@ struct Param {
   // parses `text` into the field; returns false if the value is not accepted
   std::function<bool(Config*, const std::string&)> set;
   std::function<std::string(const Config&)> get;
+  enum Kind { kOther, kReal, kInteger } kind = kOther;  // numeric keys may be randomized
 };
 
 std::string FormatNumber(double v) {
@@ -62,7 +65,8 @@ Param Real(const std::string& key, Member member, double lo, double hi) {
             member(*c) = v;
             return true;
           },
-          [=](const Config& c) { return FormatNumber(member(const_cast<Config&>(c))); }};
+          [=](const Config& c) { return FormatNumber(member(const_cast<Config&>(c))); },
+          Param::kReal};
 }
 
 template <typename Member>
@@ -86,7 +90,8 @@ Param Int(const std::string& key, Member member, int lo, int hi) {
             member(*c) = v;
             return true;
           },
-          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); }};
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); },
+          Param::kInteger};
 }
 
 template <typename Member>
@@ -298,8 +303,47 @@ const Param* FindParam(const std::string& key) {
   return nullptr;
 }
 
+constexpr char kRandomize[] = "randomize.";
+constexpr char kRandomizeRange[] =
+    "ranges for numeric human.* and ssm.* keys, drawn per episode: randomize.KEY.min and "
+    "randomize.KEY.max (each accepted as KEY itself)";
+
+// the key a randomize.* key draws, if it may be randomized
+const Param* RandomizableParam(const std::string& key) {
+  const Param* p = FindParam(key);
+  if (!p || p->kind == Param::kOther) return nullptr;
+  if (key.rfind("human.", 0) != 0 && key.rfind("ssm.", 0) != 0) return nullptr;
+  return p;
+}
+
+// sets one end of a randomize.KEY range; the value must be one KEY itself accepts
+void SetRandomizeKey(const std::string& source, const std::string& key, const std::string& value,
+                     Config* config) {
+  const size_t dot = key.rfind('.');
+  const std::string end = dot == std::string::npos ? "" : key.substr(dot + 1);
+  const std::string target = dot == std::string::npos
+                                 ? ""
+                                 : key.substr(sizeof(kRandomize) - 1, dot - sizeof(kRandomize) + 1);
+  const Param* p = RandomizableParam(target);
+  if ((end != "min" && end != "max") || !p) {
+    throw ConfigError(source + ": unknown key '" + key + "' (the randomize section takes " +
+                      kRandomizeRange + ")");
+  }
+  Config scratch;
+  if (!p->set(&scratch, value)) {
+    throw ConfigError(source + ": key '" + key + "' expects " + p->range + " (as '" + target +
+                      "'), got '" + value + "'");
+  }
+  double v = 0;
+  ParseDouble(value, &v);
+  RandomizedKey& r = config->randomize[target];
+  (end == "min" ? r.range.min : r.range.max) = v;
+  (end == "min" ? r.has_min : r.has_max) = true;
+}
+
 void SetKey(const std::string& source, const std::string& key, const std::string& value,
             Config* config) {
+  if (key.rfind(kRandomize, 0) == 0) return SetRandomizeKey(source, key, value, config);
   const Param* p = FindParam(key);
   if (!p) throw ConfigError(source + ": unknown key '" + key + "'");
   if (!p->set(config, value)) {
@@ -331,6 +375,11 @@ void Walk(const YAML::Node& node, const std::string& prefix, const std::string& 
     throw ConfigError(source + ": expected a mapping of sections at the top level");
   }
   if (!node.IsScalar() && !node.IsNull()) {
+    if (prefix.rfind(kRandomize, 0) == 0) {
+      throw ConfigError(source + ": key '" + prefix + "' expects a number, got a " +
+                        (node.IsSequence() ? "list" : "mapping") +
+                        " (the randomize section takes " + kRandomizeRange + ")");
+    }
     if (!FindParam(prefix)) throw ConfigError(source + ": unknown key '" + prefix + "'");
     throw ConfigError(source + ": key '" + prefix + "' expects " + FindParam(prefix)->range +
                       ", got a " + (node.IsSequence() ? "list" : "mapping"));
@@ -402,6 +451,43 @@ void Validate(const Config& c) {
     throw ConfigError("config: key 'process.feeder_initial' must be <= process.feeder_capacity (" +
                       std::to_string(c.process.feeder_capacity) + ")");
   }
+  // randomized keys: both ends given, min <= max, and a human range stays a range whatever
+  // is drawn (the most its min can be is at most the least its max can be)
+  for (const auto& [key, r] : c.randomize) {
+    if (!r.has_min || !r.has_max) {
+      throw ConfigError("config: key 'randomize." + key + "' needs both min and max");
+    }
+    check_range("randomize." + key, r.range);
+  }
+  auto bound = [&](const std::string& key, bool upper) {
+    auto it = c.randomize.find(key);
+    if (it != c.randomize.end()) return upper ? it->second.range.max : it->second.range.min;
+    double v = 0;
+    ParseDouble(FindParam(key)->get(c), &v);
+    return v;
+  };
+  for (const auto& [key, r] : c.randomize) {
+    const size_t dot = key.rfind('.');
+    if (key.compare(dot + 1, std::string::npos, "min") != 0) continue;
+    const std::string range = key.substr(0, dot);
+    if (!FindParam(range + ".max")) continue;
+    if (bound(range + ".min", true) > bound(range + ".max", false)) {
+      throw ConfigError("config: key 'randomize." + key + "' may draw above " + range + ".max (" +
+                        FormatNumber(bound(range + ".max", false)) + "); keep randomize." + key +
+                        ".max <= the least " + range + ".max");
+    }
+  }
+  for (const auto& [key, r] : c.randomize) {
+    const size_t dot = key.rfind('.');
+    if (key.compare(dot + 1, std::string::npos, "max") != 0) continue;
+    const std::string range = key.substr(0, dot);
+    if (!FindParam(range + ".min") || c.randomize.count(range + ".min")) continue;
+    if (bound(range + ".min", true) > bound(range + ".max", false)) {
+      throw ConfigError("config: key 'randomize." + key + "' may draw below " + range + ".min (" +
+                        FormatNumber(bound(range + ".min", true)) + "); keep randomize." + key +
+                        ".min >= " + range + ".min");
+    }
+  }
   if (c.process.order_crates_a + c.process.order_crates_b < 1) {
     throw ConfigError(
         "config: keys 'process.order_crates_a' + 'process.order_crates_b' must be >= 1");
@@ -420,6 +506,32 @@ Config LoadConfig(const std::string& file, const std::vector<std::string>& overr
 std::vector<ConfigKeyInfo> DescribeConfig(const Config& config) {
   std::vector<ConfigKeyInfo> out;
   for (const Param& p : Schema()) out.push_back({p.key, p.range, p.get(config)});
+  std::string drawn;
+  for (const auto& [key, r] : config.randomize) {
+    drawn += (drawn.empty() ? "" : ", ") + key + " in [" + FormatNumber(r.range.min) + ", " +
+             FormatNumber(r.range.max) + "]";
+  }
+  out.push_back({"randomize", kRandomizeRange, drawn.empty() ? "none" : drawn});
+  return out;
+}
+
+Config DrawRandomized(const Config& config, uint64_t seed) {
+  Config out = config;
+  if (config.randomize.empty()) return out;
+  Rng rng(seed ^ 0x52414e444f4d495aULL);  // "RANDOMIZ": a stream apart from the human's
+  for (const auto& [key, r] : config.randomize) {
+    const Param* p = FindParam(key);
+    char text[64];
+    if (p->kind == Param::kInteger) {
+      const long lo = std::lround(std::ceil(r.range.min)),
+                 hi = std::lround(std::floor(r.range.max));
+      const long v = lo + static_cast<long>(rng.Next() % static_cast<uint64_t>(hi - lo + 1));
+      std::snprintf(text, sizeof(text), "%ld", v);
+    } else {
+      std::snprintf(text, sizeof(text), "%.17g", rng.Uniform(r.range));
+    }
+    p->set(&out, text);
+  }
   return out;
 }
 
@@ -443,6 +555,13 @@ std::string ToYaml(const Config& config) {
     std::string v = p.get(config);
     if (v.empty()) v = "\"\"";
     out << std::string(2 * (parts.size() - 1), ' ') << parts.back() << ": " << v << "\n";
+  }
+  if (!config.randomize.empty()) {
+    out << "randomize:\n";
+    for (const auto& [key, r] : config.randomize) {
+      out << "  " << key << ": {min: " << FormatNumber(r.range.min)
+          << ", max: " << FormatNumber(r.range.max) << "}\n";
+    }
   }
   return out.str();
 }

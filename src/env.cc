@@ -96,7 +96,13 @@ Env::Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> p
     : config_(config), twin_(std::move(cell), std::move(planner), config) {}
 
 ResetResult Env::Reset(uint64_t seed) {
-  twin_.Reset(seed);
+  if (config_.randomize.empty()) {
+    twin_.Reset(seed);
+  } else {
+    // the episode's operator and SSM, drawn from the randomize ranges
+    const Config drawn = DrawRandomized(config_, seed);
+    twin_.Reset(seed, TwinConditions{drawn.human, drawn.ssm});
+  }
   stats_ = EpisodeStats{};
   stats_.min_separation_m = twin_.separation();
   last_action_ = -1;

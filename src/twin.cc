@@ -130,7 +130,9 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
       config_(config),
       process_(config.process),
       ssm_(config.ssm),
-      human_(config.human, process_, cell_->layout()) {
+      human_(config.human, process_, cell_->layout()),
+      built_{config.human, config.ssm} {
+  s_.conditions = built_;
   const mjModel* m = cell_->model();
   data_ = mj_makeData(m);
   // a control tick is a whole number of physics steps
@@ -179,10 +181,21 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
 
 Twin::~Twin() { mj_deleteData(data_); }
 
-void Twin::Reset(uint64_t seed) {
+void Twin::UseConditions(const TwinConditions& conditions) {
+  s_.conditions = conditions;
+  if (conditions == built_) return;
+  ssm_ = Ssm(conditions.ssm);
+  human_ = Human(conditions.human, process_, cell_->layout());
+  built_ = conditions;
+}
+
+void Twin::Reset(uint64_t seed) { Reset(seed, TwinConditions{config_.human, config_.ssm}); }
+
+void Twin::Reset(uint64_t seed, const TwinConditions& conditions) {
   const mjModel* m = model();
   mj_resetData(m, data_);
   s_ = TwinLogic();
+  UseConditions(conditions);
   s_.process = process_.Initial();
   human_.Reset(s_.process, seed, &s_.human);
   s_.mounted_tool = s_.process.tool;
@@ -214,6 +227,7 @@ TwinState Twin::Snapshot() const {
 void Twin::Restore(const TwinState& state) {
   state.physics.Restore(model(), data_);
   s_ = state.logic;
+  UseConditions(state.logic.conditions);
   pose_stale_ = separation_stale_ = false;
   ssm_bypassed_ = false;
   Uncertify();
@@ -495,6 +509,7 @@ namespace {
 constexpr uint64_t kTwinStateTag = 0x48524354574e0001ULL;  // "HRCTWN" v1
 
 void PutLogic(const TwinLogic& s, ByteWriter* w) {
+  w->Put(s.conditions);
   w->Put(s.process);
   w->Put(s.human);
   w->Put(s.time);
@@ -517,6 +532,7 @@ void PutLogic(const TwinLogic& s, ByteWriter* w) {
 
 TwinLogic GetLogic(ByteReader* r) {
   TwinLogic s;
+  s.conditions = r->Get<TwinConditions>();
   s.process = r->Get<ProcessState>();
   s.human = r->Get<HumanState>();
   s.time = r->Get<double>();

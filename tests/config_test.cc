@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 
 namespace hrc {
 namespace {
@@ -120,6 +121,81 @@ TEST(ConfigTest, DescribeListsEveryKeyWithRange) {
     found |= k.key == "reward.lambda";
   }
   EXPECT_TRUE(found);
+}
+
+TEST(ConfigRandomizeTest, RangesParseFromYamlAndSetAndRoundTrip) {
+  const std::string path = ::testing::TempDir() + "/randomize.yaml";
+  std::ofstream(path) << "randomize:\n  ssm.v_human: {min: 1.0, max: 2.4}\n"
+                         "  human:\n    walk_speed.max: {min: 1.4, max: 2.0}\n";
+  Config c = LoadConfig(
+      path, {"randomize.human.low_feeder_level.min=2", "randomize.human.low_feeder_level.max=6"});
+  ASSERT_EQ(c.randomize.size(), 3u);
+  EXPECT_DOUBLE_EQ(c.randomize.at("ssm.v_human").range.max, 2.4);
+  EXPECT_DOUBLE_EQ(c.randomize.at("human.walk_speed.max").range.min, 1.4);
+  Config again;
+  ApplyYaml(ToYaml(c), "round trip", &again);
+  EXPECT_EQ(ToYaml(again), ToYaml(c));
+  const std::vector<ConfigKeyInfo> keys = DescribeConfig(c);
+  EXPECT_EQ(keys.back().key, "randomize");
+  EXPECT_NE(keys.back().value.find("ssm.v_human in [1, 2.4]"), std::string::npos);
+  EXPECT_EQ(DescribeConfig(Config()).back().value, "none");
+  EXPECT_EQ(DescribeConfig(c).size(), DescribeConfig(Config()).size());
+}
+
+TEST(ConfigRandomizeTest, BadRandomizeKeysAreNamed) {
+  auto error = [](std::vector<std::string> overrides) {
+    return Message([&] { LoadConfig("", overrides); });
+  };
+  // not a human.* / ssm.* number
+  EXPECT_NE(
+      error({"randomize.reward.lambda.min=0"}).find("unknown key 'randomize.reward.lambda.min'"),
+      std::string::npos);
+  EXPECT_NE(error({"randomize.ssm.model.min=1"}).find("unknown key"), std::string::npos);
+  EXPECT_NE(error({"randomize.ssm.v_human.mid=1"}).find("unknown key"), std::string::npos);
+  // outside what the key itself accepts
+  std::string m = error({"randomize.ssm.v_human.max=9", "randomize.ssm.v_human.min=1"});
+  EXPECT_NE(m.find("'randomize.ssm.v_human.max' expects a number in [0, 5]"), std::string::npos)
+      << m;
+  EXPECT_NE(error({"randomize.human.low_feeder_level.min=2.5"}).find("an integer"),
+            std::string::npos);
+  // one end only, or min above max
+  m = error({"randomize.ssm.v_human.min=1"});
+  EXPECT_NE(m.find("'randomize.ssm.v_human' needs both min and max"), std::string::npos) << m;
+  m = error({"randomize.ssm.v_human.min=2", "randomize.ssm.v_human.max=1"});
+  EXPECT_NE(m.find("min <= max"), std::string::npos) << m;
+  // a human range that a draw could turn upside down
+  m = error({"randomize.human.walk_speed.min.min=1.0", "randomize.human.walk_speed.min.max=1.6"});
+  EXPECT_NE(m.find("may draw above human.walk_speed.max"), std::string::npos) << m;
+  m = error({"randomize.human.walk_speed.max.min=0.5", "randomize.human.walk_speed.max.max=1.6"});
+  EXPECT_NE(m.find("may draw below human.walk_speed.min"), std::string::npos) << m;
+  // a list instead of a number
+  const std::string path = ::testing::TempDir() + "/randomize_list.yaml";
+  std::ofstream(path) << "randomize:\n  ssm.v_human: [1, 2]\n";
+  m = Message([&] { LoadConfig(path, {}); });
+  EXPECT_NE(m.find(path), std::string::npos) << m;
+  EXPECT_NE(m.find("'randomize.ssm.v_human' expects a number, got a list"), std::string::npos) << m;
+}
+
+TEST(ConfigRandomizeTest, DrawsStayInRangeAndDependOnlyOnTheSeed) {
+  Config c = LoadConfig(
+      "", {"randomize.ssm.v_human.min=1", "randomize.ssm.v_human.max=2.4",
+           "randomize.human.low_feeder_level.min=2", "randomize.human.low_feeder_level.max=5"});
+  std::set<int> levels;
+  double lo = 9, hi = 0;
+  for (uint64_t seed = 0; seed < 400; ++seed) {
+    Config d = DrawRandomized(c, seed);
+    lo = std::min(lo, d.ssm.v_human);
+    hi = std::max(hi, d.ssm.v_human);
+    levels.insert(d.human.low_feeder_level);
+    EXPECT_EQ(d.ssm.v_robot, c.ssm.v_robot);  // keys not randomized stay
+    EXPECT_EQ(DrawRandomized(c, seed).ssm.v_human, d.ssm.v_human);
+  }
+  EXPECT_GE(lo, 1.0);
+  EXPECT_LE(hi, 2.4);
+  EXPECT_LT(lo, 1.05);
+  EXPECT_GT(hi, 2.35);
+  EXPECT_EQ(levels, (std::set<int>{2, 3, 4, 5}));
+  EXPECT_EQ(ToYaml(DrawRandomized(Config(), 7)), ToYaml(Config()));
 }
 
 }  // namespace

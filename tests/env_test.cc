@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "hrc/policy.h"
 #include "test_util.h"
 
@@ -108,6 +110,33 @@ TEST_F(EnvTest, SameSeedGivesIdenticalEpisode) {
     EXPECT_EQ(stats[0].min_separation_m, stats[1].min_separation_m);
     EXPECT_TRUE(stats[0].decisions > 10);
   }
+}
+
+TEST_F(EnvTest, RandomizedConditionsAreDrawnPerEpisodeFromTheSeed) {
+  Config c = hrc_test::MakeConfig({"randomize.ssm.v_human.min=1.0", "randomize.ssm.v_human.max=2.4",
+                                   "randomize.human.walk_speed.max.min=1.4",
+                                   "randomize.human.walk_speed.max.max=2.0"});
+  Validate(c);
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  std::set<double> seen;
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    env.Reset(seed);
+    const TwinConditions& drawn = env.twin().conditions();
+    EXPECT_GE(drawn.ssm.v_human, 1.0);
+    EXPECT_LE(drawn.ssm.v_human, 2.4);
+    EXPECT_GE(drawn.human.walk_speed.max, 1.4);
+    EXPECT_EQ(drawn.human.walk_speed.min, c.human.walk_speed.min);
+    EXPECT_EQ(drawn.ssm.v_human, DrawRandomized(c, seed).ssm.v_human);
+    EXPECT_DOUBLE_EQ(env.twin().ssm().config().v_human, drawn.ssm.v_human);  // the SSM in force
+    seen.insert(drawn.ssm.v_human);
+  }
+  EXPECT_EQ(seen.size(), 20u);
+  // the observation carries the protective distance of the episode's SSM
+  Config fixed = hrc_test::MakeConfig({"ssm.v_human=1.0"});
+  Env slow(hrc_test::Cell(), hrc_test::DefaultPlanner(), fixed);
+  Config strict_config = hrc_test::MakeConfig({"ssm.v_human=2.4"});
+  Env strict(hrc_test::Cell(), hrc_test::DefaultPlanner(), strict_config);
+  EXPECT_NE(slow.Reset(3).obs, strict.Reset(3).obs);
 }
 
 TEST_F(EnvTest, EpisodeTruncatedAtTimeLimit) {

@@ -258,6 +258,36 @@ TEST_F(TwinTest, BypassedSsmIgnoresTheHumanUntilRestore) {
   EXPECT_THROW(dynamic.BypassSsm(), std::logic_error);
 }
 
+TEST_F(TwinTest, RestoreCarriesTheEpisodesConditions) {
+  const Config config = hrc_test::MakeConfig();
+  Twin a(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  Twin b(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  TwinConditions strict{config.human, config.ssm};
+  strict.ssm.v_human = 2.4;
+  strict.human.walk_speed = {1.8, 1.8};
+  a.Reset(5, strict);
+  b.Reset(5);
+  EXPECT_GT(a.ssm().ProtectiveDistance(), b.ssm().ProtectiveDistance());
+  for (int i = 0; i < 300; ++i) a.Tick();
+  // restored directly and through bytes: the SSM and the human of the state's conditions
+  ByteWriter w;
+  PutTwinState(a.Snapshot(), &w);
+  ByteReader r(w.bytes(), "test state");
+  b.Restore(GetTwinState(b.model(), &r));
+  EXPECT_TRUE(b.conditions() == strict);
+  EXPECT_DOUBLE_EQ(b.ssm().ProtectiveDistance(), a.ssm().ProtectiveDistance());
+  for (int i = 0; i < 2000; ++i) {
+    a.Tick();
+    b.Tick();
+  }
+  EXPECT_EQ(a.human().position, b.human().position);
+  EXPECT_EQ(a.separation(), b.separation());
+  // a plain reset is back under the config's conditions
+  b.Reset(5);
+  EXPECT_TRUE(b.conditions() == (TwinConditions{config.human, config.ssm}));
+  EXPECT_DOUBLE_EQ(b.ssm().config().v_human, config.ssm.v_human);
+}
+
 TEST_F(TwinTest, RestoreRefusesAStateOfAnotherModel) {
   Twin a(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
   a.Reset(1);

@@ -2,6 +2,8 @@
 #ifndef HRC_CONFIG_H_
 #define HRC_CONFIG_H_
 
+#include <cstdint>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,6 +20,7 @@ class ConfigError : public std::runtime_error {
 struct Range {
   double min = 0;
   double max = 0;
+  bool operator==(const Range&) const = default;
 };
 
 enum class Physics { kDynamic, kKinematic };
@@ -68,6 +71,7 @@ struct HumanConfig {
   Range weight_desk{0.5, 1.5};
   int low_feeder_level = 4;
   double low_feeder_boost = 3.0;
+  bool operator==(const HumanConfig&) const = default;
 };
 
 struct SsmConfig {
@@ -82,6 +86,7 @@ struct SsmConfig {
   double slow_margin = 0.35;
   double zone_slow_override = 0.3;
   double ramp_up = 2.0;
+  bool operator==(const SsmConfig&) const = default;
 };
 
 struct RewardConfig {
@@ -159,6 +164,13 @@ struct RenderConfig {
   double timeline_dt = 0.1;  // simulated seconds between timeline samples
 };
 
+// One key of the `randomize:` section: the range a numeric human.* or ssm.* key is drawn from
+// at every episode's reset (randomize.KEY.min and randomize.KEY.max, both required).
+struct RandomizedKey {
+  Range range;
+  bool has_min = false, has_max = false;
+};
+
 // The whole configuration. Defaults equal configs/default.yaml.
 struct Config {
   EnvConfig env;
@@ -171,6 +183,7 @@ struct Config {
   EvalConfig eval;
   PlannerConfig planner;
   RenderConfig render;
+  std::map<std::string, RandomizedKey> randomize;  // by key, e.g. "ssm.v_human"; empty: none
 };
 
 // One documented key of the configuration schema.
@@ -208,6 +221,11 @@ Config LoadConfig(const std::string& file, const std::vector<std::string>& overr
 
 // Lists every key with its accepted range and current value, in schema order.
 std::vector<ConfigKeyInfo> DescribeConfig(const Config& config);
+
+// Returns `config` with every key of its randomize section drawn for the episode of `seed`, from
+// a stream of its own (the human's stream is unchanged by randomization); integer keys draw
+// among the integers of their range. Without a randomize section, returns `config`.
+Config DrawRandomized(const Config& config, uint64_t seed);
 
 // Serializes the configuration as YAML (all keys), e.g. for a run folder.
 std::string ToYaml(const Config& config);

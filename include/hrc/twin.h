@@ -34,8 +34,18 @@ struct TwinCounters {
   long ticks = 0;
 };
 
+// The conditions an episode runs under: the human's and the SSM's parameters (the config's, or
+// drawn per episode where the config randomizes them). Part of the state, so a restored or
+// forked twin runs under the conditions of the state it came from.
+struct TwinConditions {
+  HumanConfig human;
+  SsmConfig ssm;
+  bool operator==(const TwinConditions&) const = default;
+};
+
 // The twin's state besides MuJoCo's: process, human, robot motion, SSM and counters.
 struct TwinLogic {
+  TwinConditions conditions;
   ProcessState process;
   HumanState human;
   double time = 0;
@@ -110,6 +120,8 @@ class Twin {
   // Starts a new episode: initial process state, robot at home (rail at 0), human at the desk,
   // the human's random stream seeded with `seed`.
   void Reset(uint64_t seed);
+  // Starts a new episode as Reset(seed) does, under `conditions` instead of the config's.
+  void Reset(uint64_t seed, const TwinConditions& conditions);
 
   // Writes the complete state into `out` (reusing its memory). The twin is unchanged.
   void Snapshot(TwinState* out) const;
@@ -184,7 +196,9 @@ class Twin {
   // The shared model and motion planner, for making more twins of the same cell.
   const std::shared_ptr<const CellModel>& shared_cell() const { return cell_; }
   const std::shared_ptr<const Planner>& shared_planner() const { return planner_; }
+  // The config the twin was made with; the human's and SSM's parameters in force are conditions().
   const Config& config() const { return config_; }
+  const TwinConditions& conditions() const { return s_.conditions; }
   const TwinCounters& counters() const { return s_.counters; }
   const mjModel* model() const { return cell_->model(); }
   const mjData* data() const {
@@ -193,6 +207,9 @@ class Twin {
   }
 
  private:
+  // rebuilds the SSM and the human for `conditions` where they differ from the current ones
+  void UseConditions(const TwinConditions& conditions);
+
   // lazy work of skipped ticks (kinematic mode): the pose and separation a read needs are
   // brought up to date first, so every read sees what ticking every step would have given
   void Settle() const;
@@ -216,8 +233,10 @@ class Twin {
   std::shared_ptr<const Planner> planner_;
   Config config_;
   Process process_;
+  // built from the current episode's conditions (s_.conditions)
   Ssm ssm_;
   Human human_;
+  TwinConditions built_;
   int substeps_ = 1;
   double servo_lead_[kRobotDof] = {};
 
