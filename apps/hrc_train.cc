@@ -48,11 +48,16 @@ int main(int argc, char** argv) {
     o.config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, o.config)) return 0;
     o.steps = steps;
+    if (!o.resume && o.config.learner.imitation_rounds > 0) {
+      o.teacher = hrc_app::ResolvePolicy(o.config.learner.imitation_teacher, o.config);
+    }
     o.evaluate = !no_eval;
     o.progress = !quiet;
     hrc::TrainResult r = hrc::Train(o);
-    std::fprintf(stderr, "run %s: %ld steps in %.1f s wall (collect %.1f s, update %.1f s)\n",
-                 r.run_dir.c_str(), r.timesteps, r.wall_s, r.collect_s, r.update_s);
+    std::fprintf(stderr,
+                 "run %s: %ld steps in %.1f s wall (imitation %.1f s, collect %.1f s, update "
+                 "%.1f s)\n",
+                 r.run_dir.c_str(), r.timesteps, r.wall_s, r.imitation_s, r.collect_s, r.update_s);
     // the learning curves; a missing gnuplot costs the picture, not the run
     std::string png = r.run_dir + "/learning_curves.png";
     try {

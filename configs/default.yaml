@@ -79,6 +79,12 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   hidden: 64                # units per hidden layer (2 layers, tanh) in actor and critic
   total_steps: 1300000      # environment steps over all environments (~17 min on 2 cores)
   checkpoint_every: 5       # updates between checkpoints
+  imitation_rounds: 0       # DAgger before PPO (0: none): round 0 the teacher acts, later rounds
+                            # the student's most likely action; the teacher labels every state
+  imitation_steps: 256      # steps per environment per round
+  imitation_epochs: 10      # passes over all rounds' labelled data per round
+  imitation_lr: 0.001       # Adam step size while imitating (PPO starts with a fresh Adam)
+  imitation_teacher: rollout # a policy name or a checkpoint file / run folder
 eval:                       # the evaluation at the end of hrc_train
   episodes: 20
   seed: 1000000             # never used in training

@@ -252,8 +252,21 @@ const std::vector<Param>& Schema() {
     p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
     p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
     p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
-    p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 1, 10000000000LL));
+    p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
     p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
+    p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
+    p.push_back(Int("learner.imitation_steps", HRC_FIELD(learner.imitation_steps), 1, 1 << 20));
+    p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
+    p.push_back(Real("learner.imitation_lr", HRC_FIELD(learner.imitation_lr), 1e-7, 1));
+    p.push_back({"learner.imitation_teacher",
+                 "a policy name (greedy, proactive-rule, rollout, clairvoyant, ...) or a "
+                 "checkpoint file or run folder",
+                 [](Config* c, const std::string& t) {
+                   if (t.empty()) return false;
+                   c->learner.imitation_teacher = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.learner.imitation_teacher; }});
 
     p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
     p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
@@ -487,6 +500,11 @@ void Validate(const Config& c) {
                         FormatNumber(bound(range + ".min", true)) + "); keep randomize." + key +
                         ".min >= " + range + ".min");
     }
+  }
+  if (c.learner.total_steps == 0 && c.learner.imitation_rounds == 0) {
+    throw ConfigError(
+        "config: key 'learner.total_steps' may be 0 only with learner.imitation_rounds > 0 "
+        "(nothing would be trained)");
   }
   if (c.process.order_crates_a + c.process.order_crates_b < 1) {
     throw ConfigError(

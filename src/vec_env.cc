@@ -29,8 +29,9 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed)
 VecEnv::~VecEnv() = default;
 
 void VecEnv::ResetOne(int i) {
-  const uint64_t n = envs_.size();
-  ResetResult r = envs_[i]->Reset(seed_ + i + n * episode_[i]);
+  const uint64_t n = envs_.size(), seed = seed_ + i + n * episode_[i];
+  ResetResult r = envs_[i]->Reset(seed);
+  if (!teachers_.empty()) teachers_[i]->Reset(seed);
   std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * kObsDim);
   std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
 }
@@ -70,6 +71,9 @@ void VecEnv::Run(int steps, RowActor* actor) {
     float* obs = obs_.data() + i * kObsDim;
     uint8_t* mask = mask_.data() + i * kNumActions;
     for (int t = 0; t < steps; ++t) {
+      if (!teachers_.empty()) {
+        teacher_[i] = teachers_[i]->Act(*envs_[i], envs_[i]->Observe(), envs_[i]->action_mask());
+      }
       StepOne(i, actor->Act(i, t, obs, mask));
       const bool ended = terminated_[i] || truncated_[i];
       actor->Observe(i, t, reward_[i], terminated_[i], truncated_[i],
@@ -77,6 +81,17 @@ void VecEnv::Run(int steps, RowActor* actor) {
     }
   });
   ReportFaults();
+}
+
+void VecEnv::SetTeacher(const PolicyFactory& make) {
+  teachers_.clear();
+  teacher_.assign(num_envs(), -1);
+  if (!make) return;
+  const uint64_t n = envs_.size();
+  for (int i = 0; i < num_envs(); ++i) {
+    teachers_.push_back(make());
+    teachers_.back()->Reset(seed_ + i + n * episode_[i]);  // the episode under way
+  }
 }
 
 void VecEnv::ReportFaults() {

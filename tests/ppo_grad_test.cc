@@ -127,6 +127,48 @@ TEST_P(PpoGradientTest, LossesAndGradientMatchTorchAutograd) {
 // without and with value clipping
 INSTANTIATE_TEST_SUITE_P(ValueClip, PpoGradientTest, ::testing::Values(0.0, 0.2));
 
+TEST(PpoGradientImitationTest, CrossEntropyGradientMatchesTorchAutograd) {
+  torch::manual_seed(4);
+  ActorCritic net(kObs, kActions, kHidden);
+  const Rollout r = MakeRollout(net, 30, 12);
+  const std::vector<int64_t> idx = {1, 4, 9, 16, 25, 29, 0, 7};
+  PpoCoefficients c;
+  c.imitation = true;
+  c.vf_coef = 0.5;
+  // the reference: -mean log pi(label) + vf_coef * mse(return, value)
+  const int64_t B = 30;
+  torch::Tensor rows =
+      torch::from_blob(const_cast<float*>(r.rows.data()), {B, kObs + kRowExtra}, torch::kFloat);
+  torch::Tensor masks =
+      torch::from_blob(const_cast<uint8_t*>(r.masks.data()), {B, kActions}, torch::kUInt8);
+  torch::Tensor ix = torch::tensor(idx);
+  torch::Tensor batch = rows.index_select(0, ix);
+  torch::Tensor o = batch.narrow(1, 0, kObs);
+  MaskedCategorical dist(net->Logits(o), masks.index_select(0, ix));
+  torch::Tensor ce = -dist.LogProb(batch.select(1, kObs + kColAction).to(torch::kLong)).mean();
+  torch::Tensor vf = torch::mse_loss(batch.select(1, kObs + kColReturn), net->Value(o));
+  (ce + 0.5 * vf).backward();
+  const std::vector<float> want = FlatGrad(net);
+  // agreement by hand: the most likely valid action against the label
+  torch::Tensor mode = dist.Mode();
+  double agree = 0;
+  for (size_t k = 0; k < idx.size(); ++k) {
+    agree += mode[k].item<int64_t>() == int64_t(batch[k][kObs + kColAction].item<float>());
+  }
+
+  NetShape shape{kObs, kHidden, kActions};
+  std::vector<float> grad(shape.size());
+  PpoGradient step(shape);
+  MinibatchStats s = step.Compute(Flat(net).data(), r.rows.data(), r.masks.data(), idx.data(),
+                                  int(idx.size()), c, grad.data());
+  EXPECT_NEAR(s.policy, ce.item<double>(), 1e-5);
+  EXPECT_NEAR(s.value, vf.item<double>(), 1e-5);
+  EXPECT_NEAR(s.agreement, agree / idx.size(), 1e-12);
+  double scale = 0;
+  for (float g : want) scale = std::max(scale, double(std::abs(g)));
+  for (size_t i = 0; i < want.size(); ++i) ASSERT_NEAR(grad[i], want[i], 1e-4 * scale) << i;
+}
+
 TEST(NetShapeTest, LayoutIsTheActorCriticsParameterOrder) {
   ActorCritic net(kObs, kActions, kHidden);
   NetShape shape{kObs, kHidden, kActions};

@@ -58,6 +58,9 @@ class ToyEnv : public BatchEnv {
   const uint8_t* terminated() const override { return term_.data(); }
   const uint8_t* truncated() const override { return trunc_.data(); }
   const float* final_obs() const override { return final_.data(); }
+  // with a teacher, it knows the target
+  const int* teacher_action() const override { return teacher_ ? target_.data() : nullptr; }
+  void set_teacher(bool on) { teacher_ = on; }
   std::vector<std::string> SaveState() const override { return {}; }
   void LoadState(const std::vector<std::string>&) override {}
 
@@ -77,6 +80,7 @@ class ToyEnv : public BatchEnv {
     }
   }
   int n_;
+  bool teacher_ = false;
   Rng rng_;
   std::vector<float> obs_;
   std::vector<uint8_t> mask_;
@@ -120,6 +124,37 @@ TEST(PpoTest, SolvesToyMaskedTaskWithinSmallBudget) {
   for (int k = 0; k < 4; ++k) mask[k * 4 + k] = 0;
   trainer.Predict(obs, mask, 4, actions);
   for (int k = 0; k < 4; ++k) EXPECT_NE(actions[k], k);
+}
+
+TEST(PpoTest, ImitationLearnsTheTeachersActionsWithoutReward) {
+  ToyEnv env(8);
+  LearnerConfig c = SmallConfig();
+  c.imitation_steps = 64;
+  c.imitation_epochs = 4;
+  c.imitation_lr = 3e-3;
+  PpoTrainer trainer(c, 4, 4, 5);
+  env.Reset();
+  EXPECT_THROW(trainer.Imitate(&env), std::invalid_argument);  // no teacher
+  env.set_teacher(true);
+  ImitationMetrics first = trainer.Imitate(&env);
+  EXPECT_EQ(first.round, 0);
+  EXPECT_EQ(first.samples, 8 * 64);
+  EXPECT_EQ(env.TakeHitRate(), 1.0);  // round 0: the teacher acts
+  EXPECT_LT(first.agreement, 0.7);    // the untrained student does not know the target
+  ImitationMetrics m;
+  for (int round = 1; round < 6; ++round) m = trainer.Imitate(&env);
+  EXPECT_EQ(m.round, 5);
+  EXPECT_EQ(m.samples, 6 * 8 * 64);   // every round's labels are kept
+  EXPECT_GT(m.agreement, 0.95);       // the student, acting, picks the teacher's action
+  EXPECT_GT(env.TakeHitRate(), 0.9);  // and later rounds are acted by the student
+  trainer.EndImitation();
+  float obs[16] = {};
+  uint8_t mask[16];
+  for (int k = 0; k < 4; ++k) obs[k * 4 + k] = 1;
+  std::fill(mask, mask + 16, 1);
+  int actions[4];
+  trainer.Predict(obs, mask, 4, actions);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(actions[k], k);
 }
 
 Config ShortTraining() {

@@ -46,6 +46,10 @@ class BatchEnv {
   virtual const uint8_t* terminated() const = 0;
   virtual const uint8_t* truncated() const = 0;
   virtual const float* final_obs() const = 0;
+  // The teacher's action for environment i's current observation, where the environments have
+  // a teacher (imitation learning; written in Run just before the actor is asked for
+  // environment i, so an actor may read its own environment's entry); null otherwise.
+  virtual const int* teacher_action() const { return nullptr; }
 
   // Runs `steps` steps of every environment with the actions of `actor`. This default steps the
   // environments together, step by step; an implementation may instead run each environment's

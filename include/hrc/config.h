@@ -121,6 +121,14 @@ struct LearnerConfig {
   int hidden = 64;  // units in each of the 2 hidden layers of actor and critic
   long total_steps = 1300000;
   int checkpoint_every = 5;  // updates between checkpoints
+  // imitation before PPO (DAgger): round 0 the teacher acts, later rounds the student's most
+  // likely action does; the teacher labels every visited state; the actor is fitted to the
+  // labels (cross-entropy) and the critic to the returns, over all rounds' data
+  int imitation_rounds = 0;  // 0: none
+  int imitation_steps = 256;  // steps per environment per round
+  int imitation_epochs = 10;  // passes over all labelled data per round
+  double imitation_lr = 1e-3;
+  std::string imitation_teacher = "rollout";  // a policy name or checkpoint, as --policy
 };
 
 // What hrc_train evaluates at the end of a run.

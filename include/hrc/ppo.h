@@ -31,6 +31,17 @@ struct UpdateMetrics {
   double collect_s = 0, update_s = 0;
 };
 
+// What one imitation round measured.
+struct ImitationMetrics {
+  int round = 0;
+  long samples = 0;       // labelled rows over all rounds
+  double agreement = 0;   // this round's rows where the student's most likely action, before
+                          // fitting, was the teacher's
+  double fitted_agreement = 0;  // the same over the last epoch's minibatches, while fitting
+  double policy_loss = 0, value_loss = 0;  // of the last epoch
+  double collect_s = 0, fit_s = 0;
+};
+
 // The trainer. Not thread-safe: called only from the learner thread. Uses one torch thread so
 // that results do not depend on the machine's core count.
 class PpoTrainer {
@@ -43,6 +54,18 @@ class PpoTrainer {
   UpdateMetrics Iterate(BatchEnv* env);
 
   long timesteps() const;
+
+  // Runs one imitation round (DAgger) on `env`, whose environments must have a teacher
+  // (BatchEnv::teacher_action): collects config.imitation_steps steps per environment, acted by
+  // the teacher in round 0 and by the student's most likely action afterwards, labels every
+  // state with the teacher's action, then fits the actor to all rounds' labels (cross-entropy)
+  // and the critic to their returns for config.imitation_epochs passes. Throws
+  // std::invalid_argument if `env` has no teacher.
+  ImitationMetrics Imitate(BatchEnv* env);
+
+  // Ends imitation: forgets the labelled data; PPO continues from the fitted networks with a
+  // fresh Adam state.
+  void EndImitation();
 
   // Writes model, optimizer, RNG, step counts, the environments' state (none if `env` is null)
   // and the caller's `run_state` bytes to `path` atomically, inside an envelope with a checksum.

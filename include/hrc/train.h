@@ -11,6 +11,7 @@
 #include "hrc/config.h"
 #include "hrc/eval.h"
 #include "hrc/file_io.h"
+#include "hrc/policy.h"
 
 namespace hrc {
 
@@ -34,12 +35,14 @@ struct TrainOptions {
   bool force = false;    // a new run may replace the run files already in out_dir
   bool evaluate = true;  // evaluate against the baselines at the end
   bool progress = true;  // live progress line on stderr
+  // the teacher of learner.imitation_rounds (a new run only; made per environment)
+  PolicyFactory teacher;
 };
 
 struct TrainResult {
   std::string run_dir;
   long timesteps = 0;
-  double wall_s = 0, collect_s = 0, update_s = 0;
+  double wall_s = 0, collect_s = 0, update_s = 0, imitation_s = 0;
   std::vector<EvalResult> evaluation;  // trained policy first, then the baselines
   // the run folder's lock, held until the result is destroyed so the caller can finish writing
   // into the folder (e.g. plots)

@@ -8,6 +8,7 @@
 
 #include "hrc/batch_env.h"
 #include "hrc/env.h"
+#include "hrc/policy.h"
 #include "hrc/thread_pool.h"
 
 namespace hrc {
@@ -39,6 +40,13 @@ class VecEnv : public BatchEnv {
   std::vector<std::string> SaveState() const override;
   void LoadState(const std::vector<std::string>& state) override;
 
+  const int* teacher_action() const override {
+    return teachers_.empty() ? nullptr : teacher_.data();
+  }
+  // Gives every environment a teacher made by `make` (reset with each episode's seed), whose
+  // action Run writes into teacher_action(); an empty factory removes the teachers.
+  void SetTeacher(const PolicyFactory& make);
+
   // Returns the statistics of episodes that ended since the last call, in environment order.
   std::vector<EpisodeStats> TakeFinished();
   int physics_faults() const { return physics_faults_; }
@@ -58,6 +66,8 @@ class VecEnv : public BatchEnv {
   std::vector<float> obs_, final_obs_, reward_;
   std::vector<uint8_t> mask_, terminated_, truncated_;
   std::vector<int> fault_count_;
+  std::vector<std::unique_ptr<Policy>> teachers_;  // one per environment, or none
+  std::vector<int> teacher_;
   int physics_faults_ = 0;
 
   // steps the environments, one job per environment (declared last: its workers stop first)

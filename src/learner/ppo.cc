@@ -52,6 +52,8 @@ std::string FromBytes(const std::string& path, const std::string& what, torch::T
 
 }  // namespace
 
+struct RolloutRows;
+
 struct PpoTrainer::Impl {
   LearnerConfig cfg;
   int obs_dim, n_actions;
@@ -122,6 +124,15 @@ struct PpoTrainer::Impl {
     }
   }
 
+  // collects one rollout into `rows` with the row network (a fresh copy of the torch one) and
+  // fills in its advantages and returns
+  void Collect(BatchEnv* env, RolloutRows* rows);
+
+  // imitation: every round's labelled rows, as rollout rows (the action column is the label)
+  std::vector<float> imitation_rows;
+  std::vector<uint8_t> imitation_masks;
+  int imitation_round = 0;
+
   // one sampling stream per environment, seeded by the trainer's seed and the index
   void SeedEnvRngs(int n) {
     env_rngs.clear();
@@ -144,6 +155,11 @@ struct RolloutRows : RowActor {
   std::vector<float> packed;  // per row: obs (D), action, log prob, value, advantage, return
   std::vector<float> rewards, values, advantages, returns;
   std::vector<uint8_t> masks, starts;
+  // imitation: the teacher's labels (BatchEnv::teacher_action), whether the teacher or the
+  // student's most likely action acts, and per environment how often the student agreed
+  const int* teacher = nullptr;
+  bool teacher_acts = false;
+  std::vector<long> agreed;
 
   RolloutRows(int t, int n, int d, int a, double g, const learner::RowNet& row_net,
               std::vector<Rng>& rngs, std::vector<uint8_t>& starts_before)
@@ -160,7 +176,8 @@ struct RolloutRows : RowActor {
         advantages(size_t(t) * n),
         returns(size_t(t) * n),
         masks(size_t(t) * n * a),
-        starts(size_t(t) * n) {}
+        starts(size_t(t) * n),
+        agreed(n, 0) {}
 
   float* Row(size_t row) { return packed.data() + row * (D + learner::kRowExtra); }
 
@@ -174,7 +191,21 @@ struct RolloutRows : RowActor {
     float value;
     net.Forward(obs, logits.data(), &value);
     learner::RowDistribution dist(logits.data(), mask, A);
-    const int a = env_rngs[env].Categorical(dist.probs.data(), A);
+    int a;
+    if (teacher) {
+      const int label = teacher[env];
+      if (label < 0 || label >= A || !mask[label]) {
+        throw std::logic_error("PpoTrainer: the teacher chose an invalid action");
+      }
+      const int best = static_cast<int>(
+          std::max_element(dist.probs.begin(), dist.probs.end()) - dist.probs.begin());
+      agreed[env] += best == label;
+      a = teacher_acts ? label : best;
+      r[D + kAction] = static_cast<float>(label);
+      r[D + kValue] = values[row] = value;
+      return a;
+    }
+    a = env_rngs[env].Categorical(dist.probs.data(), A);
     if (!mask[a]) throw std::logic_error("PpoTrainer: sampled an invalid action");
     r[D + kAction] = static_cast<float>(a);
     r[D + kLogProb] = static_cast<float>(dist.LogProb(logits.data(), a));
@@ -191,12 +222,100 @@ struct RolloutRows : RowActor {
   }
 };
 
+void PpoTrainer::Impl::Collect(BatchEnv* env, RolloutRows* rows) {
+  const int N = rows->N, D = rows->D;
+  const int T = static_cast<int>(rows->rewards.size() / N);
+  SyncRowNet();
+  env->Run(T, rows);
+  std::vector<float> last_v(N);
+  for (int i = 0; i < N; ++i) last_v[i] = row_net.Value(env->obs() + size_t(i) * D);
+  ComputeGae(rows->rewards.data(), rows->values.data(), rows->starts.data(), last_v.data(),
+             last_episode_starts.data(), T, N, cfg.gamma, cfg.gae_lambda,
+             rows->advantages.data(), rows->returns.data());
+  for (size_t i = 0; i < rows->rewards.size(); ++i) {
+    rows->Row(i)[D + RolloutRows::kAdvantage] = rows->advantages[i];
+    rows->Row(i)[D + RolloutRows::kReturn] = rows->returns[i];
+  }
+}
+
 PpoTrainer::PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed)
     : impl_(std::make_unique<Impl>(config, obs_dim, num_actions, seed)) {}
 
 PpoTrainer::~PpoTrainer() = default;
 
 long PpoTrainer::timesteps() const { return impl_->timesteps; }
+
+ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
+  Impl& m = *impl_;
+  const LearnerConfig& c = m.cfg;
+  const int N = env->num_envs(), T = c.imitation_steps, D = m.obs_dim, A = m.n_actions;
+  if (env->obs_dim() != D || env->num_actions() != A) {
+    throw std::invalid_argument("PpoTrainer: environment shape does not match the network");
+  }
+  if (!env->teacher_action()) {
+    throw std::invalid_argument("PpoTrainer::Imitate: the environments have no teacher");
+  }
+  if (m.last_episode_starts.size() != static_cast<size_t>(N)) m.last_episode_starts.assign(N, 1);
+  ImitationMetrics out;
+  out.round = m.imitation_round;
+
+  // collect: the teacher labels, the teacher (round 0) or the student acts
+  double t0 = Now();
+  RolloutRows rows(T, N, D, A, c.gamma, m.row_net, m.env_rngs, m.last_episode_starts);
+  rows.teacher = env->teacher_action();
+  rows.teacher_acts = m.imitation_round == 0;
+  m.Collect(env, &rows);
+  long agreed = 0;
+  for (long a : rows.agreed) agreed += a;
+  out.agreement = double(agreed) / (long(T) * N);
+  m.imitation_rows.insert(m.imitation_rows.end(), rows.packed.begin(), rows.packed.end());
+  m.imitation_masks.insert(m.imitation_masks.end(), rows.masks.begin(), rows.masks.end());
+  ++m.imitation_round;
+  out.collect_s = Now() - t0;
+
+  // fit actor and critic over all rounds' rows
+  t0 = Now();
+  const int64_t B = int64_t(m.imitation_masks.size()) / A;
+  out.samples = B;
+  learner::PpoCoefficients coef;
+  coef.vf_coef = c.vf_coef;
+  coef.imitation = true;
+  std::vector<int64_t> order(B);
+  for (int epoch = 0; epoch < c.imitation_epochs; ++epoch) {
+    for (int64_t i = 0; i < B; ++i) order[i] = i;
+    for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[m.rng.Next() % (i + 1)]);
+    double pg = 0, vf = 0, agree = 0;
+    int batches = 0;
+    for (int64_t start = 0; start < B; start += c.batch_size) {
+      const int n = static_cast<int>(std::min<int64_t>(c.batch_size, B - start));
+      learner::MinibatchStats l = m.gradient.Compute(
+          m.flat.data_ptr<float>(), m.imitation_rows.data(), m.imitation_masks.data(),
+          order.data() + start, n, coef, m.flat_grad.data_ptr<float>());
+      learner::ClipGradNorm(m.flat_grad.data_ptr<float>(), m.flat.numel(), c.max_grad_norm);
+      learner::AdamStep(m.flat.data_ptr<float>(), m.flat_grad.data_ptr<float>(),
+                        m.adam_m.data_ptr<float>(), m.adam_v.data_ptr<float>(), m.flat.numel(),
+                        ++m.adam_step, c.imitation_lr, 1e-5);
+      pg += l.policy;
+      vf += l.value;
+      agree += l.agreement;
+      ++batches;
+    }
+    out.policy_loss = pg / batches;
+    out.value_loss = vf / batches;
+    out.fitted_agreement = agree / batches;
+  }
+  out.fit_s = Now() - t0;
+  return out;
+}
+
+void PpoTrainer::EndImitation() {
+  Impl& m = *impl_;
+  m.imitation_rows = {};
+  m.imitation_masks = {};
+  m.adam_m.zero_();
+  m.adam_v.zero_();
+  m.adam_step = 0;
+}
 
 UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   Impl& m = *impl_;
@@ -216,19 +335,9 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
 
   // rollout: every environment acts with the row network in its own worker job
   double t0 = Now();
-  m.SyncRowNet();
   RolloutRows rows(T, N, D, A, c.gamma, m.row_net, m.env_rngs, m.last_episode_starts);
-  env->Run(T, &rows);
-  std::vector<float> last_v(N);
-  for (int i = 0; i < N; ++i) last_v[i] = m.row_net.Value(env->obs() + size_t(i) * D);
-  ComputeGae(rows.rewards.data(), rows.values.data(), rows.starts.data(), last_v.data(),
-             m.last_episode_starts.data(), T, N, c.gamma, c.gae_lambda, rows.advantages.data(),
-             rows.returns.data());
+  m.Collect(env, &rows);
   const int64_t B = int64_t(T) * N, W = D + learner::kRowExtra;
-  for (int64_t i = 0; i < B; ++i) {
-    rows.Row(i)[D + RolloutRows::kAdvantage] = rows.advantages[i];
-    rows.Row(i)[D + RolloutRows::kReturn] = rows.returns[i];
-  }
   m.timesteps += long(T) * N;
   out.collect_s = Now() - t0;
 

@@ -104,19 +104,31 @@ MinibatchStats PpoGradient::Compute(const float* params, const float* rows, cons
       entropy -= p[j] * logp[j];
     }
     const int a = static_cast<int>(columns_[kColAction](r));
-    const double log_ratio = logp[a] - columns_[kColLogProb](r);
-    const double ratio = std::exp(log_ratio);
-    const double clipped = std::clamp(ratio, 1 - eps, 1 + eps);
-    const double s1 = adv(r) * ratio, s2 = adv(r) * clipped;
-    const bool in_range = ratio >= 1 - eps && ratio <= 1 + eps;
-    // torch.min sends the gradient to the smaller term (half to each on a tie); the clamped
-    // term passes it only inside the clip range
-    const double through = s1 < s2 ? 1.0 : s1 > s2 ? double(in_range) : 0.5 + 0.5 * in_range;
-    out.policy -= std::min(s1, s2) * inv_n;
-    out.entropy -= entropy * inv_n;
-    out.clip_fraction += (std::abs(ratio - 1) > eps) * inv_n;
-    out.approx_kl += ((ratio - 1) - log_ratio) * inv_n;
-    const double g = -adv(r) * ratio * through * inv_n;  // d policy loss / d log pi(a)
+    double g;  // d policy loss / d log pi(a)
+    if (coef.imitation) {
+      out.policy -= logp[a] * inv_n;
+      int best = a;
+      for (int j = 0; j < A; ++j) {
+        if (mask[j] && logp[j] > logp[best]) best = j;
+      }
+      out.agreement += (best == a) * inv_n;
+      out.entropy -= entropy * inv_n;
+      g = -inv_n;
+    } else {
+      const double log_ratio = logp[a] - columns_[kColLogProb](r);
+      const double ratio = std::exp(log_ratio);
+      const double clipped = std::clamp(ratio, 1 - eps, 1 + eps);
+      const double s1 = adv(r) * ratio, s2 = adv(r) * clipped;
+      const bool in_range = ratio >= 1 - eps && ratio <= 1 + eps;
+      // torch.min sends the gradient to the smaller term (half to each on a tie); the clamped
+      // term passes it only inside the clip range
+      const double through = s1 < s2 ? 1.0 : s1 > s2 ? double(in_range) : 0.5 + 0.5 * in_range;
+      out.policy -= std::min(s1, s2) * inv_n;
+      out.entropy -= entropy * inv_n;
+      out.clip_fraction += (std::abs(ratio - 1) > eps) * inv_n;
+      out.approx_kl += ((ratio - 1) - log_ratio) * inv_n;
+      g = -adv(r) * ratio * through * inv_n;
+    }
     for (int j = 0; j < A; ++j) {
       if (!mask[j]) continue;
       const double d_entropy = coef.ent_coef * inv_n * p[j] * (logp[j] + entropy);

@@ -34,12 +34,16 @@ enum RowColumn { kColAction = 0, kColLogProb, kColValue, kColAdvantage, kColRetu
 struct PpoCoefficients {
   double clip_range = 0.2, clip_range_vf = 0, ent_coef = 0, vf_coef = 0.5;
   bool normalize_advantage = true;
+  // imitation (behaviour cloning): the policy loss is the cross-entropy -mean log pi(a) of the
+  // rows' actions (a teacher's) instead of the clipped surrogate; value and entropy terms stay
+  bool imitation = false;
 };
 
 // What one minibatch measured: the losses (entropy as the loss term, -mean entropy) and the
-// clipping and KL statistics, as ComputePpoLosses reports them.
+// clipping and KL statistics, as ComputePpoLosses reports them; in imitation, the share of rows
+// whose most likely valid action is the row's action.
 struct MinibatchStats {
-  double policy = 0, value = 0, entropy = 0, clip_fraction = 0, approx_kl = 0;
+  double policy = 0, value = 0, entropy = 0, clip_fraction = 0, approx_kl = 0, agreement = 0;
 };
 
 // Computes one minibatch's losses and writes their gradient into `grad` (size() floats). The

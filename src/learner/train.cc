@@ -28,9 +28,9 @@ const char* kMetricsHeader =
 
 // the files a run folder holds (and --force replaces)
 bool IsRunFile(const std::string& name) {
-  static const char* kFiles[] = {"config.yaml",        "run.yaml",      "run.txt",
-                                 "metrics.csv",        "checkpoint.pt", "eval.md",
-                                 "learning_curves.png"};
+  static const char* kFiles[] = {"config.yaml",   "run.yaml",      "run.txt",
+                                 "metrics.csv",   "checkpoint.pt", "eval.md",
+                                 "imitation.csv", "learning_curves.png"};
   for (const char* f : kFiles) {
     if (name == f || name == std::string(f) + ".tmp") return true;
   }
@@ -236,6 +236,50 @@ TrainResult Train(const TrainOptions& options) {
   run.envs = o.envs;
   run.seed = o.seed;
   run.config_yaml = ToYaml(config);
+
+  if (!o.resume && lc.imitation_rounds > 0) {
+    // imitation (DAgger) before PPO: the teacher labels, the student learns; one row per round
+    if (!o.teacher) {
+      throw std::invalid_argument("Train: learner.imitation_rounds > 0 needs a teacher");
+    }
+    const double t0 = Now();
+    env.SetTeacher(o.teacher);
+    std::string csv =
+        "round,samples,agreement,fitted_agreement,policy_loss,value_loss,episodes,"
+        "ep_halts_mean,ep_cycle_time_min_mean,ep_success_rate,collect_s,fit_s\n";
+    for (int round = 0; round < lc.imitation_rounds; ++round) {
+      ImitationMetrics im = trainer.Imitate(&env);
+      double halts = 0, cycle = 0, success = 0;
+      const std::vector<EpisodeStats> ended = env.TakeFinished();
+      for (const EpisodeStats& e : ended) {
+        halts += e.halts;
+        cycle += e.sim_s / 60;
+        success += e.success;
+      }
+      const double n = std::max<size_t>(1, ended.size());
+      char row[320];
+      std::snprintf(row, sizeof(row), "%d,%ld,%.4f,%.4f,%.5f,%.5f,%zu,%.3f,%.3f,%.3f,%.2f,%.2f\n",
+                    im.round, im.samples, im.agreement, im.fitted_agreement, im.policy_loss,
+                    im.value_loss, ended.size(), halts / n, cycle / n, success / n, im.collect_s,
+                    im.fit_s);
+      csv += row;
+      WriteFileAtomic((dir / "imitation.csv").string(), csv);
+      if (o.progress) {
+        std::fprintf(stderr,
+                     "\rimitation round %d/%d: %ld labels, agreement %.3f (fitted %.3f), "
+                     "episodes %zu: halts %.2f cycle %.1f min   ",
+                     round + 1, lc.imitation_rounds, im.samples, im.agreement,
+                     im.fitted_agreement, ended.size(), halts / n, cycle / n);
+      }
+    }
+    if (o.progress) std::fprintf(stderr, "\n");
+    env.SetTeacher({});
+    trainer.EndImitation();
+    result.imitation_s = Now() - t0;
+    // the imitated policy is a checkpoint of its own: a run may stop here (total_steps 0)
+    run.metrics = metrics;
+    trainer.Save(ckpt.string(), &env, ToBytes(run));
+  }
 
   const double loop_start = Now();
   const long steps_at_start = trainer.timesteps();
