@@ -204,9 +204,13 @@ StepResult Env::Step(int action) {
   } else {
     ++stats_.productive_actions;
     const MotionPlan& plan = Plan(action);
-    if (!plan.segments.empty() && plan.segments[0].place >= 0) {
-      double px = twin_.cell().layout().place[plan.segments[0].place][0];
-      double hx = twin_.human().position[0];
+    const int zone = twin_.human().current_zone();
+    const bool at_bench =
+        zone == kZoneFeederA || zone == kZoneFeederB || zone == kZoneSlotL || zone == kZoneSlotR;
+    if (at_bench && !plan.segments.empty() && plan.segments[0].place >= 0) {
+      const double px = twin_.cell().layout().place[plan.segments[0].place][0];
+      const double hx = twin_.human().position[0];
+      ++stats_.bench_actions;
       if (px * hx < 0) ++stats_.opposite_side_actions;
     }
   }

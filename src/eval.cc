@@ -52,6 +52,7 @@ int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency())
 Summary Summarize(const std::vector<double>& v) {
   Summary s;
   const size_t n = v.size();
+  s.n = n;
   if (n == 0) return s;
   for (double x : v) s.mean += x;
   s.mean /= n;
@@ -77,8 +78,7 @@ void Summarize(EvalResult* r) {
     waits.push_back(e.waits);
     tools.push_back(e.tool_changes);
     ret.push_back(e.episode_return);
-    opposite.push_back(e.productive_actions ? double(e.opposite_side_actions) / e.productive_actions
-                                            : 0);
+    if (e.bench_actions > 0) opposite.push_back(double(e.opposite_side_actions) / e.bench_actions);
     success += e.success;
     r->physics_faults += e.physics_fault;
   }
@@ -149,9 +149,9 @@ std::string MarkdownTable(const std::vector<EvalResult>& results, const std::str
   if (!labels.empty()) s << "| " << label_header << " ";
   s << "| policy | physics | episodes | cycle time (min) | halts / episode | halted (s) | slowed "
        "(s) "
-       "| min separation (m) | waits | tool changes | success |\n";
+       "| min separation (m) | waits | tool changes | opposite side | success |\n";
   if (!labels.empty()) s << "|---";
-  s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  s << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (size_t i = 0; i < results.size(); ++i) {
     const EvalResult& r = results[i];
     if (!labels.empty()) s << "| " << labels[i] << " ";
@@ -159,6 +159,7 @@ std::string MarkdownTable(const std::vector<EvalResult>& results, const std::str
       << Cell(r.cycle_time_min, 2) << " | " << Cell(r.halts, 2) << " | " << Cell(r.halted_s, 1)
       << " | " << Cell(r.slowed_s, 1) << " | " << Cell(r.min_separation_m, 3) << " | "
       << Cell(r.waits, 1) << " | " << Cell(r.tool_changes, 1) << " | "
+      << (r.opposite_side_share.n ? FormatFixed(r.opposite_side_share.mean, 2) : "-") << " | "
       << FormatFixed(100 * r.success_rate, 0) << "% |\n";
   }
   return s.str();
@@ -189,15 +190,17 @@ std::string ToJson(const EvalResult& r) {
 std::string ToCsv(const EvalResult& r) {
   std::ostringstream s;
   s << "policy,physics,seed,cycle_time_min,halts,halted_s,slowed_s,min_separation_m,waits,wait_s,"
-       "tool_changes,redundant_tool_changes,decisions,opposite_side_actions,productive_actions,"
+       "tool_changes,redundant_tool_changes,decisions,opposite_side_actions,bench_actions,"
+       "productive_actions,"
        "episode_return,success,physics_fault\n";
   for (size_t i = 0; i < r.episodes.size(); ++i) {
     const EpisodeStats& e = r.episodes[i];
     s << r.policy << ',' << r.physics << ',' << r.seed + i << ',' << e.sim_s / 60 << ',' << e.halts
       << ',' << e.halted_s << ',' << e.slowed_s << ',' << e.min_separation_m << ',' << e.waits
       << ',' << e.wait_s << ',' << e.tool_changes << ',' << e.redundant_tool_changes << ','
-      << e.decisions << ',' << e.opposite_side_actions << ',' << e.productive_actions << ','
-      << e.episode_return << ',' << e.success << ',' << e.physics_fault << '\n';
+      << e.decisions << ',' << e.opposite_side_actions << ',' << e.bench_actions << ','
+      << e.productive_actions << ',' << e.episode_return << ',' << e.success << ','
+      << e.physics_fault << '\n';
   }
   return s.str();
 }

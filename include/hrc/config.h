@@ -124,7 +124,7 @@ struct LearnerConfig {
   // imitation before PPO (DAgger): round 0 the teacher acts, later rounds the student's most
   // likely action does; the teacher labels every visited state; the actor is fitted to the
   // labels (cross-entropy) and the critic to the returns, over all rounds' data
-  int imitation_rounds = 0;  // 0: none
+  int imitation_rounds = 0;   // 0: none
   int imitation_steps = 256;  // steps per environment per round
   int imitation_epochs = 10;  // passes over all labelled data per round
   double imitation_lr = 1e-3;

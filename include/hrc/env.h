@@ -54,8 +54,11 @@ struct EpisodeStats {
   int needless_waits = 0;
   int decisions = 0;
   int productive_actions = 0;
-  int opposite_side_actions = 0;  // productive actions whose first work point is on the other
-                                  // side of the bench from the human (x sign)
+  // Opposite Side Tasking: of the productive actions started while the human works (stands) at a
+  // bench zone (a feeder or a box slot), those whose first work point is on the other half of the
+  // bench (x sign) from the human
+  int bench_actions = 0;
+  int opposite_side_actions = 0;
   double episode_return = 0;
   bool success = false;
   bool physics_fault = false;

@@ -18,6 +18,7 @@ namespace hrc {
 // Mean, sample standard deviation and 95% confidence half-width (Student t) of a sample.
 struct Summary {
   double mean = 0, std = 0, ci95 = 0;
+  size_t n = 0;  // values summarized
 };
 
 Summary Summarize(const std::vector<double>& values);

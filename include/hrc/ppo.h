@@ -34,9 +34,9 @@ struct UpdateMetrics {
 // What one imitation round measured.
 struct ImitationMetrics {
   int round = 0;
-  long samples = 0;       // labelled rows over all rounds
-  double agreement = 0;   // this round's rows where the student's most likely action, before
-                          // fitting, was the teacher's
+  long samples = 0;             // labelled rows over all rounds
+  double agreement = 0;         // this round's rows where the student's most likely action, before
+                                // fitting, was the teacher's
   double fitted_agreement = 0;  // the same over the last epoch's minibatches, while fitting
   double policy_loss = 0, value_loss = 0;  // of the last epoch
   double collect_s = 0, fit_s = 0;

@@ -197,8 +197,8 @@ struct RolloutRows : RowActor {
       if (label < 0 || label >= A || !mask[label]) {
         throw std::logic_error("PpoTrainer: the teacher chose an invalid action");
       }
-      const int best = static_cast<int>(
-          std::max_element(dist.probs.begin(), dist.probs.end()) - dist.probs.begin());
+      const int best = static_cast<int>(std::max_element(dist.probs.begin(), dist.probs.end()) -
+                                        dist.probs.begin());
       agreed[env] += best == label;
       a = teacher_acts ? label : best;
       r[D + kAction] = static_cast<float>(label);
@@ -230,8 +230,8 @@ void PpoTrainer::Impl::Collect(BatchEnv* env, RolloutRows* rows) {
   std::vector<float> last_v(N);
   for (int i = 0; i < N; ++i) last_v[i] = row_net.Value(env->obs() + size_t(i) * D);
   ComputeGae(rows->rewards.data(), rows->values.data(), rows->starts.data(), last_v.data(),
-             last_episode_starts.data(), T, N, cfg.gamma, cfg.gae_lambda,
-             rows->advantages.data(), rows->returns.data());
+             last_episode_starts.data(), T, N, cfg.gamma, cfg.gae_lambda, rows->advantages.data(),
+             rows->returns.data());
   for (size_t i = 0; i < rows->rewards.size(); ++i) {
     rows->Row(i)[D + RolloutRows::kAdvantage] = rows->advantages[i];
     rows->Row(i)[D + RolloutRows::kReturn] = rows->returns[i];

@@ -28,8 +28,8 @@ const char* kMetricsHeader =
 
 // the files a run folder holds (and --force replaces)
 bool IsRunFile(const std::string& name) {
-  static const char* kFiles[] = {"config.yaml",   "run.yaml",      "run.txt",
-                                 "metrics.csv",   "checkpoint.pt", "eval.md",
+  static const char* kFiles[] = {"config.yaml",   "run.yaml",           "run.txt",
+                                 "metrics.csv",   "checkpoint.pt",      "eval.md",
                                  "imitation.csv", "learning_curves.png"};
   for (const char* f : kFiles) {
     if (name == f || name == std::string(f) + ".tmp") return true;
@@ -268,8 +268,8 @@ TrainResult Train(const TrainOptions& options) {
         std::fprintf(stderr,
                      "\rimitation round %d/%d: %ld labels, agreement %.3f (fitted %.3f), "
                      "episodes %zu: halts %.2f cycle %.1f min   ",
-                     round + 1, lc.imitation_rounds, im.samples, im.agreement,
-                     im.fitted_agreement, ended.size(), halts / n, cycle / n);
+                     round + 1, lc.imitation_rounds, im.samples, im.agreement, im.fitted_agreement,
+                     ended.size(), halts / n, cycle / n);
       }
     }
     if (o.progress) std::fprintf(stderr, "\n");
