@@ -56,8 +56,8 @@ reward:
   box: 0.2
   crate: 0.5
   order: 5.0
-  lambda: 0.02              # proximity penalty weight (per second in the slowing zone, scaled by depth)
-  halt_penalty: 50.0        # per halt, scaled by lambda (1.0 per halt with the default lambda)
+  lambda: 0.03              # proximity penalty weight (per second in the slowing zone, scaled by depth)
+  halt_penalty: 50.0        # per halt, scaled by lambda (1.5 per halt with the default lambda)
   terminal_penalty: 0.0     # extra penalty when terminate_on_halt ends an episode
   redundant_tool_change: 0.2
   needless_wait: 0.05
@@ -65,8 +65,8 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   n_steps: 2048             # rollout steps per environment per update
   batch_size: 64
   n_epochs: 10
-  learning_rate: 0.0003
-  anneal_lr: false          # linear decay to 0 over total_steps
+  learning_rate: 0.0001     # (MaskablePPO: 3e-4) fine-tuning the imitated policy
+  anneal_lr: true           # linear decay to 0 over total_steps (MaskablePPO: false)
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -77,9 +77,10 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   target_kl: 0              # 0: no early stop
   normalize_advantage: true
   hidden: 64                # units per hidden layer (2 layers, tanh) in actor and critic
-  total_steps: 1300000      # environment steps over all environments (~17 min on 2 cores)
+  total_steps: 3000000      # PPO environment steps over all environments (~7 min on 2 cores
+                            # with the imitation rounds)
   checkpoint_every: 5       # updates between checkpoints
-  imitation_rounds: 0       # DAgger before PPO (0: none): round 0 the teacher acts, later rounds
+  imitation_rounds: 8       # DAgger before PPO (0: none): round 0 the teacher acts, later rounds
                             # the student's most likely action; the teacher labels every state
   imitation_steps: 256      # steps per environment per round
   imitation_epochs: 10      # passes over all rounds' labelled data per round

@@ -301,10 +301,10 @@ TEST(PpoTest, FailedSaveKeepsThePreviousCheckpoint) {
 }
 
 TEST(PpoTest, CommittedVersionOneCheckpointStillEvaluates) {
-  // docs/runs/proactive was written by checkpoint version 1 (no envelope, no checksum)
-  const std::string run = HRC_SOURCE_DIR "/docs/runs/proactive";
-  EXPECT_NO_THROW(TrainedPolicyFactory(run));
-  std::string m = CheckpointError([&] { ReadCheckpointRunState(run + "/checkpoint.pt"); });
+  // the proactive run committed before checksums: checkpoint version 1 (no envelope)
+  const std::string file = HRC_SOURCE_DIR "/tests/data/checkpoint_v1.pt";
+  EXPECT_NO_THROW(TrainedPolicyFactory(file));
+  std::string m = CheckpointError([&] { ReadCheckpointRunState(file); });
   EXPECT_NE(m.find("written by an older version"), std::string::npos) << m;
 }
 

@@ -95,7 +95,7 @@ struct RewardConfig {
   double box = 0.2;
   double crate = 0.5;
   double order = 5.0;
-  double lambda = 0.02;
+  double lambda = 0.03;
   double halt_penalty = 50.0;
   double terminal_penalty = 0.0;
   double redundant_tool_change = 0.2;
@@ -107,8 +107,8 @@ struct LearnerConfig {
   int n_steps = 2048;  // rollout steps per environment per update
   int batch_size = 64;
   int n_epochs = 10;
-  double learning_rate = 3e-4;
-  bool anneal_lr = false;  // linear decay to 0 over total_steps
+  double learning_rate = 1e-4;  // MaskablePPO: 3e-4 (here PPO fine-tunes an imitated policy)
+  bool anneal_lr = true;        // linear decay to 0 over total_steps (MaskablePPO: false)
   double gamma = 0.99;
   double gae_lambda = 0.95;
   double clip_range = 0.2;
@@ -119,12 +119,12 @@ struct LearnerConfig {
   double target_kl = 0;  // 0: no early stop
   bool normalize_advantage = true;
   int hidden = 64;  // units in each of the 2 hidden layers of actor and critic
-  long total_steps = 1300000;
+  long total_steps = 3000000;
   int checkpoint_every = 5;  // updates between checkpoints
   // imitation before PPO (DAgger): round 0 the teacher acts, later rounds the student's most
   // likely action does; the teacher labels every visited state; the actor is fitted to the
   // labels (cross-entropy) and the critic to the returns, over all rounds' data
-  int imitation_rounds = 0;   // 0: none
+  int imitation_rounds = 8;   // 0: none
   int imitation_steps = 256;  // steps per environment per round
   int imitation_epochs = 10;  // passes over all labelled data per round
   double imitation_lr = 1e-3;
