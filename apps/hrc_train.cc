@@ -49,7 +49,11 @@ int main(int argc, char** argv) {
     if (hrc_app::PrintRequested(common, o.config)) return 0;
     o.steps = steps;
     if (!o.resume && o.config.learner.imitation_rounds > 0) {
-      o.teacher = hrc_app::ResolvePolicy(o.config.learner.imitation_teacher, o.config);
+      try {
+        o.teacher = hrc_app::ResolvePolicy(o.config.learner.imitation_teacher, o.config);
+      } catch (const hrc_app::UsageError& e) {
+        throw hrc::ConfigError(std::string("key 'learner.imitation_teacher': ") + e.what());
+      }
     }
     o.evaluate = !no_eval;
     o.progress = !quiet;

@@ -13,15 +13,16 @@ ffmpeg -v error -y -ss 40 -i renders/proactive_episode.mp4 -frames:v 1 renders/p
 # the same seed under the greedy heuristic, for comparison
 $b/hrc_render --policy greedy --seed 1000000 --timeline renders/greedy_timeline.png
 
-# learning curves of both committed runs
-$b/hrc_render --curves docs/runs/proactive docs/runs/greedy --curves-out renders/learning_curves.png
+# learning curves of the committed runs
+$b/hrc_render --curves docs/runs/proactive docs/runs/greedy docs/runs/robust \
+  --curves-out renders/learning_curves.png
 
 # SSM trade-offs: a stricter assumed human speed, and a wider slowing band
 $b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactive \
-  --sweep ssm.v_human=1.0:2.4:0.2 --episodes 20 --seed 1000000 \
+  --policy docs/runs/robust --sweep ssm.v_human=1.0:2.4:0.2 --episodes 20 --seed 1000000 \
   --csv renders/sweep_v_human.csv --png renders/tradeoff_v_human.png > renders/sweep_v_human.md
 $b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactive \
-  --sweep ssm.slow_margin=0.05:0.95:0.1 --episodes 20 --seed 1000000 \
+  --policy docs/runs/robust --sweep ssm.slow_margin=0.05:0.95:0.1 --episodes 20 --seed 1000000 \
   --csv renders/sweep_slow_margin.csv --png renders/tradeoff_slow_margin.png \
   > renders/sweep_slow_margin.md
 ls -la renders

@@ -95,7 +95,8 @@ TEST(AppsTest, TrainWritesRunFolderAndResumes) {
   std::filesystem::remove_all(dir);
   std::string common =
       " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
-      "--set learner.checkpoint_every=1 --set env.time_limit_min=3";
+      "--set learner.checkpoint_every=1 --set env.time_limit_min=3 "
+      "--set learner.imitation_rounds=0";
   Outcome first = RunApp("hrc_train --steps 64 --out " + dir + common);
   ASSERT_EQ(first.status, 0) << first.output;
   Outcome second = RunApp("hrc_train --steps 128 --quiet --no-eval --resume " + dir);
@@ -112,6 +113,25 @@ TEST(AppsTest, TrainWritesRunFolderAndResumes) {
   char magic[4] = {};
   png.read(magic, 4);
   EXPECT_EQ(std::string(magic + 1, 3), "PNG") << second.output;
+}
+
+TEST(AppsTest, TrainImitatesATeacherBeforePpo) {
+  std::string dir = testing::TempDir() + "/app_imitation";
+  std::filesystem::remove_all(dir);
+  Outcome o = RunApp("hrc_train --steps 64 --envs 2 --quiet --no-eval --out " + dir +
+                     " --set learner.n_steps=32 --set learner.hidden=16 "
+                     "--set env.time_limit_min=3 --set learner.imitation_rounds=2 "
+                     "--set learner.imitation_steps=16 --set learner.imitation_teacher=greedy");
+  ASSERT_EQ(o.status, 0) << o.output;
+  std::ifstream in(dir + "/imitation.csv");
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 3u);  // header + 2 rounds
+  EXPECT_EQ(lines[0].rfind("round,samples,agreement", 0), 0u);
+  EXPECT_EQ(lines[2].rfind("1,64,", 0), 0u) << lines[2];  // 2 rounds x 2 envs x 16 steps
+  // a teacher that does not exist is bad input, named
+  ExpectError("hrc_train --steps 64 --out " + dir + "_bad --set learner.imitation_teacher=nope",
+              "key 'learner.imitation_teacher': --policy 'nope': unknown policy");
 }
 
 TEST(AppsTest, RenderRejectsOddSize) {

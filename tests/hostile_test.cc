@@ -49,7 +49,8 @@ std::string Fresh(const std::string& name) {
 // a small, fast training run (2 envs x 32 steps per update)
 const std::string kTinyRun =
     " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
-    "--set learner.checkpoint_every=1 --set env.time_limit_min=3";
+    "--set learner.checkpoint_every=1 --set env.time_limit_min=3 "
+    "--set learner.imitation_rounds=0";
 
 // the embedded cell with `from` replaced by `to`, written to a temporary file
 std::string CellWith(const std::string& name, const std::string& from, const std::string& to) {
@@ -335,7 +336,8 @@ TEST(HostileTest, KilledAndResumedRunGivesTheUninterruptedMetrics) {
                                             "--set",     "learner.n_steps=256",
                                             "--set",     "learner.hidden=16",
                                             "--set",     "learner.checkpoint_every=3",
-                                            "--set",     "env.time_limit_min=3"};
+                                            "--set",     "env.time_limit_min=3",
+                                            "--set",     "learner.imitation_rounds=0"};
   auto args = [&](const std::string& out) {
     std::vector<std::string> a = {std::string(HRC_BINARY_DIR) + "/hrc_train", "--out", out};
     a.insert(a.end(), options.begin(), options.end());

@@ -11,14 +11,14 @@ tolerance:
 entries:
   - policy: ../../docs/runs/proactive
     physics: kinematic
-    cycle_time_min: 32.5509
-    halts: 0.9
-    success_rate: 0.9
+    cycle_time_min: 26.6286
+    halts: 0.4
+    success_rate: 1
   - policy: ../../docs/runs/proactive
     physics: dynamic
-    cycle_time_min: 32.5509
-    halts: 0.9
-    success_rate: 0.9
+    cycle_time_min: 26.6286
+    halts: 0.4
+    success_rate: 1
   - policy: greedy
     physics: kinematic
     cycle_time_min: 25.8292

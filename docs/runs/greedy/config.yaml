@@ -5,6 +5,7 @@ env:
   time_limit_min: 60
   max_wait_s: 15
   terminate_on_halt: false
+  skip_free_ticks: true
 process:
   box_capacity: 6
   crate_capacity: 4
@@ -93,8 +94,32 @@ learner:
   target_kl: 0
   normalize_advantage: true
   hidden: 64
-  total_steps: 1500000
+  total_steps: 1300000
   checkpoint_every: 5
+  imitation_rounds: 0
+  imitation_steps: 256
+  imitation_epochs: 10
+  imitation_lr: 0.001
+  imitation_teacher: rollout
 eval:
   episodes: 20
   seed: 1000000
+  sample_actions: false
+planner:
+  copies: 16
+  horizon_s: 30
+  safety_window_s: 0
+  charge_next_motion: false
+  work_piece_s: 7.25
+  work_box_s: 20.7
+  work_crate_s: 15.2
+  base: greedy
+  threads: 1
+render:
+  width: 640
+  height: 480
+  camera: overview
+  fps: 30
+  speed: 1
+  max_seconds: 0
+  timeline_dt: 0.1

@@ -5,6 +5,7 @@ env:
   time_limit_min: 60
   max_wait_s: 15
   terminate_on_halt: false
+  skip_free_ticks: true
 process:
   box_capacity: 6
   crate_capacity: 4
@@ -72,7 +73,7 @@ reward:
   box: 0.2
   crate: 0.5
   order: 5
-  lambda: 0.02
+  lambda: 0.03
   halt_penalty: 50
   terminal_penalty: 0
   redundant_tool_change: 0.2
@@ -81,8 +82,8 @@ learner:
   n_steps: 2048
   batch_size: 64
   n_epochs: 10
-  learning_rate: 0.0003
-  anneal_lr: false
+  learning_rate: 0.0001
+  anneal_lr: true
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -93,8 +94,32 @@ learner:
   target_kl: 0
   normalize_advantage: true
   hidden: 64
-  total_steps: 1500000
+  total_steps: 3000000
   checkpoint_every: 5
+  imitation_rounds: 8
+  imitation_steps: 256
+  imitation_epochs: 10
+  imitation_lr: 0.001
+  imitation_teacher: rollout
 eval:
   episodes: 20
   seed: 1000000
+  sample_actions: false
+planner:
+  copies: 16
+  horizon_s: 30
+  safety_window_s: 0
+  charge_next_motion: false
+  work_piece_s: 7.25
+  work_box_s: 20.7
+  work_crate_s: 15.2
+  base: greedy
+  threads: 1
+render:
+  width: 640
+  height: 480
+  camera: overview
+  fps: 30
+  speed: 1
+  max_seconds: 0
+  timeline_dt: 0.1
