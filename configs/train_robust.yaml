@@ -3,7 +3,7 @@
 # observation carries S_p and the slowing distance, so the policy sees the SSM in force. The
 # held-out profiles of configs/profiles/ are never used in training: their values fall inside
 # these ranges but their combinations are not the training distribution's.
-#   hrc_train --config configs/train_robust.yaml --envs 8 --out runs/robust
+#   hrc_train --config configs/train_robust.yaml --envs 8 --out runs/robust   (6M PPO steps)
 randomize:
   ssm.v_human: {min: 1.0, max: 2.6}
   ssm.slow_margin: {min: 0.25, max: 0.6}
@@ -36,4 +36,4 @@ learner:
   imitation_rounds: 8
   learning_rate: 0.0001
   anneal_lr: true
-  total_steps: 3000000
+  total_steps: 6000000

@@ -94,7 +94,7 @@ learner:
   target_kl: 0
   normalize_advantage: true
   hidden: 64
-  total_steps: 3000000
+  total_steps: 6000000
   checkpoint_every: 5
   imitation_rounds: 8
   imitation_steps: 256
