@@ -133,6 +133,23 @@ struct PpoTrainer::Impl {
   std::vector<uint8_t> imitation_masks;
   int imitation_round = 0;
 
+  // checks `env` against the network and sizes the per-environment state for it
+  void Prepare(const BatchEnv* env) {
+    const size_t n = env->num_envs();
+    if (env->obs_dim() != obs_dim || env->num_actions() != n_actions) {
+      throw std::invalid_argument("PpoTrainer: environment shape does not match the network");
+    }
+    if (last_episode_starts.size() != n) last_episode_starts.assign(n, 1);
+    if (env_rngs.size() != n) SeedEnvRngs(static_cast<int>(n));
+  }
+
+  // one optimizer step from flat_grad: global-norm clipping, then Adam at `lr`
+  void ApplyGradient(double lr) {
+    learner::ClipGradNorm(flat_grad.data_ptr<float>(), flat.numel(), cfg.max_grad_norm);
+    learner::AdamStep(flat.data_ptr<float>(), flat_grad.data_ptr<float>(), adam_m.data_ptr<float>(),
+                      adam_v.data_ptr<float>(), flat.numel(), ++adam_step, lr, 1e-5);
+  }
+
   // one sampling stream per environment, seeded by the trainer's seed and the index
   void SeedEnvRngs(int n) {
     env_rngs.clear();
@@ -249,13 +266,10 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
   Impl& m = *impl_;
   const LearnerConfig& c = m.cfg;
   const int N = env->num_envs(), T = c.imitation_steps, D = m.obs_dim, A = m.n_actions;
-  if (env->obs_dim() != D || env->num_actions() != A) {
-    throw std::invalid_argument("PpoTrainer: environment shape does not match the network");
-  }
+  m.Prepare(env);
   if (!env->teacher_action()) {
     throw std::invalid_argument("PpoTrainer::Imitate: the environments have no teacher");
   }
-  if (m.last_episode_starts.size() != static_cast<size_t>(N)) m.last_episode_starts.assign(N, 1);
   ImitationMetrics out;
   out.round = m.imitation_round;
 
@@ -291,10 +305,7 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
       learner::MinibatchStats l = m.gradient.Compute(
           m.flat.data_ptr<float>(), m.imitation_rows.data(), m.imitation_masks.data(),
           order.data() + start, n, coef, m.flat_grad.data_ptr<float>());
-      learner::ClipGradNorm(m.flat_grad.data_ptr<float>(), m.flat.numel(), c.max_grad_norm);
-      learner::AdamStep(m.flat.data_ptr<float>(), m.flat_grad.data_ptr<float>(),
-                        m.adam_m.data_ptr<float>(), m.adam_v.data_ptr<float>(), m.flat.numel(),
-                        ++m.adam_step, c.imitation_lr, 1e-5);
+      m.ApplyGradient(c.imitation_lr);
       pg += l.policy;
       vf += l.value;
       agree += l.agreement;
@@ -321,11 +332,7 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   Impl& m = *impl_;
   const LearnerConfig& c = m.cfg;
   const int N = env->num_envs(), T = c.n_steps, D = m.obs_dim, A = m.n_actions;
-  if (env->obs_dim() != D || env->num_actions() != A) {
-    throw std::invalid_argument("PpoTrainer: environment shape does not match the network");
-  }
-  if (m.last_episode_starts.size() != static_cast<size_t>(N)) m.last_episode_starts.assign(N, 1);
-  if (m.env_rngs.size() != static_cast<size_t>(N)) m.SeedEnvRngs(N);
+  m.Prepare(env);
   UpdateMetrics out;
 
   // learning rate: constant, or linear to zero over total_steps
@@ -362,10 +369,7 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
         keep_training = false;
         break;
       }
-      learner::ClipGradNorm(m.flat_grad.data_ptr<float>(), m.flat.numel(), c.max_grad_norm);
-      learner::AdamStep(m.flat.data_ptr<float>(), m.flat_grad.data_ptr<float>(),
-                        m.adam_m.data_ptr<float>(), m.adam_v.data_ptr<float>(), m.flat.numel(),
-                        ++m.adam_step, lr, 1e-5);
+      m.ApplyGradient(lr);
       pg_sum += l.policy;
       vf_sum += l.value;
       ent_sum += l.entropy;
