@@ -13,23 +13,17 @@ namespace {
 
 constexpr int kObs = 7, kHidden = 16, kActions = 5;
 
-std::vector<float> Flat(ActorCritic& net) {
+// the network's parameters (or, with `grad`, their gradients) flattened in parameters() order
+std::vector<float> Flat(ActorCritic& net, bool grad = false) {
   std::vector<float> out;
   for (const torch::Tensor& p : net->parameters()) {
-    torch::Tensor f = p.detach().flatten().contiguous();
+    torch::Tensor f = (grad ? p.grad() : p.detach()).flatten().contiguous();
     out.insert(out.end(), f.data_ptr<float>(), f.data_ptr<float>() + f.numel());
   }
   return out;
 }
 
-std::vector<float> FlatGrad(ActorCritic& net) {
-  std::vector<float> out;
-  for (const torch::Tensor& p : net->parameters()) {
-    torch::Tensor f = p.grad().flatten().contiguous();
-    out.insert(out.end(), f.data_ptr<float>(), f.data_ptr<float>() + f.numel());
-  }
-  return out;
-}
+std::vector<float> FlatGrad(ActorCritic& net) { return Flat(net, true); }
 
 // a rollout of `n` rows whose old log probabilities lie off the network's so that some ratios
 // fall outside the clip range, with random masks (each row keeps its action valid)

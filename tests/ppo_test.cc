@@ -101,6 +101,17 @@ LearnerConfig SmallConfig() {
   return c;
 }
 
+// the deterministic policy picks the toy task's target for each of the 4 targets
+void ExpectPicksTheTarget(const PpoTrainer& trainer) {
+  float obs[16] = {};
+  uint8_t mask[16];
+  for (int k = 0; k < 4; ++k) obs[k * 4 + k] = 1;
+  std::fill(mask, mask + 16, 1);
+  int actions[4];
+  trainer.Predict(obs, mask, 4, actions);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(actions[k], k);
+}
+
 TEST(PpoTest, SolvesToyMaskedTaskWithinSmallBudget) {
   ToyEnv env(8);
   PpoTrainer trainer(SmallConfig(), 4, 4, 3);
@@ -148,13 +159,7 @@ TEST(PpoTest, ImitationLearnsTheTeachersActionsWithoutReward) {
   EXPECT_GT(m.agreement, 0.95);       // the student, acting, picks the teacher's action
   EXPECT_GT(env.TakeHitRate(), 0.9);  // and later rounds are acted by the student
   trainer.EndImitation();
-  float obs[16] = {};
-  uint8_t mask[16];
-  for (int k = 0; k < 4; ++k) obs[k * 4 + k] = 1;
-  std::fill(mask, mask + 16, 1);
-  int actions[4];
-  trainer.Predict(obs, mask, 4, actions);
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(actions[k], k);
+  ExpectPicksTheTarget(trainer);
 }
 
 Config ShortTraining() {
