@@ -41,7 +41,7 @@ target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::T
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
-add_library(hrc_env src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
+add_library(hrc_env src/tracker.cc src/intent.cc src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
   src/sweep.cc src/frontier.cc src/regression.cc src/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)

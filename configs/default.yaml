@@ -105,6 +105,19 @@ planner:                    # policies rollout / clairvoyant: model-predictive s
                             # with SSM bypassed, 8 episodes); all 0: no value
   base: greedy              # continues each branch: greedy, proactive-rule, random or a checkpoint
   threads: 1                # threads for one decision's branches (0: all cores)
+perception:                 # what the policy sees of the human (SSM always uses the true human)
+  mode: oracle              # oracle: the human FSM's destination, task and time left;
+                            # tracked: only a tracker's measurements and goal inference
+  noise_std: 0.05           # m, Gaussian noise per measured position coordinate
+  latency_s: 0.1            # s from the human being somewhere to its measurement arriving
+  rate_hz: 10               # measurements per second (<= 1 / env.control_dt)
+  dropout_prob: 0.01        # probability that a measurement starts a dropout
+  dropout_mean_s: 0.5       # s, mean dropout length (exponential)
+  intent_kappa: 4           # goal inference: heading concentration of a walking human
+  intent_stop_speed: 0.2    # m/s: slower counts as standing
+  intent_zone_radius: 0.3   # m: standing this close to a zone's point is working there
+  intent_switch_rate: 0.02  # 1/s: hazard that a walking human's goal changes
+  intent_speed_window_s: 0.5 # s of measurements the velocity estimate spans
 render:                     # hrc_render: headless video of an evaluation episode
   width: 640                # pixels, even (H.264 yuv420p)
   height: 480

@@ -289,6 +289,24 @@ const std::vector<Param>& Schema() {
                  [](const Config& c) { return c.planner.base; }});
     p.push_back(Int("planner.threads", HRC_FIELD(planner.threads), 0, 1024));
 
+    p.push_back(Enum<PerceptionMode>(
+        "perception.mode", HRC_FIELD(perception.mode),
+        {{"oracle", PerceptionMode::kOracle}, {"tracked", PerceptionMode::kTracked}}));
+    p.push_back(Real("perception.noise_std", HRC_FIELD(perception.noise_std), 0, 1));
+    p.push_back(Real("perception.latency_s", HRC_FIELD(perception.latency_s), 0, 2));
+    p.push_back(Real("perception.rate_hz", HRC_FIELD(perception.rate_hz), 0.5, 250));
+    p.push_back(Real("perception.dropout_prob", HRC_FIELD(perception.dropout_prob), 0, 0.5));
+    p.push_back(Real("perception.dropout_mean_s", HRC_FIELD(perception.dropout_mean_s), 0, 60));
+    p.push_back(Real("perception.intent_kappa", HRC_FIELD(perception.intent_kappa), 0, 100));
+    p.push_back(
+        Real("perception.intent_stop_speed", HRC_FIELD(perception.intent_stop_speed), 0.01, 2));
+    p.push_back(
+        Real("perception.intent_zone_radius", HRC_FIELD(perception.intent_zone_radius), 0.05, 2));
+    p.push_back(
+        Real("perception.intent_switch_rate", HRC_FIELD(perception.intent_switch_rate), 0, 10));
+    p.push_back(Real("perception.intent_speed_window_s",
+                     HRC_FIELD(perception.intent_speed_window_s), 0.05, 5));
+
     p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
     p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
     p.push_back({"render.camera", "a camera name of the cell model (overview, top, side)",
@@ -408,6 +426,10 @@ const char* PhysicsName(Physics physics) {
   return physics == Physics::kDynamic ? "dynamic" : "kinematic";
 }
 
+const char* PerceptionModeName(PerceptionMode mode) {
+  return mode == PerceptionMode::kTracked ? "tracked" : "oracle";
+}
+
 void ApplyYaml(const std::string& text, const std::string& source, Config* config) {
   YAML::Node root;
   try {
@@ -509,6 +531,17 @@ void Validate(const Config& c) {
   if (c.process.order_crates_a + c.process.order_crates_b < 1) {
     throw ConfigError(
         "config: keys 'process.order_crates_a' + 'process.order_crates_b' must be >= 1");
+  }
+  // the tracker measures at control ticks and holds the measurements still in flight
+  const PerceptionConfig& pc = c.perception;
+  if (pc.rate_hz * c.env.control_dt > 1 + 1e-9) {
+    throw ConfigError("config: key 'perception.rate_hz' must be <= 1 / env.control_dt (" +
+                      FormatNumber(1 / c.env.control_dt) + "), got " + FormatNumber(pc.rate_hz));
+  }
+  if (pc.latency_s * pc.rate_hz > kMaxMeasurementsInFlight) {
+    throw ConfigError("config: keys 'perception.latency_s' x 'perception.rate_hz' must be <= " +
+                      std::to_string(kMaxMeasurementsInFlight) + " (measurements in flight), got " +
+                      FormatNumber(pc.latency_s * pc.rate_hz));
   }
 }
 

@@ -96,34 +96,8 @@ void Human::StartTask(const ProcessState& s, HumanState* h) const {
     h->rng.Seed(h->task_key ^ (static_cast<uint64_t>(h->tasks_started) * 0x9e3779b97f4a7c15ULL));
   }
   ++h->tasks_started;
-  // weights depend on the line state: a full open box, a low feeder, an empty slot
-  const int cap = process_->config().feeder_capacity;
-  const int box_cap = process_->config().box_capacity;
-  double w[kNumHumanTasks] = {};
-  for (int t = 0; t < kNumHumanTasks; ++t) {
-    const HumanTaskDef& def = kTasks[t];
-    switch (def.effect) {
-      case HumanEffect::kRestock: {
-        const int level = s.feeder[def.arg];
-        if (level < cap) {
-          double low = level <= config_.low_feeder_level ? config_.low_feeder_boost : 1.0;
-          w[t] = h->weight[t] * low * (cap - level) / cap;
-        }
-        break;
-      }
-      case HumanEffect::kCloseLid: {
-        const BoxSlot& b = s.slot[def.arg];
-        if (b.present && !b.closed && b.fill >= box_cap) w[t] = h->weight[t];
-        break;
-      }
-      case HumanEffect::kBringBox:
-        if (!s.slot[def.arg].present) w[t] = h->weight[t];
-        break;
-      case HumanEffect::kNone:
-        w[t] = h->weight[t];
-        break;
-    }
-  }
+  double w[kNumHumanTasks];
+  TaskWeights(s, h->weight, w);
   h->task = h->rng.Categorical(w, kNumHumanTasks);
   const HumanTaskDef& def = kTasks[h->task];
   for (int i = 0; i < def.num_legs; ++i) {
@@ -134,6 +108,38 @@ void Human::StartTask(const ProcessState& s, HumanState* h) const {
   h->leg = 0;
   h->walking = true;
   h->work_left = h->legs[0].work_s;
+}
+
+void Human::TaskWeights(const ProcessState& s, const std::array<double, kNumHumanTasks>& weight,
+                        double w[kNumHumanTasks]) const {
+  // weights depend on the line state: a full open box, a low feeder, an empty slot
+  const int cap = process_->config().feeder_capacity;
+  const int box_cap = process_->config().box_capacity;
+  for (int t = 0; t < kNumHumanTasks; ++t) {
+    w[t] = 0;
+    const HumanTaskDef& def = kTasks[t];
+    switch (def.effect) {
+      case HumanEffect::kRestock: {
+        const int level = s.feeder[def.arg];
+        if (level < cap) {
+          double low = level <= config_.low_feeder_level ? config_.low_feeder_boost : 1.0;
+          w[t] = weight[t] * low * (cap - level) / cap;
+        }
+        break;
+      }
+      case HumanEffect::kCloseLid: {
+        const BoxSlot& b = s.slot[def.arg];
+        if (b.present && !b.closed && b.fill >= box_cap) w[t] = weight[t];
+        break;
+      }
+      case HumanEffect::kBringBox:
+        if (!s.slot[def.arg].present) w[t] = weight[t];
+        break;
+      case HumanEffect::kNone:
+        w[t] = weight[t];
+        break;
+    }
+  }
 }
 
 void Human::Hold(int zone, double seconds, HumanState* h) const {

@@ -1,5 +1,7 @@
 #include "hrc/rng.h"
 
+#include <cmath>
+
 namespace hrc {
 namespace {
 
@@ -28,6 +30,14 @@ uint64_t Rng::Next() {
   s_[3] = Rotl(s_[3], 45);
   return result;
 }
+
+double Rng::Normal() {
+  const double u1 = 1.0 - Uniform();  // (0, 1]
+  const double u2 = Uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+double Rng::Exponential(double mean) { return -mean * std::log(1.0 - Uniform()); }
 
 int Rng::Categorical(const double* weights, int n) {
   double total = 0;

@@ -161,6 +161,30 @@ struct PlannerConfig {
   int threads = 1;              // threads for the branches of one decision (0: all cores)
 };
 
+// The most tracker measurements in flight at once (perception.latency_s x perception.rate_hz).
+inline constexpr int kMaxMeasurementsInFlight = 60;
+
+// What the policy sees of the human (the SSM always uses the true human volume).
+enum class PerceptionMode { kOracle, kTracked };
+
+// The human tracker and the goal-inference filter of `tracked` mode (docs/DESIGN.md#perception).
+struct PerceptionConfig {
+  // oracle: the observation reads the human FSM (destination, task, time left); tracked: only
+  // the tracker's measurements and the goal-inference filter's estimates
+  PerceptionMode mode = PerceptionMode::kOracle;
+  double noise_std = 0.05;      // m, Gaussian noise per position coordinate
+  double latency_s = 0.1;       // s from the human being somewhere to the measurement arriving
+  double rate_hz = 10;          // measurements per second (at most one per control tick)
+  double dropout_prob = 0.01;   // probability that a measurement starts a dropout
+  double dropout_mean_s = 0.5;  // s, mean length of a dropout (exponential)
+  // goal inference: a walking human heads for its goal with von Mises heading noise
+  double intent_kappa = 4;             // heading concentration (0: heading says nothing)
+  double intent_stop_speed = 0.2;      // m/s below which the human counts as standing
+  double intent_zone_radius = 0.3;     // m: standing this close to a zone's point is working there
+  double intent_switch_rate = 0.02;    // 1/s: hazard that the goal changes while walking
+  double intent_speed_window_s = 0.5;  // s of measurements the velocity estimate spans
+};
+
 // What hrc_render draws and how fast the video runs.
 struct RenderConfig {
   int width = 640;   // pixels, even
@@ -191,6 +215,7 @@ struct Config {
   EvalConfig eval;
   PlannerConfig planner;
   RenderConfig render;
+  PerceptionConfig perception;
   std::map<std::string, RandomizedKey> randomize;  // by key, e.g. "ssm.v_human"; empty: none
 };
 
@@ -239,6 +264,7 @@ Config DrawRandomized(const Config& config, uint64_t seed);
 std::string ToYaml(const Config& config);
 
 const char* PhysicsName(Physics physics);
+const char* PerceptionModeName(PerceptionMode mode);
 
 }  // namespace hrc
 

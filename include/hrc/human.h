@@ -110,6 +110,12 @@ class Human {
   // goes on. For tests and what-if scenarios.
   void Hold(int zone, double seconds, HumanState* h) const;
 
+  // Writes into `w` the weight of each task starting now in line state `s` for per-episode task
+  // weights `weight` (0 for a task the line does not call for: a full feeder, no full open box,
+  // no empty slot); a task is drawn with probability proportional to it.
+  void TaskWeights(const ProcessState& s, const std::array<double, kNumHumanTasks>& weight,
+                   double w[kNumHumanTasks]) const;
+
   // Returns the seconds left in the current task if walking went at the current speed.
   double TaskTimeLeft(const HumanState& h) const;
 

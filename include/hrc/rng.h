@@ -32,6 +32,12 @@ class Rng {
   // Returns a uniform double in [range.min, range.max].
   double Uniform(const Range& range) { return range.min + (range.max - range.min) * Uniform(); }
 
+  // Returns a standard normal draw (Box-Muller; two uniforms per call).
+  double Normal();
+
+  // Returns an exponential draw with mean `mean` (0 for mean 0).
+  double Exponential(double mean);
+
   // Returns an index drawn with probability proportional to `weights[i]` (n > 0, sum > 0).
   int Categorical(const double* weights, int n);
 

@@ -1,0 +1,160 @@
+#include "hrc/intent.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+constexpr double kDt = 0.02;
+
+const CellLayout& Layout() { return hrc_test::Cell()->layout(); }
+
+struct Fixture {
+  Process process{ProcessConfig{}};
+  PerceptionConfig config;
+  IntentFilter filter{config, HumanConfig{}, process, Layout()};
+};
+
+// an exact report of a human at `p` moving with `v`
+TrackerView Report(const Point2& p, const Point2& v, bool fresh = true) {
+  TrackerView view;
+  view.position = p;
+  view.velocity = v;
+  view.fresh = fresh;
+  return view;
+}
+
+int Argmax(const ZoneBelief& b) {
+  return static_cast<int>(std::max_element(b.begin(), b.end()) - b.begin());
+}
+
+double Sum(const ZoneBelief& b) {
+  double s = 0;
+  for (double v : b) s += v;
+  return s;
+}
+
+// walks a human in a straight line from `from` to zone `goal` at 1.2 m/s, updating every tick;
+// returns the belief in `goal` at each tenth of the way
+std::vector<double> WalkTo(const Fixture& f, const ProcessState& line, int from, int goal,
+                           IntentState* s) {
+  const Point2 a = Layout().zone[from], b = Layout().zone[goal];
+  const double len = std::hypot(b[0] - a[0], b[1] - a[1]);
+  const Point2 v = {1.2 * (b[0] - a[0]) / len, 1.2 * (b[1] - a[1]) / len};
+  const int ticks = static_cast<int>(len / 1.2 / kDt);
+  std::vector<double> out;
+  for (int i = 1; i <= ticks; ++i) {
+    const double u = double(i) / ticks;
+    const Point2 p = {a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])};
+    f.filter.Update(s->t + kDt, line, Report(p, v, i % 5 == 0), s);
+    if (i % std::max(1, ticks / 10) == 0) out.push_back(s->belief[goal]);
+  }
+  return out;
+}
+
+TEST(IntentTest, PriorFollowsTheLineState) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  // full feeders, boxes in both slots, none full: a human leaving slot L starts a new task,
+  // and the line calls only for desk work
+  ZoneBelief p = f.filter.Prior(line, kZoneSlotL);
+  EXPECT_NEAR(Sum(p), 1, 1e-12);
+  EXPECT_GT(p[kZoneDesk], 0.99);
+  // a low feeder makes restocking (the shelf first) likely
+  line.feeder[kTypeA] = 2;
+  p = f.filter.Prior(line, kZoneDesk);
+  EXPECT_EQ(Argmax(p), kZoneShelf);
+  EXPECT_EQ(p[kZoneDesk], 0);
+  // a full open box makes closing its lid likely
+  ProcessState full = f.process.Initial();
+  for (int i = 0; i < 6; ++i) f.process.PlacePiece(&full, kRight, kTypeB);
+  p = f.filter.Prior(full, kZoneDesk);
+  EXPECT_EQ(Argmax(p), kZoneSlotR);
+  // after the shelf comes a feeder; after the box stack a slot
+  p = f.filter.Prior(line, kZoneShelf);
+  EXPECT_NEAR(p[kZoneFeederA] + p[kZoneFeederB], 1, 1e-12);
+  EXPECT_GT(p[kZoneFeederA], p[kZoneFeederB]);  // feeder A is the low one
+  p = f.filter.Prior(line, kZoneBoxStack);
+  EXPECT_NEAR(p[kZoneSlotL] + p[kZoneSlotR], 1, 1e-12);
+}
+
+TEST(IntentTest, StandingStillBetweenZonesKeepsThePrior) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  line.feeder[kTypeB] = 1;
+  IntentState s;
+  f.filter.Reset(0, line, &s);
+  const ZoneBelief prior = s.belief;
+  EXPECT_EQ(prior, f.filter.Prior(line, kZoneDesk));
+  // halfway between the desk and the shelf, not moving
+  const Point2 a = Layout().zone[kZoneDesk], b = Layout().zone[kZoneShelf];
+  const Point2 mid = {0.5 * (a[0] + b[0]) + 0.7, 0.5 * (a[1] + b[1])};
+  for (int i = 1; i <= 500; ++i) f.filter.Update(i * kDt, line, Report(mid, {0, 0}), &s);
+  for (int z = 0; z < kNumHumanZones; ++z) EXPECT_DOUBLE_EQ(s.belief[z], prior[z]) << z;
+  EXPECT_EQ(s.standing_zone, kZoneNone);
+}
+
+TEST(IntentTest, WalkingStraightAtAZoneConvergesToIt) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  line.feeder[kTypeA] = 3;
+  line.feeder[kTypeB] = 3;
+  // from the shelf to feeder B: the prior splits between the feeders, the heading decides
+  for (int goal : {kZoneFeederA, kZoneFeederB}) {
+    IntentState s;
+    f.filter.Reset(0, line, &s);
+    s.left_zone = kZoneShelf;
+    s.belief = f.filter.Prior(line, kZoneShelf);
+    EXPECT_LT(s.belief[goal], 0.6);
+    const std::vector<double> b = WalkTo(f, line, kZoneShelf, goal, &s);
+    ASSERT_GE(b.size(), 5u);
+    EXPECT_GT(b[b.size() / 2], 0.9) << goal;
+    EXPECT_GT(b.back(), 0.97) << goal;
+    EXPECT_EQ(Argmax(s.belief), goal);
+    // walking: arrival is estimated from the distance left
+    const IntentEstimate e = f.filter.Estimate(s, Report(Layout().zone[goal], {1.2, 0}));
+    EXPECT_LT(e.arrive_s, 0.5);
+  }
+}
+
+TEST(IntentTest, StandingAtAZoneIsWorkingThereAndLeaveTimeCountsDown) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  IntentState s;
+  f.filter.Reset(0, line, &s);
+  const Point2 desk = Layout().zone[kZoneDesk];
+  for (int i = 1; i <= 250; ++i)
+    f.filter.Update(i * kDt, line, Report(desk, {0, 0}, i % 5 == 0), &s);
+  EXPECT_EQ(s.standing_zone, kZoneDesk);
+  EXPECT_GT(s.belief[kZoneDesk], 0.99);
+  IntentEstimate e = f.filter.Estimate(s, Report(desk, {0, 0}));
+  EXPECT_EQ(e.arrive_s, 0);
+  // nominal desk work: the midpoint of desk_s (15..45 s); 5 s have passed
+  EXPECT_NEAR(e.leave_s, 30 - (5 - kDt), 1e-9);
+  // starting to walk away: heading for what follows the desk (a new task), not the desk
+  f.filter.Update(s.t + kDt, line, Report({desk[0] + 0.05, desk[1]}, {1.2, 0}), &s);
+  EXPECT_EQ(s.standing_zone, kZoneNone);
+  EXPECT_EQ(s.left_zone, kZoneDesk);
+  EXPECT_LT(s.belief[kZoneDesk], 1e-3);
+}
+
+TEST(IntentTest, FilterStateIsAValue) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  line.feeder[kTypeA] = 3;
+  IntentState a;
+  f.filter.Reset(0, line, &a);
+  a.left_zone = kZoneShelf;
+  IntentState b = a;
+  WalkTo(f, line, kZoneShelf, kZoneFeederA, &a);
+  WalkTo(f, line, kZoneShelf, kZoneFeederA, &b);
+  EXPECT_EQ(a.belief, b.belief);
+}
+
+}  // namespace
+}  // namespace hrc
