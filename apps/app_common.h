@@ -134,7 +134,7 @@ inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Co
     };
   }
   if (std::filesystem::exists(policy)) {
-    return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions);
+    return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions, config.perception.mode);
   }
   throw UsageError("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
                    ") and no such checkpoint or run folder");

@@ -352,8 +352,8 @@ int main(int argc, char** argv) {
                  learner_updates, learner_envs, config.learner.n_steps, all);
     LearnerNumbers learn1 = MeasureLearner(kin, learner_envs, 1, learner_updates);
     LearnerNumbers learnN = MeasureLearner(kin, learner_envs, all, learner_updates);
-    const hrc::UpdateFloor floor =
-        hrc::MeasureUpdateFloor(config.learner, hrc::kObsDim, hrc::kNumActions);
+    const hrc::UpdateFloor floor = hrc::MeasureUpdateFloor(
+        config.learner, hrc::ObsDim(config.perception.mode), hrc::kNumActions);
 
     // rendering: frames of a greedy episode at the configured size, with and without the
     // H.264 encoding (a video in /tmp)

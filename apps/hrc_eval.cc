@@ -6,6 +6,7 @@
 #include "app_common.h"
 #include "hrc/eval.h"
 #include "hrc/observation.h"
+#include "hrc/plot.h"
 #include "hrc/regression.h"
 
 int main(int argc, char** argv) {
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1000;
   std::string json_path, csv_path;
   bool obs_table = false;
+  std::string intent_png;
   const std::string names = hrc_app::PolicyNameList();
   app.add_option("--policy", policies,
                  "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
@@ -32,7 +34,11 @@ int main(int argc, char** argv) {
   app.add_option("--profiles", profiles_dir,
                  "evaluate every policy under each *.yaml in this folder (operator profiles, "
                  "applied after --config, before --set): one row per profile and policy");
-  app.add_flag("--obs-table", obs_table, "print the observation layout as Markdown and exit");
+  app.add_option("--intent-png", intent_png,
+                 "perception.mode=tracked: draw the goal-inference accuracy against seconds "
+                 "before arrival (one curve per policy) into this PNG");
+  app.add_flag("--obs-table", obs_table,
+               "print the observation layout of the perception mode in force as Markdown and exit");
   std::string baseline_path, physics_only;
   bool bless = false;
   app.add_option("--baseline", baseline_path,
@@ -48,7 +54,9 @@ int main(int argc, char** argv) {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
     if (obs_table) {
-      std::cout << hrc::ObservationTableMarkdown();
+      std::cout << "Observation layout '" << hrc::ObservationLayoutName(config.perception.mode)
+                << "' (perception.mode), " << hrc::ObsDim(config.perception.mode) << " floats:\n\n"
+                << hrc::ObservationTableMarkdown(config.perception.mode);
       return 0;
     }
     if (!baseline_path.empty()) {
@@ -131,6 +139,17 @@ int main(int argc, char** argv) {
       json_paths.push_back(path);
     }
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
+    const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
+    if (!intent_png.empty()) {
+      if (!tracked) {
+        throw hrc_app::UsageError(
+            "--intent-png: goal inference runs only with --set perception.mode=tracked");
+      }
+      if (!hrc::GnuplotAvailable()) {
+        throw std::runtime_error("--intent-png needs gnuplot (apt-get install -y gnuplot-nox)");
+      }
+      hrc::PrepareOutputFile("--intent-png", intent_png);
+    }
     std::vector<hrc::EvalResult> results;
     std::string csv;
     for (size_t k = 0; k < policies.size(); ++k) {
@@ -147,6 +166,25 @@ int main(int argc, char** argv) {
     }
     if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, csv);
     std::cout << hrc::MarkdownTable(results);
+    if (tracked) {
+      std::vector<hrc::IntentCurve> curves;
+      for (const hrc::EvalResult& r : results) {
+        std::cout << "\nGoal inference, " << r.policy << " (every control tick):\n\n"
+                  << hrc::IntentAccuracyMarkdown(r);
+        hrc::IntentCurve c{r.policy, {}, {}, {}};
+        for (int b = 0; b < hrc::kIntentWalkBins; ++b) {
+          const hrc::IntentBin& x = r.intent[b];
+          if (x.ticks == 0) continue;
+          c.seconds.push_back((b + 0.5) * hrc::kIntentBinS);
+          c.top1.push_back(double(x.top1) / x.ticks);
+          c.posterior.push_back(x.posterior / x.ticks);
+        }
+        curves.push_back(std::move(c));
+      }
+      if (!intent_png.empty()) {
+        hrc::PlotIntentAccuracy(curves, intent_png, "Goal inference of the tracked human");
+      }
+    }
     return 0;
   });
 }

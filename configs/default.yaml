@@ -114,7 +114,7 @@ perception:                 # what the policy sees of the human (SSM always uses
   dropout_prob: 0.01        # probability that a measurement starts a dropout
   dropout_mean_s: 0.5       # s, mean dropout length (exponential)
   intent_kappa: 4           # goal inference: heading concentration of a walking human
-  intent_stop_speed: 0.2    # m/s: slower counts as standing
+  intent_stop_speed: 0.3    # m/s: slower near a zone is arriving there
   intent_zone_radius: 0.3   # m: standing this close to a zone's point is working there
   intent_switch_rate: 0.02  # 1/s: hazard that a walking human's goal changes
   intent_speed_window_s: 0.5 # s of measurements the velocity estimate spans

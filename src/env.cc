@@ -61,7 +61,7 @@ double ActionClearance(const Twin& twin, const MotionPlan& plan) {
 
 namespace {
 
-constexpr uint64_t kEnvStateTag = 0x4852434556530001ULL;  // "HRCEVS" v1
+constexpr uint64_t kEnvStateTag = 0x4852434556530002ULL;  // "HRCEVS" v2 (with perception)
 
 }  // namespace
 
@@ -69,6 +69,7 @@ std::string EnvStateToBytes(const EnvState& state) {
   ByteWriter w;
   w.Put(kEnvStateTag);
   PutTwinState(state.twin, &w);
+  w.Put(state.perception);
   w.Put(state.stats);
   w.Put(state.last_action);
   w.Put(state.last_duration);
@@ -82,6 +83,7 @@ EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes) {
   if (r.Get<uint64_t>() != kEnvStateTag) r.Fail();
   EnvState state;
   state.twin = GetTwinState(m, &r);
+  state.perception = r.Get<PerceptionState>();
   state.stats = r.Get<EpisodeStats>();
   state.last_action = r.Get<int>();
   state.last_duration = r.Get<double>();
@@ -93,7 +95,10 @@ EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes) {
 
 Env::Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> planner,
          const Config& config)
-    : config_(config), twin_(std::move(cell), std::move(planner), config) {}
+    : config_(config),
+      twin_(std::move(cell), std::move(planner), config),
+      tracker_(config.perception),
+      intent_(config.perception, config.human, twin_.process(), twin_.cell().layout()) {}
 
 ResetResult Env::Reset(uint64_t seed) {
   if (config_.randomize.empty()) {
@@ -102,6 +107,12 @@ ResetResult Env::Reset(uint64_t seed) {
     // the episode's operator and SSM, drawn from the randomize ranges
     const Config drawn = DrawRandomized(config_, seed);
     twin_.Reset(seed, TwinConditions{drawn.human, drawn.ssm});
+  }
+  // the tracker starts at the operator's known start; the filter from the line's prior
+  perception_ = PerceptionState();
+  if (config_.perception.mode == PerceptionMode::kTracked) {
+    tracker_.Reset(seed, twin_.time(), twin_.human().position, &perception_.tracker);
+    intent_.Reset(twin_.time(), twin_.state(), &perception_.intent);
   }
   stats_ = EpisodeStats{};
   stats_.min_separation_m = twin_.separation();
@@ -131,6 +142,7 @@ double Env::Clearance(int action) const {
 
 void Env::Snapshot(EnvState* out) const {
   twin_.Snapshot(&out->twin);
+  out->perception = perception_;
   out->stats = stats_;
   out->last_action = last_action_;
   out->last_duration = last_duration_;
@@ -146,6 +158,7 @@ EnvState Env::Snapshot() const {
 
 void Env::Restore(const EnvState& state) {
   twin_.Restore(state.twin);
+  perception_ = state.perception;
   stats_ = state.stats;
   last_action_ = state.last_action;
   last_duration_ = state.last_duration;
@@ -159,20 +172,62 @@ void Env::Fork(const EnvState& state, uint64_t human_seed) {
   twin_.Fork(state.twin, human_seed);
 }
 
+TrackerView Env::tracker_view() const {
+  return tracker_.View(perception_.tracker, twin_.time(), perception_.fresh);
+}
+
+IntentEstimate Env::intent_estimate() const {
+  return intent_.Estimate(perception_.intent, tracker_view());
+}
+
 ObsContext Env::obs_context() const {
   return ObsContext{&twin_, last_action_, last_duration_, twin_.time() - idle_since_};
 }
 
 Observation Env::Observe() const {
-  Observation obs;
-  BuildObservation(obs_context(), obs.data());
+  Observation obs(obs_dim());
+  ObsContext context = obs_context();
+  TrackerView view;
+  IntentEstimate intent;
+  if (config_.perception.mode == PerceptionMode::kTracked) {
+    view = tracker_view();
+    intent = intent_.Estimate(perception_.intent, view);
+    context.mode = PerceptionMode::kTracked;
+    context.tracker = &view;
+    context.intent = &intent;
+  }
+  BuildObservation(context, obs.data());
   return obs;
+}
+
+void Env::Perceive() {
+  if (config_.perception.mode != PerceptionMode::kTracked) return;
+  const double t = twin_.time();
+  const HumanState& h = twin_.human();
+  perception_.fresh = tracker_.Step(t, h.position, &perception_.tracker);
+  intent_.Update(t, twin_.state(), tracker_.View(perception_.tracker, t, perception_.fresh),
+                 &perception_.intent);
+  // how well the filter knows the true target, by the seconds until the human reaches it
+  const int target = h.target_zone();
+  int bin = kIntentWorkingBin;
+  if (h.walking) {
+    const Point2& goal = twin_.human_fsm().ZonePoint(target);
+    const double eta =
+        std::hypot(goal[0] - h.position[0], goal[1] - h.position[1]) / std::max(h.speed, 1e-6);
+    bin = std::min(kIntentWalkBins - 1, static_cast<int>(eta / kIntentBinS));
+  }
+  const ZoneBelief& b = perception_.intent.belief;
+  IntentBin& out = stats_.intent[bin];
+  ++out.ticks;
+  out.top1 += std::max_element(b.begin(), b.end()) - b.begin() == target;
+  out.posterior += b[target];
 }
 
 void Env::RunTicksWhile(const std::function<bool()>& keep_going) {
   const double limit = 60 * config_.env.time_limit_min;
   do {
     twin_.Tick();
+    Perceive();
     if (on_tick) on_tick(twin_);
   } while (keep_going() && twin_.time() < limit && !twin_.physics_fault());
 }

@@ -69,7 +69,13 @@ void Summarize(EvalResult* r) {
   std::vector<double> cycle, halts, halted, slowed, sep, waits, tools, ret, opposite;
   int success = 0;
   r->physics_faults = 0;
+  r->intent = {};
   for (const EpisodeStats& e : r->episodes) {
+    for (int b = 0; b < kIntentBins; ++b) {
+      r->intent[b].ticks += e.intent[b].ticks;
+      r->intent[b].top1 += e.intent[b].top1;
+      r->intent[b].posterior += e.intent[b].posterior;
+    }
     cycle.push_back(e.sim_s / 60);
     halts.push_back(e.halts);
     halted.push_back(e.halted_s);
@@ -112,6 +118,8 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
   EvalResult result;
   result.policy = policy_name;
   result.physics = PhysicsName(config.env.physics);
+  result.perception = PerceptionModeName(config.perception.mode);
+  result.obs_dim = ObsDim(config.perception.mode);
   result.seed = seed;
   result.episodes.resize(episodes);
   auto cell = CellModel::Load(config.env.mjcf);
@@ -165,13 +173,35 @@ std::string MarkdownTable(const std::vector<EvalResult>& results, const std::str
   return s.str();
 }
 
+std::string IntentBinLabel(int bin) {
+  if (bin == kIntentWorkingBin) return "working";
+  if (bin == kIntentWalkBins - 1) return FormatFixed(bin * kIntentBinS, 1) + "+ s";
+  return FormatFixed(bin * kIntentBinS, 1) + "-" + FormatFixed((bin + 1) * kIntentBinS, 1) + " s";
+}
+
+std::string IntentAccuracyMarkdown(const EvalResult& r) {
+  std::ostringstream s;
+  s << "| seconds before the human reaches its target | ticks | top-1 accuracy | mean posterior "
+       "of the true zone |\n|---|---|---|---|\n";
+  for (int b = 0; b < kIntentBins; ++b) {
+    const IntentBin& x = r.intent[b];
+    s << "| " << IntentBinLabel(b) << " | " << x.ticks << " | "
+      << (x.ticks ? FormatFixed(double(x.top1) / x.ticks, 3) : "-") << " | "
+      << (x.ticks ? FormatFixed(x.posterior / x.ticks, 3) : "-") << " |\n";
+  }
+  return s.str();
+}
+
 std::string ToJson(const EvalResult& r) {
   // nlohmann/json escapes names and writes non-finite numbers as null: always valid JSON
   nlohmann::ordered_json j;
   j["policy"] = r.policy;
   j["episodes"] = r.episodes.size();
   j["seed"] = r.seed;
-  j["env"] = {{"obs_dim", kObsDim}, {"n_actions", kNumActions}, {"physics", r.physics}};
+  j["env"] = {{"obs_dim", r.obs_dim},
+              {"n_actions", kNumActions},
+              {"physics", r.physics},
+              {"perception", r.perception}};
   j["metrics"] = {{"cycle_time_min", JsonSummary(r.cycle_time_min)},
                   {"halts", JsonSummary(r.halts)},
                   {"halted_s", JsonSummary(r.halted_s)},
@@ -183,6 +213,17 @@ std::string ToJson(const EvalResult& r) {
                   {"opposite_side_share", JsonSummary(r.opposite_side_share)},
                   {"success_rate", r.success_rate},
                   {"physics_faults", r.physics_faults}};
+  if (r.perception == "tracked") {
+    nlohmann::ordered_json bins = nlohmann::ordered_json::array();
+    for (int b = 0; b < kIntentBins; ++b) {
+      const IntentBin& x = r.intent[b];
+      bins.push_back({{"bin", IntentBinLabel(b)},
+                      {"ticks", x.ticks},
+                      {"top1", x.ticks ? double(x.top1) / x.ticks : 0.0},
+                      {"mean_posterior", x.ticks ? x.posterior / x.ticks : 0.0}});
+    }
+    j["intent_accuracy"] = bins;
+  }
   j["wall_s"] = r.wall_s;
   return j.dump(2) + "\n";
 }

@@ -103,15 +103,21 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
     const double d = Distance(view.position, layout_.zone[z]);
     if (d < near_d) near = z, near_d = d;
   }
-  if (speed < config_.intent_stop_speed) {
+  // working at a zone: until the human is measured outside its radius or clearly walking
+  // (twice the stop speed: the speed of a standing human is noisy); arriving: slow and near a zone
+  bool working =
+      s->standing_zone != kZoneNone &&
+      Distance(view.position, layout_.zone[s->standing_zone]) < config_.intent_zone_radius &&
+      speed < 2 * config_.intent_stop_speed;
+  if (working) {
+    s->standing_s += dt;
+  } else if (s->standing_zone == kZoneNone && speed < config_.intent_stop_speed) {
     if (near == kZoneNone) return;  // standing between zones: no evidence
-    // standing at a zone: working there
-    if (s->standing_zone == near) {
-      s->standing_s += dt;
-    } else {
-      s->standing_zone = near;
-      s->standing_s = 0;
-    }
+    s->standing_zone = near;
+    s->standing_s = 0;
+    working = true;
+  }
+  if (working) {
     if (view.fresh) {
       const double r2 = config_.intent_zone_radius * config_.intent_zone_radius;
       for (int z = 0; z < kNumHumanZones; ++z) {
@@ -135,14 +141,14 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
   const double h = 1 - std::exp(-config_.intent_switch_rate * dt);
   for (int z = 0; z < kNumHumanZones; ++z) s->belief[z] = (1 - h) * s->belief[z] + h * prior[z];
   // the heading: a walking human heads for its goal (von Mises noise)
-  if (view.fresh && config_.intent_kappa > 0) {
+  if (view.fresh && config_.intent_kappa > 0 && speed > 1e-6) {
     const double hx = view.velocity[0] / speed, hy = view.velocity[1] / speed;
     for (int z = 0; z < kNumHumanZones; ++z) {
       const double dx = layout_.zone[z][0] - view.position[0];
       const double dy = layout_.zone[z][1] - view.position[1];
       const double d = std::hypot(dx, dy);
       // arriving: the heading says nothing (the zone just left it does: the human walks away)
-      if (d < config_.intent_zone_radius && z != s->left_zone) continue;
+      if (d < config_.intent_zone_radius) continue;
       const double cosine = (hx * dx + hy * dy) / d;
       s->belief[z] *= std::exp(config_.intent_kappa * (cosine - 1));
     }

@@ -18,8 +18,9 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed)
   episode_.assign(num_envs, 0);
   finished_.assign(num_envs, {});
   fault_count_.assign(num_envs, 0);
-  obs_.assign(num_envs * kObsDim, 0);
-  final_obs_.assign(num_envs * kObsDim, 0);
+  obs_dim_ = envs_[0]->obs_dim();
+  obs_.assign(num_envs * obs_dim_, 0);
+  final_obs_.assign(num_envs * obs_dim_, 0);
   reward_.assign(num_envs, 0);
   mask_.assign(num_envs * kNumActions, 0);
   terminated_.assign(num_envs, 0);
@@ -32,7 +33,7 @@ void VecEnv::ResetOne(int i) {
   const uint64_t n = envs_.size(), seed = seed_ + i + n * episode_[i];
   ResetResult r = envs_[i]->Reset(seed);
   if (!teachers_.empty()) teachers_[i]->Reset(seed);
-  std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * kObsDim);
+  std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * obs_dim_);
   std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
 }
 
@@ -42,13 +43,13 @@ void VecEnv::StepOne(int i, int action) {
   terminated_[i] = r.terminated;
   truncated_[i] = r.truncated;
   if (r.terminated || r.truncated) {
-    std::copy(r.obs.begin(), r.obs.end(), final_obs_.begin() + i * kObsDim);
+    std::copy(r.obs.begin(), r.obs.end(), final_obs_.begin() + i * obs_dim_);
     finished_[i].push_back(envs_[i]->stats());
     fault_count_[i] += r.info.physics_fault;
     ++episode_[i];
     ResetOne(i);
   } else {
-    std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * kObsDim);
+    std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * obs_dim_);
     std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
   }
 }
@@ -68,7 +69,7 @@ void VecEnv::Step(const int* actions) {
 
 void VecEnv::Run(int steps, RowActor* actor) {
   pool_.ParallelFor(num_envs(), [this, steps, actor](int i, int) {
-    float* obs = obs_.data() + i * kObsDim;
+    float* obs = obs_.data() + i * obs_dim_;
     uint8_t* mask = mask_.data() + i * kNumActions;
     for (int t = 0; t < steps; ++t) {
       if (!teachers_.empty()) {
@@ -77,7 +78,7 @@ void VecEnv::Run(int steps, RowActor* actor) {
       StepOne(i, actor->Act(i, t, obs, mask));
       const bool ended = terminated_[i] || truncated_[i];
       actor->Observe(i, t, reward_[i], terminated_[i], truncated_[i],
-                     ended ? final_obs_.data() + i * kObsDim : nullptr);
+                     ended ? final_obs_.data() + i * obs_dim_ : nullptr);
     }
   });
   ReportFaults();
@@ -143,7 +144,7 @@ void VecEnv::LoadState(const std::vector<std::string>& state) {
     }
     const Observation obs = envs_[i]->Observe();
     const ActionMask mask = envs_[i]->action_mask();
-    std::copy(obs.begin(), obs.end(), obs_.begin() + i * kObsDim);
+    std::copy(obs.begin(), obs.end(), obs_.begin() + i * obs_dim_);
     std::copy(mask.begin(), mask.end(), mask_.begin() + i * kNumActions);
   }
   std::fill(reward_.begin(), reward_.end(), 0.f);

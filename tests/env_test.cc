@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "hrc/policy.h"
@@ -20,7 +22,8 @@ class EnvTest : public hrc_test::MujocoTest {
 TEST_F(EnvTest, ResetGivesObservationAndMask) {
   Env env = MakeEnv();
   ResetResult r = env.Reset(0);
-  EXPECT_EQ(r.obs.size(), static_cast<size_t>(kObsDim));
+  EXPECT_EQ(r.obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kOracle)));
+  EXPECT_EQ(r.obs.size(), 63u);
   EXPECT_TRUE(r.action_mask[kWait]);
   EXPECT_TRUE(r.action_mask[kPieceAToBoxL]);
   EXPECT_FALSE(r.action_mask[kCrateOut]);
@@ -187,9 +190,9 @@ TEST_F(EnvTest, ObservationStaysInNormalizedRange) {
       StepResult s = env.Step(policy.Act(env, obs, mask));
       obs = s.obs;
       mask = s.action_mask;
-      float out[kObsDim];
-      double raw[kObsDim];
-      BuildObservation(env.obs_context(), out, raw);
+      std::vector<float> out(obs.size());
+      std::vector<double> raw(obs.size());
+      BuildObservation(env.obs_context(), out.data(), raw.data());
       int k = 0;
       for (const ObsField& f : table) {
         for (int i = 0; i < f.size; ++i, ++k) {
@@ -204,6 +207,76 @@ TEST_F(EnvTest, ObservationStaysInNormalizedRange) {
       }
     }
   }
+}
+
+TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
+  Env env = MakeEnv({"perception.mode=tracked"});
+  GreedyPolicy policy;
+  ResetResult rr = env.Reset(3);
+  ASSERT_EQ(rr.obs.size(), 57u);
+  Observation obs = rr.obs;
+  ActionMask mask = rr.action_mask;
+  int decisions = 0;
+  double worst = 0;
+  while (!env.done() && decisions < 120) {
+    StepResult s = env.Step(policy.Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+    ++decisions;
+    ASSERT_EQ(obs.size(), 57u);
+    for (float v : obs) {
+      ASSERT_GE(v, -1.0f);
+      ASSERT_LE(v, 1.0f);
+    }
+    // the reported position is where the human was a latency ago, plus noise: within the
+    // distance walked in the report's age and a few noise std
+    const TrackerView view = env.tracker_view();
+    const Point2& h = env.twin().human().position;
+    const double err = std::hypot(view.position[0] - h[0], view.position[1] - h[1]);
+    worst = std::max(worst, err - 2.0 * view.age_s);
+    double total = 0;
+    for (double b : env.intent_estimate().belief) total += b;
+    ASSERT_NEAR(total, 1, 1e-9);
+  }
+  EXPECT_LT(worst, 4 * 0.05 * std::sqrt(2.0));
+}
+
+TEST_F(EnvTest, PerceptionDoesNotChangeTheEpisode) {
+  // the tracker and filter have their own stream and only feed the observation: a policy that
+  // reads the twin makes the same episode in both modes
+  auto episode = [&](const std::string& mode) {
+    Env env = MakeEnv({"perception.mode=" + mode});
+    GreedyPolicy policy;
+    ResetResult r = env.Reset(11);
+    ActionMask mask = r.action_mask;
+    while (!env.done()) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
+    return std::make_pair(env.stats().sim_s, env.stats().halts);
+  };
+  EXPECT_EQ(episode("oracle"), episode("tracked"));
+}
+
+TEST_F(EnvTest, TrackedStateIsAValue) {
+  Env env = MakeEnv({"perception.mode=tracked"});
+  GreedyPolicy policy;
+  ResetResult r = env.Reset(5);
+  ActionMask mask = r.action_mask;
+  for (int i = 0; i < 15; ++i) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
+  const EnvState saved = env.Snapshot();
+  const EnvState from_bytes = EnvStateFromBytes(env.twin().model(), EnvStateToBytes(saved));
+  auto run = [&](const EnvState& state) {
+    env.Restore(state);
+    std::vector<Observation> out;
+    ActionMask m = env.action_mask();
+    for (int i = 0; i < 15 && !env.done(); ++i) {
+      StepResult s = env.Step(policy.Act(env, r.obs, m));
+      m = s.action_mask;
+      out.push_back(s.obs);
+    }
+    return out;
+  };
+  const std::vector<Observation> a = run(saved);
+  EXPECT_EQ(run(saved), a);
+  EXPECT_EQ(run(from_bytes), a);
 }
 
 }  // namespace

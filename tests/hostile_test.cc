@@ -146,7 +146,7 @@ TEST(HostileTest, UnverifiedIntegratorIsRefused) {
 // writes a checkpoint of an untrained default-size network with parameter 0 set to `value`
 std::string CheckpointWithWeight(const std::string& name, float value) {
   hrc::Config config = hrc::LoadConfig("", {});
-  hrc::PpoTrainer trainer(config.learner, hrc::kObsDim, hrc::kNumActions, 1);
+  hrc::PpoTrainer trainer(config.learner, hrc::ObsDim(hrc::PerceptionMode::kOracle), hrc::kNumActions, 1);
   std::vector<float> p = trainer.Parameters();
   p[0] = value;
   trainer.SetParameters(p);

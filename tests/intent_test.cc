@@ -136,8 +136,11 @@ TEST(IntentTest, StandingAtAZoneIsWorkingThereAndLeaveTimeCountsDown) {
   EXPECT_EQ(e.arrive_s, 0);
   // nominal desk work: the midpoint of desk_s (15..45 s); 5 s have passed
   EXPECT_NEAR(e.leave_s, 30 - (5 - kDt), 1e-9);
-  // starting to walk away: heading for what follows the desk (a new task), not the desk
-  f.filter.Update(s.t + kDt, line, Report({desk[0] + 0.05, desk[1]}, {1.2, 0}), &s);
+  // noise in the speed does not end the work: only a position outside the zone's radius does
+  f.filter.Update(s.t + kDt, line, Report({desk[0] + 0.05, desk[1]}, {0.5, 0}), &s);
+  EXPECT_EQ(s.standing_zone, kZoneDesk);
+  // walking away: heading for what follows the desk (a new task), not the desk
+  f.filter.Update(s.t + kDt, line, Report({desk[0] - 0.35, desk[1]}, {-1.2, 0}), &s);
   EXPECT_EQ(s.standing_zone, kZoneNone);
   EXPECT_EQ(s.left_zone, kZoneDesk);
   EXPECT_LT(s.belief[kZoneDesk], 1e-3);

@@ -10,15 +10,33 @@
 namespace hrc {
 namespace {
 
-TEST(ObservationTest, TableAddsUpTo63AndNamesAreUnique) {
-  int total = 0;
-  std::set<std::string> names;
-  for (const ObsField& f : ObservationTable()) {
-    total += f.size;
-    EXPECT_TRUE(names.insert(f.name).second) << f.name;
-    EXPECT_LT(f.lo, f.hi) << f.name;
+TEST(ObservationTest, TablesAddUpAndNamesAreUnique) {
+  for (PerceptionMode mode : {PerceptionMode::kOracle, PerceptionMode::kTracked}) {
+    int total = 0;
+    std::set<std::string> names;
+    for (const ObsField& f : ObservationTable(mode)) {
+      total += f.size;
+      EXPECT_TRUE(names.insert(f.name).second) << f.name;
+      EXPECT_LT(f.lo, f.hi) << f.name;
+    }
+    EXPECT_EQ(total, ObsDim(mode));
   }
-  EXPECT_EQ(total, kObsDim);
+  // the oracle layout is the one every checkpoint before perception modes was trained on
+  EXPECT_EQ(ObsDim(PerceptionMode::kOracle), 63);
+  EXPECT_EQ(ObsDim(PerceptionMode::kTracked), 57);
+}
+
+TEST(ObservationTest, TrackedLayoutHoldsNoFsmInternals) {
+  std::set<std::string> tracked;
+  for (const ObsField& f : ObservationTable(PerceptionMode::kTracked)) tracked.insert(f.name);
+  for (const char* internal :
+       {"target_zone", "activity", "walking", "task_time_left", "position", "velocity"}) {
+    EXPECT_EQ(tracked.count(internal), 0u) << internal;
+  }
+  for (const char* sensed : {"measured_position", "measured_velocity", "measurement_age",
+                             "zone_posterior", "arrive_s", "leave_s", "feeder_level"}) {
+    EXPECT_EQ(tracked.count(sensed), 1u) << sensed;
+  }
 }
 
 TEST(ObservationTest, MarkdownHasARowPerField) {

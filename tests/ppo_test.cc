@@ -15,6 +15,8 @@
 namespace hrc {
 namespace {
 
+const int kOracleDim = ObsDim(PerceptionMode::kOracle);
+
 // A toy masked task: the observation shows a target among 4 actions; a random half of the other
 // actions is masked out; reward 1 for the target. Episodes last 4 steps; every 3rd episode is
 // truncated instead of terminated.
@@ -175,7 +177,7 @@ TEST(PpoTest, ShortTrainingIsIdenticalAcrossThreadCounts) {
   double value_loss[2];
   for (int run = 0; run < 2; ++run) {
     VecEnv env(c, 4, run == 0 ? 1 : 3, 21);
-    PpoTrainer trainer(c.learner, kObsDim, kNumActions, 21);
+    PpoTrainer trainer(c.learner, kOracleDim, kNumActions, 21);
     env.Reset();
     UpdateMetrics m;
     for (int u = 0; u < 3; ++u) m = trainer.Iterate(&env);
@@ -191,25 +193,25 @@ TEST(PpoTest, ResumeFromCheckpointContinuesExactly) {
   std::string path = testing::TempDir() + "/resume_test.pt";
   // uninterrupted: 4 updates
   VecEnv a(c, 3, 2, 8);
-  PpoTrainer ta(c.learner, kObsDim, kNumActions, 8);
+  PpoTrainer ta(c.learner, kOracleDim, kNumActions, 8);
   a.Reset();
   for (int u = 0; u < 4; ++u) ta.Iterate(&a);
   // interrupted after 2, resumed in fresh objects
   {
     VecEnv b(c, 3, 2, 8);
-    PpoTrainer tb(c.learner, kObsDim, kNumActions, 8);
+    PpoTrainer tb(c.learner, kOracleDim, kNumActions, 8);
     b.Reset();
     for (int u = 0; u < 2; ++u) tb.Iterate(&b);
     tb.Save(path, &b);
   }
   VecEnv r(c, 3, 1, 8);
-  PpoTrainer tr(c.learner, kObsDim, kNumActions, 8);
+  PpoTrainer tr(c.learner, kOracleDim, kNumActions, 8);
   tr.Load(path, &r);
   EXPECT_EQ(tr.timesteps(), 2 * 16 * 3);
   for (int u = 0; u < 2; ++u) tr.Iterate(&r);
   EXPECT_EQ(tr.Parameters(), ta.Parameters());
-  EXPECT_EQ(std::vector<float>(r.obs(), r.obs() + 3 * kObsDim),
-            std::vector<float>(a.obs(), a.obs() + 3 * kObsDim));
+  EXPECT_EQ(std::vector<float>(r.obs(), r.obs() + 3 * kOracleDim),
+            std::vector<float>(a.obs(), a.obs() + 3 * kOracleDim));
 }
 
 std::string CheckpointError(const std::function<void()>& f) {
@@ -317,7 +319,7 @@ TEST(PpoTest, CommittedVersionOneCheckpointStillEvaluates) {
 std::string SaveCellPolicy(const Config& c, const std::string& name, int updates) {
   std::string path = testing::TempDir() + "/" + name;
   VecEnv env(c, 2, 1, 1);
-  PpoTrainer trainer(c.learner, kObsDim, kNumActions, 1);
+  PpoTrainer trainer(c.learner, kOracleDim, kNumActions, 1);
   env.Reset();
   for (int u = 0; u < updates; ++u) trainer.Iterate(&env);
   trainer.Save(path, &env);

@@ -8,6 +8,8 @@
 namespace hrc {
 namespace {
 
+const int kOracleDim = ObsDim(PerceptionMode::kOracle);
+
 // the first valid action in index order: deterministic and cheap
 std::vector<int> FirstValid(const BatchEnv& env) {
   std::vector<int> a(env.num_envs());
@@ -41,13 +43,13 @@ TEST_F(VecEnvTest, MatchesSingleEnvironmentsAndAutoResets) {
       if (r.terminated || r.truncated) {
         ++episodes_ended;
         // the final observation is kept; episode k of env i uses seed 100 + i + 3 k
-        ASSERT_EQ(
-            std::vector<float>(vec.final_obs() + i * kObsDim, vec.final_obs() + (i + 1) * kObsDim),
-            std::vector<float>(r.obs.begin(), r.obs.end()));
+        ASSERT_EQ(std::vector<float>(vec.final_obs() + i * kOracleDim,
+                                     vec.final_obs() + (i + 1) * kOracleDim),
+                  std::vector<float>(r.obs.begin(), r.obs.end()));
         single[i]->Reset(100 + i + 3 * ++episode[i]);
       } else {
-        for (int k = 0; k < kObsDim; ++k) {
-          ASSERT_EQ(vec.obs()[i * kObsDim + k], r.obs[k])
+        for (int k = 0; k < kOracleDim; ++k) {
+          ASSERT_EQ(vec.obs()[i * kOracleDim + k], r.obs[k])
               << "env " << i << " step " << step << " obs[" << k << "]";
         }
       }
@@ -66,8 +68,8 @@ TEST_F(VecEnvTest, SaveAndLoadStateReplaysExactly) {
     a.Step(act.data());
   }
   b.LoadState(a.SaveState());
-  EXPECT_EQ(std::vector<float>(a.obs(), a.obs() + 2 * kObsDim),
-            std::vector<float>(b.obs(), b.obs() + 2 * kObsDim));
+  EXPECT_EQ(std::vector<float>(a.obs(), a.obs() + 2 * kOracleDim),
+            std::vector<float>(b.obs(), b.obs() + 2 * kOracleDim));
   std::vector<int> act = FirstValid(a);
   a.Step(act.data());
   b.Step(act.data());

@@ -179,7 +179,7 @@ struct PerceptionConfig {
   double dropout_mean_s = 0.5;  // s, mean length of a dropout (exponential)
   // goal inference: a walking human heads for its goal with von Mises heading noise
   double intent_kappa = 4;             // heading concentration (0: heading says nothing)
-  double intent_stop_speed = 0.2;      // m/s below which the human counts as standing
+  double intent_stop_speed = 0.3;      // m/s below which the human counts as standing
   double intent_zone_radius = 0.3;     // m: standing this close to a zone's point is working there
   double intent_switch_rate = 0.02;    // 1/s: hazard that the goal changes while walking
   double intent_speed_window_s = 0.5;  // s of measurements the velocity estimate spans

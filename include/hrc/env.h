@@ -40,6 +40,19 @@ struct StepResult {
   StepInfo info;
 };
 
+// Goal-inference accuracy (tracked mode): control ticks binned by the seconds until the human
+// reaches its true target zone (kIntentBinS wide, the last walking bin open-ended), and one bin
+// for ticks where the human works at its zone.
+inline constexpr double kIntentBinS = 0.5;
+inline constexpr int kIntentWalkBins = 10;                 // [0, 0.5) ... [4.5, inf) s
+inline constexpr int kIntentWorkingBin = kIntentWalkBins;  // working at the target zone
+inline constexpr int kIntentBins = kIntentWalkBins + 1;
+struct IntentBin {
+  long ticks = 0;
+  long top1 = 0;         // the filter's most likely zone was the true target
+  double posterior = 0;  // sum of the posterior of the true target
+};
+
 // Per-episode statistics (docs/DESIGN.md#evaluation-metrics).
 struct EpisodeStats {
   double sim_s = 0;
@@ -59,6 +72,7 @@ struct EpisodeStats {
   // bench (x sign) from the human
   int bench_actions = 0;
   int opposite_side_actions = 0;
+  std::array<IntentBin, kIntentBins> intent{};  // tracked mode only
   double episode_return = 0;
   bool success = false;
   bool physics_fault = false;
@@ -71,9 +85,17 @@ struct EpisodeStats {
 // the twin's current state), m. Large for a plan without work points (Wait).
 double ActionClearance(const Twin& twin, const MotionPlan& plan);
 
-// An environment's complete state: the twin's and the decision process's.
+// What the cell perceives of the human in tracked mode (unused in oracle mode).
+struct PerceptionState {
+  TrackerState tracker;
+  IntentState intent;
+  bool fresh = false;  // a measurement arrived at the last tick
+};
+
+// An environment's complete state: the twin's, the perception's and the decision process's.
 struct EnvState {
   TwinState twin;
+  PerceptionState perception;
   EpisodeStats stats;
   int last_action = -1;
   double last_duration = 0;
@@ -117,10 +139,18 @@ class Env {
   // Restores `state` with a new human future (see Twin::Fork).
   void Fork(const EnvState& state, uint64_t human_seed);
 
-  // Returns the observation of the current state.
+  // Returns the observation of the current state (ObsDim(perception.mode) floats).
   Observation Observe() const;
+  int obs_dim() const { return ObsDim(config_.perception.mode); }
 
-  // Returns what the observation is built from now (for raw-range checks and tools).
+  // Returns what the tracker reports and the goal-inference estimate now (tracked mode; in
+  // oracle mode the tracker and filter do not run and these hold their reset values).
+  TrackerView tracker_view() const;
+  IntentEstimate intent_estimate() const;
+  const PerceptionState& perception() const { return perception_; }
+
+  // Returns what the oracle observation is built from now (for raw-range checks and tools;
+  // Observe() adds the tracker's report and the goal-inference estimate in tracked mode).
   ObsContext obs_context() const;
 
   const EpisodeStats& stats() const { return stats_; }
@@ -137,10 +167,15 @@ class Env {
 
  private:
   void RunTicksWhile(const std::function<bool()>& keep_going);
+  // tracked mode: the tracker and the goal-inference filter follow the tick just run
+  void Perceive();
   void ClearPlans() const { planned_.fill(false), measured_.fill(false); }
 
   Config config_;
   Twin twin_;
+  Tracker tracker_;
+  IntentFilter intent_;
+  PerceptionState perception_;
   EpisodeStats stats_;
   int last_action_ = -1;
   double last_duration_ = 0;

@@ -3,6 +3,7 @@
 #ifndef HRC_EVAL_H_
 #define HRC_EVAL_H_
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -27,11 +28,14 @@ Summary Summarize(const std::vector<double>& values);
 struct EvalResult {
   std::string policy;
   std::string physics;
+  std::string perception = "oracle";  // the observation layout the policy acted on
+  int obs_dim = 0;                    // its size
   uint64_t seed = 0;
   std::vector<EpisodeStats> episodes;  // in seed order
   Summary cycle_time_min, halts, halted_s, slowed_s, min_separation_m, waits, tool_changes,
       episode_return, opposite_side_share;
   double success_rate = 0;
+  std::array<IntentBin, kIntentBins> intent{};  // goal inference over all episodes (tracked)
   int physics_faults = 0;
   double wall_s = 0;  // running the episodes (model loading excluded)
 };
@@ -52,6 +56,14 @@ void Summarize(EvalResult* result);
 std::string MarkdownTable(const std::vector<EvalResult>& results,
                           const std::string& label_header = "",
                           const std::vector<std::string>& labels = {});
+
+// Formats the goal-inference accuracy of a tracked-mode result as a Markdown table: one row per
+// bin of seconds before the human reaches its target (and one while it works there), with the
+// ticks counted, the top-1 accuracy and the mean posterior of the true zone.
+std::string IntentAccuracyMarkdown(const EvalResult& result);
+
+// Returns the label of intent bin `bin` ("0.0-0.5 s", ..., "4.5+ s", "working").
+std::string IntentBinLabel(int bin);
 
 // Formats one result as JSON (schema in README) and as CSV (one row per episode).
 std::string ToJson(const EvalResult& result);

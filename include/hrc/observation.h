@@ -7,12 +7,15 @@
 #include <string>
 #include <vector>
 
+#include "hrc/config.h"
+#include "hrc/intent.h"
+#include "hrc/tracker.h"
 #include "hrc/twin.h"
 
 namespace hrc {
 
-constexpr int kObsDim = 63;
-using Observation = std::array<float, kObsDim>;
+// One observation: ObsDim(mode) floats in the layout of the perception mode in force.
+using Observation = std::vector<float>;
 
 // What the observation is built from besides the twin.
 struct ObsContext {
@@ -20,6 +23,9 @@ struct ObsContext {
   int last_action;       // -1 before the first decision
   double last_duration;  // s, of the last step
   double idle_s;         // s since the robot last finished a productive action
+  PerceptionMode mode = PerceptionMode::kOracle;
+  const TrackerView* tracker = nullptr;    // tracked mode: what the tracker reports
+  const IntentEstimate* intent = nullptr;  // tracked mode: the goal-inference estimate
 };
 
 // One entry of the observation table: `size` floats named `name` in `group`. Raw values in
@@ -35,15 +41,23 @@ struct ObsField {
   void (*fill)(const ObsContext& c, double* raw);
 };
 
-// Returns the observation table, in layout order. Its sizes add up to kObsDim.
-const std::vector<ObsField>& ObservationTable();
+// Returns the observation table of `mode`, in layout order. Both modes share the robot, line,
+// process, time and SSM fields; oracle mode reads the human FSM (destination, task, time left),
+// tracked mode only the tracker and the goal-inference filter.
+const std::vector<ObsField>& ObservationTable(PerceptionMode mode = PerceptionMode::kOracle);
 
-// Writes the normalized observation into `out`. If `raw_out` is given it receives the raw values
-// (before normalization and clipping).
+// Returns the number of floats in the observation of `mode` (the sum of its table's sizes).
+int ObsDim(PerceptionMode mode);
+
+// Returns the name of `mode`'s layout as checkpoints record it ("oracle", "tracked").
+std::string ObservationLayoutName(PerceptionMode mode);
+
+// Writes the normalized observation of `context.mode` into `out` (ObsDim floats). If `raw_out`
+// is given it receives the raw values (before normalization and clipping).
 void BuildObservation(const ObsContext& context, float* out, double* raw_out = nullptr);
 
-// Returns the table as Markdown (offset, group, name, size, raw range, meaning).
-std::string ObservationTableMarkdown();
+// Returns the table of `mode` as Markdown (offset, group, name, size, raw range, meaning).
+std::string ObservationTableMarkdown(PerceptionMode mode = PerceptionMode::kOracle);
 
 }  // namespace hrc
 

@@ -54,6 +54,18 @@ struct TradeoffPoint {
 void PlotTradeoff(const std::vector<TradeoffPoint>& points, const std::string& png,
                   const std::string& title);
 
+// One goal-inference accuracy curve: per bin of seconds before the human reaches its target
+// (bin midpoints), the top-1 accuracy and the mean posterior of the true zone.
+struct IntentCurve {
+  std::string label;
+  std::vector<double> seconds, top1, posterior;
+};
+
+// Draws top-1 accuracy (solid) and mean posterior of the true zone (dashed) against seconds
+// before arrival, one colour per curve, into `png`.
+void PlotIntentAccuracy(const std::vector<IntentCurve>& curves, const std::string& png,
+                        const std::string& title);
+
 }  // namespace hrc
 
 #endif  // HRC_PLOT_H_

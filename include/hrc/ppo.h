@@ -46,7 +46,10 @@ struct ImitationMetrics {
 // that results do not depend on the machine's core count.
 class PpoTrainer {
  public:
-  PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed);
+  // `obs_layout` names the observation layout (ObservationLayoutName) for checkpoints, which
+  // refuse to load under another one.
+  PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed,
+             const std::string& obs_layout = "oracle");
   ~PpoTrainer();
 
   // Collects config.n_steps steps from every environment of `env` (already Reset, or restored
@@ -111,9 +114,11 @@ UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num
 // checkpoint file or a run folder holding checkpoint.pt): the most likely valid action, or, with
 // `sample_actions`, an action drawn from the masked distribution with a random stream seeded by
 // the episode's seed (so results stay reproducible). Checks the checkpoint once (checksum,
-// shapes, finite parameters); throws CheckpointError naming the file.
-std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
-                                                              bool sample_actions = false);
+// shapes, the observation layout of `mode`, finite parameters); throws CheckpointError naming
+// the file (and both layouts if they differ).
+std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(
+    const std::string& path, bool sample_actions = false,
+    PerceptionMode mode = PerceptionMode::kOracle);
 
 // Returns the run state Save stored in the checkpoint at `path`, after checking its checksum.
 // Throws CheckpointError.

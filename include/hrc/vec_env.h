@@ -23,7 +23,7 @@ class VecEnv : public BatchEnv {
   ~VecEnv() override;
 
   int num_envs() const override { return static_cast<int>(envs_.size()); }
-  int obs_dim() const override { return kObsDim; }
+  int obs_dim() const override { return obs_dim_; }
   int num_actions() const override { return kNumActions; }
   void Reset() override;
   void Step(const int* actions) override;
@@ -59,6 +59,7 @@ class VecEnv : public BatchEnv {
   void ReportFaults();
 
   Config config_;
+  int obs_dim_ = 0;
   uint64_t seed_;
   std::vector<std::unique_ptr<Env>> envs_;
   std::vector<uint64_t> episode_;  // episode index per env

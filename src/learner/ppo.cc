@@ -57,6 +57,7 @@ struct RolloutRows;
 struct PpoTrainer::Impl {
   LearnerConfig cfg;
   int obs_dim, n_actions;
+  std::string obs_layout;  // the observation layout's name, recorded in checkpoints
   uint64_t seed;
   learner::ActorCritic net;
   // all parameters live in one flat tensor (the modules' parameters are views of it) that the
@@ -72,10 +73,11 @@ struct PpoTrainer::Impl {
   int updates = 0;
   std::vector<uint8_t> last_episode_starts;  // per env, 1 before the first step
 
-  Impl(const LearnerConfig& c, int obs, int actions, uint64_t s)
+  Impl(const LearnerConfig& c, int obs, int actions, uint64_t s, std::string layout)
       : cfg(c),
         obs_dim(obs),
         n_actions(actions),
+        obs_layout(std::move(layout)),
         seed(s),
         net(nullptr),
         shape{obs, c.hidden, actions},
@@ -255,8 +257,9 @@ void PpoTrainer::Impl::Collect(BatchEnv* env, RolloutRows* rows) {
   }
 }
 
-PpoTrainer::PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed)
-    : impl_(std::make_unique<Impl>(config, obs_dim, num_actions, seed)) {}
+PpoTrainer::PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed,
+                       const std::string& obs_layout)
+    : impl_(std::make_unique<Impl>(config, obs_dim, num_actions, seed, obs_layout)) {}
 
 PpoTrainer::~PpoTrainer() = default;
 
@@ -435,6 +438,7 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
   torch::serialize::OutputArchive a;
   a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.obs_dim), int64_t(m.n_actions),
                                  int64_t(m.cfg.hidden)}));
+  a.write("obs_layout", Bytes(m.obs_layout));
   torch::serialize::OutputArchive model;
   m.net->save(model);
   a.write("model", model);
@@ -535,9 +539,10 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path) {
   return out;
 }
 
-// checks the metadata; returns the hidden width the checkpoint was trained with
+// checks the metadata and the observation layout; returns the hidden width the checkpoint was
+// trained with
 int CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
-               int n_actions, int hidden) {
+               int n_actions, int hidden, const std::string& obs_layout) {
   torch::Tensor meta;
   if (!a.try_read("meta", meta) || meta.scalar_type() != torch::kLong || meta.dim() != 1) {
     throw CheckpointError(path + ": not a HRC Twin checkpoint (no metadata)");
@@ -545,6 +550,17 @@ int CheckShape(const std::string& path, torch::serialize::InputArchive& a, int o
   auto v = meta.accessor<int64_t, 1>();
   if (meta.numel() != 4 || v[0] < 1 || v[0] > kCheckpointVersion) {
     throw CheckpointError(path + ": checkpoint version not supported");
+  }
+  // checkpoints from before perception modes were trained on the oracle layout
+  torch::Tensor layout_bytes;
+  const std::string layout = a.try_read("obs_layout", layout_bytes)
+                                 ? FromBytes(path, "observation layout", layout_bytes)
+                                 : std::string("oracle");
+  if (layout != obs_layout) {
+    throw CheckpointError(path + ": trained on observation layout '" + layout + "' (" +
+                          std::to_string(v[1]) + " floats), this run uses '" + obs_layout + "' (" +
+                          std::to_string(obs_dim) + " floats); set perception.mode=" + layout +
+                          " to run it");
   }
   if (v[1] != obs_dim || v[2] != n_actions || (hidden > 0 && v[3] != hidden)) {
     throw CheckpointError(path + ": checkpoint has obs_dim " + std::to_string(v[1]) +
@@ -575,7 +591,7 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
   Impl& m = *impl_;
   OpenedCheckpoint opened = OpenCheckpoint(path);
   torch::serialize::InputArchive& a = opened.archive;
-  CheckShape(path, a, m.obs_dim, m.n_actions, m.cfg.hidden);
+  CheckShape(path, a, m.obs_dim, m.n_actions, m.cfg.hidden, m.obs_layout);
   if (opened.legacy && env) {
     throw CheckpointError(path +
                           ": written by an older version (no checksum, no environment "
@@ -707,8 +723,8 @@ namespace {
 // acts with the most likely valid action of a trained actor, or samples it
 class TrainedPolicy : public Policy {
  public:
-  TrainedPolicy(const std::string& bytes, int hidden, bool sample)
-      : net_(kObsDim, kNumActions, hidden), sample_(sample) {
+  TrainedPolicy(const std::string& bytes, int obs_dim, int hidden, bool sample)
+      : obs_dim_(obs_dim), net_(obs_dim, kNumActions, hidden), sample_(sample) {
     torch::set_num_threads(1);
     torch::serialize::InputArchive a, model;
     a.load_from(bytes.data(), bytes.size());
@@ -719,7 +735,8 @@ class TrainedPolicy : public Policy {
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
     (void)env;
     torch::NoGradGuard no_grad;
-    torch::Tensor o = torch::from_blob(const_cast<float*>(obs.data()), {1, kObsDim}, torch::kFloat);
+    torch::Tensor o =
+        torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
     uint8_t m[kNumActions];
     for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
     learner::MaskedCategorical dist(net_->Logits(o), MaskRows(m, 1, kNumActions));
@@ -742,12 +759,14 @@ class TrainedPolicy : public Policy {
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
   std::optional<double> Value(const Observation& obs) override {
     torch::NoGradGuard no_grad;
-    torch::Tensor o = torch::from_blob(const_cast<float*>(obs.data()), {1, kObsDim}, torch::kFloat);
+    torch::Tensor o =
+        torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
     return net_->Value(o).item<double>();
   }
   const learner::ActorCritic& net() const { return net_; }
 
  private:
+  int64_t obs_dim_;
   learner::ActorCritic net_;
   bool sample_;
   Rng rng_;
@@ -756,19 +775,22 @@ class TrainedPolicy : public Policy {
 }  // namespace
 
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
-                                                              bool sample_actions) {
+                                                              bool sample_actions,
+                                                              PerceptionMode mode) {
   const std::string file = CheckpointPath(path);
   OpenedCheckpoint opened = OpenCheckpoint(file);
-  const int hidden = CheckShape(file, opened.archive, kObsDim, kNumActions, 0);
+  const int obs_dim = ObsDim(mode);
+  const int hidden =
+      CheckShape(file, opened.archive, obs_dim, kNumActions, 0, ObservationLayoutName(mode));
   std::shared_ptr<const std::string> bytes = opened.bytes;
   try {
-    TrainedPolicy check(*bytes, hidden, sample_actions);
+    TrainedPolicy check(*bytes, obs_dim, hidden, sample_actions);
     CheckFinite(file, check.net());
   } catch (const c10::Error&) {
     throw CheckpointError(file + ": checkpoint model does not load");
   }
-  return [bytes, hidden, sample_actions] {
-    return std::make_unique<TrainedPolicy>(*bytes, hidden, sample_actions);
+  return [bytes, obs_dim, hidden, sample_actions] {
+    return std::make_unique<TrainedPolicy>(*bytes, obs_dim, hidden, sample_actions);
   };
 }
 

@@ -193,7 +193,8 @@ TrainResult Train(const TrainOptions& options) {
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
   VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed);
-  PpoTrainer trainer(lc, env.obs_dim(), env.num_actions(), o.seed);
+  PpoTrainer trainer(lc, env.obs_dim(), env.num_actions(), o.seed,
+                     ObservationLayoutName(config.perception.mode));
   int update = 0;
   const long per_update = long(lc.n_steps) * o.envs;
   const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
@@ -334,9 +335,10 @@ TrainResult Train(const TrainOptions& options) {
     // the trained policy and the baselines on the same seeds, never used in training
     const int episodes = config.eval.episodes;
     const uint64_t seed = config.eval.seed;
-    result.evaluation.push_back(
-        Evaluate(config, "trained", TrainedPolicyFactory(ckpt.string(), config.eval.sample_actions),
-                 episodes, seed, 0));
+    result.evaluation.push_back(Evaluate(
+        config, "trained",
+        TrainedPolicyFactory(ckpt.string(), config.eval.sample_actions, config.perception.mode),
+        episodes, seed, 0));
     for (std::string name : {"greedy", "proactive-rule"}) {
       result.evaluation.push_back(Evaluate(
           config, name, [name] { return MakePolicy(name); }, episodes, seed, 0));

@@ -283,4 +283,32 @@ void PlotTradeoff(const std::vector<TradeoffPoint>& points, const std::string& p
   RunGnuplot(s.str(), png);
 }
 
+void PlotIntentAccuracy(const std::vector<IntentCurve>& curves, const std::string& png,
+                        const std::string& title) {
+  if (curves.empty()) throw PlotError("plot " + png + ": no curves to plot");
+  std::ostringstream s;
+  s << Header(png, 1000, 650);
+  for (size_t k = 0; k < curves.size(); ++k) {
+    const IntentCurve& c = curves[k];
+    s << "$c" << k << " << EOD\n";
+    for (size_t i = 0; i < c.seconds.size(); ++i) {
+      s << Number(c.seconds[i]) << " " << Number(c.top1[i]) << " " << Number(c.posterior[i])
+        << "\n";
+    }
+    s << "EOD\n";
+  }
+  s << "set title " << Quote(title)
+    << "\nset xlabel 'seconds before the human reaches its target'\n"
+    << "set ylabel 'accuracy'\nset yrange [0:1.05]\nset xrange [0:*]\n"
+    << "set key bottom left opaque box\nplot ";
+  for (size_t k = 0; k < curves.size(); ++k) {
+    const int lt = static_cast<int>(k % 8) + 1;
+    s << "$c" << k << " using 1:2 with linespoints lt " << lt << " pt 7 title "
+      << Quote(curves[k].label + ": top-1") << ", $c" << k << " using 1:3 with linespoints lt "
+      << lt << " dt 2 pt 6 title " << Quote(curves[k].label + ": posterior of the true zone")
+      << (k + 1 < curves.size() ? ", " : "\n");
+  }
+  RunGnuplot(s.str(), png);
+}
+
 }  // namespace hrc
