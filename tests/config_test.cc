@@ -53,6 +53,31 @@ TEST(ConfigTest, OutOfRangeValueIsRejected) {
   EXPECT_NE(m.find("'ssm.t_stop' expects a number in [0.02, 2], got '-1'"), std::string::npos) << m;
 }
 
+TEST(ConfigTest, BadPerceptionValuesAreNamed) {
+  auto error = [](std::vector<std::string> overrides) {
+    return Message([&] { LoadConfig("", overrides); });
+  };
+  std::string m = error({"perception.mode=camera"});
+  EXPECT_NE(m.find("'perception.mode' expects oracle | tracked, got 'camera'"), std::string::npos)
+      << m;
+  m = error({"perception.noise_std=-0.1"});
+  EXPECT_NE(m.find("'perception.noise_std' expects a number in [0, 1]"), std::string::npos) << m;
+  m = error({"perception.dropout_prob=0.9"});
+  EXPECT_NE(m.find("'perception.dropout_prob' expects a number in [0, 0.5]"), std::string::npos)
+      << m;
+  // at most one measurement per control tick (0.02 s: 50 Hz)
+  m = error({"perception.rate_hz=100"});
+  EXPECT_NE(m.find("'perception.rate_hz' must be <= 1 / env.control_dt (50), got 100"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(error({"perception.rate_hz=100", "env.control_dt=0.01"}), "");
+  // more measurements in flight than the tracker holds
+  m = error({"perception.latency_s=2", "perception.rate_hz=50"});
+  EXPECT_NE(m.find("'perception.latency_s' x 'perception.rate_hz' must be <= 60"),
+            std::string::npos)
+      << m;
+}
+
 TEST(ConfigTest, MalformedYamlGivesLine) {
   Config c;
   std::string m = Message([&] { ApplyYaml("ssm:\n  v_human: [1,\n", "bad.yaml", &c); });

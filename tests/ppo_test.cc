@@ -307,6 +307,28 @@ TEST(PpoTest, FailedSaveKeepsThePreviousCheckpoint) {
   EXPECT_EQ(ReadCheckpointRunState(path), "first");
 }
 
+TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
+  const std::string dir = testing::TempDir();
+  // a cell-shaped checkpoint trained on the tracked layout
+  const int tracked_dim = ObsDim(PerceptionMode::kTracked);
+  PpoTrainer tracked(SmallConfig(), tracked_dim, kNumActions, 0, "tracked");
+  const std::string file = dir + "/tracked.pt";
+  tracked.Save(file, nullptr);
+  EXPECT_NO_THROW(TrainedPolicyFactory(file, false, PerceptionMode::kTracked));
+  std::string m = CheckpointError([&] { TrainedPolicyFactory(file); });
+  EXPECT_NE(m.find(file + ": trained on observation layout 'tracked' (57 floats), this run uses "
+                          "'oracle' (63 floats); set perception.mode=tracked"),
+            std::string::npos)
+      << m;
+  PpoTrainer oracle(SmallConfig(), tracked_dim, kNumActions, 0, "oracle");
+  m = CheckpointError([&] { oracle.Load(file, nullptr); });
+  EXPECT_NE(m.find("trained on observation layout 'tracked'"), std::string::npos) << m;
+  // checkpoints from before perception modes hold no layout: they are oracle checkpoints
+  const std::string v1 = HRC_SOURCE_DIR "/tests/data/checkpoint_v1.pt";
+  m = CheckpointError([&] { TrainedPolicyFactory(v1, false, PerceptionMode::kTracked); });
+  EXPECT_NE(m.find("trained on observation layout 'oracle' (63 floats)"), std::string::npos) << m;
+}
+
 TEST(PpoTest, CommittedVersionOneCheckpointStillEvaluates) {
   // the proactive run committed before checksums: checkpoint version 1 (no envelope)
   const std::string file = HRC_SOURCE_DIR "/tests/data/checkpoint_v1.pt";
