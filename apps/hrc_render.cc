@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
       "Render an evaluation episode of the HRC Twin cell headless into an H.264 MP4 with an "
       "overlay (time, action, speed override, halts, SSM zones around the human)."};
   hrc_app::CommonOptions common;
-  std::string policy = "proactive-rule", out, timeline_png, timeline_csv;
+  std::string policy = "proactive-rule", out, timeline_png, timeline_csv, human_trace;
   std::string camera, width, height, fps, speed, max_seconds;
   uint64_t seed = 1000000;
   app.add_option("--policy", policy,
@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
                  "simulated seconds to render, 0: whole episode (render.max_seconds)");
   app.add_option("--timeline", timeline_png, "also draw the episode timeline into this PNG");
   app.add_option("--timeline-csv", timeline_csv, "also write the episode timeline as CSV");
+  app.add_option("--human-trace", human_trace,
+                 "also write the human's trajectory as a trace for human.source=trace (t, x, y, "
+                 "task at render.timeline_dt)");
   std::vector<std::string> curve_runs;
   std::string curves_png;
   app.add_option("--curves", curve_runs,
@@ -70,6 +73,7 @@ int main(int argc, char** argv) {
     const std::pair<const char*, const std::string*> outputs[] = {{"--out", &out},
                                                                   {"--timeline", &timeline_png},
                                                                   {"--timeline-csv", &timeline_csv},
+                                                                  {"--human-trace", &human_trace},
                                                                   {"--curves-out", &curves_png}};
     for (const auto& [option, path] : outputs) {
       if (!path->empty()) hrc::PrepareOutputFile(option, *path);
@@ -82,7 +86,7 @@ int main(int argc, char** argv) {
       hrc::PlotLearningCurves(runs, curves_png, "Masked PPO learning curves");
       std::printf("wrote %s\n", curves_png.c_str());
     }
-    if (out.empty() && timeline_png.empty() && timeline_csv.empty()) {
+    if (out.empty() && timeline_png.empty() && timeline_csv.empty() && human_trace.empty()) {
       if (!curve_runs.empty()) return 0;
       throw hrc_app::UsageError(
           "nothing to write: give --out FILE.mp4, --timeline FILE.png or --curves-out FILE.png");
@@ -124,6 +128,7 @@ int main(int argc, char** argv) {
           r.frames_wall_s > 0 ? r.frames / r.frames_wall_s : 0);
     }
     if (!timeline_csv.empty()) hrc::WriteFileAtomic(timeline_csv, hrc::TimelineCsv(r.timeline));
+    if (!human_trace.empty()) hrc::WriteFileAtomic(human_trace, hrc::HumanTraceCsv(r.timeline));
     if (!timeline_png.empty()) {
       char title[256];
       std::snprintf(title, sizeof title, "Episode timeline: %s, seed %llu (%.1f min, %d halt%s)",

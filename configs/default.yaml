@@ -38,6 +38,8 @@ human:
   weight_desk: {min: 0.5, max: 1.5}
   low_feeder_level: 4                      # a feeder at or below this raises restocking
   low_feeder_boost: 3.0                    # weight multiplier for a low feeder
+  source: fsm                              # fsm | trace: replay human.trace instead of the FSM
+  trace: ""                                # CSV: t, x, y[, task] (README "Recorded humans")
 ssm:
   model: iso15066           # iso15066 (continuous) | zones (staircase)
   v_human: 1.6              # m/s, ISO 13855 walking speed

@@ -72,6 +72,13 @@ CellLayout ReadLayout(const mjModel* m, const std::string& source) {
     throw ModelError(source + ": geom 'human' must be a box (the human volume)");
   }
   for (int i = 0; i < 3; ++i) layout.human_half[i] = m->geom_size[3 * human + i];
+  const int floor = mj_name2id(m, mjOBJ_GEOM, "floor");
+  if (floor >= 0 && m->geom_type[floor] == mjGEOM_PLANE) {
+    for (int i = 0; i < 2; ++i) {
+      layout.floor_min[i] = d->geom_xpos[3 * floor + i] - m->geom_size[3 * floor + i];
+      layout.floor_max[i] = d->geom_xpos[3 * floor + i] + m->geom_size[3 * floor + i];
+    }
+  }
   return layout;
 }
 

@@ -209,6 +209,16 @@ const std::vector<Param>& Schema() {
     AddRange(&p, "human.weight_close_lid", HRC_FIELD(human.weight_close_lid), 0, 100);
     AddRange(&p, "human.weight_bring_box", HRC_FIELD(human.weight_bring_box), 0, 100);
     AddRange(&p, "human.weight_desk", HRC_FIELD(human.weight_desk), 0.001, 100);
+    p.push_back(Enum<HumanSource>("human.source", HRC_FIELD(human_source.source),
+                                  {{"fsm", HumanSource::kFsm}, {"trace", HumanSource::kTrace}}));
+    p.push_back({"human.trace",
+                 "a CSV file of the human's trajectory (columns t, x, y and optionally task), or "
+                 "empty",
+                 [](Config* c, const std::string& t) {
+                   c->human_source.trace = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.human_source.trace; }});
     p.push_back(Int("human.low_feeder_level", HRC_FIELD(human.low_feeder_level), 0, 12));
     p.push_back(Real("human.low_feeder_boost", HRC_FIELD(human.low_feeder_boost), 1, 100));
 
@@ -531,6 +541,9 @@ void Validate(const Config& c) {
   if (c.process.order_crates_a + c.process.order_crates_b < 1) {
     throw ConfigError(
         "config: keys 'process.order_crates_a' + 'process.order_crates_b' must be >= 1");
+  }
+  if (c.human_source.source == HumanSource::kTrace && c.human_source.trace.empty()) {
+    throw ConfigError("config: key 'human.trace' must name a CSV file when human.source is trace");
   }
   // the tracker measures at control ticks and holds the measurements still in flight
   const PerceptionConfig& pc = c.perception;

@@ -62,8 +62,9 @@ int HumanState::RemainingRoute(int zones[2]) const {
   return n;
 }
 
-Human::Human(const HumanConfig& config, const Process& process, const CellLayout& layout)
-    : config_(config), process_(&process), layout_(layout) {}
+Human::Human(const HumanConfig& config, const Process& process, const CellLayout& layout,
+             std::shared_ptr<const HumanTrace> trace)
+    : config_(config), process_(&process), layout_(layout), trace_(std::move(trace)) {}
 
 void Human::DrawWeights(HumanState* h) const {
   // one draw per weight group, in group order; tasks of a group share it
@@ -83,7 +84,37 @@ void Human::Reset(const ProcessState& state, uint64_t seed, HumanState* h) const
   DrawWeights(h);
   h->position = ZonePoint(kZoneDesk);
   h->velocity = {0, 0};
+  if (trace_) {
+    ProcessState unchanged = state;
+    h->task = trace_->At(0, &h->trace_point).task;
+    FollowTrace(&unchanged, h);
+    return;
+  }
   StartTask(state, h);
+}
+
+bool Human::FollowTrace(ProcessState* state, HumanState* h) const {
+  const TraceSample s = trace_->At(h->trace_t, &h->trace_point);
+  bool changed = false;
+  if (s.task != h->task) {
+    // the labelled task ended: its effect, if the human is at the task's last zone
+    const HumanTaskDef& def = kTasks[h->task];
+    const Point2& zone = ZonePoint(def.legs[def.num_legs - 1].zone);
+    if (std::hypot(zone[0] - h->position[0], zone[1] - h->position[1]) <= 0.5) {
+      changed = Finish(state, *h);
+    }
+    h->task = s.task;
+    ++h->tasks_started;
+  }
+  h->position = s.position;
+  h->velocity = s.velocity;
+  h->walking = s.walking;
+  h->num_legs = 1;
+  h->leg = 0;
+  h->legs[0] = {s.next_zone, s.task_left_s};
+  h->work_left = s.task_left_s;
+  h->speed = std::max(0.1, std::hypot(s.velocity[0], s.velocity[1]));
+  return changed;
 }
 
 void Human::KeyTaskStreams(uint64_t key, HumanState* h) const {
@@ -176,6 +207,10 @@ bool Human::Finish(ProcessState* s, const HumanState& h) const {
 }
 
 bool Human::Step(double dt, ProcessState* state, HumanState* h) const {
+  if (trace_) {
+    h->trace_t += dt;
+    return FollowTrace(state, h);
+  }
   bool changed = false;
   for (int guard = 0; dt > 0 && guard < 64; ++guard) {
     if (h->walking) {
@@ -214,6 +249,7 @@ bool Human::Step(double dt, ProcessState* state, HumanState* h) const {
 }
 
 double Human::TaskTimeLeft(const HumanState& h) const {
+  if (trace_) return h.work_left;  // until the trace's label changes
   double t = 0;
   Point2 p = h.position;
   for (int i = h.leg; i < h.num_legs; ++i) {

@@ -129,8 +129,11 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
       planner_(std::move(planner)),
       config_(config),
       process_(config.process),
+      trace_(config.human_source.source == HumanSource::kTrace
+                 ? HumanTrace::Load(config.human_source.trace, cell_->layout())
+                 : nullptr),
       ssm_(config.ssm),
-      human_(config.human, process_, cell_->layout()),
+      human_(config.human, process_, cell_->layout(), trace_),
       built_{config.human, config.ssm} {
   s_.conditions = built_;
   const mjModel* m = cell_->model();
@@ -185,7 +188,7 @@ void Twin::UseConditions(const TwinConditions& conditions) {
   s_.conditions = conditions;
   if (conditions == built_) return;
   ssm_ = Ssm(conditions.ssm);
-  human_ = Human(conditions.human, process_, cell_->layout());
+  human_ = Human(conditions.human, process_, cell_->layout(), trace_);
   built_ = conditions;
 }
 

@@ -41,6 +41,15 @@ TEST_F(TimelineTest, SamplesEveryIntervalAndAtHalts) {
   EXPECT_EQ(seen + tl.samples[0].halts, stats.halts);
 }
 
+TEST_F(TimelineTest, HumanTraceCsvIsATraceTheHumanCanReplay) {
+  Timeline tl;
+  tl.samples.push_back({0.0, kWait, kRestockA, true, 1, 3, 0, 2.6, -1.65});
+  tl.samples.push_back({0.1, kWait, kRestockA, true, 1, 3, 0, 2.5, -1.65});
+  tl.samples.push_back({0.1, kWait, kRestockA, true, 0, 3, 1, 2.5, -1.65});  // a halt's extra
+  EXPECT_EQ(HumanTraceCsv(tl),
+            "t,x,y,task\n0.000,2.600000,-1.650000,restock A\n0.100,2.500000,-1.650000,restock A\n");
+}
+
 TEST_F(TimelineTest, CsvHasHeaderAndNamedActions) {
   Timeline tl;
   tl.samples.push_back({0.02, kPieceAToBoxL, kRestockA, true, 0.5, 1.25, 0});

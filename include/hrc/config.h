@@ -47,6 +47,16 @@ struct ProcessConfig {
   int order_crates_b = 2;
 };
 
+// Where the human's motion comes from.
+enum class HumanSource { kFsm, kTrace };
+
+// human.source and human.trace: the FSM, or a recorded trajectory replayed (README "Recorded
+// humans"). Not part of the randomizable operator conditions.
+struct HumanSourceConfig {
+  HumanSource source = HumanSource::kFsm;
+  std::string trace;  // CSV with columns t, x, y and optionally task
+};
+
 struct RobotConfig {
   double rail_vmax = 1.0;
   double rail_amax = 1.5;
@@ -209,6 +219,7 @@ struct Config {
   ProcessConfig process;
   RobotConfig robot;
   HumanConfig human;
+  HumanSourceConfig human_source;
   SsmConfig ssm;
   RewardConfig reward;
   LearnerConfig learner;

@@ -4,8 +4,10 @@
 #define HRC_HUMAN_H_
 
 #include <array>
+#include <memory>
 
 #include "hrc/config.h"
+#include "hrc/human_trace.h"
 #include "hrc/layout.h"
 #include "hrc/process.h"
 #include "hrc/rng.h"
@@ -71,6 +73,9 @@ struct HumanState {
   // nonzero (forks): each task reseeds `rng` from this key and its index (Human::KeyTaskStreams)
   uint64_t task_key = 0;
   long tasks_started = 0;
+  // trace replay (human.source: trace): seconds since the reset and the trace's point cursor
+  double trace_t = 0;
+  long trace_point = 0;
 
   // Returns the zone of the current leg's destination.
   int target_zone() const { return legs[leg].zone; }
@@ -86,7 +91,11 @@ struct HumanState {
 // nothing the robot does changes what the human does. Immutable; safe to share between threads.
 class Human {
  public:
-  Human(const HumanConfig& config, const Process& process, const CellLayout& layout);
+  // With `trace`, the human replays it instead of choosing tasks: its position, walking and
+  // task follow the trace, and a labelled task's effect applies when its label ends with the
+  // human at the task's last zone (and the line allows it).
+  Human(const HumanConfig& config, const Process& process, const CellLayout& layout,
+        std::shared_ptr<const HumanTrace> trace = nullptr);
 
   // Seeds the human's stream with `seed`, draws the per-episode weights, puts the human at the
   // desk and picks a first task.
@@ -124,11 +133,14 @@ class Human {
 
  private:
   void StartTask(const ProcessState& state, HumanState* h) const;
+  // trace replay: moves the human to the trace's sample at h->trace_t
+  bool FollowTrace(ProcessState* state, HumanState* h) const;
   bool Finish(ProcessState* state, const HumanState& h) const;
 
   HumanConfig config_;
   const Process* process_;
   CellLayout layout_;
+  std::shared_ptr<const HumanTrace> trace_;
 };
 
 }  // namespace hrc

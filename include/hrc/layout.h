@@ -68,6 +68,8 @@ struct CellLayout {
   double rail_min = 0, rail_max = 0;          // carriage travel: range of joint 'rail'
   double rail_y = 0;                          // the carriage's line over the floor (body pos)
   Point3 human_half{};                        // half-extents of geom 'human' (a floor box)
+  // the floor the human may walk on: plane geom 'floor' if the model has one, else unbounded
+  Point2 floor_min{-1e9, -1e9}, floor_max{1e9, 1e9};
 };
 
 }  // namespace hrc

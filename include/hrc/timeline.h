@@ -18,6 +18,7 @@ struct TimelineSample {
   double speed_override = 1;
   double separation = 0;  // m
   int halts = 0;          // halts so far
+  double human_x = 0, human_y = 0;  // m, world frame
 };
 
 // A whole episode's samples plus the SSM distances they are judged against.
@@ -43,6 +44,10 @@ class TimelineRecorder {
 
 // Formats a timeline as CSV (one row per sample, action and task by name).
 std::string TimelineCsv(const Timeline& timeline);
+
+// Formats the human's part of `timeline` as a trace for human.source: trace (columns t, x, y,
+// task; the README's "Recorded humans" format).
+std::string HumanTraceCsv(const Timeline& timeline);
 
 }  // namespace hrc
 

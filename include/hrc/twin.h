@@ -233,6 +233,7 @@ class Twin {
   std::shared_ptr<const Planner> planner_;
   Config config_;
   Process process_;
+  std::shared_ptr<const HumanTrace> trace_;  // human.source: trace
   // built from the current episode's conditions (s_.conditions)
   Ssm ssm_;
   Human human_;

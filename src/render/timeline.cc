@@ -17,6 +17,8 @@ void TimelineRecorder::Record(const Twin& twin) {
   s.action = twin.current_action();
   s.human_task = twin.human().task;
   s.human_walking = twin.human().walking;
+  s.human_x = twin.human().position[0];
+  s.human_y = twin.human().position[1];
   s.speed_override = twin.speed_override();
   s.separation = twin.separation();
   s.halts = halts;
@@ -31,6 +33,20 @@ std::string TimelineCsv(const Timeline& timeline) {
     std::snprintf(line, sizeof line, "%.3f,%s,%s,%d,%.4f,%.4f,%d\n", s.t, ActionName(s.action),
                   HumanTaskName(s.human_task), s.human_walking ? 1 : 0, s.speed_override,
                   s.separation, s.halts);
+    out += line;
+  }
+  return out;
+}
+
+std::string HumanTraceCsv(const Timeline& timeline) {
+  std::string out = "t,x,y,task\n";
+  char line[128];
+  double last_t = -1;
+  for (const TimelineSample& s : timeline.samples) {
+    if (s.t <= last_t) continue;  // a halt may add a sample at a time already written
+    last_t = s.t;
+    std::snprintf(line, sizeof line, "%.3f,%.6f,%.6f,%s\n", s.t, s.human_x, s.human_y,
+                  HumanTaskName(s.human_task));
     out += line;
   }
   return out;
