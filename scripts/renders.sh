@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates everything in renders/ from the committed runs in docs/runs/ (needs a build:
-# scripts/setup.sh). About 2 minutes on 2 cores.
+# scripts/setup.sh). About 4 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 b=build
@@ -25,4 +25,14 @@ $b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactiv
   --policy docs/runs/robust --sweep ssm.slow_margin=0.05:0.95:0.1 --episodes 20 --seed 1000000 \
   --csv renders/sweep_slow_margin.csv --png renders/tradeoff_slow_margin.png \
   > renders/sweep_slow_margin.md
+
+# goal inference of the tracked policy on Table 1's seeds, and how it degrades with the tracker
+$b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \
+  --seed 1000000 --intent-png renders/intent_accuracy.png > renders/intent_accuracy.md
+$b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
+  --sweep perception.noise_std=0:0.2:0.05 --episodes 20 --seed 1000000 \
+  --csv renders/sweep_tracker_noise.csv > renders/sweep_tracker_noise.md
+$b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
+  --sweep perception.latency_s=0:0.5:0.1 --episodes 20 --seed 1000000 \
+  --csv renders/sweep_tracker_latency.csv > renders/sweep_tracker_latency.md
 ls -la renders

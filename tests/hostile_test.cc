@@ -96,6 +96,20 @@ TEST(HostileTest, CommandLineErrorsExitWithTwo) {
   ExpectFailure("hrc_eval --bless", kExitBadInput, {"--bless", "--baseline"});
 }
 
+TEST(HostileTest, PerceptionAndTraceMismatchesExitWithTwo) {
+  // an oracle checkpoint under the tracked layout
+  ExpectFailure("hrc_eval --policy " HRC_SOURCE_DIR
+                "/docs/runs/proactive --set perception.mode=tracked --episodes 1",
+                kExitBadInput,
+                {"trained on observation layout 'oracle' (63 floats)", "perception.mode=oracle"});
+  ExpectFailure("hrc_eval --intent-png x.png --policy greedy --episodes 1", kExitBadInput,
+                {"--intent-png", "perception.mode=tracked"});
+  ExpectFailure(
+      "hrc_eval --policy greedy --set human.source=trace --set "
+      "human.trace=/no/such/trace.csv --episodes 1",
+      kExitBadInput, {"human.trace", "/no/such/trace.csv"});
+}
+
 // --- config -------------------------------------------------------------------------------
 
 TEST(HostileTest, ConfigThatIsAFolderIsRefused) {
@@ -146,7 +160,8 @@ TEST(HostileTest, UnverifiedIntegratorIsRefused) {
 // writes a checkpoint of an untrained default-size network with parameter 0 set to `value`
 std::string CheckpointWithWeight(const std::string& name, float value) {
   hrc::Config config = hrc::LoadConfig("", {});
-  hrc::PpoTrainer trainer(config.learner, hrc::ObsDim(hrc::PerceptionMode::kOracle), hrc::kNumActions, 1);
+  hrc::PpoTrainer trainer(config.learner, hrc::ObsDim(hrc::PerceptionMode::kOracle),
+                          hrc::kNumActions, 1);
   std::vector<float> p = trainer.Parameters();
   p[0] = value;
   trainer.SetParameters(p);
