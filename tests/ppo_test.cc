@@ -125,16 +125,14 @@ TEST(PpoTest, SolvesToyMaskedTaskWithinSmallBudget) {
   }
   EXPECT_LT(first, 0.7);  // about 0.4 at random over the valid actions
   EXPECT_GT(last, 0.9);
-  // the deterministic policy picks the target
+  ExpectPicksTheTarget(trainer);
+  // and never a masked action, even against its preference
   float obs[16] = {};
   uint8_t mask[16];
   for (int k = 0; k < 4; ++k) obs[k * 4 + k] = 1;
   std::fill(mask, mask + 16, 1);
-  int actions[4];
-  trainer.Predict(obs, mask, 4, actions);
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(actions[k], k);
-  // and never a masked action, even against its preference
   for (int k = 0; k < 4; ++k) mask[k * 4 + k] = 0;
+  int actions[4];
   trainer.Predict(obs, mask, 4, actions);
   for (int k = 0; k < 4; ++k) EXPECT_NE(actions[k], k);
 }

@@ -16,8 +16,8 @@ struct TimelineSample {
   int human_task = 0;  // HumanTask
   bool human_walking = false;
   double speed_override = 1;
-  double separation = 0;  // m
-  int halts = 0;          // halts so far
+  double separation = 0;            // m
+  int halts = 0;                    // halts so far
   double human_x = 0, human_y = 0;  // m, world frame
 };
 
