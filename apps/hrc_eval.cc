@@ -176,8 +176,8 @@ int main(int argc, char** argv) {
           const hrc::IntentBin& x = r.intent[b];
           if (x.ticks == 0) continue;
           c.seconds.push_back((b + 0.5) * hrc::kIntentBinS);
-          c.top1.push_back(double(x.top1) / x.ticks);
-          c.posterior.push_back(x.posterior / x.ticks);
+          c.top1.push_back(x.top1_rate());
+          c.posterior.push_back(x.mean_posterior());
         }
         curves.push_back(std::move(c));
       }

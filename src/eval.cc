@@ -186,8 +186,8 @@ std::string IntentAccuracyMarkdown(const EvalResult& r) {
   for (int b = 0; b < kIntentBins; ++b) {
     const IntentBin& x = r.intent[b];
     s << "| " << IntentBinLabel(b) << " | " << x.ticks << " | "
-      << (x.ticks ? FormatFixed(double(x.top1) / x.ticks, 3) : "-") << " | "
-      << (x.ticks ? FormatFixed(x.posterior / x.ticks, 3) : "-") << " |\n";
+      << (x.ticks ? FormatFixed(x.top1_rate(), 3) : "-") << " | "
+      << (x.ticks ? FormatFixed(x.mean_posterior(), 3) : "-") << " |\n";
   }
   return s.str();
 }
@@ -219,8 +219,8 @@ std::string ToJson(const EvalResult& r) {
       const IntentBin& x = r.intent[b];
       bins.push_back({{"bin", IntentBinLabel(b)},
                       {"ticks", x.ticks},
-                      {"top1", x.ticks ? double(x.top1) / x.ticks : 0.0},
-                      {"mean_posterior", x.ticks ? x.posterior / x.ticks : 0.0}});
+                      {"top1", x.top1_rate()},
+                      {"mean_posterior", x.mean_posterior()}});
     }
     j["intent_accuracy"] = bins;
   }

@@ -100,7 +100,7 @@ bool Human::FollowTrace(ProcessState* state, HumanState* h) const {
     // the labelled task ended: its effect, if the human is at the task's last zone
     const HumanTaskDef& def = kTasks[h->task];
     const Point2& zone = ZonePoint(def.legs[def.num_legs - 1].zone);
-    if (std::hypot(zone[0] - h->position[0], zone[1] - h->position[1]) <= 0.5) {
+    if (std::hypot(zone[0] - h->position[0], zone[1] - h->position[1]) <= HumanTrace::kZoneRadius) {
       changed = Finish(state, *h);
     }
     h->task = s.task;

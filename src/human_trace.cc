@@ -11,9 +11,6 @@
 namespace hrc {
 namespace {
 
-// a stop within this of a zone's work point is a stop at that zone
-constexpr double kStopRadius = 0.5;  // m
-
 std::string Trim(const std::string& s) {
   const size_t a = s.find_first_not_of(" \t\r");
   if (a == std::string::npos) return "";
@@ -145,7 +142,7 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
   for (size_t i = n - 1; i-- > 0;) {
     const bool stop = still(i) || (i > 0 && still(i - 1));
     const int zone = NearestZone(layout, trace->p_[i], &d);
-    trace->next_zone_[i] = stop && d <= kStopRadius ? zone : trace->next_zone_[i + 1];
+    trace->next_zone_[i] = stop && d <= HumanTrace::kZoneRadius ? zone : trace->next_zone_[i + 1];
     trace->task_end_[i] =
         trace->task_[i] == trace->task_[i + 1] ? trace->task_end_[i + 1] : trace->t_[i + 1];
   }

@@ -51,6 +51,10 @@ struct IntentBin {
   long ticks = 0;
   long top1 = 0;         // the filter's most likely zone was the true target
   double posterior = 0;  // sum of the posterior of the true target
+  // Returns the share of ticks with the true target most likely, and its mean posterior (0
+  // without ticks).
+  double top1_rate() const { return ticks ? double(top1) / ticks : 0.0; }
+  double mean_posterior() const { return ticks ? posterior / ticks : 0.0; }
 };
 
 // Per-episode statistics (docs/DESIGN.md#evaluation-metrics).

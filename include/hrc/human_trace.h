@@ -24,6 +24,8 @@ class HumanTrace {
  public:
   // A human slower than this between two points stands.
   static constexpr double kStandSpeed = 0.05;  // m/s
+  // A stop or a task's end within this of a zone's work point is at that zone.
+  static constexpr double kZoneRadius = 0.5;  // m
 
   // Reads the CSV at `path`: a header naming the columns t, x, y and optionally task (any
   // order), then one row per measurement with t in seconds from the episode's start (>= 0,
