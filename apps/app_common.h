@@ -114,7 +114,8 @@ inline std::vector<std::string> ProfileFiles(const std::string& dir) {
 inline std::string PolicyNameList() {
   std::string names;
   for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  return names + ", rollout, clairvoyant";
+  for (const hrc::PlannerPolicy& p : hrc::PlannerPolicies()) names += std::string(", ") + p.name;
+  return names;
 }
 
 // Returns a factory for `policy`: a baseline by name, else a trained policy from a checkpoint
@@ -122,13 +123,12 @@ inline std::string PolicyNameList() {
 // UsageError naming the option for anything else.
 inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Config& config) {
   if (hrc::MakePolicy(policy)) return [policy] { return hrc::MakePolicy(policy); };
-  if (policy == "rollout" || policy == "clairvoyant") {
+  if (const hrc::PlannerPolicy* p = hrc::FindPlannerPolicy(policy)) {
     // the planner over its base policy (planner.base is never itself a planner: the schema)
     hrc::PolicyFactory base = ResolvePolicy(config.planner.base, config);
     hrc::PlannerConfig planner = config.planner;
-    if (policy == "clairvoyant") planner.copies = 1;  // exact copies are all alike
-    const hrc::RolloutFuture future =
-        policy == "rollout" ? hrc::RolloutFuture::kSampled : hrc::RolloutFuture::kExact;
+    const hrc::RolloutFuture future = p->future;
+    if (future == hrc::RolloutFuture::kExact) planner.copies = 1;  // exact copies are all alike
     return [planner, base, future] {
       return std::make_unique<hrc::RolloutPolicy>(planner, base, future);
     };

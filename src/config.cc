@@ -269,7 +269,7 @@ const std::vector<Param>& Schema() {
     p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
     p.push_back(Real("learner.imitation_lr", HRC_FIELD(learner.imitation_lr), 1e-7, 1));
     p.push_back({"learner.imitation_teacher",
-                 "a policy name (greedy, proactive-rule, rollout, clairvoyant, ...) or a "
+                 "a policy name (greedy, proactive-rule, rollout, clairvoyant, belief, ...) or a "
                  "checkpoint file or run folder",
                  [](Config* c, const std::string& t) {
                    if (t.empty()) return false;
@@ -292,7 +292,7 @@ const std::vector<Param>& Schema() {
     p.push_back({"planner.base",
                  "greedy | proactive-rule | random | a checkpoint file or run folder",
                  [](Config* c, const std::string& t) {
-                   if (t.empty() || t == "rollout" || t == "clairvoyant") return false;
+                   if (t.empty() || FindPlannerPolicy(t)) return false;
                    c->planner.base = t;
                    return true;
                  },
@@ -429,6 +429,22 @@ void Walk(const YAML::Node& node, const std::string& prefix, const std::string& 
 }
 
 }  // namespace
+
+const std::array<PlannerPolicy, 3>& PlannerPolicies() {
+  static const std::array<PlannerPolicy, 3> kPlanners = {{
+      {"rollout", RolloutFuture::kSampled},
+      {"clairvoyant", RolloutFuture::kExact},
+      {"belief", RolloutFuture::kBelief},
+  }};
+  return kPlanners;
+}
+
+const PlannerPolicy* FindPlannerPolicy(const std::string& name) {
+  for (const PlannerPolicy& p : PlannerPolicies()) {
+    if (name == p.name) return &p;
+  }
+  return nullptr;
+}
 
 const char* DefaultConfigYaml() { return kDefaultConfigYaml; }
 

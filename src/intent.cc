@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace hrc {
 namespace {
@@ -29,7 +30,7 @@ void Normalize(ZoneBelief* b) {
 
 IntentFilter::IntentFilter(const PerceptionConfig& config, const HumanConfig& nominal,
                            const Process& process, const CellLayout& layout)
-    : config_(config), nominal_(nominal, process, layout), layout_(layout) {
+    : config_(config), human_(nominal), nominal_(nominal, process, layout), layout_(layout) {
   // the nominal per-task weights: each weight group's midpoint
   const Range* groups[] = {&nominal.weight_restock, &nominal.weight_close_lid,
                            &nominal.weight_bring_box, &nominal.weight_desk};
@@ -154,6 +155,53 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
     }
   }
   Normalize(&s->belief);
+}
+
+void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
+                               HumanState* h) const {
+  const bool standing = s.standing_zone != kZoneNone;
+  const int zone = standing ? s.standing_zone : h->rng.Categorical(s.belief.data(), kNumHumanZones);
+  // the legs that work at `zone`: a continuation of a task that visited left_zone first,
+  // else a task's first leg, else any (the filter may have missed a stop)
+  double w[kNumHumanTasks];
+  nominal_.TaskWeights(line, weight_, w);
+  const auto& table = HumanTaskTable();
+  struct Candidate {
+    int task, leg;
+    double weight;
+  };
+  std::vector<Candidate> found;
+  for (int pass = 0; pass < 3 && found.empty(); ++pass) {
+    for (int t = 0; t < kNumHumanTasks; ++t) {
+      for (int k = 0; k < table[t].num_legs; ++k) {
+        if (table[t].legs[k].zone != zone) continue;
+        const bool continues = k > 0 && table[t].legs[k - 1].zone == s.left_zone;
+        if ((pass == 0 && continues) || (pass == 1 && k == 0) || pass == 2) {
+          found.push_back({t, k, w[t] > 0 ? w[t] : weight_[t]});
+        }
+      }
+    }
+  }
+  if (found.empty()) found.push_back({kDeskWork, 0, 1.0});  // a zone no task works at
+  std::vector<double> weights;
+  for (const Candidate& c : found) weights.push_back(c.weight);
+  const Candidate& c = found[h->rng.Categorical(weights.data(), static_cast<int>(weights.size()))];
+  const HumanTaskDef& def = table[c.task];
+  h->task = c.task;
+  h->num_legs = def.num_legs;
+  for (int k = 0; k < def.num_legs; ++k) {
+    h->legs[k] = {def.legs[k].zone, h->rng.Uniform(human_.*def.legs[k].work)};
+  }
+  h->leg = c.leg;
+  h->walking = !standing;
+  h->work_left = h->legs[c.leg].work_s;
+  if (standing) {
+    // the work time given the time already spent: uniform over what the range still allows
+    const Range& r = human_.*def.legs[c.leg].work;
+    const double lo = std::max(r.min, s.standing_s), hi = std::max(r.max, s.standing_s);
+    h->legs[c.leg].work_s = h->rng.Uniform(Range{lo, hi});
+    h->work_left = h->legs[c.leg].work_s - s.standing_s;
+  }
 }
 
 IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& view) const {

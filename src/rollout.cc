@@ -58,6 +58,12 @@ double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint
   } else {
     env.Fork(state, human_seed);
   }
+  if (future_ == RolloutFuture::kBelief) {
+    // the human's hidden intent: a draw from what the decision's filter state knows
+    HumanState h = env.twin().human();
+    env.intent_filter().SampleHuman(state.perception.intent, env.twin().state(), &h);
+    env.mutable_twin().SetHuman(h);
+  }
   // the base policy's own randomness (random base) follows the branch too
   base.Reset(human_seed);
   const double t0 = state.twin.logic.time;
@@ -113,6 +119,11 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
           std::make_unique<Env>(env.twin().shared_cell(), env.twin().shared_planner(), model));
     }
     scratch_cell_ = &env.twin().cell();
+  }
+  if (future_ == RolloutFuture::kBelief &&
+      env.twin().config().perception.mode != PerceptionMode::kTracked) {
+    throw std::invalid_argument("belief: plans on the goal filter, which runs only with "
+                                "perception.mode=tracked");
   }
   env.Snapshot(&state_);
   std::vector<int> actions;

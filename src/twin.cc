@@ -256,6 +256,11 @@ void Twin::HoldHuman(int zone, double seconds) {
   Uncertify();
 }
 
+void Twin::SetHuman(const HumanState& h) {
+  s_.human = h;
+  Uncertify();
+}
+
 MotionPlan Twin::PlanFor(int action) const {
   return planner_->Plan(action, s_.process, s_.q_ref[0], process_.CrateToShip(s_.process));
 }

@@ -146,6 +146,71 @@ TEST(IntentTest, StandingAtAZoneIsWorkingThereAndLeaveTimeCountsDown) {
   EXPECT_LT(s.belief[kZoneDesk], 1e-3);
 }
 
+TEST(IntentTest, SampledHumanWorksWhereTheFilterSeesItWithTheTimeStillAllowed) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  IntentState s;
+  f.filter.Reset(0, line, &s);
+  s.standing_zone = kZoneShelf;
+  s.standing_s = 1.0;
+  const Range pick = HumanConfig{}.pick_s;
+  for (uint64_t seed = 1; seed <= 50; ++seed) {
+    HumanState h;
+    h.rng.Seed(seed);
+    f.filter.SampleHuman(s, line, &h);
+    // at the shelf only a restock's first leg works: its route goes on to a feeder
+    EXPECT_FALSE(h.walking);
+    EXPECT_EQ(h.leg, 0);
+    EXPECT_EQ(h.target_zone(), kZoneShelf);
+    ASSERT_EQ(h.num_legs, 2);
+    EXPECT_TRUE(h.legs[1].zone == kZoneFeederA || h.legs[1].zone == kZoneFeederB);
+    EXPECT_GE(h.legs[0].work_s, std::max(pick.min, s.standing_s));
+    EXPECT_LE(h.legs[0].work_s, pick.max);
+    EXPECT_NEAR(h.work_left, h.legs[0].work_s - s.standing_s, 1e-12);
+  }
+  // past the range's end the work is over
+  s.standing_s = pick.max + 5;
+  HumanState h;
+  h.rng.Seed(3);
+  f.filter.SampleHuman(s, line, &h);
+  EXPECT_EQ(h.work_left, 0);
+}
+
+TEST(IntentTest, SampledWalkFollowsTheBeliefAndTheRouteJustLeft) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  IntentState s;
+  f.filter.Reset(0, line, &s);
+  // walking, the belief all on the left slot, having left the box stack: carrying a box there
+  s.belief.fill(0);
+  s.belief[kZoneSlotL] = 1;
+  s.left_zone = kZoneBoxStack;
+  HumanState h;
+  h.rng.Seed(9);
+  f.filter.SampleHuman(s, line, &h);
+  EXPECT_TRUE(h.walking);
+  EXPECT_EQ(h.task, kBringBoxL);
+  EXPECT_EQ(h.leg, 1);
+  EXPECT_EQ(h.target_zone(), kZoneSlotL);
+  EXPECT_EQ(h.work_left, h.legs[1].work_s);
+  // from the desk: a new task, drawn in proportion to the belief
+  s.left_zone = kZoneDesk;
+  s.belief.fill(0);
+  s.belief[kZoneShelf] = 0.75;
+  s.belief[kZoneBoxStack] = 0.25;
+  int shelf = 0;
+  const int n = 2000;
+  for (int i = 0; i < n; ++i) {
+    HumanState g;
+    g.rng.Seed(100 + i);
+    f.filter.SampleHuman(s, line, &g);
+    ASSERT_TRUE(g.target_zone() == kZoneShelf || g.target_zone() == kZoneBoxStack);
+    EXPECT_EQ(g.leg, 0);
+    shelf += g.target_zone() == kZoneShelf;
+  }
+  EXPECT_NEAR(double(shelf) / n, 0.75, 0.04);
+}
+
 TEST(IntentTest, FilterStateIsAValue) {
   Fixture f;
   ProcessState line = f.process.Initial();

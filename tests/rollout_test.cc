@@ -54,6 +54,20 @@ TEST_F(RolloutTest, NeverReturnsAnInvalidActionAndFinishes) {
   }
 }
 
+TEST_F(RolloutTest, BeliefPlannerRunsOnTheFilterAndOnlyWithIt) {
+  Config c = Small({"planner.horizon_s=60"});
+  RolloutPolicy oracle(c.planner, Baseline("greedy"), RolloutFuture::kBelief);
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  ResetResult r = env.Reset(3);
+  EXPECT_THROW(oracle.Act(env, r.obs, r.action_mask), std::invalid_argument);
+  Config tracked = Small({"planner.horizon_s=60", "perception.mode=tracked"});
+  RolloutPolicy a(tracked.planner, Baseline("greedy"), RolloutFuture::kBelief);
+  RolloutPolicy b(tracked.planner, Baseline("greedy"), RolloutFuture::kBelief);
+  std::vector<int> first = Actions(tracked, &a, 7);
+  EXPECT_GT(first.size(), 10u);
+  EXPECT_EQ(Actions(tracked, &b, 7), first);  // a function of the seed alone
+}
+
 TEST_F(RolloutTest, ExactCopiesEqualClairvoyant) {
   Config c = Small({"planner.horizon_s=90"});
   PlannerConfig one = c.planner, three = c.planner;

@@ -2,6 +2,7 @@
 #ifndef HRC_CONFIG_H_
 #define HRC_CONFIG_H_
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <stdexcept>
@@ -148,7 +149,28 @@ struct EvalConfig {
   bool sample_actions = false;  // trained policies: false acts with the most likely action
 };
 
-// The rollout planner (policies `rollout` and `clairvoyant`): at each decision every valid action
+// Which human future the branches of a planner's decision see.
+enum class RolloutFuture {
+  kSampled,  // `rollout`: forks whose human draws from the planner's own RNG (deployable)
+  kExact,    // `clairvoyant`: exact copies of the episode (not deployable: an upper bound; one
+             // copy suffices, more give the same scores)
+  kBelief,   // `belief`: forks whose human's hidden intent (task, route, work time left) is drawn
+             // from the goal filter's state (perception.mode=tracked): what a tracker can know
+};
+
+// One planner policy: the name --policy accepts and the future its branches see.
+struct PlannerPolicy {
+  const char* name;
+  RolloutFuture future;
+};
+
+// Returns the planner policies, in the order help texts list them.
+const std::array<PlannerPolicy, 3>& PlannerPolicies();
+
+// Returns the planner policy called `name`, or nullptr if `name` names none.
+const PlannerPolicy* FindPlannerPolicy(const std::string& name);
+
+// The rollout planner (policies `rollout`, `clairvoyant` and `belief`): at each decision every valid action
 // is simulated forward on `copies` forks of the twin, continued by the `base` policy for
 // `horizon_s` simulated seconds and scored with the environment's reward. Branches run on the
 // kinematic twin whatever the evaluated episode's physics.

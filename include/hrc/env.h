@@ -151,6 +151,8 @@ class Env {
   // oracle mode the tracker and filter do not run and these hold their reset values).
   TrackerView tracker_view() const;
   IntentEstimate intent_estimate() const;
+  // Returns the goal-inference filter (tracked mode runs it every tick).
+  const IntentFilter& intent_filter() const { return intent_; }
   const PerceptionState& perception() const { return perception_; }
 
   // Returns what the oracle observation is built from now (for raw-range checks and tools;

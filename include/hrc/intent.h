@@ -65,11 +65,22 @@ class IntentFilter {
   // rule; never `left_zone` itself.
   ZoneBelief Prior(const ProcessState& line, int left_zone) const;
 
+  // Draws, from the human's own stream `h->rng`, a hidden intent consistent with what the filter
+  // state `s` knows in line state `line`, and writes it into `h` (its task, route, leg, walking
+  // flag and work times; position, speed and weights stay): working at `s.standing_zone` for a
+  // time drawn from its leg's nominal range given the `s.standing_s` already spent there, or
+  // walking to a zone drawn from `s.belief`. The leg is the continuation of a task that visited
+  // `s.left_zone` where one exists, else the first leg of a task drawn by the nominal weights
+  // under the line's rule. The belief planner's forks (RolloutFuture::kBelief) use it, so they
+  // plan on what a tracker can know instead of the human's true draws.
+  void SampleHuman(const IntentState& s, const ProcessState& line, HumanState* h) const;
+
   // Returns the nominal mean work time at `zone` (s).
   double MeanWork(int zone) const { return mean_work_[zone]; }
 
  private:
   PerceptionConfig config_;
+  HumanConfig human_;  // the nominal parameters (work time ranges)
   Human nominal_;  // the task table's line-state rule with the nominal parameters
   CellLayout layout_;
   std::array<double, kNumHumanTasks> weight_{};  // nominal per-task weights

@@ -1,6 +1,7 @@
 // Model-predictive scheduling on the twin: the `rollout` policy simulates every valid action
 // forward on forks of the twin and picks the best; `clairvoyant` does the same on exact copies
-// (the true human future) and bounds what any scheduler of this action set could reach.
+// (the true human future) and bounds what any scheduler of this action set could reach;
+// `belief` plans on forks whose human intent is drawn from the goal filter (tracked perception).
 #ifndef HRC_ROLLOUT_H_
 #define HRC_ROLLOUT_H_
 
@@ -17,13 +18,6 @@
 
 namespace hrc {
 
-// Which human future the branches of a decision see.
-enum class RolloutFuture {
-  kSampled,  // `rollout`: forks whose human draws from the planner's own RNG (deployable)
-  kExact,    // `clairvoyant`: exact copies of the episode (not deployable: an upper bound; one
-             // copy suffices, more give the same scores)
-};
-
 // What the planner found at one decision.
 struct RolloutDecision {
   int action = -1;
@@ -34,7 +28,8 @@ struct RolloutDecision {
 
 // At each decision, for every valid action and each of `planner.copies` futures: restore the
 // decision's state into a scratch environment on the kinematic twin (Env::Fork with a seed from
-// the planner's RNG, or Env::Restore for kExact), take the action, continue with the base policy
+// the planner's RNG, or Env::Restore for kExact; for kBelief a fork whose human's hidden intent
+// is then drawn by IntentFilter::SampleHuman from the decision's filter state), take the action, continue with the base policy
 // until `planner.horizon_s` simulated seconds have passed (or the episode ends) and score the
 // branch with the environment's own reward. Past `planner.safety_window_s` (and, with
 // `planner.charge_next_motion`, once the branch's first productive motion has run under SSM, so

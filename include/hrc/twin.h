@@ -152,6 +152,9 @@ class Twin {
   // Puts the human in `zone`, working there for `seconds` (for tests and what-if scenarios).
   void HoldHuman(int zone, double seconds);
 
+  // Replaces the human's state with `h` (what-if simulation: the belief planner's forks).
+  void SetHuman(const HumanState& h);
+
   // Returns the separation between the human volume and the robot (links, tool, payload), m.
   double ComputeSeparation() const;
 
