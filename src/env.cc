@@ -177,7 +177,7 @@ TrackerView Env::tracker_view() const {
 }
 
 IntentEstimate Env::intent_estimate() const {
-  return intent_.Estimate(perception_.intent, tracker_view());
+  return intent_.Estimate(perception_.intent, tracker_view(), twin_.state());
 }
 
 ObsContext Env::obs_context() const {
@@ -191,7 +191,7 @@ Observation Env::Observe() const {
   IntentEstimate intent;
   if (config_.perception.mode == PerceptionMode::kTracked) {
     view = tracker_view();
-    intent = intent_.Estimate(perception_.intent, view);
+    intent = intent_.Estimate(perception_.intent, view, twin_.state());
     context.mode = PerceptionMode::kTracked;
     context.tracker = &view;
     context.intent = &intent;

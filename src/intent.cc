@@ -198,16 +198,32 @@ void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
   if (standing) {
     // the work time given the time already spent: uniform over what the range still allows
     const Range& r = human_.*def.legs[c.leg].work;
-    const double lo = std::max(r.min, s.standing_s), hi = std::max(r.max, s.standing_s);
+    double spent = s.standing_s;
+    // a stay longer than one task allows at a zone where a task starts and ends (desk work
+    // after desk work) is several tasks: the current one began after whole earlier draws
+    if (def.num_legs == 1 && r.max > 0) {
+      for (int guard = 0; spent > r.max && guard < 1000; ++guard) spent -= h->rng.Uniform(r);
+      spent = std::max(0.0, spent);
+    }
+    const double lo = std::max(r.min, spent), hi = std::max(r.max, spent);
     h->legs[c.leg].work_s = h->rng.Uniform(Range{lo, hi});
-    h->work_left = h->legs[c.leg].work_s - s.standing_s;
+    h->work_left = h->legs[c.leg].work_s - spent;
   }
 }
 
-IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& view) const {
+IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& view,
+                                      const ProcessState& line) const {
   IntentEstimate e;
   e.belief = s.belief;
   e.standing_zone = s.standing_zone;
+  e.standing_s = s.standing_s;
+  // what follows the target: the prior after each zone, weighted by the belief in it
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    if (s.belief[z] < 1e-3) continue;
+    const ZoneBelief after = Prior(line, z);
+    for (int k = 0; k < kNumHumanZones; ++k) e.next[k] += s.belief[z] * after[k];
+  }
+  Normalize(&e.next);
   if (s.standing_zone != kZoneNone) {
     e.arrive_s = 0;
     e.leave_s = std::max(0.0, mean_work_[s.standing_zone] - s.standing_s);

@@ -131,6 +131,15 @@ const std::vector<ObsField>& TrackedHuman() {
        [](const ObsContext& c, double* r) { r[0] = I(c).arrive_s; }},
       {"intent", "leave_s", 1, 0, 120, true, "expected seconds until the human leaves its target",
        [](const ObsContext& c, double* r) { r[0] = I(c).leave_s; }},
+      {"intent", "next_zone_posterior", 7, 0, 1, false,
+       "goal inference: posterior over the zone the human goes to after its target (the line "
+       "state's prior after each zone, weighted by the target posterior)",
+       [](const ObsContext& c, double* r) {
+         for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).next[z];
+       }},
+      {"intent", "standing_s", 1, 0, 120, true,
+       "seconds the human has worked at the zone it is taken to work at (0 while walking)",
+       [](const ObsContext& c, double* r) { r[0] = I(c).standing_s; }},
   };
   return fields;
 }

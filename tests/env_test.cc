@@ -213,7 +213,7 @@ TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
   Env env = MakeEnv({"perception.mode=tracked"});
   GreedyPolicy policy;
   ResetResult rr = env.Reset(3);
-  ASSERT_EQ(rr.obs.size(), 57u);
+  ASSERT_EQ(rr.obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kTracked)));
   Observation obs = rr.obs;
   ActionMask mask = rr.action_mask;
   int decisions = 0;
@@ -223,7 +223,7 @@ TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
     obs = s.obs;
     mask = s.action_mask;
     ++decisions;
-    ASSERT_EQ(obs.size(), 57u);
+    ASSERT_EQ(obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kTracked)));
     for (float v : obs) {
       ASSERT_GE(v, -1.0f);
       ASSERT_LE(v, 1.0f);

@@ -117,7 +117,7 @@ TEST(IntentTest, WalkingStraightAtAZoneConvergesToIt) {
     EXPECT_GT(b.back(), 0.97) << goal;
     EXPECT_EQ(Argmax(s.belief), goal);
     // walking: arrival is estimated from the distance left
-    const IntentEstimate e = f.filter.Estimate(s, Report(Layout().zone[goal], {1.2, 0}));
+    const IntentEstimate e = f.filter.Estimate(s, Report(Layout().zone[goal], {1.2, 0}), line);
     EXPECT_LT(e.arrive_s, 0.5);
   }
 }
@@ -132,7 +132,7 @@ TEST(IntentTest, StandingAtAZoneIsWorkingThereAndLeaveTimeCountsDown) {
     f.filter.Update(i * kDt, line, Report(desk, {0, 0}, i % 5 == 0), &s);
   EXPECT_EQ(s.standing_zone, kZoneDesk);
   EXPECT_GT(s.belief[kZoneDesk], 0.99);
-  IntentEstimate e = f.filter.Estimate(s, Report(desk, {0, 0}));
+  IntentEstimate e = f.filter.Estimate(s, Report(desk, {0, 0}), line);
   EXPECT_EQ(e.arrive_s, 0);
   // nominal desk work: the midpoint of desk_s (15..45 s); 5 s have passed
   EXPECT_NEAR(e.leave_s, 30 - (5 - kDt), 1e-9);

@@ -23,7 +23,7 @@ TEST(ObservationTest, TablesAddUpAndNamesAreUnique) {
   }
   // the oracle layout is the one every checkpoint before perception modes was trained on
   EXPECT_EQ(ObsDim(PerceptionMode::kOracle), 63);
-  EXPECT_EQ(ObsDim(PerceptionMode::kTracked), 57);
+  EXPECT_EQ(ObsDim(PerceptionMode::kTracked), 65);
 }
 
 TEST(ObservationTest, TrackedLayoutHoldsNoFsmInternals) {

@@ -314,7 +314,7 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   tracked.Save(file, nullptr);
   EXPECT_NO_THROW(TrainedPolicyFactory(file, false, PerceptionMode::kTracked));
   std::string m = CheckpointError([&] { TrainedPolicyFactory(file); });
-  EXPECT_NE(m.find(file + ": trained on observation layout 'tracked' (57 floats), this run uses "
+  EXPECT_NE(m.find(file + ": trained on observation layout 'tracked' (65 floats), this run uses "
                           "'oracle' (63 floats); set perception.mode=tracked"),
             std::string::npos)
       << m;

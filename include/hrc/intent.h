@@ -34,6 +34,8 @@ struct IntentEstimate {
   int standing_zone = kZoneNone;
   double arrive_s = 0;  // expected s until the human reaches its target zone (0 when there)
   double leave_s = 0;   // expected s until the human leaves its target zone
+  ZoneBelief next{};    // posterior over the zone the human goes to after its target
+  double standing_s = 0;  // s the human has worked at standing_zone (0 while walking)
 };
 
 // The goal-inference filter. Immutable; safe to share between threads.
@@ -56,8 +58,10 @@ class IntentFilter {
   // one of the zones the prior allows after it.
   void Update(double t, const ProcessState& line, const TrackerView& view, IntentState* s) const;
 
-  // Returns the estimate of state `s` with the human as `view` reports it.
-  IntentEstimate Estimate(const IntentState& s, const TrackerView& view) const;
+  // Returns the estimate of state `s` with the human as `view` reports it, in line state `line`
+  // (the prior of what follows the target).
+  IntentEstimate Estimate(const IntentState& s, const TrackerView& view,
+                          const ProcessState& line) const;
 
   // Returns the prior over the next target zone for a human who has just left `left_zone` in
   // line state `line`: the next leg of a task that visits `left_zone` before its last leg, or
@@ -68,7 +72,9 @@ class IntentFilter {
   // Draws, from the human's own stream `h->rng`, a hidden intent consistent with what the filter
   // state `s` knows in line state `line`, and writes it into `h` (its task, route, leg, walking
   // flag and work times; position, speed and weights stay): working at `s.standing_zone` for a
-  // time drawn from its leg's nominal range given the `s.standing_s` already spent there, or
+  // time drawn from its leg's nominal range given the `s.standing_s` already spent there (a
+  // stay longer than the range at a zone where a one-leg task works, such as the desk, is a run
+  // of such tasks: earlier ones are drawn and taken off), or
   // walking to a zone drawn from `s.belief`. The leg is the continuation of a task that visited
   // `s.left_zone` where one exists, else the first leg of a task drawn by the nominal weights
   // under the line's rule. The belief planner's forks (RolloutFuture::kBelief) use it, so they
