@@ -47,10 +47,10 @@ target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
-# the learner: the only code that includes torch (ppo.cc; gae.cc and train.cc are torch-free)
+# the learner: the only code that includes torch (ppo.cc, distributed.cc; the rest is torch-free)
 find_package(Torch REQUIRED)
 add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc
-  src/learner/train.cc)
+  src/learner/distributed.cc src/learner/train.cc)
 target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
 target_compile_options(hrc_learner PRIVATE ${HRC_WARNINGS})

@@ -1,8 +1,11 @@
 // hrc_train: trains a Masked-PPO scheduling policy on N parallel copies of the cell twin.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 
 #include "app_common.h"
+#include "hrc/distributed.h"
 #include "hrc/plot.h"
 #include "hrc/ppo.h"
 #include "hrc/train.h"
@@ -57,11 +60,31 @@ int main(int argc, char** argv) {
     }
     o.evaluate = !no_eval;
     o.progress = !quiet;
-    hrc::TrainResult r = hrc::Train(o);
+    // data-parallel when started by torchrun (or with RANK, WORLD_SIZE, ... set by hand)
+    const hrc::ProcessGroupInfo info = hrc::ProcessGroupFromEnvironment();
+    std::unique_ptr<hrc::Collective> group;
+    if (info.world_size > 1) {
+      group = hrc::JoinProcessGroup(info, o.config.distributed.timeout_s);
+      o.group = group.get();
+      // the machine's cores shared among the ranks it runs
+      if (o.threads == 0) o.threads = std::max(1, hrc::HardwareThreads() / info.local_world_size);
+    }
+    hrc::TrainResult r;
+    try {
+      r = hrc::Train(o);
+    } catch (const std::exception& e) {
+      if (group) group->ReportFailure(e.what());
+      throw;
+    }
+    if (r.rank != 0) return 0;  // rank 0 reports for the run
     std::fprintf(stderr,
                  "run %s: %ld steps in %.1f s wall (imitation %.1f s, collect %.1f s, update "
                  "%.1f s)\n",
                  r.run_dir.c_str(), r.timesteps, r.wall_s, r.imitation_s, r.collect_s, r.update_s);
+    if (group) {
+      std::fprintf(stderr, "data-parallel: %d ranks x %d envs, %.1f s in collectives (rank 0)\n",
+                   r.world_size, o.envs, r.comm_s);
+    }
     // the learning curves; a missing gnuplot costs the picture, not the run
     std::string png = r.run_dir + "/learning_curves.png";
     try {

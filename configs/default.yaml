@@ -93,7 +93,7 @@ eval:                       # the evaluation at the end of hrc_train
   seed: 1000000             # never used in training
   sample_actions: false     # trained policies in every app: false: most likely valid action;
                             # true: sampled from the masked distribution, seeded per episode
-planner:                    # policies rollout / clairvoyant: model-predictive scheduling
+planner:                    # policies rollout / clairvoyant / belief: model-predictive scheduling
   copies: 16                # K: sampled human futures per action (clairvoyant: exact copies)
   horizon_s: 30             # H: simulated seconds each branch runs past the decision
   safety_window_s: 0        # W: seconds from the decision a branch runs under SSM (its first
@@ -120,6 +120,10 @@ perception:                 # what the policy sees of the human (SSM always uses
   intent_zone_radius: 0.3   # m: standing this close to a zone's point is working there
   intent_switch_rate: 0.02  # 1/s: hazard that a walking human's goal changes
   intent_speed_window_s: 0.5 # s of measurements the velocity estimate spans
+distributed:                # hrc_train across processes / machines (torchrun; README)
+  timeout_s: 60             # s: the rendezvous, and every collective: a rank silent this long
+                            # ends every rank's run with a message naming it
+  check_every: 10           # PPO updates between checks that all ranks hold equal parameters
 render:                     # hrc_render: headless video of an evaluation episode
   width: 640                # pixels, even (H.264 yuv420p)
   height: 480

@@ -298,6 +298,8 @@ const std::vector<Param>& Schema() {
                  },
                  [](const Config& c) { return c.planner.base; }});
     p.push_back(Int("planner.threads", HRC_FIELD(planner.threads), 0, 1024));
+    p.push_back(Real("distributed.timeout_s", HRC_FIELD(distributed.timeout_s), 1, 86400));
+    p.push_back(Int("distributed.check_every", HRC_FIELD(distributed.check_every), 1, 1000000));
 
     p.push_back(Enum<PerceptionMode>(
         "perception.mode", HRC_FIELD(perception.mode),

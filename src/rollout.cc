@@ -122,8 +122,9 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
   }
   if (future_ == RolloutFuture::kBelief &&
       env.twin().config().perception.mode != PerceptionMode::kTracked) {
-    throw std::invalid_argument("belief: plans on the goal filter, which runs only with "
-                                "perception.mode=tracked");
+    throw std::invalid_argument(
+        "belief: plans on the goal filter, which runs only with "
+        "perception.mode=tracked");
   }
   env.Snapshot(&state_);
   std::vector<int> actions;

@@ -9,9 +9,17 @@
 
 namespace hrc {
 
-VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed)
-    : config_(config), seed_(seed), pool_(std::max(1, std::min(threads, num_envs))) {
+VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed, int first_env,
+               int total_envs)
+    : config_(config),
+      seed_(seed),
+      first_env_(first_env),
+      total_envs_(total_envs > 0 ? total_envs : num_envs),
+      pool_(std::max(1, std::min(threads, num_envs))) {
   if (num_envs < 1) throw std::invalid_argument("VecEnv: --envs must be at least 1");
+  if (first_env < 0 || first_env + num_envs > total_envs_) {
+    throw std::invalid_argument("VecEnv: environments outside the pool of all ranks");
+  }
   auto cell = CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<Env>(cell, planner, config));
@@ -30,7 +38,7 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed)
 VecEnv::~VecEnv() = default;
 
 void VecEnv::ResetOne(int i) {
-  const uint64_t n = envs_.size(), seed = seed_ + i + n * episode_[i];
+  const uint64_t seed = seed_ + (first_env_ + i) + uint64_t(total_envs_) * episode_[i];
   ResetResult r = envs_[i]->Reset(seed);
   if (!teachers_.empty()) teachers_[i]->Reset(seed);
   std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * obs_dim_);
@@ -88,10 +96,10 @@ void VecEnv::SetTeacher(const PolicyFactory& make) {
   teachers_.clear();
   teacher_.assign(num_envs(), -1);
   if (!make) return;
-  const uint64_t n = envs_.size();
   for (int i = 0; i < num_envs(); ++i) {
     teachers_.push_back(make());
-    teachers_.back()->Reset(seed_ + i + n * episode_[i]);  // the episode under way
+    // the episode under way
+    teachers_.back()->Reset(seed_ + (first_env_ + i) + uint64_t(total_envs_) * episode_[i]);
   }
 }
 

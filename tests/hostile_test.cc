@@ -316,12 +316,13 @@ TEST(HostileTest, StepBudgetIsStoredAndChecked) {
   EXPECT_NE(Slurp(dir + "/config.yaml").find("total_steps: 128"), std::string::npos);
 }
 
-// drops the wall-time columns (collect_s, update_s, steps_per_s: the last three) of metrics.csv
+// drops the wall-time columns (collect_s, update_s, steps_per_s, comm_s: the last four) of
+// metrics.csv
 std::string WithoutWallTimes(const std::string& csv) {
   std::istringstream in(csv);
   std::string out;
   for (std::string line; std::getline(in, line);) {
-    for (int k = 0; k < 3; ++k) line = line.substr(0, line.rfind(','));
+    for (int k = 0; k < 4; ++k) line = line.substr(0, line.rfind(','));
     out += line + "\n";
   }
   return out;

@@ -170,9 +170,9 @@ const std::array<PlannerPolicy, 3>& PlannerPolicies();
 // Returns the planner policy called `name`, or nullptr if `name` names none.
 const PlannerPolicy* FindPlannerPolicy(const std::string& name);
 
-// The rollout planner (policies `rollout`, `clairvoyant` and `belief`): at each decision every valid action
-// is simulated forward on `copies` forks of the twin, continued by the `base` policy for
-// `horizon_s` simulated seconds and scored with the environment's reward. Branches run on the
+// The rollout planner (policies `rollout`, `clairvoyant` and `belief`): at each decision every
+// valid action is simulated forward on `copies` forks of the twin, continued by the `base` policy
+// for `horizon_s` simulated seconds and scored with the environment's reward. Branches run on the
 // kinematic twin whatever the evaluated episode's physics.
 struct PlannerConfig {
   int copies = 16;        // K: sampled human futures per action (clairvoyant: exact copies)
@@ -191,6 +191,13 @@ struct PlannerConfig {
   double work_crate_s = 15.2;
   std::string base = "greedy";  // the policy that continues each branch: a baseline or checkpoint
   int threads = 1;              // threads for the branches of one decision (0: all cores)
+};
+
+// Data-parallel training (hrc_train started by torchrun, or with RANK, WORLD_SIZE, MASTER_ADDR
+// and MASTER_PORT set): the process group's timeouts and checks.
+struct DistributedConfig {
+  double timeout_s = 60;  // the rendezvous and every collective; a silent rank ends the run
+  int check_every = 10;   // PPO updates between checks that every rank holds equal parameters
 };
 
 // The most tracker measurements in flight at once (perception.latency_s x perception.rate_hz).
@@ -249,6 +256,7 @@ struct Config {
   PlannerConfig planner;
   RenderConfig render;
   PerceptionConfig perception;
+  DistributedConfig distributed;
   std::map<std::string, RandomizedKey> randomize;  // by key, e.g. "ssm.v_human"; empty: none
 };
 

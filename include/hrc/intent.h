@@ -32,9 +32,9 @@ struct IntentState {
 struct IntentEstimate {
   ZoneBelief belief{};
   int standing_zone = kZoneNone;
-  double arrive_s = 0;  // expected s until the human reaches its target zone (0 when there)
-  double leave_s = 0;   // expected s until the human leaves its target zone
-  ZoneBelief next{};    // posterior over the zone the human goes to after its target
+  double arrive_s = 0;    // expected s until the human reaches its target zone (0 when there)
+  double leave_s = 0;     // expected s until the human leaves its target zone
+  ZoneBelief next{};      // posterior over the zone the human goes to after its target
   double standing_s = 0;  // s the human has worked at standing_zone (0 while walking)
 };
 
@@ -87,7 +87,7 @@ class IntentFilter {
  private:
   PerceptionConfig config_;
   HumanConfig human_;  // the nominal parameters (work time ranges)
-  Human nominal_;  // the task table's line-state rule with the nominal parameters
+  Human nominal_;      // the task table's line-state rule with the nominal parameters
   CellLayout layout_;
   std::array<double, kNumHumanTasks> weight_{};  // nominal per-task weights
   std::array<double, kNumHumanZones> mean_work_{};

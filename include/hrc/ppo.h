@@ -42,14 +42,28 @@ struct ImitationMetrics {
   double collect_s = 0, fit_s = 0;
 };
 
+class Collective;
+
 // The trainer. Not thread-safe: called only from the learner thread. Uses one torch thread so
 // that results do not depend on the machine's core count.
+//
+// Data-parallel (`group` with more than one rank, DD-PPO style): every rank runs a trainer on
+// its own slice of environments, global indices [first_env, first_env + N) of the ranks' pool
+// of W * N (VecEnv with the same slice), and calls every method in the same order. A global
+// minibatch of config.batch_size rows is the union of each rank's batch_size / W rows; the
+// ranks all-reduce their advantage moments, gradients and statistics, so the update equals one
+// process's update over the union (up to float rounding), and every rank's parameters stay
+// equal (they start from rank 0's). Step counts are global. Save and Load are collectives: rank 0 alone writes, with every
+// rank's environments in global order (one file whatever the world size splits), and reads,
+// sending the file to the others.
 class PpoTrainer {
  public:
   // `obs_layout` names the observation layout (ObservationLayoutName) for checkpoints, which
-  // refuse to load under another one.
+  // refuse to load under another one. Throws std::invalid_argument if config.batch_size is not
+  // a multiple of the world size.
   PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed,
-             const std::string& obs_layout = "oracle");
+             const std::string& obs_layout = "oracle", Collective* group = nullptr,
+             int first_env = 0);
   ~PpoTrainer();
 
   // Collects config.n_steps steps from every environment of `env` (already Reset, or restored
@@ -83,6 +97,9 @@ class PpoTrainer {
   // Writes the most likely valid action for each of `n` observations (rows of obs_dim floats,
   // masks of num_actions bytes) into `actions`.
   void Predict(const float* obs, const uint8_t* mask, int n, int* actions) const;
+
+  // Returns a hash of all network parameters' bytes (ranks compare them).
+  uint64_t ParameterHash() const;
 
   // Returns all network parameters flattened (for tests).
   std::vector<float> Parameters() const;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hrc/config.h"
+#include "hrc/distributed.h"
 #include "hrc/eval.h"
 #include "hrc/file_io.h"
 #include "hrc/policy.h"
@@ -37,12 +38,19 @@ struct TrainOptions {
   bool progress = true;  // live progress line on stderr
   // the teacher of learner.imitation_rounds (a new run only; made per environment)
   PolicyFactory teacher;
+  // data-parallel training (null: one process): every rank calls Train with the same options
+  // and steps `envs` environments of its own; rank 0 alone touches the run folder (config,
+  // metrics of all ranks' episodes, checkpoints, evaluation), the others only compute. A rank's
+  // error ends every rank (DistributedError on the others)
+  Collective* group = nullptr;
 };
 
 struct TrainResult {
   std::string run_dir;
   long timesteps = 0;
   double wall_s = 0, collect_s = 0, update_s = 0, imitation_s = 0;
+  double comm_s = 0;  // data-parallel: seconds in collectives (all-reduce, gather)
+  int rank = 0, world_size = 1;
   std::vector<EvalResult> evaluation;  // trained policy first, then the baselines
   // the run folder's lock, held until the result is destroyed so the caller can finish writing
   // into the folder (e.g. plots)
@@ -50,8 +58,8 @@ struct TrainResult {
 };
 
 // Runs (or resumes) a training run in its own, locked run folder. Throws ConfigError,
-// ModelError, CheckpointError, RunFolderError, BusyError (folder locked by another process) or
-// IoError.
+// ModelError, CheckpointError, RunFolderError, BusyError (folder locked by another process),
+// IoError or, data-parallel, DistributedError.
 TrainResult Train(const TrainOptions& options);
 
 }  // namespace hrc

@@ -13,13 +13,18 @@
 
 namespace hrc {
 
-// Environment i runs episodes with seeds seed + i + N * k (k = 0, 1, ...). Each environment
+// Environment i runs episodes with seeds seed + (first_env + i) + total_envs * k (k = 0, 1, ...;
+// by default first_env 0 and total_envs N: seed + i + N * k): a data-parallel run's ranks hold
+// the slices [first_env, first_env + N) of one pool of total_envs environments, so that no two
+// ranks share an episode and R ranks of N environments see the episodes of one process of R * N
+// (docs/DESIGN.md#training-on-several-machines). Each environment
 // owns its Env (mjData and RNG on the shared model); worker threads write straight into the batch
 // buffers, each to its own rows, so results are bit-identical whatever the thread count.
 // Physics faults end an episode as truncated; they are logged and counted.
 class VecEnv : public BatchEnv {
  public:
-  VecEnv(const Config& config, int num_envs, int threads, uint64_t seed);
+  VecEnv(const Config& config, int num_envs, int threads, uint64_t seed, int first_env = 0,
+         int total_envs = 0);
   ~VecEnv() override;
 
   int num_envs() const override { return static_cast<int>(envs_.size()); }
@@ -61,6 +66,7 @@ class VecEnv : public BatchEnv {
   Config config_;
   int obs_dim_ = 0;
   uint64_t seed_;
+  int first_env_ = 0, total_envs_ = 0;  // this slice's place in the pool of all ranks' envs
   std::vector<std::unique_ptr<Env>> envs_;
   std::vector<uint64_t> episode_;  // episode index per env
   std::vector<std::vector<EpisodeStats>> finished_;

@@ -6,8 +6,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
+#include "hrc/byte_io.h"
+#include "hrc/distributed.h"
 #include "hrc/file_io.h"
 #include "hrc/gae.h"
 #include "hrc/rng.h"
@@ -72,6 +75,10 @@ struct PpoTrainer::Impl {
   long timesteps = 0;
   int updates = 0;
   std::vector<uint8_t> last_episode_starts;  // per env, 1 before the first step
+  // data-parallel: the process group (null: one process) and this rank's first global env
+  Collective* group = nullptr;
+  int first_env = 0;
+  std::vector<float> reduce_buffer;  // a gradient and its statistics, all-reduced
 
   Impl(const LearnerConfig& c, int obs, int actions, uint64_t s, std::string layout)
       : cfg(c),
@@ -84,8 +91,14 @@ struct PpoTrainer::Impl {
         gradient(shape),
         rng(s) {
     torch::set_num_threads(1);
-    torch::manual_seed(seed);
-    net = learner::ActorCritic(obs_dim, n_actions, cfg.hidden);
+    {
+      // torch's default generator is global: trainers made at once on several threads (the
+      // ranks of a test) must not interleave their draws
+      static std::mutex init_mutex;
+      std::lock_guard<std::mutex> lock(init_mutex);
+      torch::manual_seed(seed);
+      net = learner::ActorCritic(obs_dim, n_actions, cfg.hidden);
+    }
     Flatten();
     adam_m = torch::zeros_like(flat);
     adam_v = torch::zeros_like(flat);
@@ -152,10 +165,59 @@ struct PpoTrainer::Impl {
                       adam_v.data_ptr<float>(), flat.numel(), ++adam_step, lr, 1e-5);
   }
 
-  // one sampling stream per environment, seeded by the trainer's seed and the index
+  // one sampling stream per environment, seeded by the trainer's seed and the global index
   void SeedEnvRngs(int n) {
     env_rngs.clear();
-    for (int i = 0; i < n; ++i) env_rngs.emplace_back(seed ^ (0x9e3779b97f4a7c15ULL * (i + 1)));
+    for (int i = 0; i < n; ++i) {
+      env_rngs.emplace_back(seed ^ (0x9e3779b97f4a7c15ULL * (first_env + i + 1)));
+    }
+  }
+
+  int world() const { return group ? group->world_size() : 1; }
+
+  // data-parallel: the minibatches' advantage moments {mean, std} over all ranks' rows, for the
+  // epoch's order (minibatches of `mb` rows); empty for one process
+  std::vector<double> AdvantageMoments(const std::vector<float>& advantages,
+                                       const std::vector<int64_t>& order, int64_t mb) const {
+    if (!group || !cfg.normalize_advantage) return {};
+    const int64_t B = static_cast<int64_t>(order.size());
+    const int64_t batches = (B + mb - 1) / mb;
+    std::vector<double> sums(3 * batches, 0.0);  // per minibatch: n, sum, sum of squares
+    for (int64_t i = 0; i < B; ++i) {
+      const double a = advantages[order[i]];
+      double* m = sums.data() + 3 * (i / mb);
+      m[0] += 1;
+      m[1] += a;
+      m[2] += a * a;
+    }
+    group->AllReduceSum(sums.data(), sums.size());
+    std::vector<double> moments(2 * batches);
+    for (int64_t k = 0; k < batches; ++k) {
+      const double n = sums[3 * k], mean = sums[3 * k + 1] / n;
+      const double var = n > 1 ? std::max(0.0, (sums[3 * k + 2] - n * mean * mean) / (n - 1)) : 0;
+      moments[2 * k] = mean;
+      moments[2 * k + 1] = std::sqrt(var);
+    }
+    return moments;
+  }
+
+  // data-parallel: turns flat_grad, this rank's mean over its `n` rows, into the mean over all
+  // ranks' rows, and `stats` (this rank's means) into all ranks' means; no-op for one process
+  void ReduceGradient(int n, std::initializer_list<double*> stats) {
+    if (!group) return;
+    const int64_t P = flat.numel();
+    reduce_buffer.resize(P + stats.size() + 1);
+    const float* g = flat_grad.data_ptr<float>();
+    for (int64_t i = 0; i < P; ++i) reduce_buffer[i] = g[i] * n;
+    size_t k = P;
+    for (double* v : stats) reduce_buffer[k++] = static_cast<float>(*v * n);
+    reduce_buffer[k] = static_cast<float>(n);
+    group->AllReduceSum(reduce_buffer.data(), reduce_buffer.size());
+    const double total = reduce_buffer[k];
+    float* out = flat_grad.data_ptr<float>();
+    for (int64_t i = 0; i < P; ++i) out[i] = static_cast<float>(reduce_buffer[i] / total);
+    k = P;
+    for (double* v : stats) *v = reduce_buffer[k++] / total;
   }
 };
 
@@ -258,8 +320,30 @@ void PpoTrainer::Impl::Collect(BatchEnv* env, RolloutRows* rows) {
 }
 
 PpoTrainer::PpoTrainer(const LearnerConfig& config, int obs_dim, int num_actions, uint64_t seed,
-                       const std::string& obs_layout)
-    : impl_(std::make_unique<Impl>(config, obs_dim, num_actions, seed, obs_layout)) {}
+                       const std::string& obs_layout, Collective* group, int first_env)
+    : impl_(std::make_unique<Impl>(config, obs_dim, num_actions, seed, obs_layout)) {
+  if (group && group->world_size() > 1) {
+    if (config.batch_size % group->world_size() != 0) {
+      throw std::invalid_argument("learner.batch_size " + std::to_string(config.batch_size) +
+                                  " is not a multiple of the world size " +
+                                  std::to_string(group->world_size()) +
+                                  " (each rank takes an equal share of every minibatch)");
+    }
+    impl_->group = group;
+    impl_->first_env = first_env;
+    // every rank starts from rank 0's parameters (as DDP broadcasts them)
+    std::vector<float> p = Parameters();
+    if (group->rank() != 0) std::fill(p.begin(), p.end(), 0.f);
+    group->AllReduceSum(p.data(), p.size());
+    SetParameters(p);
+  }
+}
+
+uint64_t PpoTrainer::ParameterHash() const {
+  const torch::Tensor& flat = impl_->flat;
+  return Fnv1a64(std::string_view(reinterpret_cast<const char*>(flat.data_ptr<float>()),
+                                  flat.numel() * sizeof(float)));
+}
 
 PpoTrainer::~PpoTrainer() = default;
 
@@ -282,9 +366,10 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
   rows.teacher = env->teacher_action();
   rows.teacher_acts = m.imitation_round == 0;
   m.Collect(env, &rows);
-  long agreed = 0;
-  for (long a : rows.agreed) agreed += a;
-  out.agreement = double(agreed) / (long(T) * N);
+  double agreed[2] = {0, double(long(T) * N)};  // rows the student agreed on, rows
+  for (long a : rows.agreed) agreed[0] += a;
+  if (m.group) m.group->AllReduceSum(agreed, 2);
+  out.agreement = agreed[0] / agreed[1];
   m.imitation_rows.insert(m.imitation_rows.end(), rows.packed.begin(), rows.packed.end());
   m.imitation_masks.insert(m.imitation_masks.end(), rows.masks.begin(), rows.masks.end());
   ++m.imitation_round;
@@ -293,7 +378,8 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
   // fit actor and critic over all rounds' rows
   t0 = Now();
   const int64_t B = int64_t(m.imitation_masks.size()) / A;
-  out.samples = B;
+  const int64_t mb = c.batch_size / m.world();  // this rank's share of a minibatch
+  out.samples = B * m.world();
   learner::PpoCoefficients coef;
   coef.vf_coef = c.vf_coef;
   coef.imitation = true;
@@ -303,11 +389,12 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
     for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[m.rng.Next() % (i + 1)]);
     double pg = 0, vf = 0, agree = 0;
     int batches = 0;
-    for (int64_t start = 0; start < B; start += c.batch_size) {
-      const int n = static_cast<int>(std::min<int64_t>(c.batch_size, B - start));
+    for (int64_t start = 0; start < B; start += mb) {
+      const int n = static_cast<int>(std::min<int64_t>(mb, B - start));
       learner::MinibatchStats l = m.gradient.Compute(
           m.flat.data_ptr<float>(), m.imitation_rows.data(), m.imitation_masks.data(),
           order.data() + start, n, coef, m.flat_grad.data_ptr<float>());
+      m.ReduceGradient(n, {&l.policy, &l.value, &l.agreement});
       m.ApplyGradient(c.imitation_lr);
       pg += l.policy;
       vf += l.value;
@@ -348,7 +435,8 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   RolloutRows rows(T, N, D, A, c.gamma, m.row_net, m.env_rngs, m.last_episode_starts);
   m.Collect(env, &rows);
   const int64_t B = int64_t(T) * N, W = D + learner::kRowExtra;
-  m.timesteps += long(T) * N;
+  const int64_t mb = c.batch_size / m.world();  // this rank's share of a minibatch
+  m.timesteps += long(T) * N * m.world();
   out.collect_s = Now() - t0;
 
   // update: n_epochs over shuffled minibatches, one gather per minibatch
@@ -362,11 +450,16 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   for (int epoch = 0; epoch < c.n_epochs && keep_training; ++epoch) {
     for (int64_t i = 0; i < B; ++i) order[i] = i;
     for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[m.rng.Next() % (i + 1)]);
-    for (int64_t start = 0; start < B; start += c.batch_size) {
-      int64_t n = std::min<int64_t>(c.batch_size, B - start);
+    const std::vector<double> moments = m.AdvantageMoments(rows.advantages, order, mb);
+    for (int64_t start = 0; start < B; start += mb) {
+      int64_t n = std::min<int64_t>(mb, B - start);
       learner::MinibatchStats l = m.gradient.Compute(
           m.flat.data_ptr<float>(), rows.packed.data(), rows.masks.data(), order.data() + start,
-          static_cast<int>(n), coef, m.flat_grad.data_ptr<float>());
+          static_cast<int>(n), coef, m.flat_grad.data_ptr<float>(),
+          moments.empty() ? nullptr : moments.data() + 2 * (start / mb));
+      // every rank decides on the early stop from the same, all-reduced KL
+      m.ReduceGradient(static_cast<int>(n),
+                       {&l.approx_kl, &l.policy, &l.value, &l.entropy, &l.clip_fraction});
       kl_sum += l.approx_kl;
       if (c.target_kl > 0 && l.approx_kl > 1.5 * c.target_kl) {
         keep_training = false;
@@ -391,13 +484,25 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
     out.clip_fraction = clip_sum / batches;
     out.approx_kl = kl_sum / batches;
   }
-  {
+  if (!m.group) {
     torch::Tensor all_rows = torch::from_blob(rows.packed.data(), {B, W}, torch::kFloat);
     torch::Tensor all_ret = all_rows.select(1, D + RolloutRows::kReturn);
     torch::Tensor all_values = all_rows.select(1, D + RolloutRows::kValue);
     torch::Tensor var_y = all_ret.var();
     out.explained_variance =
         var_y.item<double>() == 0 ? 0 : 1 - ((all_ret - all_values).var() / var_y).item<double>();
+  } else {
+    // over all ranks' rows: n and the sums of y, y^2, e, e^2 (y the return, e its residual)
+    double s[5] = {double(B), 0, 0, 0, 0};
+    for (int64_t i = 0; i < B; ++i) {
+      const float* row = rows.packed.data() + i * W + D;
+      const double y = row[RolloutRows::kReturn], e = y - row[RolloutRows::kValue];
+      s[1] += y, s[2] += y * y, s[3] += e, s[4] += e * e;
+    }
+    m.group->AllReduceSum(s, 5);
+    auto var = [&](double sum, double sq) { return (sq - sum * sum / s[0]) / (s[0] - 1); };
+    const double var_y = var(s[1], s[2]);
+    out.explained_variance = var_y == 0 ? 0 : 1 - var(s[3], s[4]) / var_y;
   }
   out.update_s = Now() - t0;
   return out;
@@ -432,9 +537,57 @@ void PpoTrainer::SetParameters(const std::vector<float>& values) {
   if (at != values.size()) throw std::invalid_argument("SetParameters: too many values");
 }
 
+namespace {
+
+// data-parallel checkpoints: what each rank adds, its environments' part in global order
+struct EnvPart {
+  std::vector<int64_t> rng_words, starts;
+  std::vector<std::string> states;
+};
+
+std::string ToBytes(const EnvPart& p) {
+  ByteWriter w;
+  w.PutVector(p.rng_words);
+  w.PutVector(p.starts);
+  w.Put<uint64_t>(p.states.size());
+  for (const std::string& e : p.states) w.PutVector(std::vector<char>(e.begin(), e.end()));
+  return w.bytes();
+}
+
+void Append(const std::string& bytes, EnvPart* p) {
+  ByteReader in(bytes, "a rank's checkpoint part");
+  for (int64_t v : in.GetVector<int64_t>()) p->rng_words.push_back(v);
+  for (int64_t v : in.GetVector<int64_t>()) p->starts.push_back(v);
+  const uint64_t n = in.Get<uint64_t>();
+  for (uint64_t i = 0; i < n; ++i) {
+    std::vector<char> e = in.GetVector<char>();
+    p->states.emplace_back(e.begin(), e.end());
+  }
+  if (!in.done()) in.Fail();
+}
+
+}  // namespace
+
 void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
                       const std::string& run_state) const {
   const Impl& m = *impl_;
+  auto words = [](const Rng& r) {
+    std::array<uint64_t, 4> s = r.state();
+    return std::vector<int64_t>(s.begin(), s.end());
+  };
+  EnvPart part;
+  for (const Rng& r : m.env_rngs) {
+    for (int64_t w : words(r)) part.rng_words.push_back(w);
+  }
+  part.starts.assign(m.last_episode_starts.begin(), m.last_episode_starts.end());
+  if (env) part.states = env->SaveState();
+  if (m.group) {
+    // every rank's environments, in rank (= global) order; rank 0 alone writes
+    const std::vector<std::string> parts = m.group->Gather(ToBytes(part));
+    if (m.group->rank() != 0) return;
+    part = EnvPart();
+    for (const std::string& p : parts) Append(p, &part);
+  }
   torch::serialize::OutputArchive a;
   a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.obs_dim), int64_t(m.n_actions),
                                  int64_t(m.cfg.hidden)}));
@@ -445,20 +598,13 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
   a.write("adam_m", m.adam_m);
   a.write("adam_v", m.adam_v);
   a.write("adam_step", torch::tensor({m.adam_step}));
-  auto words = [](const Rng& r) {
-    std::array<uint64_t, 4> s = r.state();
-    return std::vector<int64_t>(s.begin(), s.end());
-  };
   a.write("rng", torch::tensor(words(m.rng)));
-  std::vector<int64_t> env_words;
-  for (const Rng& r : m.env_rngs) {
-    for (int64_t w : words(r)) env_words.push_back(w);
-  }
+  const std::vector<int64_t>& env_words = part.rng_words;
   a.write("env_rngs", torch::tensor(env_words.empty() ? std::vector<int64_t>{} : env_words));
   a.write("progress", torch::tensor({int64_t(m.timesteps), int64_t(m.updates)}));
-  std::vector<int64_t> starts(m.last_episode_starts.begin(), m.last_episode_starts.end());
+  const std::vector<int64_t>& starts = part.starts;
   a.write("last_episode_starts", torch::tensor(starts.empty() ? std::vector<int64_t>{} : starts));
-  std::vector<std::string> env_state = env ? env->SaveState() : std::vector<std::string>{};
+  const std::vector<std::string>& env_state = part.states;
   a.write("env_count", torch::tensor({int64_t(env_state.size())}));
   for (size_t i = 0; i < env_state.size(); ++i) {
     // the environment's snapshot as raw bytes
@@ -488,14 +634,17 @@ struct OpenedCheckpoint {
   int64_t version = 1;
 };
 
-// reads `path`, checks the envelope's checksum and opens the archive inside
-OpenedCheckpoint OpenCheckpoint(const std::string& path) {
-  std::string file;
+std::string ReadCheckpointFile(const std::string& path) {
   try {
-    file = ReadFile(path, "checkpoint");
+    return ReadFile(path, "checkpoint");
   } catch (const IoError& e) {
     throw CheckpointError(e.what());
   }
+}
+
+// checks the envelope's checksum of checkpoint `file` (read from `path`) and opens the archive
+// inside
+OpenedCheckpoint OpenCheckpoint(const std::string& path, std::string file) {
   OpenedCheckpoint out;
   try {
     torch::serialize::InputArchive envelope;
@@ -587,9 +736,34 @@ void CheckFinite(const std::string& path, const learner::ActorCritic& net) {
 
 }  // namespace
 
+namespace {
+
+OpenedCheckpoint OpenCheckpoint(const std::string& path) {
+  return OpenCheckpoint(path, ReadCheckpointFile(path));
+}
+
+// data-parallel: keeps this rank's slice [first, first + n) of the global `items`; throws
+// CheckpointError naming `path` if they are not `world` slices of n
+template <typename T>
+void KeepSlice(const std::string& path, const char* what, int first, int n, int world,
+               std::vector<T>* items) {
+  if (items->size() != size_t(n) * world) {
+    throw CheckpointError(path + ": holds " + std::to_string(items->size()) + " " + what +
+                          " but this run has " + std::to_string(world) + " ranks x " +
+                          std::to_string(n) + " environments");
+  }
+  *items = std::vector<T>(items->begin() + first, items->begin() + first + n);
+}
+
+}  // namespace
+
 std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
   Impl& m = *impl_;
-  OpenedCheckpoint opened = OpenCheckpoint(path);
+  // data-parallel: rank 0 reads the file and sends it to the others
+  OpenedCheckpoint opened =
+      m.group
+          ? OpenCheckpoint(path, FromRankZero(*m.group, [&] { return ReadCheckpointFile(path); }))
+          : OpenCheckpoint(path);
   torch::serialize::InputArchive& a = opened.archive;
   CheckShape(path, a, m.obs_dim, m.n_actions, m.cfg.hidden, m.obs_layout);
   if (opened.legacy && env) {
@@ -660,6 +834,12 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
         torch::Tensor e;
         a.read("env_state_" + std::to_string(i), e);
         env_state[i] = FromBytes(path, "environment state " + std::to_string(i), e);
+      }
+      if (m.group) {
+        const int N = env->num_envs(), W = m.world();
+        KeepSlice(path, "environments", m.first_env, N, W, &env_state);
+        KeepSlice(path, "sampling streams", m.first_env, N, W, &m.env_rngs);
+        KeepSlice(path, "episode flags", m.first_env, N, W, &m.last_episode_starts);
       }
       env->LoadState(env_state);
     }

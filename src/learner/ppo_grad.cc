@@ -58,7 +58,7 @@ void PpoGradient::Backward(const float* params, int k, const RowMatrix& h1, cons
 
 MinibatchStats PpoGradient::Compute(const float* params, const float* rows, const uint8_t* masks,
                                     const int64_t* idx, int n, const PpoCoefficients& coef,
-                                    float* grad) {
+                                    float* grad, const double* advantage_moments) {
   const int D = s_.obs_dim, A = s_.n_actions, W = D + kRowExtra;
   // gather the minibatch
   x_.resize(n, D);
@@ -76,7 +76,9 @@ MinibatchStats PpoGradient::Compute(const float* params, const float* rows, cons
 
   // advantages, normalized over the minibatch (unbiased std, as torch's std())
   Eigen::VectorXd adv = columns_[kColAdvantage];
-  if (coef.normalize_advantage && n > 1) {
+  if (coef.normalize_advantage && advantage_moments) {
+    adv = (adv.array() - advantage_moments[0]) / (advantage_moments[1] + 1e-8);
+  } else if (coef.normalize_advantage && n > 1) {
     const double mean = adv.mean();
     const double std = std::sqrt((adv.array() - mean).square().sum() / (n - 1));
     adv = (adv.array() - mean) / (std + 1e-8);

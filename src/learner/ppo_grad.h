@@ -49,13 +49,16 @@ struct MinibatchStats {
 // Computes one minibatch's losses and writes their gradient into `grad` (size() floats). The
 // minibatch is rows[idx[0..n)] of a rollout whose rows hold obs_dim + kRowExtra floats and
 // whose masks hold n_actions bytes per row. Keeps its work matrices between calls (no
-// allocation once they have grown). Not thread-safe: one instance per thread.
+// allocation once they have grown). With `advantage_moments` ({mean, std}), advantages are
+// normalized with them instead of the minibatch's own (a data-parallel minibatch: the moments
+// of all ranks' rows). Not thread-safe: one instance per thread.
 class PpoGradient {
  public:
   explicit PpoGradient(const NetShape& shape) : s_(shape) {}
 
   MinibatchStats Compute(const float* params, const float* rows, const uint8_t* masks,
-                         const int64_t* idx, int n, const PpoCoefficients& coef, float* grad);
+                         const int64_t* idx, int n, const PpoCoefficients& coef, float* grad,
+                         const double* advantage_moments = nullptr);
 
  private:
   // forward of one MLP (layers k, k+1, k+2) on x: h1, h2 and the output

@@ -2,10 +2,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
+#include <utility>
 
 #include "hrc/byte_io.h"
 #include "hrc/file_io.h"
@@ -24,7 +27,7 @@ double Now() {
 const char* kMetricsHeader =
     "update,timesteps,ep_reward_mean,ep_length_mean,ep_halts_mean,ep_cycle_time_min_mean,"
     "ep_success_rate,episodes,policy_loss,value_loss,entropy,approx_kl,clip_fraction,"
-    "explained_variance,learning_rate,epochs,collect_s,update_s,steps_per_s\n";
+    "explained_variance,learning_rate,epochs,collect_s,update_s,steps_per_s,comm_s\n";
 
 // the files a run folder holds (and --force replaces)
 bool IsRunFile(const std::string& name) {
@@ -46,9 +49,11 @@ struct RunState {
   uint64_t seed = 0;
   std::string metrics;               // metrics.csv up to the checkpoint
   std::vector<EpisodeStats> window;  // the last 100 episodes behind the metrics
+  int world = 1;                     // ranks of a data-parallel run (envs each)
 };
 
-constexpr uint64_t kRunStateTag = 0x48524352554e3031;  // "HRCRUN01"
+constexpr uint64_t kRunStateTagV1 = 0x48524352554e3031;  // "HRCRUN01": one process
+constexpr uint64_t kRunStateTag = 0x48524352554e3032;    // "HRCRUN02": with the world size
 
 std::string ToBytes(const RunState& r) {
   ByteWriter w;
@@ -58,6 +63,7 @@ std::string ToBytes(const RunState& r) {
   w.Put(r.seed);
   w.PutVector(std::vector<char>(r.metrics.begin(), r.metrics.end()));
   w.PutVector(r.window);
+  w.Put<int64_t>(r.world);
   return w.bytes();
 }
 
@@ -68,7 +74,8 @@ RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
                           ": holds no run state (saved outside hrc_train); it can be "
                           "evaluated but not resumed");
   }
-  if (in.Get<uint64_t>() != kRunStateTag) in.Fail();
+  const uint64_t tag = in.Get<uint64_t>();
+  if (tag != kRunStateTag && tag != kRunStateTagV1) in.Fail();
   RunState r;
   std::vector<char> text = in.GetVector<char>();
   r.config_yaml.assign(text.begin(), text.end());
@@ -77,6 +84,7 @@ RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
   text = in.GetVector<char>();
   r.metrics.assign(text.begin(), text.end());
   r.window = in.GetVector<EpisodeStats>();
+  if (tag == kRunStateTag) r.world = static_cast<int>(in.Get<int64_t>());
   if (!in.done()) in.Fail();
   return r;
 }
@@ -87,23 +95,67 @@ std::string BudgetFree(Config c) {
   return ToYaml(c);
 }
 
+// the first key whose value differs between `a` and `b` (other than `ignore`), or null
+std::optional<std::pair<ConfigKeyInfo, ConfigKeyInfo>> DifferingKey(const Config& a,
+                                                                    const Config& b,
+                                                                    const std::string& ignore) {
+  std::vector<ConfigKeyInfo> x = DescribeConfig(a), y = DescribeConfig(b);
+  for (size_t k = 0; k < x.size(); ++k) {
+    if (x[k].value != y[k].value && x[k].key != ignore) return std::make_pair(x[k], y[k]);
+  }
+  return std::nullopt;
+}
+
 // refuses a config file edited since the checkpoint, naming the first key that differs
 void CheckSameConfig(const std::string& file, const Config& on_disk, const Config& trained) {
   if (BudgetFree(on_disk) == BudgetFree(trained)) return;
-  std::vector<ConfigKeyInfo> a = DescribeConfig(on_disk), b = DescribeConfig(trained);
-  for (size_t k = 0; k < a.size(); ++k) {
-    if (a[k].value != b[k].value && a[k].key != "learner.total_steps") {
-      throw RunFolderError(file + ": key '" + a[k].key + "' is " + a[k].value +
-                           " but the checkpoint was trained with " + b[k].value +
-                           "; a run resumes with the config it started with (start a new run "
-                           "to change it)");
-    }
+  if (auto d = DifferingKey(on_disk, trained, "learner.total_steps")) {
+    throw RunFolderError(file + ": key '" + d->first.key + "' is " + d->first.value +
+                         " but the checkpoint was trained with " + d->second.value +
+                         "; a run resumes with the config it started with (start a new run "
+                         "to change it)");
   }
 }
 
-std::string RunYaml(int envs, uint64_t seed) {
-  return "# the run's environment copies and seed (the config is config.yaml)\nenvs: " +
-         std::to_string(envs) + "\nseed: " + std::to_string(seed) + "\n";
+// data-parallel: rank 0's episodes and every other rank's, in rank order (other ranks: none)
+std::vector<EpisodeStats> GatherEpisodes(Collective* group, std::vector<EpisodeStats> mine) {
+  if (!group) return mine;
+  ByteWriter w;
+  w.PutVector(mine);
+  std::vector<EpisodeStats> all;
+  for (const std::string& bytes : group->Gather(w.bytes())) {
+    ByteReader in(bytes, "a rank's episodes");
+    for (const EpisodeStats& e : in.GetVector<EpisodeStats>()) all.push_back(e);
+  }
+  return all;
+}
+
+// data-parallel: throws DistributedError unless every rank's parameters hash alike
+void CheckParametersAgree(Collective* group, uint64_t hash, int update) {
+  const int W = group->world_size();
+  std::vector<double> slots(2 * W, 0.0);  // each rank's hash as two exact 32-bit halves
+  slots[2 * group->rank()] = static_cast<double>(hash >> 32);
+  slots[2 * group->rank() + 1] = static_cast<double>(hash & 0xffffffffULL);
+  group->AllReduceSum(slots.data(), slots.size());
+  std::string differ;
+  for (int r = 1; r < W; ++r) {
+    if (slots[2 * r] != slots[0] || slots[2 * r + 1] != slots[1]) {
+      differ += (differ.empty() ? "rank " : ", rank ") + std::to_string(r);
+    }
+  }
+  if (!differ.empty()) {
+    throw DistributedError("distributed: rank " + std::to_string(group->rank()) +
+                           ": the parameters of " + differ + " differ from rank 0's after update " +
+                           std::to_string(update) +
+                           " (ranks built or configured differently?); the run stops");
+  }
+}
+
+std::string RunYaml(int envs, uint64_t seed, int world) {
+  std::string yaml = "# the run's environment copies and seed (the config is config.yaml)\nenvs: " +
+                     std::to_string(envs) + "\nseed: " + std::to_string(seed) + "\n";
+  if (world > 1) yaml += "ranks: " + std::to_string(world) + "  # data-parallel, envs each\n";
+  return yaml;
 }
 
 // prepares a new run folder: refuses one that holds another run unless `force`, and refuses a
@@ -146,57 +198,117 @@ TrainResult Train(const TrainOptions& options) {
   const double start = Now();
   TrainResult result;
   TrainOptions o = options;
+  Collective* group = o.group;
+  const int rank = group ? group->rank() : 0, world = group ? group->world_size() : 1;
+  const bool leader = rank == 0;  // the rank that owns the run folder
+  result.rank = rank;
+  result.world_size = world;
   fs::path dir = o.out_dir;
   result.run_dir = dir.string();
   fs::path ckpt = dir / "checkpoint.pt";
   std::string metrics = kMetricsHeader;
   std::deque<EpisodeStats> recent;  // the last 100 episodes, for the metrics
-  RunState resumed;
+  if (o.steps > 0) o.config.learner.total_steps = o.steps;
+  // the run folder, on the leader: a new one prepared, or a resumed one checked; returns the run
+  // every rank runs (config, envs, seed, world size and, resumed, the metrics so far)
+  auto prepare = [&]() -> std::string {
+    RunState run;
+    if (o.resume) {
+      // a resumed run keeps the config, environments and seed it was started with
+      if (!fs::exists(ckpt)) {
+        throw CheckpointError(ckpt.string() + ": no checkpoint to resume from");
+      }
+      result.lock =
+          std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
+      run = RunStateFromBytes(ckpt.string(), ReadCheckpointRunState(ckpt.string()));
+      Config trained;
+      ApplyYaml(run.config_yaml, ckpt.string() + " (its config)", &trained);
+      const std::string config_file = (dir / "config.yaml").string();
+      CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
+      std::string run_yaml;
+      try {
+        run_yaml = ReadFile((dir / "run.yaml").string(), "run file");
+      } catch (const IoError& e) {
+        throw RunFolderError(e.what());  // a run folder without its run file is bad input
+      }
+      if (run_yaml != RunYaml(run.envs, run.seed, run.world)) {
+        throw RunFolderError((dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
+                             std::to_string(run.envs) + ", seed " + std::to_string(run.seed) +
+                             "; a run resumes as it started");
+      }
+      if (run.world != world) {
+        throw RunFolderError(ckpt.string() + ": the run was trained on " +
+                             std::to_string(run.world) + " rank(s) of " + std::to_string(run.envs) +
+                             " environments and resumes only on " + std::to_string(run.world) +
+                             " (this launch has " + std::to_string(world) +
+                             "); start it with WORLD_SIZE=" + std::to_string(run.world) +
+                             " (torchrun: --nnodes x --nproc-per-node)");
+      }
+      if (o.steps > 0) trained.learner.total_steps = o.steps;
+      run.config_yaml = ToYaml(trained);
+    } else {
+      std::error_code ec;
+      fs::create_directories(dir, ec);
+      if (ec || !fs::is_directory(dir)) {
+        throw IoError("--out " + dir.string() + ": cannot create the run folder (" +
+                      (ec ? ec.message() : "not a directory") + ")");
+      }
+      result.lock =
+          std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
+      PrepareNewRunFolder(dir, o.force);
+      run.config_yaml = ToYaml(o.config);
+      run.envs = o.envs;
+      run.seed = o.seed;
+      run.world = world;
+    }
+    return ToBytes(run);
+  };
+  const std::string run_bytes = group ? FromRankZero(*group, prepare) : prepare();
+  RunState resumed = RunStateFromBytes(ckpt.string(), run_bytes);
+  if (!o.resume && !leader) {
+    // every rank must run the leader's run: the same command line on every machine
+    Config leaders;
+    ApplyYaml(resumed.config_yaml, "rank 0's config", &leaders);
+    std::string what;
+    if (auto d = DifferingKey(o.config, leaders, "")) {
+      what = "key '" + d->first.key + "' is " + d->first.value + " here but " + d->second.value +
+             " on rank 0";
+    } else if (resumed.envs != o.envs || resumed.seed != o.seed) {
+      what = "--envs/--seed " + std::to_string(o.envs) + "/" + std::to_string(o.seed) +
+             " here but " + std::to_string(resumed.envs) + "/" + std::to_string(resumed.seed) +
+             " on rank 0";
+    }
+    if (!what.empty()) {
+      throw DistributedError("distributed: rank " + std::to_string(rank) + ": " + what +
+                             "; start every rank with the same options");
+    }
+  }
   if (o.resume) {
-    // a resumed run keeps the config, environments and seed it was started with
-    if (!fs::exists(ckpt)) throw CheckpointError(ckpt.string() + ": no checkpoint to resume from");
-    result.lock =
-        std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
-    resumed = RunStateFromBytes(ckpt.string(), ReadCheckpointRunState(ckpt.string()));
     Config trained;
     ApplyYaml(resumed.config_yaml, ckpt.string() + " (its config)", &trained);
-    const std::string config_file = (dir / "config.yaml").string();
-    CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
-    std::string run_yaml;
-    try {
-      run_yaml = ReadFile((dir / "run.yaml").string(), "run file");
-    } catch (const IoError& e) {
-      throw RunFolderError(e.what());  // a run folder without its run file is bad input
-    }
-    if (run_yaml != RunYaml(resumed.envs, resumed.seed)) {
-      throw RunFolderError((dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
-                           std::to_string(resumed.envs) + ", seed " + std::to_string(resumed.seed) +
-                           "; a run resumes as it started");
-    }
     o.config = trained;
     o.envs = resumed.envs;
     o.seed = resumed.seed;
     metrics = resumed.metrics;
-    recent.assign(resumed.window.begin(), resumed.window.end());
-  } else {
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec || !fs::is_directory(dir)) {
-      throw IoError("--out " + dir.string() + ": cannot create the run folder (" +
-                    (ec ? ec.message() : "not a directory") + ")");
+    if (metrics.compare(0, std::strlen(kMetricsHeader), kMetricsHeader) != 0) {
+      // a run from before the comm_s column: the column added, 0 in its rows
+      std::istringstream in(metrics);
+      std::string line, upgraded = kMetricsHeader;
+      std::getline(in, line);
+      while (std::getline(in, line)) upgraded += line + ",0\n";
+      metrics = upgraded;
     }
-    result.lock =
-        std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
-    PrepareNewRunFolder(dir, o.force);
+    recent.assign(resumed.window.begin(), resumed.window.end());
   }
-  if (o.steps > 0) o.config.learner.total_steps = o.steps;
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
-  VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed);
+  // data-parallel: this rank's slice of the pool of all ranks' environments
+  VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed, rank * o.envs,
+             world * o.envs);
   PpoTrainer trainer(lc, env.obs_dim(), env.num_actions(), o.seed,
-                     ObservationLayoutName(config.perception.mode));
+                     ObservationLayoutName(config.perception.mode), group, rank * o.envs);
   int update = 0;
-  const long per_update = long(lc.n_steps) * o.envs;
+  const long per_update = long(lc.n_steps) * o.envs * world;
   const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
   if (o.resume) {
     trainer.Load(ckpt.string(), &env);
@@ -206,7 +318,7 @@ TrainResult Train(const TrainOptions& options) {
                            std::to_string(trainer.timesteps()) + " steps the run in " +
                            dir.string() + " has made");
     }
-    if (update == total_updates && fs::exists(dir / "eval.md")) {
+    if (leader && update == total_updates && fs::exists(dir / "eval.md")) {
       throw RunFolderError(dir.string() + ": the run is complete (" +
                            std::to_string(trainer.timesteps()) +
                            " steps); extend it with "
@@ -215,14 +327,16 @@ TrainResult Train(const TrainOptions& options) {
     }
     // metrics.csv is rewritten from the checkpoint's copy; say so if the file disagreed
     std::string on_disk;
-    if (fs::exists(dir / "metrics.csv")) on_disk = ReadFile((dir / "metrics.csv").string());
-    if (on_disk.compare(0, metrics.size(), metrics) != 0) {
+    if (leader && fs::exists(dir / "metrics.csv")) {
+      on_disk = ReadFile((dir / "metrics.csv").string());
+    }
+    if (leader && on_disk.compare(0, metrics.size(), metrics) != 0) {
       std::fprintf(stderr,
                    "note: %s/metrics.csv differs from the checkpoint's record of it; rewritten "
                    "from the checkpoint\n",
                    dir.c_str());
     }
-    if (o.progress) {
+    if (o.progress && leader) {
       std::fprintf(stderr, "resumed %s at %ld steps (update %d)\n", dir.c_str(),
                    trainer.timesteps(), update);
     }
@@ -230,12 +344,15 @@ TrainResult Train(const TrainOptions& options) {
     env.Reset();
   }
   // the whole run configuration, including the step budget, as resume will use it
-  WriteFileAtomic((dir / "config.yaml").string(), ToYaml(config));
-  WriteFileAtomic((dir / "run.yaml").string(), RunYaml(o.envs, o.seed));
-  WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+  if (leader) {
+    WriteFileAtomic((dir / "config.yaml").string(), ToYaml(config));
+    WriteFileAtomic((dir / "run.yaml").string(), RunYaml(o.envs, o.seed, world));
+    WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+  }
   RunState run;
   run.envs = o.envs;
   run.seed = o.seed;
+  run.world = world;
   run.config_yaml = ToYaml(config);
 
   if (!o.resume && lc.imitation_rounds > 0) {
@@ -251,7 +368,7 @@ TrainResult Train(const TrainOptions& options) {
     for (int round = 0; round < lc.imitation_rounds; ++round) {
       ImitationMetrics im = trainer.Imitate(&env);
       double halts = 0, cycle = 0, success = 0;
-      const std::vector<EpisodeStats> ended = env.TakeFinished();
+      const std::vector<EpisodeStats> ended = GatherEpisodes(group, env.TakeFinished());
       for (const EpisodeStats& e : ended) {
         halts += e.halts;
         cycle += e.sim_s / 60;
@@ -264,8 +381,8 @@ TrainResult Train(const TrainOptions& options) {
                     im.value_loss, ended.size(), halts / n, cycle / n, success / n, im.collect_s,
                     im.fit_s);
       csv += row;
-      WriteFileAtomic((dir / "imitation.csv").string(), csv);
-      if (o.progress) {
+      if (leader) WriteFileAtomic((dir / "imitation.csv").string(), csv);
+      if (o.progress && leader) {
         std::fprintf(stderr,
                      "\rimitation round %d/%d: %ld labels, agreement %.3f (fitted %.3f), "
                      "episodes %zu: halts %.2f cycle %.1f min   ",
@@ -273,7 +390,7 @@ TrainResult Train(const TrainOptions& options) {
                      ended.size(), halts / n, cycle / n);
       }
     }
-    if (o.progress) std::fprintf(stderr, "\n");
+    if (o.progress && leader) std::fprintf(stderr, "\n");
     env.SetTeacher({});
     trainer.EndImitation();
     result.imitation_s = Now() - t0;
@@ -283,13 +400,14 @@ TrainResult Train(const TrainOptions& options) {
   }
 
   const double loop_start = Now();
+  double comm_before = group ? group->comm_s() : 0;
   const long steps_at_start = trainer.timesteps();
   while (update < total_updates) {
     UpdateMetrics m = trainer.Iterate(&env);
     update = m.update;
     result.collect_s += m.collect_s;
     result.update_s += m.update_s;
-    for (const EpisodeStats& e : env.TakeFinished()) {
+    for (const EpisodeStats& e : GatherEpisodes(group, env.TakeFinished())) {
       recent.push_back(e);
       if (recent.size() > 100) recent.pop_front();
     }
@@ -303,22 +421,28 @@ TrainResult Train(const TrainOptions& options) {
     }
     const double n = std::max<size_t>(1, recent.size());
     const double sps = per_update / (m.collect_s + m.update_s);
+    // seconds this update spent in collectives (rank 0's; 0 for one process)
+    const double comm = group ? group->comm_s() - comm_before : 0;
+    comm_before += comm;
     char row[512];
     std::snprintf(row, sizeof(row),
                   "%d,%ld,%.4f,%.2f,%.3f,%.3f,%.3f,%zu,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.3g,%d,%.3f,"
-                  "%.3f,%.1f\n",
+                  "%.3f,%.1f,%.3f\n",
                   update, m.timesteps, rew / n, len / n, halts / n, cycle / n, success / n,
                   recent.size(), m.policy_loss, m.value_loss, m.entropy, m.approx_kl,
                   m.clip_fraction, m.explained_variance, m.learning_rate, m.epochs, m.collect_s,
-                  m.update_s, sps);
+                  m.update_s, sps, comm);
     metrics += row;
-    WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+    if (leader) WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+    if (group && update % config.distributed.check_every == 0) {
+      CheckParametersAgree(group, trainer.ParameterHash(), update);
+    }
     if (update % lc.checkpoint_every == 0 || update == total_updates) {
       run.metrics = metrics;
       run.window.assign(recent.begin(), recent.end());
       trainer.Save(ckpt.string(), &env, ToBytes(run));
     }
-    if (o.progress) {
+    if (o.progress && leader) {
       double rate = (trainer.timesteps() - steps_at_start) / (Now() - loop_start);
       double eta = (long(total_updates) * per_update - trainer.timesteps()) / std::max(rate, 1e-9);
       std::fprintf(stderr,
@@ -328,10 +452,11 @@ TrainResult Train(const TrainOptions& options) {
                    len / n, halts / n, cycle / n);
     }
   }
-  if (o.progress) std::fprintf(stderr, "\n");
+  if (o.progress && leader) std::fprintf(stderr, "\n");
   result.timesteps = trainer.timesteps();
+  if (group) result.comm_s = group->comm_s();
 
-  if (o.evaluate) {
+  if (o.evaluate && leader) {
     // the trained policy and the baselines on the same seeds, never used in training
     const int episodes = config.eval.episodes;
     const uint64_t seed = config.eval.seed;
