@@ -53,6 +53,8 @@ human:
   weight_desk:
     min: 0.5
     max: 1.5
+  source: fsm
+  trace: ""
   low_feeder_level: 4
   low_feeder_boost: 3
 ssm:
