@@ -1,5 +1,6 @@
 // hrc_eval: evaluates policies over seeded episodes and prints the metrics table of
 // docs/DESIGN.md#evaluation-metrics.
+#include <cctype>
 #include <cstdio>
 #include <iostream>
 
@@ -8,6 +9,7 @@
 #include "hrc/observation.h"
 #include "hrc/plot.h"
 #include "hrc/regression.h"
+#include "hrc/remote_policy.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
@@ -18,7 +20,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1000;
   std::string json_path, csv_path;
   bool obs_table = false;
-  std::string intent_png;
+  std::string intent_png, remote, token_file;
   const std::string names = hrc_app::PolicyNameList();
   app.add_option("--policy", policies,
                  "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
@@ -37,6 +39,10 @@ int main(int argc, char** argv) {
   app.add_option("--intent-png", intent_png,
                  "perception.mode=tracked: draw the goal-inference accuracy against seconds "
                  "before arrival (one curve per policy) into this PNG");
+  app.add_option("--remote", remote,
+                 "also evaluate the policy a running hrc_serve serves at this URL "
+                 "(http://HOST:PORT), asked at every decision; reported as 'remote'");
+  app.add_option("--token-file", token_file, "with --remote: the server's bearer token file");
   app.add_flag("--obs-table", obs_table,
                "print the observation layout of the perception mode in force as Markdown and exit");
   std::string baseline_path, physics_only;
@@ -93,7 +99,12 @@ int main(int argc, char** argv) {
     if (bless || !physics_only.empty()) {
       throw hrc_app::UsageError("--bless and --physics-only need --baseline FILE");
     }
-    if (policies.empty()) policies = {"greedy"};
+    if (policies.empty() && remote.empty()) policies = {"greedy"};
+    if (!remote.empty() && !profiles_dir.empty()) {
+      throw hrc_app::UsageError(
+          "--remote and --profiles: evaluate the remote policy without "
+          "--profiles");
+    }
     if (!profiles_dir.empty()) {
       if (!json_path.empty() || !csv_path.empty()) {
         throw hrc_app::UsageError("--profiles prints one table; drop --json and --csv");
@@ -126,6 +137,18 @@ int main(int argc, char** argv) {
     }
     std::vector<hrc::PolicyFactory> factories;
     for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p, config));
+    if (!remote.empty()) {
+      // the twin runs here; the server decides
+      std::string token;
+      if (!token_file.empty()) {
+        token = hrc::ReadFile(token_file, "token file");
+        while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) {
+          token.pop_back();
+        }
+      }
+      policies.push_back("remote");
+      factories.push_back(hrc::RemotePolicyFactory(remote, token));
+    }
     // every output is checked before the work starts
     std::vector<std::string> json_paths;
     for (size_t k = 0; k < policies.size() && !json_path.empty(); ++k) {

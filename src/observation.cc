@@ -201,6 +201,11 @@ int ObsDim(PerceptionMode mode) {
 
 std::string ObservationLayoutName(PerceptionMode mode) { return PerceptionModeName(mode); }
 
+float NormalizeObsValue(const ObsField& f, double raw) {
+  const double v = 2 * (raw - f.lo) / (f.hi - f.lo) - 1;
+  return static_cast<float>(std::clamp(v, -1.0, 1.0));
+}
+
 void BuildObservation(const ObsContext& context, float* out, double* raw_out) {
   double raw[kMaxObsDim];
   const std::vector<ObsField>& table = ObservationTable(context.mode);
@@ -212,10 +217,7 @@ void BuildObservation(const ObsContext& context, float* out, double* raw_out) {
   int k = 0;
   for (const ObsField& f : table) {
     f.fill(context, raw + k);
-    for (int i = 0; i < f.size; ++i, ++k) {
-      double v = 2 * (raw[k] - f.lo) / (f.hi - f.lo) - 1;
-      out[k] = static_cast<float>(std::clamp(v, -1.0, 1.0));
-    }
+    for (int i = 0; i < f.size; ++i, ++k) out[k] = NormalizeObsValue(f, raw[k]);
   }
   if (raw_out) std::copy(raw, raw + dim, raw_out);
 }

@@ -52,6 +52,10 @@ int ObsDim(PerceptionMode mode);
 // Returns the name of `mode`'s layout as checkpoints record it ("oracle", "tracked").
 std::string ObservationLayoutName(PerceptionMode mode);
 
+// Returns raw value `raw` of field `f` mapped onto [-1, 1] and clipped, as BuildObservation
+// normalizes it.
+float NormalizeObsValue(const ObsField& f, double raw);
+
 // Writes the normalized observation of `context.mode` into `out` (ObsDim floats). If `raw_out`
 // is given it receives the raw values (before normalization and clipping).
 void BuildObservation(const ObsContext& context, float* out, double* raw_out = nullptr);

@@ -2,6 +2,7 @@
 #ifndef HRC_POLICY_H_
 #define HRC_POLICY_H_
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -12,6 +13,13 @@
 #include "hrc/env.h"
 
 namespace hrc {
+
+// What a learned policy makes of one observation.
+struct PolicyOutput {
+  int action = -1;                                  // the most likely valid action
+  std::array<double, kNumActions> probabilities{};  // masked: 0 for invalid actions
+  double value = 0;                                 // the critic's estimate
+};
 
 // A scheduling policy. One instance serves one environment at a time (not thread-safe).
 class Policy {
@@ -26,6 +34,14 @@ class Policy {
   // nothing for policies without one.
   virtual std::optional<double> Value(const Observation& obs) {
     (void)obs;
+    return std::nullopt;
+  }
+  // Returns, for a policy that acts from the observation alone (a learned one), its most likely
+  // valid action, the masked action probabilities and the value; nothing for the others (they
+  // read the twin). The action equals what Act returns when the policy does not sample.
+  virtual std::optional<PolicyOutput> Evaluate(const Observation& obs, const ActionMask& mask) {
+    (void)obs;
+    (void)mask;
     return std::nullopt;
   }
 };

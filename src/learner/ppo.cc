@@ -936,6 +936,21 @@ class TrainedPolicy : public Policy {
     }
     return last;
   }
+  std::optional<PolicyOutput> Evaluate(const Observation& obs, const ActionMask& mask) override {
+    torch::NoGradGuard no_grad;
+    torch::Tensor o =
+        torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
+    uint8_t m[kNumActions];
+    for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
+    learner::MaskedCategorical dist(net_->Logits(o), MaskRows(m, 1, kNumActions));
+    PolicyOutput out;
+    out.action = static_cast<int>(dist.Mode().item<int64_t>());
+    torch::Tensor probs = dist.probs.reshape({kNumActions}).to(torch::kDouble);
+    for (int a = 0; a < kNumActions; ++a)
+      out.probabilities[a] = mask[a] ? probs[a].item<double>() : 0;
+    out.value = net_->Value(o).item<double>();
+    return out;
+  }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
   std::optional<double> Value(const Observation& obs) override {
     torch::NoGradGuard no_grad;

@@ -1,0 +1,107 @@
+// hrc_serve: a trained scheduling policy as an HTTP/JSON service a cell controller can call
+// (README "Deploying to a cell").
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+#include "app_common.h"
+#include "hrc/server.h"
+
+namespace {
+
+std::atomic<bool> g_reload{false}, g_stop{false};
+
+void OnSignal(int signal) {
+  if (signal == SIGHUP) {
+    g_reload = true;
+  } else {
+    g_stop = true;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Serve a trained scheduling policy over HTTP/JSON to a cell controller."};
+  hrc_app::CommonOptions common;
+  hrc::ServerOptions o;
+  std::string token_file;
+  app.add_option("--policy", o.policy, "run folder or checkpoint file of a trained policy")
+      ->required();
+  app.add_option("--host", o.host, "address to bind (beyond loopback: --token-file needed)");
+  app.add_option("--port", o.port, "port (0: any free one, printed)")->check(CLI::Range(0, 65535));
+  app.add_option("--token-file", token_file,
+                 "file holding the bearer token every request must carry");
+  app.add_option("--threads", o.threads, "requests handled at once")->check(CLI::Range(1, 256));
+  app.add_option("--max-body", o.max_body_bytes, "largest request body, bytes")
+      ->check(CLI::Range(size_t(256), size_t(64) << 20));
+  app.add_option("--read-timeout", o.read_timeout_s, "s a client may take to send its request")
+      ->check(CLI::Range(0.01, 600.0));
+  hrc_app::AddCommonOptions(&app, &common);
+  if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
+
+  return hrc_app::Run([&] {
+    hrc::Config config = hrc_app::LoadConfig(common);
+    if (hrc_app::PrintRequested(common, config)) return 0;
+    if (!token_file.empty()) {
+      std::string token = hrc::ReadFile(token_file, "token file");
+      while (!token.empty() &&
+             (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) {
+        token.pop_back();
+      }
+      if (token.empty()) throw hrc_app::UsageError("--token-file " + token_file + ": empty");
+      o.token = token;
+    }
+    if (!std::filesystem::exists(o.policy)) {
+      throw hrc_app::UsageError("--policy '" + o.policy +
+                                "': no such checkpoint or run folder (hrc_serve serves trained "
+                                "policies; baselines read the twin)");
+    }
+    std::unique_ptr<hrc::PolicyServer> server;
+    try {
+      server = std::make_unique<hrc::PolicyServer>(config, o);
+    } catch (const std::invalid_argument& e) {
+      throw hrc_app::UsageError(e.what());
+    }
+    signal(SIGHUP, OnSignal);
+    signal(SIGINT, OnSignal);
+    signal(SIGTERM, OnSignal);
+    signal(SIGPIPE, SIG_IGN);
+    // SIGHUP reloads the policy from disk; SIGINT/SIGTERM stop the server
+    std::thread watcher([&] {
+      while (!g_stop) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (g_reload.exchange(false)) {
+          try {
+            std::fprintf(stderr, "reloaded: serving %s\n", server->Reload().c_str());
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "reload refused, still serving %s: %s\n",
+                         server->policy_id().c_str(), e.what());
+          }
+        }
+      }
+      server->Stop();
+    });
+    std::thread announce([&] {
+      if (const int port = server->WaitUntilListening()) {
+        std::fprintf(stderr, "serving %s on http://%s:%d (POST /v1/act, GET /v1/schema)\n",
+                     server->policy_id().c_str(), o.host.c_str(), port);
+      }
+    });
+    try {
+      server->Listen();
+    } catch (...) {
+      g_stop = true;
+      announce.join();
+      watcher.join();
+      throw;
+    }
+    g_stop = true;
+    announce.join();
+    watcher.join();
+    return 0;
+  });
+}
