@@ -1,0 +1,81 @@
+#include "hrc/cell_state.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "hrc/env.h"
+#include "hrc/policy.h"
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+class CellStateTest : public hrc_test::MujocoTest {};
+
+TEST_F(CellStateTest, NamedStateNormalizesToTheTwinsObservation) {
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
+  GreedyPolicy greedy;
+  ResetResult r = env.Reset(11);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  for (int d = 0; d < 40 && !env.done(); ++d) {
+    std::vector<double> raw(obs.size());
+    std::vector<float> built(obs.size());
+    BuildObservation(env.obs_context(), built.data(), raw.data());
+    // through JSON text and back: the same floats, bit for bit
+    const nlohmann::json state =
+        nlohmann::json::parse(CellStateToJson(PerceptionMode::kOracle, raw.data()).dump());
+    EXPECT_EQ(ObservationFromCellState(PerceptionMode::kOracle, state), obs) << "decision " << d;
+    StepResult s = env.Step(greedy.Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+  }
+}
+
+TEST_F(CellStateTest, ClippedFieldsClipAndUnclippedOnesAreRefused) {
+  std::vector<double> raw(ObsDim(PerceptionMode::kOracle), 0.0);
+  nlohmann::json state = CellStateToJson(PerceptionMode::kOracle, raw.data());
+  state["separation"] = {99.0};  // clipped: the table maps it to 1
+  Observation obs = ObservationFromCellState(PerceptionMode::kOracle, state);
+  int k = 0;
+  for (const ObsField& f : ObservationTable(PerceptionMode::kOracle)) {
+    if (std::string(f.name) == "separation") {
+      EXPECT_EQ(obs[k], 1.0f);
+    }
+    k += f.size;
+  }
+  state["feeder_level"] = {13, 0};  // unclipped, range [0, 12]
+  try {
+    ObservationFromCellState(PerceptionMode::kOracle, state);
+    ADD_FAILURE() << "accepted";
+  } catch (const RequestError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_STREQ(e.what(), "field 'state.feeder_level[0]' = 13: outside its range [0, 12]");
+  }
+}
+
+TEST(CellStateMaskTest, MasksAreBooleansOrBitsWithOneValidAction) {
+  nlohmann::json m = nlohmann::json::array();
+  for (int a = 0; a < kNumActions; ++a) m.push_back(a == 8 ? 1 : 0);
+  ActionMask mask = ActionMaskFromJson(m);
+  EXPECT_TRUE(mask[8]);
+  EXPECT_FALSE(mask[0]);
+  m[0] = 2;
+  EXPECT_THROW(ActionMaskFromJson(m), RequestError);
+  m[0] = "yes";
+  EXPECT_THROW(ActionMaskFromJson(m), RequestError);
+}
+
+TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
+  for (PerceptionMode mode : {PerceptionMode::kOracle, PerceptionMode::kTracked}) {
+    nlohmann::json s = CellStateSchema(mode);
+    EXPECT_EQ(s["layout"], ObservationLayoutName(mode));
+    int total = 0;
+    for (const auto& f : s["fields"]) total += f["size"].get<int>();
+    EXPECT_EQ(total, ObsDim(mode));
+  }
+}
+
+}  // namespace
+}  // namespace hrc
