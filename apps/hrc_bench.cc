@@ -1,5 +1,7 @@
 // hrc_bench: speed of the twin and the environment, against MuJoCo's own stepping of the same
 // MJCF in the same run.
+#include <httplib.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -8,12 +10,15 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "app_common.h"
+#include "hrc/cell_state.h"
 #include "hrc/episode_video.h"
 #include "hrc/eval.h"
 #include "hrc/ppo.h"
 #include "hrc/rollout.h"
+#include "hrc/server.h"
 #include "hrc/vec_env.h"
 
 namespace {
@@ -274,6 +279,96 @@ RenderNumbers MeasureRender(const hrc::Config& config, int frames, uint64_t seed
   return {r.frames, r.frames / r.render_s, r.frames / r.frames_wall_s};
 }
 
+// the service under load: `clients` threads, each with its own keep-alive connection, send
+// `requests` act requests each (cell states of a greedy episode, in turn) to an in-process
+// hrc_serve; round-trip latencies as the clients see them
+struct ServeNumbers {
+  long requests = 0, errors = 0;
+  double wall_s = 0, per_s = 0, p50_ms = 0, p99_ms = 0, max_ms = 0;
+  long rss_before = 0, rss_after = 0;
+};
+
+long ResidentBytes() {
+  std::ifstream in("/proc/self/statm");
+  long pages = 0, resident = 0;
+  if (!(in >> pages >> resident)) return 0;
+  return resident * 4096;
+}
+
+ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, int clients,
+                          int requests, uint64_t seed) {
+  // the request bodies: every decision state of a greedy episode
+  std::vector<std::string> bodies;
+  {
+    auto cell = hrc::CellModel::Load(config.env.mjcf);
+    hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
+    hrc::GreedyPolicy greedy;
+    hrc::ResetResult r = env.Reset(seed);
+    hrc::Observation obs = r.obs;
+    hrc::ActionMask mask = r.action_mask;
+    while (!env.done()) {
+      std::vector<double> raw(obs.size());
+      std::vector<float> check(obs.size());
+      hrc::BuildObservation(env.obs_context(), check.data(), raw.data());
+      nlohmann::json m = nlohmann::json::array();
+      for (bool v : mask) m.push_back(v);
+      bodies.push_back(nlohmann::json{
+          {"state", hrc::CellStateToJson(config.perception.mode, raw.data())},
+          {"action_mask",
+           m}}.dump());
+      hrc::StepResult st = env.Step(greedy.Act(env, obs, mask));
+      obs = st.obs;
+      mask = st.action_mask;
+    }
+  }
+  hrc::ServerOptions o;
+  o.policy = policy;
+  o.port = 0;
+  o.threads = clients;
+  hrc::PolicyServer server(config, o);
+  std::thread listener([&] { server.Listen(); });
+  const int port = server.WaitUntilListening();
+  ServeNumbers n;
+  n.rss_before = ResidentBytes();
+  std::vector<std::vector<double>> latency(clients);
+  std::vector<long> errors(clients, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::thread> threads;
+  for (int c = 0; c < clients; ++c) {
+    threads.emplace_back([&, c] {
+      httplib::Client client("127.0.0.1", port);
+      client.set_keep_alive(true);
+      client.set_tcp_nodelay(true);
+      latency[c].reserve(requests);
+      for (int i = 0; i < requests; ++i) {
+        const std::string& body = bodies[(size_t(c) * 7919 + i) % bodies.size()];
+        const auto a = std::chrono::steady_clock::now();
+        httplib::Result r = client.Post("/v1/act", body, "application/json");
+        const auto b = std::chrono::steady_clock::now();
+        if (!r || r->status != 200) ++errors[c];
+        latency[c].push_back(std::chrono::duration<double, std::milli>(b - a).count());
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  n.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  n.rss_after = ResidentBytes();
+  server.Stop();
+  listener.join();
+  std::vector<double> all;
+  for (int c = 0; c < clients; ++c) {
+    all.insert(all.end(), latency[c].begin(), latency[c].end());
+    n.errors += errors[c];
+  }
+  std::sort(all.begin(), all.end());
+  n.requests = static_cast<long>(all.size());
+  n.per_s = n.requests / n.wall_s;
+  n.p50_ms = all[all.size() / 2];
+  n.p99_ms = all[std::min(all.size() - 1, size_t(0.99 * all.size()))];
+  n.max_ms = all.back();
+  return n;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -305,6 +400,15 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000));
   app.add_option("--repeats", repeats, "interleaved rounds; the best of each figure is reported")
       ->check(CLI::Range(1, 100));
+  std::string serve_policy;
+  int serve_clients = 8, serve_requests = 5000;
+  app.add_option("--serve-load", serve_policy,
+                 "instead: load-test hrc_serve serving this run folder or checkpoint "
+                 "(--serve-clients x --serve-requests act requests over loopback)");
+  app.add_option("--serve-clients", serve_clients, "concurrent clients of --serve-load")
+      ->check(CLI::Range(1, 256));
+  app.add_option("--serve-requests", serve_requests, "requests per client of --serve-load")
+      ->check(CLI::Range(1, 10000000));
   hrc_app::AddCommonOptions(&app, &common);
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
@@ -312,6 +416,29 @@ int main(int argc, char** argv) {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
     if (!json_path.empty()) hrc::PrepareOutputFile("--json", json_path);
+    if (!serve_policy.empty()) {
+      std::fprintf(stderr, "serve: %d clients x %d requests to hrc_serve (%s)...\n", serve_clients,
+                   serve_requests, serve_policy.c_str());
+      const ServeNumbers n =
+          MeasureServe(config, serve_policy, serve_clients, serve_requests, seed);
+      nlohmann::ordered_json j;
+      j["machine"] = {{"cpu", CpuName()}, {"threads", hrc::HardwareThreads()}};
+      j["serve"] = {{"policy", serve_policy},
+                    {"clients", serve_clients},
+                    {"requests", n.requests},
+                    {"errors", n.errors},
+                    {"wall_s", n.wall_s},
+                    {"requests_per_s", n.per_s},
+                    {"latency_p50_ms", n.p50_ms},
+                    {"latency_p99_ms", n.p99_ms},
+                    {"latency_max_ms", n.max_ms},
+                    {"rss_before_bytes", n.rss_before},
+                    {"rss_after_bytes", n.rss_after}};
+      const std::string text = j.dump(2) + "\n";
+      std::cout << text;
+      if (!json_path.empty()) hrc::WriteFileAtomic(json_path, text);
+      return n.errors == 0 ? 0 : 1;
+    }
     const int all = threads > 0 ? threads : hrc::HardwareThreads();
     auto cell = hrc::CellModel::Load(config.env.mjcf);
     std::string mjcf_path = config.env.mjcf;

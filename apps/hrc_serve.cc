@@ -8,6 +8,8 @@
 #include <thread>
 
 #include "app_common.h"
+#include "hrc/cell_state.h"
+#include "hrc/env.h"
 #include "hrc/server.h"
 
 namespace {
@@ -29,8 +31,11 @@ int main(int argc, char** argv) {
   hrc_app::CommonOptions common;
   hrc::ServerOptions o;
   std::string token_file;
-  app.add_option("--policy", o.policy, "run folder or checkpoint file of a trained policy")
-      ->required();
+  bool example = false;
+  app.add_option("--policy", o.policy, "run folder or checkpoint file of a trained policy");
+  app.add_flag("--example-request", example,
+               "print a valid POST /v1/act body (the cell state at the start of an episode) "
+               "and exit");
   app.add_option("--host", o.host, "address to bind (beyond loopback: --token-file needed)");
   app.add_option("--port", o.port, "port (0: any free one, printed)")->check(CLI::Range(0, 65535));
   app.add_option("--token-file", token_file,
@@ -46,6 +51,23 @@ int main(int argc, char** argv) {
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
+    if (example) {
+      auto cell = hrc::CellModel::Load(config.env.mjcf);
+      hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
+      hrc::ResetResult r = env.Reset(1);
+      std::vector<double> raw(r.obs.size());
+      std::vector<float> obs(r.obs.size());
+      hrc::BuildObservation(env.obs_context(), obs.data(), raw.data());
+      nlohmann::json mask = nlohmann::json::array();
+      for (bool m : r.action_mask) mask.push_back(m);
+      std::printf("%s\n", nlohmann::json{{"state",
+                                          hrc::CellStateToJson(config.perception.mode, raw.data())},
+                                         {"action_mask", mask}}
+                              .dump()
+                              .c_str());
+      return 0;
+    }
+    if (o.policy.empty()) throw hrc_app::UsageError("--policy is required");
     if (!token_file.empty()) {
       std::string token = hrc::ReadFile(token_file, "token file");
       while (!token.empty() &&
