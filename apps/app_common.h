@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -108,6 +109,17 @@ inline std::vector<std::string> ProfileFiles(const std::string& dir) {
   if (files.empty()) throw UsageError("--profiles " + dir + ": no *.yaml profile in it");
   std::sort(files.begin(), files.end());
   return files;
+}
+
+// Returns the bearer token in `path` (trailing whitespace dropped). Throws IoError if it cannot
+// be read and UsageError if it is empty.
+inline std::string ReadTokenFile(const std::string& path) {
+  std::string token = hrc::ReadFile(path, "token file");
+  while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) {
+    token.pop_back();
+  }
+  if (token.empty()) throw UsageError("--token-file " + path + ": empty");
+  return token;
 }
 
 // Returns the baseline names as one comma-separated list.

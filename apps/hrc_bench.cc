@@ -307,15 +307,7 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
     hrc::Observation obs = r.obs;
     hrc::ActionMask mask = r.action_mask;
     while (!env.done()) {
-      std::vector<double> raw(obs.size());
-      std::vector<float> check(obs.size());
-      hrc::BuildObservation(env.obs_context(), check.data(), raw.data());
-      nlohmann::json m = nlohmann::json::array();
-      for (bool v : mask) m.push_back(v);
-      bodies.push_back(nlohmann::json{
-          {"state", hrc::CellStateToJson(config.perception.mode, raw.data())},
-          {"action_mask",
-           m}}.dump());
+      bodies.push_back(hrc::ActRequest(env, mask).dump());
       hrc::StepResult st = env.Step(greedy.Act(env, obs, mask));
       obs = st.obs;
       mask = st.action_mask;

@@ -1,6 +1,5 @@
 // hrc_eval: evaluates policies over seeded episodes and prints the metrics table of
 // docs/DESIGN.md#evaluation-metrics.
-#include <cctype>
 #include <cstdio>
 #include <iostream>
 
@@ -139,13 +138,7 @@ int main(int argc, char** argv) {
     for (const std::string& p : policies) factories.push_back(hrc_app::ResolvePolicy(p, config));
     if (!remote.empty()) {
       // the twin runs here; the server decides
-      std::string token;
-      if (!token_file.empty()) {
-        token = hrc::ReadFile(token_file, "token file");
-        while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) {
-          token.pop_back();
-        }
-      }
+      const std::string token = token_file.empty() ? "" : hrc_app::ReadTokenFile(token_file);
       policies.push_back("remote");
       factories.push_back(hrc::RemotePolicyFactory(remote, token));
     }

@@ -55,28 +55,11 @@ int main(int argc, char** argv) {
       auto cell = hrc::CellModel::Load(config.env.mjcf);
       hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
       hrc::ResetResult r = env.Reset(1);
-      std::vector<double> raw(r.obs.size());
-      std::vector<float> obs(r.obs.size());
-      hrc::BuildObservation(env.obs_context(), obs.data(), raw.data());
-      nlohmann::json mask = nlohmann::json::array();
-      for (bool m : r.action_mask) mask.push_back(m);
-      std::printf("%s\n", nlohmann::json{{"state",
-                                          hrc::CellStateToJson(config.perception.mode, raw.data())},
-                                         {"action_mask", mask}}
-                              .dump()
-                              .c_str());
+      std::printf("%s\n", hrc::ActRequest(env, r.action_mask).dump().c_str());
       return 0;
     }
     if (o.policy.empty()) throw hrc_app::UsageError("--policy is required");
-    if (!token_file.empty()) {
-      std::string token = hrc::ReadFile(token_file, "token file");
-      while (!token.empty() &&
-             (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) {
-        token.pop_back();
-      }
-      if (token.empty()) throw hrc_app::UsageError("--token-file " + token_file + ": empty");
-      o.token = token;
-    }
+    if (!token_file.empty()) o.token = hrc_app::ReadTokenFile(token_file);
     if (!std::filesystem::exists(o.policy)) {
       throw hrc_app::UsageError("--policy '" + o.policy +
                                 "': no such checkpoint or run folder (hrc_serve serves trained "

@@ -35,6 +35,22 @@ inline Outcome RunApp(const std::string& args) {
   return RunCommand(std::string(HRC_BINARY_DIR) + "/" + args);
 }
 
+// Returns metrics.csv text without its wall-time columns (collect_s, update_s, steps_per_s,
+// comm_s: the last four), for comparing runs.
+inline std::string WithoutWallTimes(const std::string& csv) {
+  std::string out;
+  size_t at = 0;
+  while (at < csv.size()) {
+    size_t end = csv.find('\n', at);
+    if (end == std::string::npos) end = csv.size();
+    std::string line = csv.substr(at, end - at);
+    for (int k = 0; k < 4; ++k) line = line.substr(0, line.rfind(','));
+    out += line + "\n";
+    at = end + 1;
+  }
+  return out;
+}
+
 // Writes `text` to a file named `name` in the test's temporary folder; returns its path.
 inline std::string Temp(const std::string& name, const std::string& text) {
   std::string path = testing::TempDir() + "/" + name;

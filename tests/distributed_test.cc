@@ -31,6 +31,7 @@ namespace {
 
 using hrc_test::RunApp;
 using hrc_test::Slurp;
+using hrc_test::WithoutWallTimes;
 
 const int kOracleDim = ObsDim(PerceptionMode::kOracle);
 
@@ -313,17 +314,6 @@ std::vector<hrc_test::Outcome> RunRanks(int world, const std::string& args) {
     });
   }
   for (std::thread& t : threads) t.join();
-  return out;
-}
-
-// metrics.csv without its wall-time columns (collect_s, update_s, steps_per_s, comm_s)
-std::string WithoutWallTimes(const std::string& csv) {
-  std::istringstream in(csv);
-  std::string out;
-  for (std::string line; std::getline(in, line);) {
-    for (int k = 0; k < 4; ++k) line = line.substr(0, line.rfind(','));
-    out += line + "\n";
-  }
   return out;
 }
 

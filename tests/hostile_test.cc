@@ -37,6 +37,7 @@ using hrc_test::RunApp;
 using hrc_test::RunCommand;
 using hrc_test::Slurp;
 using hrc_test::Temp;
+using hrc_test::WithoutWallTimes;
 
 // a fresh folder for one test
 std::string Fresh(const std::string& name) {
@@ -314,18 +315,6 @@ TEST(HostileTest, StepBudgetIsStoredAndChecked) {
   // extending stores the new budget
   ASSERT_EQ(RunApp("hrc_train --resume " + dir + " --steps 128 --quiet --no-eval").status, 0);
   EXPECT_NE(Slurp(dir + "/config.yaml").find("total_steps: 128"), std::string::npos);
-}
-
-// drops the wall-time columns (collect_s, update_s, steps_per_s, comm_s: the last four) of
-// metrics.csv
-std::string WithoutWallTimes(const std::string& csv) {
-  std::istringstream in(csv);
-  std::string out;
-  for (std::string line; std::getline(in, line);) {
-    for (int k = 0; k < 4; ++k) line = line.substr(0, line.rfind(','));
-    out += line + "\n";
-  }
-  return out;
 }
 
 // starts an app in the background; returns its pid

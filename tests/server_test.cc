@@ -49,12 +49,7 @@ class Running {
 nlohmann::json GoodRequest() {
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
   ResetResult r = env.Reset(3);
-  std::vector<double> raw(r.obs.size());
-  std::vector<float> obs(r.obs.size());
-  BuildObservation(env.obs_context(), obs.data(), raw.data());
-  nlohmann::json mask = nlohmann::json::array();
-  for (bool m : r.action_mask) mask.push_back(m);
-  return {{"state", CellStateToJson(PerceptionMode::kOracle, raw.data())}, {"action_mask", mask}};
+  return ActRequest(env, r.action_mask);
 }
 
 // posts `body` to /v1/act; returns status and the error line (or the reply)

@@ -11,6 +11,7 @@
 
 #include "hrc/actions.h"
 #include "hrc/config.h"
+#include "hrc/env.h"
 #include "hrc/observation.h"
 
 namespace hrc {
@@ -28,6 +29,10 @@ class RequestError : public std::runtime_error {
 
 // Returns the raw observation `raw` (ObsDim(mode) values, table order) as {field: [values]}.
 nlohmann::json CellStateToJson(PerceptionMode mode, const double* raw);
+
+// Returns the POST /v1/act body of `env`'s current decision under `mask`: its cell state by name
+// (the raw values behind env.Observe()) and the mask.
+nlohmann::json ActRequest(const Env& env, const ActionMask& mask);
 
 // Returns the normalized observation of the cell state `state` ({field: [values]}, every field
 // of mode's table, each a list of its size of finite numbers, unclipped fields within their

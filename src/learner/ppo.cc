@@ -915,11 +915,7 @@ class TrainedPolicy : public Policy {
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
     (void)env;
     torch::NoGradGuard no_grad;
-    torch::Tensor o =
-        torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
-    uint8_t m[kNumActions];
-    for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
-    learner::MaskedCategorical dist(net_->Logits(o), MaskRows(m, 1, kNumActions));
+    learner::MaskedCategorical dist = Distribution(obs, mask);
     if (!sample_) return static_cast<int>(dist.Mode().item<int64_t>());
     // inverse CDF over the valid actions only, so a masked action is never returned
     torch::Tensor probs = dist.probs.reshape({kNumActions}).to(torch::kDouble);
@@ -938,29 +934,34 @@ class TrainedPolicy : public Policy {
   }
   std::optional<PolicyOutput> Evaluate(const Observation& obs, const ActionMask& mask) override {
     torch::NoGradGuard no_grad;
-    torch::Tensor o =
-        torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
-    uint8_t m[kNumActions];
-    for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
-    learner::MaskedCategorical dist(net_->Logits(o), MaskRows(m, 1, kNumActions));
+    learner::MaskedCategorical dist = Distribution(obs, mask);
     PolicyOutput out;
     out.action = static_cast<int>(dist.Mode().item<int64_t>());
     torch::Tensor probs = dist.probs.reshape({kNumActions}).to(torch::kDouble);
-    for (int a = 0; a < kNumActions; ++a)
-      out.probabilities[a] = mask[a] ? probs[a].item<double>() : 0;
-    out.value = net_->Value(o).item<double>();
+    const double* p = probs.data_ptr<double>();
+    for (int a = 0; a < kNumActions; ++a) out.probabilities[a] = mask[a] ? p[a] : 0;
+    out.value = *Value(obs);
     return out;
   }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
   std::optional<double> Value(const Observation& obs) override {
     torch::NoGradGuard no_grad;
-    torch::Tensor o =
-        torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
-    return net_->Value(o).item<double>();
+    return net_->Value(Row(obs)).item<double>();
   }
   const learner::ActorCritic& net() const { return net_; }
 
  private:
+  // `obs` as a batch of one row (a view: no copy)
+  torch::Tensor Row(const Observation& obs) const {
+    return torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
+  }
+  // the masked action distribution of `obs`
+  learner::MaskedCategorical Distribution(const Observation& obs, const ActionMask& mask) {
+    uint8_t m[kNumActions];
+    for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
+    return learner::MaskedCategorical(net_->Logits(Row(obs)), MaskRows(m, 1, kNumActions));
+  }
+
   int64_t obs_dim_;
   learner::ActorCritic net_;
   bool sample_;

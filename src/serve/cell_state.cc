@@ -27,6 +27,16 @@ nlohmann::json CellStateToJson(PerceptionMode mode, const double* raw) {
   return state;
 }
 
+nlohmann::json ActRequest(const Env& env, const ActionMask& mask) {
+  const PerceptionMode mode = env.twin().config().perception.mode;
+  std::vector<double> raw(ObsDim(mode));
+  std::vector<float> obs(raw.size());
+  BuildObservation(env.obs_context(), obs.data(), raw.data());
+  nlohmann::json m = nlohmann::json::array();
+  for (bool v : mask) m.push_back(v);
+  return {{"state", CellStateToJson(mode, raw.data())}, {"action_mask", m}};
+}
+
 Observation ObservationFromCellState(PerceptionMode mode, const nlohmann::json& state) {
   if (!state.is_object()) {
     throw RequestError(422, "field 'state': expected an object of observation fields");

@@ -27,14 +27,8 @@ class RemotePolicy : public Policy {
           "--remote: only oracle-mode policies are served (hrc_serve has "
           "no per-session goal filter yet)");
     }
-    // the raw values behind `obs`: the server normalizes them with the same table
-    std::vector<double> raw(obs.size());
-    std::vector<float> check(obs.size());
-    BuildObservation(env.obs_context(), check.data(), raw.data());
-    nlohmann::json mask_json = nlohmann::json::array();
-    for (bool m : mask) mask_json.push_back(m);
-    nlohmann::json body = {{"state", CellStateToJson(config.perception.mode, raw.data())},
-                           {"action_mask", mask_json}};
+    (void)obs;  // the server rebuilds it from the raw values behind it
+    const nlohmann::json body = ActRequest(env, mask);
     httplib::Headers headers;
     if (!token_.empty()) headers.emplace("Authorization", "Bearer " + token_);
     httplib::Result res = client_.Post("/v1/act", headers, body.dump(), "application/json");
