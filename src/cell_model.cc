@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 
 #include "default_cell_xml.h"
 
@@ -129,8 +130,12 @@ const std::array<PlaceInfo, kNumHumanZones>& HumanZoneTable() {
 const char* DefaultCellXml() { return kDefaultCellXml; }
 
 void InstallMujocoHandlers() {
-  mju_user_error = OnMujocoError;
-  mju_user_warning = OnMujocoWarning;
+  // once per process: models may be loaded on several threads at once
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = OnMujocoError;
+    mju_user_warning = OnMujocoWarning;
+  });
 }
 
 int MujocoWarningCount() { return g_warnings.load(); }

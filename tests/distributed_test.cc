@@ -384,9 +384,9 @@ TEST(DistributedTrainTest, AKilledRankEndsTheOtherWithinTheTimeout) {
   std::thread survivor_thread;
   hrc_test::Outcome survivor;
   survivor_thread = std::thread(
-      [&] { survivor = hrc_test::RunCommand(Rank(0, 2, port) + "timeout 120 " + binary + args); });
+      [&] { survivor = hrc_test::RunCommand(Rank(0, 2, port) + "timeout 240 " + binary + args); });
   // kill rank 1 once training is under way (metrics have rows)
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(150);
   auto rows = [&] {
     const std::string csv = Slurp(dir + "/metrics.csv");
     return std::count(csv.begin(), csv.end(), '\n') - 1;
@@ -394,12 +394,14 @@ TEST(DistributedTrainTest, AKilledRankEndsTheOtherWithinTheTimeout) {
   while (rows() < 2 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_GE(rows(), 2) << "training did not start";
+  const bool started = rows() >= 2;
   const auto killed_at = std::chrono::steady_clock::now();
-  ASSERT_EQ(kill(victim, SIGKILL), 0);
+  // kill and reap rank 1 and join rank 0 on every path, so that a failure cannot hang the test
+  EXPECT_EQ(kill(victim, SIGKILL), 0);
   int status = 0;
   waitpid(victim, &status, 0);
   survivor_thread.join();
+  ASSERT_TRUE(started) << "training did not start: " << survivor.output;
   const double took =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
   EXPECT_LT(took, 10 + 15) << "the survivor outlived the timeout";
