@@ -324,13 +324,20 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
   n.rss_before = ResidentBytes();
   std::vector<std::vector<double>> latency(clients);
   std::vector<long> errors(clients, 0);
+  // each client connects first, one after the other (Debian's cpp-httplib listens with a
+  // backlog of 5: simultaneous connects beyond it wait for a SYN retransmit, ~1 s)
+  std::vector<std::unique_ptr<httplib::Client>> connections;
+  for (int c = 0; c < clients; ++c) {
+    connections.push_back(std::make_unique<httplib::Client>("127.0.0.1", port));
+    connections.back()->set_keep_alive(true);
+    connections.back()->set_tcp_nodelay(true);
+    connections.back()->Get("/v1/health");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::thread> threads;
   for (int c = 0; c < clients; ++c) {
     threads.emplace_back([&, c] {
-      httplib::Client client("127.0.0.1", port);
-      client.set_keep_alive(true);
-      client.set_tcp_nodelay(true);
+      httplib::Client& client = *connections[c];
       latency[c].reserve(requests);
       for (int i = 0; i < requests; ++i) {
         const std::string& body = bodies[(size_t(c) * 7919 + i) % bodies.size()];

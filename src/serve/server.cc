@@ -315,6 +315,10 @@ void PolicyServer::Listen() {
                           timeout.count() % 1000000);
   m.http.set_write_timeout(5, 0);
   m.http.set_tcp_nodelay(true);
+  // a controller keeps its connection: httplib would close it after 5 requests (and Debian's
+  // build listens with a backlog of 5, so reconnect bursts can wait a SYN retransmit, ~1 s)
+  m.http.set_keep_alive_max_count(1 << 30);
+  m.http.set_keep_alive_timeout(60);
   auto serve = [this](const httplib::Request& req, httplib::Response& res) {
     HttpReply r = Handle(req.method, req.path, req.get_header_value("Authorization"), req.body);
     res.status = r.status;
