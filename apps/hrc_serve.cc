@@ -14,7 +14,7 @@
 
 namespace {
 
-std::atomic<bool> g_reload{false}, g_stop{false};
+std::atomic<bool> g_reload{false}, g_stop{false}, g_listen_done{false};
 
 void OnSignal(int signal) {
   if (signal == SIGHUP) {
@@ -88,7 +88,11 @@ int main(int argc, char** argv) {
           }
         }
       }
-      server->Stop();
+      // again until Listen has returned: a stop that lands while it binds is not lost
+      while (!g_listen_done) {
+        server->Stop();
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
     });
     std::thread announce([&] {
       if (const int port = server->WaitUntilListening()) {
@@ -100,11 +104,13 @@ int main(int argc, char** argv) {
       server->Listen();
     } catch (...) {
       g_stop = true;
+      g_listen_done = true;
       announce.join();
       watcher.join();
       throw;
     }
     g_stop = true;
+    g_listen_done = true;
     announce.join();
     watcher.join();
     return 0;

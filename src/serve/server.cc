@@ -101,6 +101,7 @@ struct PolicyServer::Impl {
   mutable std::condition_variable listen_cv;
   int bound_port = 0;
   bool listen_done = false;
+  std::atomic<bool> stop_requested{false};  // Stop may come before Listen has bound
 
   std::shared_ptr<Loaded> Load(const std::string& path) const {
     auto loaded = std::make_shared<Loaded>();
@@ -356,11 +357,13 @@ void PolicyServer::Listen() {
     throw std::runtime_error(m.options.host + ":" + std::to_string(m.options.port) +
                              ": cannot listen (address in use or not available)");
   }
-  m.http.listen_after_bind();
+  if (!m.stop_requested) m.http.listen_after_bind();
 }
 
 void PolicyServer::Stop() {
-  if (impl_) impl_->http.stop();
+  if (!impl_) return;
+  impl_->stop_requested = true;
+  impl_->http.stop();
 }
 
 int PolicyServer::port() const {
