@@ -53,9 +53,9 @@ class Collective;
 // minibatch of config.batch_size rows is the union of each rank's batch_size / W rows; the
 // ranks all-reduce their advantage moments, gradients and statistics, so the update equals one
 // process's update over the union (up to float rounding), and every rank's parameters stay
-// equal (they start from rank 0's). Step counts are global. Save and Load are collectives: rank 0 alone writes, with every
-// rank's environments in global order (one file whatever the world size splits), and reads,
-// sending the file to the others.
+// equal (they start from rank 0's). Step counts are global. Save and Load are collectives: rank 0
+// alone writes, with every rank's environments in global order (one file whatever the world size
+// splits), and reads, sending the file to the others.
 class PpoTrainer {
  public:
   // `obs_layout` names the observation layout (ObservationLayoutName) for checkpoints, which

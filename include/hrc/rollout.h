@@ -29,19 +29,20 @@ struct RolloutDecision {
 // At each decision, for every valid action and each of `planner.copies` futures: restore the
 // decision's state into a scratch environment on the kinematic twin (Env::Fork with a seed from
 // the planner's RNG, or Env::Restore for kExact; for kBelief a fork whose human's hidden intent
-// is then drawn by IntentFilter::SampleHuman from the decision's filter state), take the action, continue with the base policy
-// until `planner.horizon_s` simulated seconds have passed (or the episode ends) and score the
-// branch with the environment's own reward. Past `planner.safety_window_s` (and, with
-// `planner.charge_next_motion`, once the branch's first productive motion has run under SSM, so
-// that a Wait or a tool change is charged for the motion it leads to) the scratch twin bypasses
-// SSM (Twin::BypassSsm): the human's future is chaotic in the robot's actions, so later halts are
-// noise, and the time the branch needs is what the action changed. At the horizon the branch adds
-// the base policy's value estimate where it has one (a trained checkpoint) or else the work value
-// (the reward of the work left minus its nominal robot time, planner.work_*_s). The action with the
-// best mean score wins; ties go to the lowest action index. Every action sees the same futures
-// (common random numbers; forks key the human's streams per task, Human::KeyTaskStreams). Branch
-// seeds depend only on the episode seed, the decision index and the copy, so results do not depend
-// on `planner.threads`. The evaluated environment is only read (Env::Snapshot).
+// is then drawn by IntentFilter::SampleHuman from the decision's filter state), take the action,
+// continue with the base policy until `planner.horizon_s` simulated seconds have passed (or the
+// episode ends) and score the branch with the environment's own reward. Past
+// `planner.safety_window_s` (and, with `planner.charge_next_motion`, once the branch's first
+// productive motion has run under SSM, so that a Wait or a tool change is charged for the motion it
+// leads to) the scratch twin bypasses SSM (Twin::BypassSsm): the human's future is chaotic in the
+// robot's actions, so later halts are noise, and the time the branch needs is what the action
+// changed. At the horizon the branch adds the base policy's value estimate where it has one (a
+// trained checkpoint) or else the work value (the reward of the work left minus its nominal robot
+// time, planner.work_*_s). The action with the best mean score wins; ties go to the lowest action
+// index. Every action sees the same futures (common random numbers; forks key the human's streams
+// per task, Human::KeyTaskStreams). Branch seeds depend only on the episode seed, the decision
+// index and the copy, so results do not depend on `planner.threads`. The evaluated environment is
+// only read (Env::Snapshot).
 //
 // Not thread-safe: one instance serves one environment; it runs its branches on its own pool of
 // `planner.threads` threads.
