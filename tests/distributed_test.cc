@@ -233,6 +233,38 @@ TEST(DistributedTest, TwoRankUpdateEqualsOneProcessOverTheUnionOfTheirData) {
   EXPECT_NEAR(metrics[0].explained_variance, single.explained_variance, 1e-5);
 }
 
+TEST(DistributedTest, TwoRankImitationEqualsOneProcessOverTheUnion) {
+  Config c = FullBatch(4);
+  c.learner.imitation_steps = 32;
+  c.learner.imitation_epochs = 1;  // one minibatch of all 4 x 32 labelled rows
+  auto greedy = [] { return MakePolicy("greedy"); };
+  VecEnv env(c, 4, 1, 17);
+  env.SetTeacher(greedy);
+  PpoTrainer one(c.learner, kOracleDim, kNumActions, 17);
+  env.Reset();
+  const ImitationMetrics single = one.Imitate(&env);
+  const std::vector<float> expected = one.Parameters();
+  std::vector<float> params[2];
+  ImitationMetrics metrics[2];
+  OnRanks(2, [&](int rank, Collective* group) {
+    VecEnv slice(c, 2, 1, 17, 2 * rank, 4);
+    slice.SetTeacher(greedy);
+    PpoTrainer trainer(c.learner, kOracleDim, kNumActions, 17, "oracle", group, 2 * rank);
+    slice.Reset();
+    metrics[rank] = trainer.Imitate(&slice);
+    params[rank] = trainer.Parameters();
+  });
+  EXPECT_EQ(params[0], params[1]);
+  double worst = 0;
+  for (size_t i = 0; i < expected.size(); ++i) {
+    worst = std::max(worst, double(std::abs(params[0][i] - expected[i])));
+  }
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_EQ(metrics[0].samples, single.samples);
+  EXPECT_DOUBLE_EQ(metrics[0].agreement, single.agreement);
+  EXPECT_NEAR(metrics[0].policy_loss, single.policy_loss, 1e-5);
+}
+
 TEST(DistributedTest, CheckpointHoldsEveryRanksEnvironmentsAndResumesTheSlices) {
   const Config c = FullBatch(4);
   const std::string path = testing::TempDir() + "/distributed_resume.pt";
