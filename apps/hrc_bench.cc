@@ -288,13 +288,6 @@ struct ServeNumbers {
   long rss_before = 0, rss_after = 0;
 };
 
-long ResidentBytes() {
-  std::ifstream in("/proc/self/statm");
-  long pages = 0, resident = 0;
-  if (!(in >> pages >> resident)) return 0;
-  return resident * 4096;
-}
-
 ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, int clients,
                           int requests, uint64_t seed) {
   // the request bodies: every decision state of a greedy episode
@@ -321,7 +314,7 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
   std::thread listener([&] { server.Listen(); });
   const int port = server.WaitUntilListening();
   ServeNumbers n;
-  n.rss_before = ResidentBytes();
+  n.rss_before = hrc::ResidentMemoryBytes();
   std::vector<std::vector<double>> latency(clients);
   std::vector<long> errors(clients, 0);
   // each client connects first, one after the other (Debian's cpp-httplib listens with a
@@ -351,7 +344,7 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
   }
   for (std::thread& t : threads) t.join();
   n.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  n.rss_after = ResidentBytes();
+  n.rss_after = hrc::ResidentMemoryBytes();
   server.Stop();
   listener.join();
   std::vector<double> all;

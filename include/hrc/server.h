@@ -22,6 +22,9 @@ struct ServerOptions {
   int threads = 8;            // requests handled at once
 };
 
+// Returns this process's resident memory in bytes (0 if unknown), as /v1/metrics reports it.
+long ResidentMemoryBytes();
+
 // One reply: HTTP status, content type and body (JSON, or Prometheus text for /v1/metrics).
 struct HttpReply {
   int status = 200;

@@ -242,7 +242,7 @@ TrainResult Train(const TrainOptions& options) {
                              " environments and resumes only on " + std::to_string(run.world) +
                              " (this launch has " + std::to_string(world) +
                              "); start it with WORLD_SIZE=" + std::to_string(run.world) +
-                             " (torchrun: --nnodes x --nproc-per-node)");
+                             " (torchrun: --nnodes x --nproc_per_node)");
       }
       if (o.steps > 0) trained.learner.total_steps = o.steps;
       run.config_yaml = ToYaml(trained);

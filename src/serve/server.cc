@@ -1,6 +1,7 @@
 #include "hrc/server.h"
 
 #include <httplib.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -47,14 +48,6 @@ HttpReply Json(const nlohmann::json& j) {
   return r;
 }
 
-// the resident memory of this process, bytes (0 if unknown)
-long ResidentBytes() {
-  std::ifstream in("/proc/self/statm");
-  long pages = 0, resident = 0;
-  if (!(in >> pages >> resident)) return 0;
-  return resident * 4096;
-}
-
 // a loaded policy: its factory and a pool of instances (one per request in flight)
 struct Loaded {
   std::string path, id;
@@ -80,6 +73,13 @@ struct Loaded {
 };
 
 }  // namespace
+
+long ResidentMemoryBytes() {
+  std::ifstream in("/proc/self/statm");
+  long pages = 0, resident = 0;
+  if (!(in >> pages >> resident)) return 0;
+  return resident * sysconf(_SC_PAGESIZE);
+}
 
 struct PolicyServer::Impl {
   Config config;
@@ -202,7 +202,7 @@ struct PolicyServer::Impl {
       << "# TYPE hrc_policy_reloads_total counter\nhrc_policy_reloads_total " << reloads << "\n";
     s << "# HELP process_resident_memory_bytes Resident memory of the server.\n"
       << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
-      << ResidentBytes() << "\n";
+      << ResidentMemoryBytes() << "\n";
     return s.str();
   }
 };
