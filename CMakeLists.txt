@@ -73,7 +73,8 @@ target_compile_options(hrc_renderer PRIVATE ${HRC_WARNINGS})
 # libcpp-httplib-dev, found through pkg-config: its header needs the library's build flags)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(hrc_service src/serve/cell_state.cc src/serve/server.cc src/serve/remote_policy.cc)
+add_library(hrc_service src/serve/cell_state.cc src/serve/track_session.cc src/serve/server.cc
+                        src/serve/remote_policy.cc)
 target_link_libraries(hrc_service PUBLIC hrc_learner nlohmann_json::nlohmann_json
                       PRIVATE PkgConfig::HTTPLIB)
 target_compile_options(hrc_service PRIVATE ${HRC_WARNINGS})

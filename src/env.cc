@@ -110,6 +110,7 @@ ResetResult Env::Reset(uint64_t seed) {
   }
   // the tracker starts at the operator's known start; the filter from the line's prior
   perception_ = PerceptionState();
+  log_.clear();
   if (config_.perception.mode == PerceptionMode::kTracked) {
     tracker_.Reset(seed, twin_.time(), twin_.human().position, &perception_.tracker);
     intent_.Reset(twin_.time(), twin_.state(), &perception_.intent);
@@ -159,6 +160,7 @@ EnvState Env::Snapshot() const {
 void Env::Restore(const EnvState& state) {
   twin_.Restore(state.twin);
   perception_ = state.perception;
+  log_.clear();
   stats_ = state.stats;
   last_action_ = state.last_action;
   last_duration_ = state.last_duration;
@@ -181,11 +183,23 @@ IntentEstimate Env::intent_estimate() const {
 }
 
 ObsContext Env::obs_context() const {
-  return ObsContext{&twin_, last_action_, last_duration_, twin_.time() - idle_since_};
+  ObsContext c;
+  c.twin = &twin_;
+  c.last_action = last_action_;
+  c.last_duration = last_duration_;
+  c.idle_s = twin_.time() - idle_since_;
+  c.line = &twin_.state();
+  c.process = &twin_.process().config();
+  return c;
 }
 
 Observation Env::Observe() const {
   Observation obs(obs_dim());
+  Observe(obs.data());
+  return obs;
+}
+
+void Env::Observe(float* out, double* raw_out) const {
   ObsContext context = obs_context();
   TrackerView view;
   IntentEstimate intent;
@@ -195,16 +209,22 @@ Observation Env::Observe() const {
     context.mode = PerceptionMode::kTracked;
     context.tracker = &view;
     context.intent = &intent;
+    context.rail_x = twin_.rail_x();
   }
-  BuildObservation(context, obs.data());
-  return obs;
+  BuildObservation(context, out, raw_out);
 }
 
 void Env::Perceive() {
   if (config_.perception.mode != PerceptionMode::kTracked) return;
   const double t = twin_.time();
   const HumanState& h = twin_.human();
-  perception_.fresh = tracker_.Step(t, h.position, &perception_.tracker);
+  PerceptionTick tick;
+  tick.t = t;
+  tick.first_arrived = static_cast<int>(log_.arrived.size());
+  perception_.fresh = tracker_.Step(t, h.position, &perception_.tracker, &log_.arrived);
+  tick.num_arrived = static_cast<int>(log_.arrived.size()) - tick.first_arrived;
+  tick.line = twin_.state();
+  log_.ticks.push_back(tick);
   intent_.Update(t, twin_.state(), tracker_.View(perception_.tracker, t, perception_.fresh),
                  &perception_.intent);
   // how well the filter knows the true target, by the seconds until the human reaches it
@@ -239,6 +259,7 @@ StepResult Env::Step(int action) {
     throw std::invalid_argument("Env::Step: action " + std::to_string(action) + " (" +
                                 ActionName(action) + ") is not valid now");
   }
+  log_.clear();
   const ProcessState before = twin_.state();
   const TwinCounters c0 = twin_.counters();
   const double t0 = twin_.time();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 
@@ -9,8 +10,8 @@ namespace hrc {
 namespace {
 
 const ProcessState& S(const ObsContext& c) { return c.twin->state(); }
+const ProcessState& L(const ObsContext& c) { return *c.line; }
 const HumanState& H(const ObsContext& c) { return c.twin->human(); }
-double BoxCap(const ObsContext& c) { return c.twin->process().config().box_capacity; }
 
 void OneHot(int index, int n, double* raw) {
   for (int i = 0; i < n; ++i) raw[i] = i == index ? 1 : 0;
@@ -28,32 +29,33 @@ const std::vector<ObsField>& CellFields() {
        [](const ObsContext& c, double* r) { OneHot(S(c).tool, 2, r); }},
       {"robot", "speed_override", 1, 0, 1, false, "current SSM speed override",
        [](const ObsContext& c, double* r) { r[0] = c.twin->speed_override(); }},
-      {"line", "feeder_level", 2, 0, 12, false, "pieces at feeder A, B",
-       [](const ObsContext& c, double* r) { r[0] = S(c).feeder[0], r[1] = S(c).feeder[1]; }},
-      {"line", "slot_present", 2, 0, 1, false, "a box is in slot L, R",
+      {kLineGroup, "feeder_level", 2, 0, 12, false, "pieces at feeder A, B",
+       [](const ObsContext& c, double* r) { r[0] = L(c).feeder[0], r[1] = L(c).feeder[1]; }},
+      {kLineGroup, "slot_present", 2, 0, 1, false, "a box is in slot L, R",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = S(c).slot[i].present;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].present;
        }},
-      {"line", "slot_fill", 2, 0, 1, false, "fill of the box in slot L, R (fraction of capacity)",
+      {kLineGroup, "slot_fill", 2, 0, 1, false,
+       "fill of the box in slot L, R (fraction of capacity)",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = S(c).slot[i].fill / BoxCap(c);
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].fill / c.process->box_capacity;
        }},
-      {"line", "slot_type_a", 2, 0, 1, false, "the box in slot L, R holds type A",
+      {kLineGroup, "slot_type_a", 2, 0, 1, false, "the box in slot L, R holds type A",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = S(c).slot[i].type == kTypeA;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].type == kTypeA;
        }},
-      {"line", "slot_type_b", 2, 0, 1, false, "the box in slot L, R holds type B",
+      {kLineGroup, "slot_type_b", 2, 0, 1, false, "the box in slot L, R holds type B",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = S(c).slot[i].type == kTypeB;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].type == kTypeB;
        }},
-      {"line", "slot_closed", 2, 0, 1, false, "the box in slot L, R is closed",
+      {kLineGroup, "slot_closed", 2, 0, 1, false, "the box in slot L, R is closed",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = S(c).slot[i].closed;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].closed;
        }},
-      {"line", "crate_fill", 2, 0, 1, false, "fill of crate A, B (fraction of capacity)",
+      {kLineGroup, "crate_fill", 2, 0, 1, false, "fill of crate A, B (fraction of capacity)",
        [](const ObsContext& c, double* r) {
-         double cap = c.twin->process().config().crate_capacity;
-         for (int i = 0; i < 2; ++i) r[i] = S(c).crate[i] / cap;
+         double cap = c.process->crate_capacity;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).crate[i] / cap;
        }},
       {"process", "crates_shipped", 2, 0, 1, false,
        "crates of A, B shipped (fraction of the order)",
@@ -81,24 +83,25 @@ const std::vector<ObsField>& CellFields() {
 // (built on first use: other translation units may ask during their static initialization)
 const std::vector<ObsField>& OracleHuman() {
   static const std::vector<ObsField> fields = {
-      {"human", "position", 2, -3.5, 3.5, false, "human x, y (m)",
+      {kHumanGroup, "position", 2, -3.5, 3.5, false, "human x, y (m)",
        [](const ObsContext& c, double* r) { r[0] = H(c).position[0], r[1] = H(c).position[1]; }},
-      {"human", "velocity", 2, -3, 3, false, "human vx, vy (m/s)",
+      {kHumanGroup, "velocity", 2, -3, 3, false, "human vx, vy (m/s)",
        [](const ObsContext& c, double* r) { r[0] = H(c).velocity[0], r[1] = H(c).velocity[1]; }},
-      {"human", "target_zone", 7, 0, 1, false,
+      {kHumanGroup, "target_zone", 7, 0, 1, false,
        "one-hot destination: feeder A, slot L, slot R, feeder B, shelf, box stack, desk",
        [](const ObsContext& c, double* r) { OneHot(H(c).target_zone(), kNumHumanZones, r); }},
-      {"human", "activity", 7, 0, 1, false,
+      {kHumanGroup, "activity", 7, 0, 1, false,
        "one-hot task: restock A, restock B, close lid L, close lid R, bring box L, bring box R, "
        "desk",
        [](const ObsContext& c, double* r) { OneHot(H(c).task, kNumHumanTasks, r); }},
-      {"human", "walking", 1, 0, 1, false, "the human is walking (else working)",
+      {kHumanGroup, "walking", 1, 0, 1, false, "the human is walking (else working)",
        [](const ObsContext& c, double* r) { r[0] = H(c).walking; }},
-      {"human", "separation", 1, 0, 4, true, "SSM separation robot-human (m)",
+      {kHumanGroup, "separation", 1, 0, 4, true, "SSM separation robot-human (m)",
        [](const ObsContext& c, double* r) { r[0] = c.twin->separation(); }},
-      {"human", "dx_to_robot", 1, -5, 5, false, "human x minus rail x (m)",
+      {kHumanGroup, "dx_to_robot", 1, -5, 5, false, "human x minus rail x (m)",
        [](const ObsContext& c, double* r) { r[0] = H(c).position[0] - c.twin->rail_x(); }},
-      {"human", "task_time_left", 1, 0, 120, true, "seconds left in the human's task (estimate)",
+      {kHumanGroup, "task_time_left", 1, 0, 120, true,
+       "seconds left in the human's task (estimate)",
        [](const ObsContext& c, double* r) { r[0] = c.twin->human_fsm().TaskTimeLeft(H(c)); }},
   };
   return fields;
@@ -110,34 +113,36 @@ const IntentEstimate& I(const ObsContext& c) { return *c.intent; }
 // (built on first use: other translation units may ask during their static initialization)
 const std::vector<ObsField>& TrackedHuman() {
   static const std::vector<ObsField> fields = {
-      {"human", "measured_position", 2, -3.5, 3.5, true, "latest tracked human x, y (m)",
+      {kHumanGroup, "measured_position", 2, -3.5, 3.5, true, "latest tracked human x, y (m)",
        [](const ObsContext& c, double* r) { r[0] = T(c).position[0], r[1] = T(c).position[1]; }},
-      {"human", "measured_velocity", 2, -3, 3, true,
+      {kHumanGroup, "measured_velocity", 2, -3, 3, true,
        "tracked human vx, vy over the velocity window (m/s)",
        [](const ObsContext& c, double* r) { r[0] = T(c).velocity[0], r[1] = T(c).velocity[1]; }},
-      {"human", "measurement_age", 1, 0, 2, true,
+      {kHumanGroup, "measurement_age", 1, 0, 2, true,
        "seconds since the reported position was true (latency plus time since it arrived)",
        [](const ObsContext& c, double* r) { r[0] = T(c).age_s; }},
-      {"human", "dx_to_robot", 1, -5, 5, true, "tracked human x minus rail x (m)",
-       [](const ObsContext& c, double* r) { r[0] = T(c).position[0] - c.twin->rail_x(); }},
-      {"intent", "zone_posterior", 7, 0, 1, false,
+      {kHumanGroup, "dx_to_robot", 1, -5, 5, true, "tracked human x minus rail x (m)",
+       [](const ObsContext& c, double* r) { r[0] = T(c).position[0] - c.rail_x; }},
+      {kIntentGroup, "zone_posterior", 7, 0, 1, false,
        "goal inference: posterior over the human's target zone (zones as in target_zone)",
        [](const ObsContext& c, double* r) {
          for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).belief[z];
        }},
-      {"intent", "standing", 1, 0, 1, false, "the human is taken to work at a zone",
+      {kIntentGroup, "standing", 1, 0, 1, false, "the human is taken to work at a zone",
        [](const ObsContext& c, double* r) { r[0] = I(c).standing_zone != kZoneNone; }},
-      {"intent", "arrive_s", 1, 0, 30, true, "expected seconds until the human reaches its target",
+      {kIntentGroup, "arrive_s", 1, 0, 30, true,
+       "expected seconds until the human reaches its target",
        [](const ObsContext& c, double* r) { r[0] = I(c).arrive_s; }},
-      {"intent", "leave_s", 1, 0, 120, true, "expected seconds until the human leaves its target",
+      {kIntentGroup, "leave_s", 1, 0, 120, true,
+       "expected seconds until the human leaves its target",
        [](const ObsContext& c, double* r) { r[0] = I(c).leave_s; }},
-      {"intent", "next_zone_posterior", 7, 0, 1, false,
+      {kIntentGroup, "next_zone_posterior", 7, 0, 1, false,
        "goal inference: posterior over the zone the human goes to after its target (the line "
        "state's prior after each zone, weighted by the target posterior)",
        [](const ObsContext& c, double* r) {
          for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).next[z];
        }},
-      {"intent", "standing_s", 1, 0, 120, true,
+      {kIntentGroup, "standing_s", 1, 0, 120, true,
        "seconds the human has worked at the zone it is taken to work at (0 while walking)",
        [](const ObsContext& c, double* r) { r[0] = I(c).standing_s; }},
   };
@@ -199,6 +204,37 @@ int ObsDim(PerceptionMode mode) {
   return mode == PerceptionMode::kTracked ? tracked : oracle;
 }
 
+bool IsPerceived(PerceptionMode mode, const ObsField& f) {
+  return mode == PerceptionMode::kTracked &&
+         (std::strcmp(f.group, kHumanGroup) == 0 || std::strcmp(f.group, kIntentGroup) == 0);
+}
+
+void FillGroup(const ObsContext& context, const char* group, double* raw) {
+  int k = 0;
+  for (const ObsField& f : ObservationTable(context.mode)) {
+    if (std::strcmp(f.group, group) == 0) f.fill(context, raw + k);
+    k += f.size;
+  }
+}
+
+int FieldOffset(PerceptionMode mode, const char* name) {
+  int k = 0;
+  for (const ObsField& f : ObservationTable(mode)) {
+    if (std::strcmp(f.name, name) == 0) return k;
+    k += f.size;
+  }
+  return -1;
+}
+
+Observation NormalizeObservation(PerceptionMode mode, const double* raw) {
+  Observation obs(ObsDim(mode));
+  int k = 0;
+  for (const ObsField& f : ObservationTable(mode)) {
+    for (int i = 0; i < f.size; ++i, ++k) obs[k] = NormalizeObsValue(f, raw[k]);
+  }
+  return obs;
+}
+
 std::string ObservationLayoutName(PerceptionMode mode) { return PerceptionModeName(mode); }
 
 float NormalizeObsValue(const ObsField& f, double raw) {
@@ -211,6 +247,9 @@ void BuildObservation(const ObsContext& context, float* out, double* raw_out) {
   const std::vector<ObsField>& table = ObservationTable(context.mode);
   const int dim = ObsDim(context.mode);
   if (dim > kMaxObsDim) throw std::logic_error("BuildObservation: raise kMaxObsDim");
+  if (!context.twin || !context.line || !context.process) {
+    throw std::invalid_argument("BuildObservation: needs the twin, the line and its capacities");
+  }
   if (context.mode == PerceptionMode::kTracked && (!context.tracker || !context.intent)) {
     throw std::invalid_argument("BuildObservation: tracked mode needs the tracker and intent");
   }

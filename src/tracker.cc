@@ -14,14 +14,29 @@ constexpr double kTimeSlack = 1e-9;
 }  // namespace
 
 void Tracker::Reset(uint64_t seed, double t, const Point2& position, TrackerState* s) const {
-  *s = TrackerState();
+  Start(t, {t, position}, s);
   s->rng.Seed(seed ^ kTrackerStream);
-  s->arrived.Push({t, position});
+}
+
+void Tracker::Start(double t, const Measurement& first, TrackerState* s) const {
+  *s = TrackerState();
+  s->arrived.Push(first);
   s->last_arrival_t = t;
   s->next_sample_t = t + 1 / config_.rate_hz;
 }
 
-bool Tracker::Step(double t, const Point2& position, TrackerState* s) const {
+void Tracker::Arrive(double t, const Measurement& m, TrackerState* s) const {
+  s->arrived.Push(m);
+  s->last_arrival_t = t;
+  // keep one measurement older than the velocity window (the far end of the difference)
+  const double window = config_.intent_speed_window_s;
+  while (s->arrived.count > 2 && s->arrived.back().t - s->arrived.at(1).t >= window) {
+    s->arrived.Pop();
+  }
+}
+
+bool Tracker::Step(double t, const Point2& position, TrackerState* s,
+                   std::vector<Measurement>* delivered) const {
   // take a measurement if one is due
   if (t + kTimeSlack >= s->next_sample_t) {
     s->next_sample_t += 1 / config_.rate_hz;
@@ -45,15 +60,10 @@ bool Tracker::Step(double t, const Point2& position, TrackerState* s) const {
   // deliver what has arrived
   bool fresh = false;
   while (s->in_flight.count > 0 && s->in_flight.front().t + config_.latency_s <= t + kTimeSlack) {
-    s->arrived.Push(s->in_flight.front());
+    Arrive(t, s->in_flight.front(), s);
+    if (delivered) delivered->push_back(s->in_flight.front());
     s->in_flight.Pop();
-    s->last_arrival_t = t;
     fresh = true;
-  }
-  // keep one measurement older than the velocity window (the far end of the difference)
-  const double window = config_.intent_speed_window_s;
-  while (s->arrived.count > 2 && s->arrived.back().t - s->arrived.at(1).t >= window) {
-    s->arrived.Pop();
   }
   return fresh;
 }

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "hrc/observation.h"
 #include "hrc/twin.h"
@@ -96,6 +97,21 @@ struct PerceptionState {
   bool fresh = false;  // a measurement arrived at the last tick
 };
 
+// One control tick of tracked perception as a cell controller streams it to hrc_serve
+// (POST /v1/track): its time, the measurements that arrived at it and the line state after it.
+struct PerceptionTick {
+  double t = 0;
+  int first_arrived = 0, num_arrived = 0;  // a range of PerceptionLog::arrived
+  ProcessState line;
+};
+
+// The ticks of tracked perception since the last decision.
+struct PerceptionLog {
+  std::vector<PerceptionTick> ticks;
+  std::vector<Measurement> arrived;
+  void clear() { ticks.clear(), arrived.clear(); }
+};
+
 // An environment's complete state: the twin's, the perception's and the decision process's.
 struct EnvState {
   TwinState twin;
@@ -145,6 +161,9 @@ class Env {
 
   // Returns the observation of the current state (ObsDim(perception.mode) floats).
   Observation Observe() const;
+  // Writes the observation into `out` (obs_dim floats) and, if given, its raw values (before
+  // normalization and clipping) into `raw_out`.
+  void Observe(float* out, double* raw_out = nullptr) const;
   int obs_dim() const { return ObsDim(config_.perception.mode); }
 
   // Returns what the tracker reports and the goal-inference estimate now (tracked mode; in
@@ -154,6 +173,10 @@ class Env {
   // Returns the goal-inference filter (tracked mode runs it every tick).
   const IntentFilter& intent_filter() const { return intent_; }
   const PerceptionState& perception() const { return perception_; }
+  // Returns the ticks of tracked perception since the last decision (Reset or Step): what a
+  // remote policy streams to hrc_serve's goal filter. Empty in oracle mode; a trace, not part
+  // of the state (Restore and Fork clear it).
+  const PerceptionLog& perception_log() const { return log_; }
 
   // Returns what the oracle observation is built from now (for raw-range checks and tools;
   // Observe() adds the tracker's report and the goal-inference estimate in tracked mode).
@@ -182,6 +205,7 @@ class Env {
   Tracker tracker_;
   IntentFilter intent_;
   PerceptionState perception_;
+  PerceptionLog log_;
   EpisodeStats stats_;
   int last_action_ = -1;
   double last_duration_ = 0;

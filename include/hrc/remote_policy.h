@@ -11,7 +11,9 @@ namespace hrc {
 
 // Returns a factory of policies that send each decision's cell state (the observation table's
 // raw values, CellStateToJson) and mask to `url` (http://HOST:PORT) with bearer `token` (""
-// for none), and act as the server answers. Oracle perception only. A failed request throws
+// for none), and act as the server answers. In tracked mode each policy is a cell session: it
+// streams the twin's tracker output of every tick (Env::perception_log) to POST /v1/track
+// before each decision, as a cell controller streams its tracker's. A failed request throws
 // std::runtime_error naming the URL and the server's message.
 PolicyFactory RemotePolicyFactory(const std::string& url, const std::string& token = "");
 

@@ -20,6 +20,9 @@ struct ServerOptions {
   size_t max_body_bytes = 64 * 1024;
   double read_timeout_s = 5;  // a client that sends its request slower than this is dropped
   int threads = 8;            // requests handled at once
+  // tracked mode: the cell sessions (POST /v1/track)
+  int max_sessions = 64;       // live at once
+  double session_ttl_s = 600;  // a session unused this long is forgotten
 };
 
 // Returns this process's resident memory in bytes (0 if unknown), as /v1/metrics reports it.
@@ -33,13 +36,15 @@ struct HttpReply {
 };
 
 // Serves one policy at a time: POST /v1/act, GET /v1/schema, /v1/health, /v1/metrics,
-// POST /v1/reload. Thread-safe: Handle runs on the listener's worker threads; a reload swaps the
-// policy atomically while requests in flight finish on the old one.
+// POST /v1/reload, and in tracked mode POST /v1/track (a goal filter per cell session).
+// Thread-safe: Handle runs on the listener's worker threads; a reload swaps the policy
+// atomically while requests in flight finish on the old one.
 class PolicyServer {
  public:
-  // Loads options.policy for `config`'s perception mode (oracle only: tracked-mode policies
-  // need per-session goal filters, not served yet). Throws CheckpointError for a missing or
-  // damaged checkpoint and std::invalid_argument for a bad option (a public host without token).
+  // Loads options.policy for `config`'s perception mode (tracked mode: with the cell model of
+  // env.mjcf for the filter's zones). Throws CheckpointError for a missing or damaged checkpoint
+  // or one of another observation layout, and std::invalid_argument for a bad option (a public
+  // host without token).
   PolicyServer(const Config& config, ServerOptions options);
   ~PolicyServer();
 

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "hrc/config.h"
 #include "hrc/layout.h"
@@ -70,10 +71,21 @@ class Tracker {
   // delivers one exact measurement (the cell knows where the operator starts).
   void Reset(uint64_t seed, double t, const Point2& position, TrackerState* s) const;
 
+  // Starts tracking at time `t` from measurement `first` (taken at first.t <= t), without a
+  // stream: the state of a tracker that only receives measurements (Arrive), as hrc_serve keeps
+  // one per cell session from a real tracker's output.
+  void Start(double t, const Measurement& first, TrackerState* s) const;
+
   // Advances to time `t` (a control tick) with the human truly at `position`: takes a
   // measurement if one is due (unless a dropout is running or starts), and delivers those whose
-  // latency has passed. Returns true if a measurement arrived.
-  bool Step(double t, const Point2& position, TrackerState* s) const;
+  // latency has passed (through Arrive; appended to `delivered` if given). Returns true if a
+  // measurement arrived.
+  bool Step(double t, const Point2& position, TrackerState* s,
+            std::vector<Measurement>* delivered = nullptr) const;
+
+  // Delivers measurement `m` at time `t` (its arrival): the latest report from now on; the
+  // velocity window drops what it no longer spans.
+  void Arrive(double t, const Measurement& m, TrackerState* s) const;
 
   // Returns what the tracker reports at time `t`.
   TrackerView View(const TrackerState& s, double t, bool fresh = false) const;

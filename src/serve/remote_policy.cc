@@ -1,50 +1,55 @@
 #include "hrc/remote_policy.h"
 
 #include <httplib.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "hrc/cell_state.h"
 #include "hrc/observation.h"
+#include "hrc/track_session.h"
 
 namespace hrc {
 namespace {
 
+// the ticks a /v1/track request carries at most (a long step streams several requests)
+constexpr int kTicksPerRequest = 500;
+
 class RemotePolicy : public Policy {
  public:
   RemotePolicy(const std::string& url, const std::string& token)
-      : url_(url), token_(token), client_(url) {
+      : url_(url), client_(url), session_(SessionName()) {
     client_.set_keep_alive(true);
     client_.set_tcp_nodelay(true);  // no Nagle delay between a request's header and body
     client_.set_read_timeout(30, 0);
+    client_.set_connection_timeout(5, 0);
+    if (!token.empty()) headers_.emplace("Authorization", "Bearer " + token);
+  }
+
+  ~RemotePolicy() override {
+    if (started_)
+      client_.Post("/v1/track", headers_,
+                   nlohmann::json{{"session", session_}, {"end", true}}.dump(),
+                   "application/json");  // best effort: sessions also expire
+  }
+
+  void Reset(uint64_t seed) override {
+    (void)seed;
+    episode_started_ = false;
   }
 
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
-    const Config& config = env.twin().config();
-    if (config.perception.mode != PerceptionMode::kOracle) {
-      throw std::runtime_error(
-          "--remote: only oracle-mode policies are served (hrc_serve has "
-          "no per-session goal filter yet)");
-    }
     (void)obs;  // the server rebuilds it from the raw values behind it
-    const nlohmann::json body = ActRequest(env, mask);
-    httplib::Headers headers;
-    if (!token_.empty()) headers.emplace("Authorization", "Bearer " + token_);
-    httplib::Result res = client_.Post("/v1/act", headers, body.dump(), "application/json");
-    if (!res) {
-      throw std::runtime_error("--remote " + url_ + ": no answer (" +
-                               httplib::to_string(res.error()) + ")");
+    nlohmann::json body = ActRequest(env, mask);
+    if (env.twin().config().perception.mode == PerceptionMode::kTracked) {
+      Stream(env);
+      body["session"] = session_;
     }
-    nlohmann::json reply = nlohmann::json::parse(res->body, nullptr, false);
-    if (res->status != 200) {
-      const std::string what = reply.is_object() && reply.contains("error")
-                                   ? reply["error"].get<std::string>()
-                                   : res->body;
-      throw std::runtime_error("--remote " + url_ + ": HTTP " + std::to_string(res->status) + ": " +
-                               what);
-    }
-    if (!reply.is_object() || !reply.contains("action") || !reply["action"].is_number_integer()) {
+    const nlohmann::json reply = Post("/v1/act", body);
+    if (!reply.contains("action") || !reply["action"].is_number_integer()) {
       throw std::runtime_error("--remote " + url_ + ": the answer holds no action");
     }
     const int action = reply["action"].get<int>();
@@ -56,8 +61,57 @@ class RemotePolicy : public Policy {
   }
 
  private:
-  std::string url_, token_;
+  static std::string SessionName() {
+    static std::atomic<long> next{0};
+    return "hrc_eval-" + std::to_string(getpid()) + "-" + std::to_string(next++);
+  }
+
+  // streams the perception since the last decision to the session (started at an episode's
+  // first decision), as a cell controller streams its tracker's output
+  void Stream(const Env& env) {
+    const PerceptionLog& log = env.perception_log();
+    const ProcessConfig& process = env.twin().process().config();
+    const int n = static_cast<int>(log.ticks.size());
+    int first = 0;
+    do {
+      const int count = std::min(kTicksPerRequest, n - first);
+      nlohmann::json body = {{"session", session_}};
+      if (!episode_started_) {
+        body["start"] = TrackStartToJson(env);
+        last_line_ = env.twin().state();
+        episode_started_ = started_ = true;
+      }
+      body["ticks"] = TrackTicksToJson(log, first, count, process, &last_line_);
+      Post("/v1/track", body);
+      first += count;
+    } while (first < n);
+  }
+
+  nlohmann::json Post(const char* path, const nlohmann::json& body) {
+    httplib::Result res = client_.Post(path, headers_, body.dump(), "application/json");
+    if (!res) {
+      throw std::runtime_error("--remote " + url_ + ": no answer (" +
+                               httplib::to_string(res.error()) + ")");
+    }
+    nlohmann::json reply = nlohmann::json::parse(res->body, nullptr, false);
+    if (res->status != 200) {
+      const std::string what = reply.is_object() && reply.contains("error")
+                                   ? reply["error"].get<std::string>()
+                                   : res->body;
+      throw std::runtime_error("--remote " + url_ + path + ": HTTP " + std::to_string(res->status) +
+                               ": " + what);
+    }
+    if (!reply.is_object()) throw std::runtime_error("--remote " + url_ + ": not a JSON answer");
+    return reply;
+  }
+
+  std::string url_;
   httplib::Client client_;
+  httplib::Headers headers_;
+  std::string session_;
+  bool started_ = false;          // the session exists on the server
+  bool episode_started_ = false;  // this episode's start has been sent
+  ProcessState last_line_;        // the line state the session has
 };
 
 }  // namespace

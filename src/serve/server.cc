@@ -16,10 +16,12 @@
 #include <sstream>
 #include <vector>
 
+#include "hrc/cell_model.h"
 #include "hrc/cell_state.h"
 #include "hrc/file_io.h"
 #include "hrc/policy.h"
 #include "hrc/ppo.h"
+#include "hrc/track_session.h"
 
 namespace hrc {
 namespace {
@@ -88,6 +90,7 @@ struct PolicyServer::Impl {
 
   mutable std::mutex policy_mutex;
   std::shared_ptr<Loaded> policy;
+  std::unique_ptr<TrackSessions> sessions;  // tracked mode
 
   // metrics
   std::mutex metrics_mutex;
@@ -137,13 +140,41 @@ struct PolicyServer::Impl {
     }
   }
 
-  HttpReply Act(const std::string& body, double t0) {
-    nlohmann::json request;
+  static nlohmann::json Parse(const std::string& body) {
     try {
-      request = nlohmann::json::parse(body);
+      return nlohmann::json::parse(body);
     } catch (const nlohmann::json::parse_error& e) {
       throw RequestError(400, std::string("malformed JSON: ") + e.what());
     }
+  }
+
+  // the observation of an act request's cell state; tracked mode adds what its session perceives
+  Observation ActObservation(const nlohmann::json& request) {
+    if (mode == PerceptionMode::kOracle) return ObservationFromCellState(mode, request["state"]);
+    const auto session = request.find("session");
+    if (session == request.end()) {
+      throw RequestError(422,
+                         "field 'session': missing (a tracked-mode policy decides from the goal "
+                         "filter of the session streaming to /v1/track)");
+    }
+    if (!session->is_string()) throw RequestError(422, "field 'session': expected a name");
+    std::vector<double> raw = RawFromCellState(mode, request["state"]);
+    const ProcessState line = LineFromRaw(mode, raw.data(), config.process, "state");
+    const PerceivedHuman perceived = sessions->Perceive(session->get<std::string>(), line, Now());
+    return ObservationFromRaw(mode, std::move(raw), &perceived);
+  }
+
+  HttpReply Track(const std::string& body) {
+    if (!sessions) {
+      throw RequestError(409,
+                         "/v1/track: the served policy observes in oracle mode (no goal filter); "
+                         "serve a tracked-mode policy with --set perception.mode=tracked");
+    }
+    return Json(sessions->Track(TrackRequestFromJson(Parse(body), config.process), Now()));
+  }
+
+  HttpReply Act(const std::string& body, double t0) {
+    const nlohmann::json request = Parse(body);
     if (!request.is_object()) {
       throw RequestError(400,
                          "the body must be a JSON object {\"state\": ..., \"action_mask\": ...}");
@@ -156,7 +187,7 @@ struct PolicyServer::Impl {
     }
     if (!request.contains("state")) throw RequestError(422, "field 'state': missing");
     if (!request.contains("action_mask")) throw RequestError(422, "field 'action_mask': missing");
-    const Observation obs = ObservationFromCellState(mode, request["state"]);
+    const Observation obs = ActObservation(request);
     const ActionMask mask = ActionMaskFromJson(request["action_mask"]);
     std::shared_ptr<Loaded> served = Current();  // in flight: finishes on this one
     std::unique_ptr<Policy> p = served->Acquire();
@@ -200,6 +231,10 @@ struct PolicyServer::Impl {
     s << "hrc_act_latency_seconds_count " << sorted.size() << "\n";
     s << "# HELP hrc_policy_reloads_total Policies swapped in by /v1/reload or SIGHUP.\n"
       << "# TYPE hrc_policy_reloads_total counter\nhrc_policy_reloads_total " << reloads << "\n";
+    if (sessions) {
+      s << "# HELP hrc_sessions Live cell sessions (tracked mode).\n"
+        << "# TYPE hrc_sessions gauge\nhrc_sessions " << sessions->size(Now()) << "\n";
+    }
     s << "# HELP process_resident_memory_bytes Resident memory of the server.\n"
       << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
       << ResidentMemoryBytes() << "\n";
@@ -213,18 +248,19 @@ PolicyServer::PolicyServer(const Config& config, ServerOptions options)
   m.config = config;
   m.options = std::move(options);
   m.mode = config.perception.mode;
-  if (m.mode != PerceptionMode::kOracle) {
-    throw std::invalid_argument(
-        "perception.mode=tracked: serving a tracked-mode policy needs a goal filter per cell "
-        "session (POST /v1/track), which hrc_serve does not have yet; serve an oracle-mode "
-        "policy");
-  }
   if (!IsLoopback(m.options.host) && m.options.token.empty()) {
     throw std::invalid_argument("--host " + m.options.host +
                                 ": binding beyond loopback needs --token-file (a bearer token "
                                 "every request must carry)");
   }
+  if (m.options.max_sessions < 1 || !(m.options.session_ttl_s > 0)) {
+    throw std::invalid_argument("--max-sessions and --session-ttl must be positive");
+  }
   m.policy = m.Load(m.options.policy);
+  if (m.mode == PerceptionMode::kTracked) {
+    m.sessions = std::make_unique<TrackSessions>(config, CellModel::Load(config.env.mjcf)->layout(),
+                                                 m.options.max_sessions, m.options.session_ttl_s);
+  }
 }
 
 PolicyServer::~PolicyServer() { Stop(); }
@@ -258,14 +294,18 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
     if (path == "/v1/act") {
       if (method != "POST") throw RequestError(405, "/v1/act: use POST");
       reply = m.Act(body, t0);
+    } else if (path == "/v1/track") {
+      if (method != "POST") throw RequestError(405, "/v1/track: use POST");
+      reply = m.Track(body);
     } else if (path == "/v1/schema") {
       if (method != "GET") throw RequestError(405, "/v1/schema: use GET");
       reply = Json(CellStateSchema(m.mode));
     } else if (path == "/v1/health") {
       if (method != "GET") throw RequestError(405, "/v1/health: use GET");
-      reply = Json({{"status", "ok"},
-                    {"policy", m.Current()->id},
-                    {"layout", ObservationLayoutName(m.mode)}});
+      nlohmann::json health = {
+          {"status", "ok"}, {"policy", m.Current()->id}, {"layout", ObservationLayoutName(m.mode)}};
+      if (m.sessions) health["sessions"] = m.sessions->size(Now());
+      reply = Json(health);
     } else if (path == "/v1/metrics") {
       if (method != "GET") throw RequestError(405, "/v1/metrics: use GET");
       reply.content_type = "text/plain; version=0.0.4";
@@ -274,12 +314,7 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
       if (method != "POST") throw RequestError(405, "/v1/reload: use POST");
       std::string policy;
       if (!body.empty()) {
-        nlohmann::json j;
-        try {
-          j = nlohmann::json::parse(body);
-        } catch (const nlohmann::json::parse_error& e) {
-          throw RequestError(400, std::string("malformed JSON: ") + e.what());
-        }
+        const nlohmann::json j = Impl::Parse(body);
         if (!j.is_object() || (j.contains("policy") && !j["policy"].is_string()) ||
             j.size() > (j.contains("policy") ? 1u : 0u)) {
           throw RequestError(422, "body: expected {} or {\"policy\": \"RUN_DIR|CKPT\"}");
@@ -294,8 +329,8 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
       }
     } else {
       endpoint = "other";
-      throw RequestError(404, path + ": no such endpoint (/v1/act, /v1/schema, /v1/health, " +
-                                  "/v1/metrics, /v1/reload)");
+      throw RequestError(404, path + ": no such endpoint (/v1/act, /v1/track, /v1/schema, " +
+                                  "/v1/health, /v1/metrics, /v1/reload)");
     }
   } catch (const RequestError& e) {
     reply = Error(e.status(), e.what());

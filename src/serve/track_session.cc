@@ -1,0 +1,294 @@
+#include "hrc/track_session.h"
+
+#include <cmath>
+
+#include "hrc/eval.h"
+
+namespace hrc {
+namespace {
+
+std::string Number(double v) { return FormatSignificant(v, 10); }
+
+// the longest session name
+constexpr size_t kMaxSessionName = 64;
+
+double Finite(const nlohmann::json& v, const std::string& where) {
+  if (!v.is_number()) throw RequestError(422, "field '" + where + "': expected a number");
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) throw RequestError(422, "field '" + where + "': not a finite number");
+  return x;
+}
+
+Point2 Position(const nlohmann::json& v, const std::string& where) {
+  if (!v.is_array() || v.size() != 2) {
+    throw RequestError(422, "field '" + where + "': expected [x, y] (m)");
+  }
+  return {Finite(v[0], where + "[0]"), Finite(v[1], where + "[1]")};
+}
+
+const nlohmann::json& Required(const nlohmann::json& object, const char* key,
+                               const std::string& where) {
+  const auto it = object.find(key);
+  if (it == object.end()) {
+    throw RequestError(422, "field '" + where + (where.empty() ? "" : ".") + key + "': missing");
+  }
+  return *it;
+}
+
+// refuses keys of `object` (named `where`) outside `keys`
+void OnlyKeys(const nlohmann::json& object, std::initializer_list<const char*> keys,
+              const std::string& where) {
+  if (!object.is_object()) {
+    throw RequestError(422, "field '" + where + "': expected an object");
+  }
+  for (const auto& item : object.items()) {
+    bool known = false;
+    std::string list;
+    for (const char* k : keys) {
+      known = known || item.key() == k;
+      list += (list.empty() ? "" : ", ") + std::string(k);
+    }
+    if (!known) {
+      const std::string name = where.empty() ? item.key() : where + "." + item.key();
+      throw RequestError(422, "field '" + name + "': unknown (expected " + list + ")");
+    }
+  }
+}
+
+nlohmann::json Zones(const ZoneBelief& b) {
+  nlohmann::json out = nlohmann::json::object();
+  for (int z = 0; z < kNumHumanZones; ++z) out[HumanZoneTable()[z].name] = b[z];
+  return out;
+}
+
+}  // namespace
+
+TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfig& process) {
+  if (!body.is_object()) {
+    throw RequestError(400, "the body must be a JSON object {\"session\": ..., \"ticks\": ...}");
+  }
+  OnlyKeys(body, {"session", "start", "ticks", "end"}, "");
+  TrackRequest r;
+  const nlohmann::json& session = Required(body, "session", "");
+  if (!session.is_string() || session.get<std::string>().empty() ||
+      session.get<std::string>().size() > kMaxSessionName) {
+    throw RequestError(422, "field 'session': expected a name of 1 to " +
+                                std::to_string(kMaxSessionName) + " characters");
+  }
+  r.session = session.get<std::string>();
+  if (body.contains("start")) {
+    const nlohmann::json& start = body["start"];
+    OnlyKeys(start, {"t", "position", "line"}, "start");
+    TrackRequest::Start s;
+    s.t = Finite(Required(start, "t", "start"), "start.t");
+    s.position = Position(Required(start, "position", "start"), "start.position");
+    s.line = LineFromJson(Required(start, "line", "start"), process, "start.line");
+    r.start = s;
+  }
+  if (body.contains("ticks")) {
+    const nlohmann::json& ticks = body["ticks"];
+    if (!ticks.is_array()) throw RequestError(422, "field 'ticks': expected a list of ticks");
+    r.ticks.reserve(ticks.size());
+    for (size_t i = 0; i < ticks.size(); ++i) {
+      const std::string where = "ticks[" + std::to_string(i) + "]";
+      const nlohmann::json& tick = ticks[i];
+      OnlyKeys(tick, {"t", "arrived", "line"}, where);
+      TrackTick k;
+      k.t = Finite(Required(tick, "t", where), where + ".t");
+      if (tick.contains("arrived")) {
+        const nlohmann::json& arrived = tick["arrived"];
+        if (!arrived.is_array() || arrived.size() > static_cast<size_t>(kVelocityHistory)) {
+          throw RequestError(422, "field '" + where + ".arrived': expected a list of at most " +
+                                      std::to_string(kVelocityHistory) + " measurements");
+        }
+        for (size_t j = 0; j < arrived.size(); ++j) {
+          const std::string at = where + ".arrived[" + std::to_string(j) + "]";
+          OnlyKeys(arrived[j], {"t", "position"}, at);
+          Measurement m;
+          m.t = Finite(Required(arrived[j], "t", at), at + ".t");
+          m.position = Position(Required(arrived[j], "position", at), at + ".position");
+          k.arrived.push_back(m);
+        }
+      }
+      if (tick.contains("line")) k.line = LineFromJson(tick["line"], process, where + ".line");
+      r.ticks.push_back(std::move(k));
+    }
+  }
+  if (body.contains("end")) {
+    if (!body["end"].is_boolean()) throw RequestError(422, "field 'end': expected true/false");
+    r.end = body["end"].get<bool>();
+  }
+  return r;
+}
+
+nlohmann::json TrackTicksToJson(const PerceptionLog& log, int first, int count,
+                                const ProcessConfig& process, ProcessState* last_line) {
+  nlohmann::json ticks = nlohmann::json::array();
+  nlohmann::json last = last_line ? LineToJson(*last_line, process) : nlohmann::json();
+  for (int i = first; i < first + count; ++i) {
+    const PerceptionTick& k = log.ticks[i];
+    nlohmann::json tick = {{"t", k.t}};
+    if (k.num_arrived > 0) {
+      nlohmann::json arrived = nlohmann::json::array();
+      for (int j = k.first_arrived; j < k.first_arrived + k.num_arrived; ++j) {
+        const Measurement& m = log.arrived[j];
+        arrived.push_back({{"t", m.t}, {"position", {m.position[0], m.position[1]}}});
+      }
+      tick["arrived"] = std::move(arrived);
+    }
+    nlohmann::json line = LineToJson(k.line, process);
+    if (line != last) {
+      tick["line"] = line;
+      last = std::move(line);
+      if (last_line) *last_line = k.line;
+    }
+    ticks.push_back(std::move(tick));
+  }
+  return ticks;
+}
+
+nlohmann::json TrackStartToJson(const Env& env) {
+  // the twin's tracker starts from one exact measurement of the operator's start
+  const Measurement& m = env.perception().tracker.arrived.back();
+  return {{"t", env.twin().time()},
+          {"position", {m.position[0], m.position[1]}},
+          {"line", LineToJson(env.twin().state(), env.twin().process().config())}};
+}
+
+TrackSessions::TrackSessions(const Config& config, const CellLayout& layout, int max_sessions,
+                             double ttl_s)
+    : process_(config.process),
+      tracker_(config.perception),
+      filter_(config.perception, config.human, process_, layout),
+      max_sessions_(max_sessions),
+      ttl_s_(ttl_s) {}
+
+std::shared_ptr<TrackSessions::Session> TrackSessions::Find(const std::string& name, double now,
+                                                            bool create) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = sessions_.find(name);
+  if (it != sessions_.end() && now - it->second->last_used > ttl_s_) {
+    sessions_.erase(it);
+    it = sessions_.end();
+  }
+  if (it != sessions_.end()) {
+    it->second->last_used = now;
+    return it->second;
+  }
+  if (!create) {
+    throw RequestError(404, "session '" + name + "': unknown or expired (start it: POST " +
+                                "/v1/track with \"start\")");
+  }
+  // forget the expired ones before refusing a new one
+  for (auto s = sessions_.begin(); s != sessions_.end();) {
+    s = now - s->second->last_used > ttl_s_ ? sessions_.erase(s) : std::next(s);
+  }
+  if (static_cast<int>(sessions_.size()) >= max_sessions_) {
+    throw RequestError(429, "session '" + name + "': " + std::to_string(max_sessions_) +
+                                " sessions are live (--max-sessions); end one (\"end\": true) " +
+                                "or let it expire");
+  }
+  auto session = std::make_shared<Session>();
+  session->last_used = now;
+  sessions_[name] = session;
+  return session;
+}
+
+void TrackSessions::Apply(const TrackRequest& request, TrackSessionState* s) const {
+  if (request.start) {
+    const TrackRequest::Start& start = *request.start;
+    *s = TrackSessionState();
+    tracker_.Start(start.t, {start.t, start.position}, &s->tracker);
+    filter_.Reset(start.t, start.line, &s->intent);
+    s->line = start.line;
+    s->t = start.t;
+  }
+  for (size_t i = 0; i < request.ticks.size(); ++i) {
+    const TrackTick& tick = request.ticks[i];
+    const std::string where = "field 'ticks[" + std::to_string(i) + "]";
+    if (tick.t < s->t) {
+      throw RequestError(
+          422, where + ".t' = " + Number(tick.t) + ": before the session's time " + Number(s->t));
+    }
+    for (size_t j = 0; j < tick.arrived.size(); ++j) {
+      const Measurement& m = tick.arrived[j];
+      const std::string at = where + ".arrived[" + std::to_string(j) + "].t' = ";
+      if (m.t > tick.t) {
+        throw RequestError(422, at + Number(m.t) + ": after its tick's time " + Number(tick.t) +
+                                    " (a measurement arrives after " + "it is taken)");
+      }
+      if (m.t < s->tracker.arrived.back().t) {
+        throw RequestError(422, at + Number(m.t) + ": before the latest measurement " +
+                                    Number(s->tracker.arrived.back().t) +
+                                    " (send them in time order)");
+      }
+      tracker_.Arrive(tick.t, m, &s->tracker);
+    }
+    s->fresh = !tick.arrived.empty();
+    if (tick.line) s->line = *tick.line;
+    filter_.Update(tick.t, s->line, tracker_.View(s->tracker, tick.t, s->fresh), &s->intent);
+    s->t = tick.t;
+    ++s->ticks;
+  }
+}
+
+nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
+  std::shared_ptr<Session> session = Find(request.session, now, request.start.has_value());
+  nlohmann::json reply;
+  {
+    std::lock_guard<std::mutex> lock(session->mutex);
+    // all or nothing: the ticks run on a copy that replaces the state once all are accepted
+    TrackSessionState next = session->state;
+    if (!request.start && next.tracker.arrived.count == 0) {  // its start was refused
+      throw RequestError(404, "session '" + request.session + "': not started (\"start\")");
+    }
+    Apply(request, &next);
+    session->state = next;
+    const TrackerView view = tracker_.View(next.tracker, next.t, next.fresh);
+    const IntentEstimate e = filter_.Estimate(next.intent, view, next.line);
+    reply = {{"session", request.session},
+             {"t", next.t},
+             {"ticks", next.ticks},
+             {"measured",
+              {{"position", {view.position[0], view.position[1]}},
+               {"velocity", {view.velocity[0], view.velocity[1]}},
+               {"age_s", view.age_s}}},
+             {"estimate",
+              {{"zone_posterior", Zones(e.belief)},
+               {"standing_zone", e.standing_zone == kZoneNone
+                                     ? nlohmann::json()
+                                     : nlohmann::json(HumanZoneTable()[e.standing_zone].name)},
+               {"arrive_s", e.arrive_s},
+               {"leave_s", e.leave_s},
+               {"standing_s", e.standing_s},
+               {"next_zone_posterior", Zones(e.next)}}}};
+  }
+  if (request.end) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    sessions_.erase(request.session);
+  }
+  return reply;
+}
+
+PerceivedHuman TrackSessions::Perceive(const std::string& name, const ProcessState& line,
+                                       double now) {
+  std::shared_ptr<Session> session = Find(name, now, false);
+  std::lock_guard<std::mutex> lock(session->mutex);
+  const TrackSessionState& s = session->state;
+  if (s.tracker.arrived.count == 0) {
+    throw RequestError(404, "session '" + name + "': not started (POST /v1/track with \"start\")");
+  }
+  PerceivedHuman p;
+  p.view = tracker_.View(s.tracker, s.t, s.fresh);
+  p.intent = filter_.Estimate(s.intent, p.view, line);
+  return p;
+}
+
+int TrackSessions::size(double now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  int n = 0;
+  for (const auto& [name, s] : sessions_) n += now - s->last_used <= ttl_s_;
+  return n;
+}
+
+}  // namespace hrc
