@@ -38,7 +38,7 @@ const std::vector<ObsField>& CellFields() {
       {kLineGroup, "slot_fill", 2, 0, 1, false,
        "fill of the box in slot L, R (fraction of capacity)",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].fill / c.process->box_capacity;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].fill / double(c.process->box_capacity);
        }},
       {kLineGroup, "slot_type_a", 2, 0, 1, false, "the box in slot L, R holds type A",
        [](const ObsContext& c, double* r) {

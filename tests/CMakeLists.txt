@@ -12,7 +12,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
     vec_env gae ppo ppo_math ppo_grad sweep regression timeline plot renderer video episode_video scene apps
     thread_pool file_io hostile rollout frontier tracker intent human_trace distributed
-    cell_state server remote_policy)
+    cell_state track_session server remote_policy)
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)
   target_link_libraries(${name}_test PRIVATE hrc_learner hrc_renderer hrc_test_util
@@ -41,6 +41,6 @@ add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc
 add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier)
 add_dependencies(distributed_test hrc_train)
 # the service's tests speak HTTP themselves
-foreach(name cell_state server remote_policy)
+foreach(name cell_state track_session server remote_policy)
   target_link_libraries(${name}_test PRIVATE hrc_service PkgConfig::HTTPLIB)
 endforeach()

@@ -71,9 +71,36 @@ TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
   for (PerceptionMode mode : {PerceptionMode::kOracle, PerceptionMode::kTracked}) {
     nlohmann::json s = CellStateSchema(mode);
     EXPECT_EQ(s["layout"], ObservationLayoutName(mode));
-    int total = 0;
+    int total = 0, perceived = 0;
     for (const auto& f : s["fields"]) total += f["size"].get<int>();
-    EXPECT_EQ(total, ObsDim(mode));
+    for (const auto& f : s.value("perceived", nlohmann::json::array())) {
+      perceived += f["size"].get<int>();
+      EXPECT_TRUE(f["group"] == kHumanGroup || f["group"] == kIntentGroup) << f["name"];
+    }
+    EXPECT_EQ(total + perceived, ObsDim(mode));
+    EXPECT_EQ(perceived > 0, mode == PerceptionMode::kTracked);
+  }
+}
+
+TEST_F(CellStateTest, TrackedStatesLeaveThePerceivedFieldsToTheServer) {
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(),
+          hrc_test::MakeConfig({"perception.mode=tracked"}));
+  ResetResult r = env.Reset(2);
+  nlohmann::json state = ActRequest(env, r.action_mask)["state"];
+  EXPECT_FALSE(state.contains("measured_position"));
+  EXPECT_FALSE(state.contains("zone_posterior"));
+  EXPECT_TRUE(state.contains("rail_position"));
+  EXPECT_NO_THROW(RawFromCellState(PerceptionMode::kTracked, state));
+  EXPECT_THROW(ObservationFromCellState(PerceptionMode::kTracked, state), std::logic_error);
+  state["zone_posterior"] = std::vector<double>(kNumHumanZones, 0.0);
+  try {
+    RawFromCellState(PerceptionMode::kTracked, state);
+    ADD_FAILURE() << "accepted a perceived field";
+  } catch (const RequestError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_NE(std::string(e.what()).find("field 'state.zone_posterior': perceived"),
+              std::string::npos)
+        << e.what();
   }
 }
 

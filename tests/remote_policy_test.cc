@@ -17,20 +17,28 @@ const std::string kPolicy = std::string(HRC_SOURCE_DIR) + "/docs/runs/proactive"
 
 class RemotePolicyTest : public hrc_test::MujocoTest {};
 
-TEST_F(RemotePolicyTest, RemoteEvaluationEqualsLocalEvaluation) {
-  const Config config = hrc_test::MakeConfig({"env.time_limit_min=20"});
+// evaluates `policy` locally and through a server on loopback, `episodes` from seed 1000000
+std::pair<EvalResult, EvalResult> LocalAndRemote(const Config& config, const std::string& policy,
+                                                 int episodes) {
   ServerOptions o;
-  o.policy = kPolicy;
+  o.policy = policy;
   o.port = 0;
   PolicyServer server(config, o);
   std::thread listener([&] { server.Listen(); });
   const int port = server.WaitUntilListening();
-  ASSERT_GT(port, 0);
   const std::string url = "http://127.0.0.1:" + std::to_string(port);
-  EvalResult local = Evaluate(config, "local", TrainedPolicyFactory(kPolicy), 3, 1000000, 2);
-  EvalResult remote = Evaluate(config, "remote", RemotePolicyFactory(url), 3, 1000000, 2);
+  EvalResult local =
+      Evaluate(config, "local", TrainedPolicyFactory(policy, false, config.perception.mode),
+               episodes, 1000000, 2);
+  EvalResult remote = Evaluate(config, "remote", RemotePolicyFactory(url), episodes, 1000000, 2);
   server.Stop();
   listener.join();
+  return {local, remote};
+}
+
+TEST_F(RemotePolicyTest, RemoteEvaluationEqualsLocalEvaluation) {
+  const Config config = hrc_test::MakeConfig({"env.time_limit_min=20"});
+  auto [local, remote] = LocalAndRemote(config, kPolicy, 3);
   ASSERT_EQ(remote.episodes.size(), local.episodes.size());
   for (size_t i = 0; i < local.episodes.size(); ++i) {
     EXPECT_EQ(remote.episodes[i].decisions, local.episodes[i].decisions);
@@ -40,6 +48,17 @@ TEST_F(RemotePolicyTest, RemoteEvaluationEqualsLocalEvaluation) {
   }
   EXPECT_GT(local.episodes[0].decisions, 50);
   // every statistic the evaluation reports, the same: the remote run made the same decisions
+  local.policy = remote.policy;
+  local.wall_s = remote.wall_s = 0;
+  EXPECT_EQ(ToJson(remote), ToJson(local));
+}
+
+TEST_F(RemotePolicyTest, RemoteTrackedEvaluationEqualsLocalEvaluation) {
+  // the server's goal filters see only what each episode's tracker streams
+  const Config config = hrc_test::MakeConfig({"env.time_limit_min=20", "perception.mode=tracked"});
+  auto [local, remote] =
+      LocalAndRemote(config, std::string(HRC_SOURCE_DIR) + "/docs/runs/tracked", 3);
+  EXPECT_GT(local.episodes[0].decisions, 50);
   local.policy = remote.policy;
   local.wall_s = remote.wall_s = 0;
   EXPECT_EQ(ToJson(remote), ToJson(local));

@@ -14,20 +14,22 @@
 #include "hrc/cell_state.h"
 #include "hrc/env.h"
 #include "hrc/ppo.h"
+#include "hrc/track_session.h"
 #include "test_util.h"
 
 namespace hrc {
 namespace {
 
 const std::string kPolicy = std::string(HRC_SOURCE_DIR) + "/docs/runs/proactive";
+const std::string kTrackedPolicy = std::string(HRC_SOURCE_DIR) + "/docs/runs/tracked";
 
 // a server on a free loopback port, listening on its own thread
 class Running {
  public:
-  explicit Running(ServerOptions o = {}) {
+  explicit Running(ServerOptions o = {}, const Config& config = hrc_test::MakeConfig()) {
     if (o.policy.empty()) o.policy = kPolicy;
     o.port = 0;
-    server = std::make_unique<PolicyServer>(hrc_test::MakeConfig(), o);
+    server = std::make_unique<PolicyServer>(config, o);
     thread = std::thread([this] { server->Listen(); });
     port = server->WaitUntilListening();
   }
@@ -236,6 +238,56 @@ TEST_F(ServerTest, SchemaListsTheTableFieldsAndActions) {
   EXPECT_EQ(schema["fields"].size(), ObservationTable(PerceptionMode::kOracle).size());
   EXPECT_EQ(schema["fields"][0]["name"], "tcp_position");
   EXPECT_EQ(schema["actions"].size(), static_cast<size_t>(kNumActions));
+}
+
+TEST_F(ServerTest, TrackedPolicyDecidesFromItsSessionsGoalFilter) {
+  const Config config = hrc_test::MakeConfig({"perception.mode=tracked"});
+  ServerOptions o;
+  o.policy = kTrackedPolicy;
+  Running s(o, config);
+  httplib::Client c = s.Client();
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  ResetResult r = env.Reset(6);
+  nlohmann::json act = ActRequest(env, r.action_mask);
+  // a decision needs a started session
+  auto [missing, what] = Post(c, act.dump());
+  EXPECT_EQ(missing, 422);
+  EXPECT_NE(what.find("field 'session': missing"), std::string::npos) << what;
+  act["session"] = "cell-1";
+  auto [unknown, why] = Post(c, act.dump());
+  EXPECT_EQ(unknown, 404);
+  EXPECT_NE(why.find("session 'cell-1': unknown or expired"), std::string::npos) << why;
+  auto [bad, text] = Post(c, "{\"session\": \"cell-1\", \"start\": [", "/v1/track");
+  EXPECT_EQ(bad, 400) << text;
+  const nlohmann::json start = {{"session", "cell-1"}, {"start", TrackStartToJson(env)}};
+  auto [started, estimate] = Post(c, start.dump(), "/v1/track");
+  ASSERT_EQ(started, 200) << estimate;
+  const nlohmann::json e = nlohmann::json::parse(estimate);
+  // the filter's prior at the start: the human leaves the desk for one of the other zones
+  double total = 0;
+  for (const auto& [zone, p] : e["estimate"]["zone_posterior"].items()) total += p.get<double>();
+  EXPECT_NEAR(total, 1, 1e-9);
+  EXPECT_EQ(e["estimate"]["zone_posterior"].size(), static_cast<size_t>(kNumHumanZones));
+  EXPECT_LT(e["estimate"]["zone_posterior"]["desk"].get<double>(), 1e-3);
+  // the decision the local policy takes
+  auto [ok, reply] = Post(c, act.dump());
+  ASSERT_EQ(ok, 200) << reply;
+  std::unique_ptr<Policy> local =
+      TrainedPolicyFactory(kTrackedPolicy, false, PerceptionMode::kTracked)();
+  EXPECT_EQ(nlohmann::json::parse(reply)["action"].get<int>(),
+            local->Act(env, r.obs, r.action_mask));
+  // the schema names what the server fills itself; health counts the session
+  nlohmann::json schema = nlohmann::json::parse(c.Get("/v1/schema")->body);
+  EXPECT_EQ(schema["layout"], "tracked");
+  EXPECT_EQ(schema["perceived"][0]["name"], "measured_position");
+  EXPECT_EQ(nlohmann::json::parse(c.Get("/v1/health")->body)["sessions"], 1);
+  EXPECT_NE(c.Get("/v1/metrics")->body.find("hrc_sessions 1"), std::string::npos);
+  // an oracle-mode server has no sessions
+  Running oracle;
+  httplib::Client o2 = oracle.Client();
+  auto [conflict, message] = Post(o2, start.dump(), "/v1/track");
+  EXPECT_EQ(conflict, 409);
+  EXPECT_NE(message.find("oracle mode"), std::string::npos) << message;
 }
 
 }  // namespace

@@ -132,5 +132,28 @@ TEST(TrackerTest, SameSeedSameMeasurementsAndStateIsAValue) {
   EXPECT_EQ(copy.measurements, a.measurements);
 }
 
+TEST(TrackerTest, AReceivingTrackerFedTheDeliveriesReportsTheSame) {
+  PerceptionConfig c;  // noise, latency and dropouts
+  Tracker tracker(c);
+  TrackerState sim, received;
+  tracker.Reset(9, 0, {0.5, 0.5}, &sim);
+  tracker.Start(0, {0, {0.5, 0.5}}, &received);
+  std::vector<Measurement> delivered;
+  int arrivals = 0;
+  for (int i = 1; i <= 3000; ++i) {
+    const double t = i * kDt;
+    delivered.clear();
+    const bool fresh = tracker.Step(t, {std::sin(t), 0.5 * t}, &sim, &delivered);
+    EXPECT_EQ(fresh, !delivered.empty());
+    for (const Measurement& m : delivered) tracker.Arrive(t, m, &received);
+    arrivals += static_cast<int>(delivered.size());
+    const TrackerView a = tracker.View(sim, t, fresh), b = tracker.View(received, t, fresh);
+    ASSERT_EQ(a.position, b.position) << "tick " << i;
+    ASSERT_EQ(a.velocity, b.velocity) << "tick " << i;
+    ASSERT_EQ(a.age_s, b.age_s) << "tick " << i;
+  }
+  EXPECT_EQ(arrivals, sim.measurements - sim.in_flight.count);
+}
+
 }  // namespace
 }  // namespace hrc

@@ -1,0 +1,178 @@
+#include "hrc/track_session.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "hrc/cell_state.h"
+#include "hrc/env.h"
+#include "hrc/policy.h"
+#include "test_util.h"
+
+namespace hrc {
+namespace {
+
+class TrackSessionTest : public hrc_test::MujocoTest {
+ protected:
+  Config config = hrc_test::MakeConfig({"perception.mode=tracked"});
+  TrackSessions Sessions(int max = 4, double ttl = 60) {
+    return TrackSessions(config, hrc_test::Cell()->layout(), max, ttl);
+  }
+  // a request through JSON text, as the server receives it
+  TrackRequest Parse(const nlohmann::json& body) {
+    return TrackRequestFromJson(nlohmann::json::parse(body.dump()), config.process);
+  }
+  // the body that starts `name` at the origin at time t with a fresh line
+  nlohmann::json StartBody(const std::string& name, double t = 0) {
+    Process process(config.process);
+    return {{"session", name},
+            {"start",
+             {{"t", t},
+              {"position", {0.0, 1.0}},
+              {"line", LineToJson(process.Initial(), config.process)}}}};
+  }
+  // expects `body` to be refused with `status` and a message holding `words`
+  void ExpectRefused(TrackSessions* s, const nlohmann::json& body, int status,
+                     const std::string& words, double now = 0) {
+    try {
+      s->Track(Parse(body), now);
+      ADD_FAILURE() << "accepted: " << body.dump();
+    } catch (const RequestError& e) {
+      EXPECT_EQ(e.status(), status) << e.what();
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  }
+};
+
+TEST_F(TrackSessionTest, ASessionFedTheTwinsTicksObservesAsTheTwin) {
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  TrackSessions sessions = Sessions();
+  ProactiveRulePolicy policy;
+  ResetResult r = env.Reset(21);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  ProcessState sent;
+  for (int d = 0; d < 60 && !env.done(); ++d) {
+    // stream the ticks since the last decision (the start at the first)
+    nlohmann::json body = {{"session", "cell"}};
+    if (d == 0) {
+      body["start"] = TrackStartToJson(env);
+      sent = env.twin().state();
+    }
+    const PerceptionLog& log = env.perception_log();
+    body["ticks"] =
+        TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()), config.process, &sent);
+    sessions.Track(Parse(body), 0);
+    // the decision's cell state by name, and what the session perceives
+    const nlohmann::json act = nlohmann::json::parse(ActRequest(env, mask).dump());
+    std::vector<double> raw = RawFromCellState(PerceptionMode::kTracked, act["state"]);
+    const ProcessState line =
+        LineFromRaw(PerceptionMode::kTracked, raw.data(), config.process, "state");
+    const PerceivedHuman p = sessions.Perceive("cell", line, 0);
+    ASSERT_EQ(ObservationFromRaw(PerceptionMode::kTracked, raw, &p), obs) << "decision " << d;
+    StepResult s = env.Step(policy.Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+  }
+  EXPECT_GT(env.perception().tracker.measurements, 100);
+}
+
+TEST_F(TrackSessionTest, LineStatesSurviveTheirNames) {
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  GreedyPolicy greedy;
+  ResetResult r = env.Reset(4);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  for (int d = 0; d < 80 && !env.done(); ++d) {
+    const ProcessState& s = env.twin().state();
+    const nlohmann::json named = nlohmann::json::parse(LineToJson(s, config.process).dump());
+    const ProcessState back = LineFromJson(named, config.process, "line");
+    EXPECT_EQ(back.feeder, s.feeder);
+    EXPECT_EQ(back.crate, s.crate);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(back.slot[i].present, s.slot[i].present);
+      EXPECT_EQ(back.slot[i].fill, s.slot[i].fill);
+      EXPECT_EQ(back.slot[i].type, s.slot[i].type);
+      EXPECT_EQ(back.slot[i].closed, s.slot[i].closed);
+    }
+    // the same names and values as the act request's line fields
+    const nlohmann::json state = ActRequest(env, mask)["state"];
+    for (const auto& item : named.items()) EXPECT_EQ(state[item.key()], item.value());
+    StepResult st = env.Step(greedy.Act(env, obs, mask));
+    obs = st.obs;
+    mask = st.action_mask;
+  }
+  nlohmann::json bad = LineToJson(env.twin().state(), config.process);
+  bad["feeder_level"][0] = 2.5;
+  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+  bad = LineToJson(env.twin().state(), config.process);
+  bad["slot_fill"][1] = 0.3;  // not a whole number of pieces
+  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+  bad = LineToJson(env.twin().state(), config.process);
+  bad["tcp_position"] = {0, 0, 0};  // not a line field
+  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+}
+
+TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
+  TrackSessions s = Sessions();
+  s.Track(Parse(StartBody("a")), 0);
+  nlohmann::json good = {
+      {"session", "a"},
+      {"ticks", {{{"t", 0.1}, {"arrived", {{{"t", 0.0}, {"position", {0.05, 1.0}}}}}}}}};
+  const nlohmann::json once = s.Track(Parse(good), 0);
+  // a request whose last tick goes back in time: none of its ticks is applied
+  nlohmann::json back = {{"session", "a"}, {"ticks", {{{"t", 0.2}}, {{"t", 0.15}}}}};
+  ExpectRefused(&s, back, 422, "ticks[1].t' = 0.15: before the session's time 0.2");
+  EXPECT_EQ(s.Track(Parse({{"session", "a"}}), 0)["t"], once["t"]);
+  ExpectRefused(&s,
+                {{"session", "a"},
+                 {"ticks", {{{"t", 0.3}, {"arrived", {{{"t", 0.4}, {"position", {0, 0}}}}}}}}},
+                422, "after its tick's time");
+  ExpectRefused(&s,
+                {{"session", "a"},
+                 {"ticks", {{{"t", 0.3}, {"arrived", {{{"t", -1.0}, {"position", {0, 0}}}}}}}}},
+                422, "before the latest measurement");
+  ExpectRefused(&s, {{"session", "b"}, {"ticks", nlohmann::json::array()}}, 404,
+                "session 'b': unknown or expired");
+  ExpectRefused(&s, {{"session", "a"}, {"ticks", {{{"t", "soon"}}}}}, 422,
+                "field 'ticks[0].t': expected a number");
+  ExpectRefused(&s, {{"session", "a"}, {"ticks", {{{"t", 1}, {"colour", 1}}}}}, 422,
+                "field 'ticks[0].colour': unknown");
+  ExpectRefused(
+      &s,
+      {{"session", "a"}, {"ticks", {{{"t", 1}, {"arrived", {{{"t", 0.5}, {"position", {0}}}}}}}}},
+      422, "field 'ticks[0].arrived[0].position': expected [x, y]");
+  ExpectRefused(&s, {{"session", std::string(65, 'x')}}, 422, "field 'session': expected a name");
+  ExpectRefused(&s, {{"ticks", nlohmann::json::array()}}, 422, "field 'session': missing");
+  nlohmann::json no_line = StartBody("c");
+  no_line["start"].erase("line");
+  ExpectRefused(&s, no_line, 422, "field 'start.line': missing");
+  // the session still takes good ticks
+  good["ticks"][0]["t"] = 0.5;
+  good["ticks"][0]["arrived"][0]["t"] = 0.4;
+  EXPECT_EQ(s.Track(Parse(good), 0)["t"].get<double>(), 0.5);
+}
+
+TEST_F(TrackSessionTest, SessionsAreBoundedExpireAndEnd) {
+  TrackSessions s = Sessions(2, 10);
+  s.Track(Parse(StartBody("a")), 0);
+  s.Track(Parse(StartBody("b")), 1);
+  EXPECT_EQ(s.size(1), 2);
+  ExpectRefused(&s, StartBody("c"), 429, "2 sessions are live", 2);
+  // 'a' expires: its name is unknown, and 'c' takes its place
+  ExpectRefused(&s, {{"session", "a"}}, 404, "unknown or expired", 10.5);
+  s.Track(Parse(StartBody("c")), 10.5);
+  EXPECT_EQ(s.size(10.5), 2);
+  // ending 'b' frees a place
+  nlohmann::json end = {{"session", "b"}, {"end", true}};
+  s.Track(Parse(end), 10.6);
+  EXPECT_EQ(s.size(10.6), 1);
+  ExpectRefused(&s, {{"session", "b"}}, 404, "unknown or expired", 10.7);
+  EXPECT_THROW(s.Perceive("b", Process(config.process).Initial(), 10.7), RequestError);
+  // a restart forgets what the session had
+  s.Track(Parse({{"session", "c"}, {"ticks", {{{"t", 3.0}}}}}), 11);
+  EXPECT_EQ(s.Track(Parse(StartBody("c", 1.0)), 11)["t"].get<double>(), 1.0);
+}
+
+}  // namespace
+}  // namespace hrc
