@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "app_common.h"
 #include "hrc/cell_state.h"
@@ -19,6 +20,7 @@
 #include "hrc/ppo.h"
 #include "hrc/rollout.h"
 #include "hrc/server.h"
+#include "hrc/track_session.h"
 #include "hrc/vec_env.h"
 
 namespace {
@@ -280,18 +282,31 @@ RenderNumbers MeasureRender(const hrc::Config& config, int frames, uint64_t seed
 }
 
 // the service under load: `clients` threads, each with its own keep-alive connection, send
-// `requests` act requests each (cell states of a greedy episode, in turn) to an in-process
-// hrc_serve; round-trip latencies as the clients see them
+// `requests` decisions each (those of a greedy episode, in turn) to an in-process hrc_serve;
+// round-trip latencies as the clients see them. A decision is one act request; in tracked mode
+// each client is a cell session and a decision is its POST /v1/track of the ticks since the
+// last one (the episode's start at its first) followed by the act request.
 struct ServeNumbers {
   long requests = 0, errors = 0;
   double wall_s = 0, per_s = 0, p50_ms = 0, p99_ms = 0, max_ms = 0;
+  double track_p50_ms = 0, track_p99_ms = 0, decision_p99_ms = 0;  // tracked mode
+  double track_bytes = 0, track_ticks = 0;  // tracked mode: mean per track request
   long rss_before = 0, rss_after = 0;
 };
 
+// the median and 99th percentile of `v` (sorted in place)
+std::pair<double, double> Quantiles(std::vector<double>* v) {
+  std::sort(v->begin(), v->end());
+  if (v->empty()) return {0, 0};
+  return {(*v)[v->size() / 2], (*v)[std::min(v->size() - 1, size_t(0.99 * v->size()))]};
+}
+
 ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, int clients,
                           int requests, uint64_t seed) {
-  // the request bodies: every decision state of a greedy episode
-  std::vector<std::string> bodies;
+  const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
+  // every decision of a greedy episode: its act body and (tracked) its track body, with the
+  // session named by each client
+  std::vector<nlohmann::json> acts, tracks;
   {
     auto cell = hrc::CellModel::Load(config.env.mjcf);
     hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
@@ -299,23 +314,48 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
     hrc::ResetResult r = env.Reset(seed);
     hrc::Observation obs = r.obs;
     hrc::ActionMask mask = r.action_mask;
+    hrc::ProcessState sent = env.twin().state();
     while (!env.done()) {
-      bodies.push_back(hrc::ActRequest(env, mask).dump());
+      acts.push_back(hrc::ActRequest(env, mask));
+      if (tracked) {
+        const hrc::PerceptionLog& log = env.perception_log();
+        nlohmann::json track;
+        if (tracks.empty()) track["start"] = hrc::TrackStartToJson(env);
+        track["ticks"] = hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()),
+                                               env.twin().process().config(), &sent);
+        tracks.push_back(std::move(track));
+      }
       hrc::StepResult st = env.Step(greedy.Act(env, obs, mask));
       obs = st.obs;
       mask = st.action_mask;
     }
   }
+  std::vector<std::vector<std::string>> act_bodies(clients), track_bodies(clients);
+  for (int c = 0; c < clients; ++c) {
+    for (size_t i = 0; i < acts.size(); ++i) {
+      if (tracked) {
+        const std::string session = "load-" + std::to_string(c);
+        acts[i]["session"] = tracks[i]["session"] = session;
+        track_bodies[c].push_back(tracks[i].dump());
+      }
+      act_bodies[c].push_back(acts[i].dump());
+    }
+  }
+  ServeNumbers n;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    n.track_bytes += double(track_bodies[0][i].size()) / tracks.size();
+    n.track_ticks += double(tracks[i]["ticks"].size()) / tracks.size();
+  }
   hrc::ServerOptions o;
   o.policy = policy;
   o.port = 0;
   o.threads = clients;
+  o.max_body_bytes = size_t(4) << 20;  // a long step's ticks
   hrc::PolicyServer server(config, o);
   std::thread listener([&] { server.Listen(); });
   const int port = server.WaitUntilListening();
-  ServeNumbers n;
   n.rss_before = hrc::ResidentMemoryBytes();
-  std::vector<std::vector<double>> latency(clients);
+  std::vector<std::vector<double>> latency(clients), track_latency(clients), decision(clients);
   std::vector<long> errors(clients, 0);
   // each client connects first, one after the other (Debian's cpp-httplib listens with a
   // backlog of 5: simultaneous connects beyond it wait for a SYN retransmit, ~1 s)
@@ -326,38 +366,54 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
     connections.back()->set_tcp_nodelay(true);
     connections.back()->Get("/v1/health");
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  const auto t0 = Clock::now();
   std::vector<std::thread> threads;
   for (int c = 0; c < clients; ++c) {
     threads.emplace_back([&, c] {
       httplib::Client& client = *connections[c];
       latency[c].reserve(requests);
+      // oracle clients start at different decisions; a tracked session plays its episode in order
+      const size_t offset = tracked ? 0 : size_t(c) * 7919;
       for (int i = 0; i < requests; ++i) {
-        const std::string& body = bodies[(size_t(c) * 7919 + i) % bodies.size()];
-        const auto a = std::chrono::steady_clock::now();
-        httplib::Result r = client.Post("/v1/act", body, "application/json");
-        const auto b = std::chrono::steady_clock::now();
+        const size_t k = (offset + i) % acts.size();
+        const auto a = Clock::now();
+        if (tracked) {
+          httplib::Result r = client.Post("/v1/track", track_bodies[c][k], "application/json");
+          if (!r || r->status != 200) ++errors[c];
+          track_latency[c].push_back(ms(a, Clock::now()));
+        }
+        const auto b = Clock::now();
+        httplib::Result r = client.Post("/v1/act", act_bodies[c][k], "application/json");
+        const auto e = Clock::now();
         if (!r || r->status != 200) ++errors[c];
-        latency[c].push_back(std::chrono::duration<double, std::milli>(b - a).count());
+        latency[c].push_back(ms(b, e));
+        decision[c].push_back(ms(a, e));
       }
     });
   }
   for (std::thread& t : threads) t.join();
-  n.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  n.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   n.rss_after = hrc::ResidentMemoryBytes();
+  connections.clear();  // the server's workers hold idle keep-alive connections until closed
   server.Stop();
   listener.join();
-  std::vector<double> all;
+  std::vector<double> all, all_track, all_decision;
   for (int c = 0; c < clients; ++c) {
     all.insert(all.end(), latency[c].begin(), latency[c].end());
+    all_track.insert(all_track.end(), track_latency[c].begin(), track_latency[c].end());
+    all_decision.insert(all_decision.end(), decision[c].begin(), decision[c].end());
     n.errors += errors[c];
   }
-  std::sort(all.begin(), all.end());
   n.requests = static_cast<long>(all.size());
   n.per_s = n.requests / n.wall_s;
-  n.p50_ms = all[all.size() / 2];
-  n.p99_ms = all[std::min(all.size() - 1, size_t(0.99 * all.size()))];
+  std::tie(n.p50_ms, n.p99_ms) = Quantiles(&all);
   n.max_ms = all.back();
+  std::tie(n.track_p50_ms, n.track_p99_ms) = Quantiles(&all_track);
+  n.decision_p99_ms = Quantiles(&all_decision).second;
   return n;
 }
 
@@ -426,6 +482,14 @@ int main(int argc, char** argv) {
                     {"latency_max_ms", n.max_ms},
                     {"rss_before_bytes", n.rss_before},
                     {"rss_after_bytes", n.rss_after}};
+      if (config.perception.mode == hrc::PerceptionMode::kTracked) {
+        j["serve"]["layout"] = "tracked";
+        j["serve"]["track_latency_p50_ms"] = n.track_p50_ms;
+        j["serve"]["track_latency_p99_ms"] = n.track_p99_ms;
+        j["serve"]["decision_latency_p99_ms"] = n.decision_p99_ms;
+        j["serve"]["track_body_mean_bytes"] = n.track_bytes;
+        j["serve"]["track_ticks_mean"] = n.track_ticks;
+      }
       const std::string text = j.dump(2) + "\n";
       std::cout << text;
       if (!json_path.empty()) hrc::WriteFileAtomic(json_path, text);

@@ -5,16 +5,22 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "app_common.h"
 #include "hrc/cell_state.h"
 #include "hrc/env.h"
+#include "hrc/policy.h"
 #include "hrc/server.h"
+#include "hrc/track_session.h"
 
 namespace {
 
 std::atomic<bool> g_reload{false}, g_stop{false}, g_listen_done{false};
+
+// how long a stop waits for the requests in flight
+constexpr auto kStopGrace = std::chrono::seconds(2);
 
 void OnSignal(int signal) {
   if (signal == SIGHUP) {
@@ -31,11 +37,15 @@ int main(int argc, char** argv) {
   hrc_app::CommonOptions common;
   hrc::ServerOptions o;
   std::string token_file;
-  bool example = false;
+  bool example = false, example_track = false;
   app.add_option("--policy", o.policy, "run folder or checkpoint file of a trained policy");
   app.add_flag("--example-request", example,
-               "print a valid POST /v1/act body (the cell state at the start of an episode) "
-               "and exit");
+               "print a valid POST /v1/act body (the cell state at the start of an episode; "
+               "tracked mode: after the first step, for session cell-1) and exit");
+  app.add_flag("--example-track", example_track,
+               "tracked mode: print the POST /v1/track body that starts session cell-1 and "
+               "streams the first step's ticks (post it before --example-request's body) and "
+               "exit");
   app.add_option("--host", o.host, "address to bind (beyond loopback: --token-file needed)");
   app.add_option("--port", o.port, "port (0: any free one, printed)")->check(CLI::Range(0, 65535));
   app.add_option("--token-file", token_file,
@@ -45,17 +55,42 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(size_t(256), size_t(64) << 20));
   app.add_option("--read-timeout", o.read_timeout_s, "s a client may take to send its request")
       ->check(CLI::Range(0.01, 600.0));
+  app.add_option("--max-sessions", o.max_sessions,
+                 "tracked mode: cell sessions (goal filters) live at once")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--session-ttl", o.session_ttl_s,
+                 "tracked mode: s after which an unused session is forgotten")
+      ->check(CLI::Range(1.0, 1e7));
   hrc_app::AddCommonOptions(&app, &common);
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
-    if (example) {
+    const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
+    if (example_track && !tracked) {
+      throw hrc_app::UsageError("--example-track: only in tracked mode (--set " +
+                                std::string("perception.mode=tracked)"));
+    }
+    if (example || example_track) {
       auto cell = hrc::CellModel::Load(config.env.mjcf);
       hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
       hrc::ResetResult r = env.Reset(1);
-      std::printf("%s\n", hrc::ActRequest(env, r.action_mask).dump().c_str());
+      if (!tracked) {
+        std::printf("%s\n", hrc::ActRequest(env, r.action_mask).dump().c_str());
+        return 0;
+      }
+      // the session starts at the episode's start and streams the ticks of a first step
+      nlohmann::json track = {{"session", "cell-1"}, {"start", hrc::TrackStartToJson(env)}};
+      hrc::ProcessState sent = env.twin().state();
+      hrc::GreedyPolicy greedy;
+      hrc::StepResult st = env.Step(greedy.Act(env, r.obs, r.action_mask));
+      const hrc::PerceptionLog& log = env.perception_log();
+      track["ticks"] =
+          hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()), config.process, &sent);
+      nlohmann::json act = hrc::ActRequest(env, st.action_mask);
+      act["session"] = "cell-1";
+      std::printf("%s\n", (example_track ? track : act).dump().c_str());
       return 0;
     }
     if (o.policy.empty()) throw hrc_app::UsageError("--policy is required");
@@ -88,16 +123,25 @@ int main(int argc, char** argv) {
           }
         }
       }
-      // again until Listen has returned: a stop that lands while it binds is not lost
+      // again until Listen has returned: a stop that lands while it binds is not lost. Requests
+      // in flight get the grace period to finish; an idle keep-alive connection would hold
+      // Listen for its timeout (60 s), so the process ends without waiting for it
+      const auto deadline = std::chrono::steady_clock::now() + kStopGrace;
       while (!g_listen_done) {
         server->Stop();
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (std::chrono::steady_clock::now() > deadline && !g_listen_done) {
+          std::fprintf(stderr, "stopped (idle keep-alive connections closed)\n");
+          std::fflush(stderr);
+          std::_Exit(0);
+        }
       }
     });
     std::thread announce([&] {
       if (const int port = server->WaitUntilListening()) {
-        std::fprintf(stderr, "serving %s on http://%s:%d (POST /v1/act, GET /v1/schema)\n",
-                     server->policy_id().c_str(), o.host.c_str(), port);
+        std::fprintf(stderr, "serving %s on http://%s:%d (POST /v1/act%s, GET /v1/schema)\n",
+                     server->policy_id().c_str(), o.host.c_str(), port,
+                     tracked ? ", POST /v1/track" : "");
       }
     });
     try {

@@ -1,9 +1,19 @@
 // The apps' handling of bad input (README "Apps"): one clear message and a non-zero exit.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "app_runner.h"
 
@@ -261,8 +271,88 @@ TEST(AppsTest, BaselineOptionsAreChecked) {
   ExpectError("hrc_eval --bless", "--bless and --physics-only need --baseline FILE");
 }
 
+TEST(AppsTest, ServeRefusesBadInputs) {
+  const std::string tracked = std::string(HRC_SOURCE_DIR) + "/docs/runs/tracked";
+  ExpectError("hrc_serve", "--policy is required");
+  ExpectError("hrc_serve --policy /no/such/run", "--policy '/no/such/run': no such checkpoint");
+  ExpectError("hrc_serve --example-track", "--example-track: only in tracked mode");
+  ExpectError("hrc_serve --policy " + tracked + " --port 0 --max-sessions 0",
+              "--max-sessions: Value 0 not in range 1 to 100000");
+  ExpectError("hrc_serve --policy " + tracked + " --port 0 --host 0.0.0.0",
+              "binding beyond loopback needs --token-file");
+  // a tracked-mode checkpoint served in oracle mode: both layouts named
+  Outcome o = RunApp("hrc_serve --policy " + tracked + " --port 0");
+  EXPECT_NE(o.status, 0);
+  EXPECT_NE(o.output.find("set perception.mode=tracked"), std::string::npos) << o.output;
+  // the examples are one line of JSON each; the tracked act request names its session
+  o = RunApp("hrc_serve --set perception.mode=tracked --example-request");
+  EXPECT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("\"session\":\"cell-1\""), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("measured_position"), std::string::npos) << o.output;
+  o = RunApp("hrc_serve --set perception.mode=tracked --example-track");
+  EXPECT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("\"start\""), std::string::npos) << o.output;
+  EXPECT_NE(o.output.find("\"arrived\""), std::string::npos) << o.output;
+}
+
+// the port hrc_serve announces on stderr in `log` (0 until it has)
+int AnnouncedPort(const std::string& log) {
+  const std::string text = hrc_test::Slurp(log);
+  const size_t at = text.find("http://127.0.0.1:");
+  return at == std::string::npos ? 0 : std::atoi(text.c_str() + at + 17);
+}
+
+TEST(AppsTest, ServeStopsPromptlyWhileAControllerStaysConnected) {
+  const std::string log = testing::TempDir() + "/serve_stop.log";
+  std::remove(log.c_str());
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen(log.c_str(), "w", stderr);
+    const std::string app = std::string(HRC_BINARY_DIR) + "/hrc_serve";
+    const std::string policy = std::string(HRC_SOURCE_DIR) + "/docs/runs/proactive";
+    execl(app.c_str(), app.c_str(), "--policy", policy.c_str(), "--port", "0", nullptr);
+    _exit(127);
+  }
+  int port = 0;
+  for (int i = 0; i < 300 && !port; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    port = AnnouncedPort(log);
+  }
+  ASSERT_GT(port, 0) << hrc_test::Slurp(log);
+  // a controller that asks once and keeps its connection open
+  const int sock = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(connect(sock, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), 0);
+  const std::string request = "GET /v1/health HTTP/1.1\r\nHost: localhost\r\n\r\n";
+  ASSERT_EQ(send(sock, request.data(), request.size(), 0), ssize_t(request.size()));
+  char reply[512];
+  EXPECT_GT(recv(sock, reply, sizeof(reply), 0), 0);
+  EXPECT_EQ(std::string(reply, 12), "HTTP/1.1 200");
+  // SIGTERM ends it within the grace period, not the keep-alive timeout (60 s)
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(20)) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      ADD_FAILURE() << "hrc_serve still running 20 s after SIGTERM";
+      break;
+    }
+  }
+  close(sock);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(10));
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << hrc_test::Slurp(log);
+}
+
 TEST(AppsTest, HelpWorks) {
-  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render", "hrc_sweep"}) {
+  for (const char* app :
+       {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render", "hrc_sweep", "hrc_serve"}) {
     Outcome o = RunApp(std::string(app) + " --help");
     EXPECT_EQ(o.status, 0) << app;
     EXPECT_NE(o.output.find("--config"), std::string::npos) << app;

@@ -60,7 +60,10 @@ class PolicyServer {
   std::string policy_id() const;
 
   // Binds options.host:port (throws std::runtime_error naming the address if it cannot), then
-  // serves until Stop. Call from one thread; Stop from any (also before Listen returns).
+  // serves until Stop. Call from one thread; Stop from any (also before Listen returns). After
+  // Stop, Listen returns once the requests in flight are answered and the clients' keep-alive
+  // connections are closed (by the client, or after 60 s idle: cpp-httplib 0.11 does not cut
+  // them short, so hrc_serve exits after a grace period instead of waiting).
   void Listen();
   void Stop();
 
