@@ -147,6 +147,11 @@ TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
   nlohmann::json no_line = StartBody("c");
   no_line["start"].erase("line");
   ExpectRefused(&s, no_line, 422, "field 'start.line': missing");
+  // a start whose ticks are refused leaves no session behind
+  nlohmann::json bad_start = StartBody("d", 5);
+  bad_start["ticks"] = {{{"t", 4.0}}};
+  ExpectRefused(&s, bad_start, 422, "before the session's time 5");
+  EXPECT_EQ(s.size(0), 1);
   // the session still takes good ticks
   good["ticks"][0]["t"] = 0.5;
   good["ticks"][0]["arrived"][0]["t"] = 0.4;

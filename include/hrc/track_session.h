@@ -98,6 +98,8 @@ class TrackSessions {
   };
   std::shared_ptr<Session> Find(const std::string& name, double now, bool create);
   void Apply(const TrackRequest& request, TrackSessionState* s) const;
+  // forgets `name` if it is still `session` (not restarted meanwhile)
+  void Forget(const std::string& name, const std::shared_ptr<Session>& session);
 
   Process process_;
   Tracker tracker_;

@@ -239,10 +239,17 @@ nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
     std::lock_guard<std::mutex> lock(session->mutex);
     // all or nothing: the ticks run on a copy that replaces the state once all are accepted
     TrackSessionState next = session->state;
-    if (!request.start && next.tracker.arrived.count == 0) {  // its start was refused
+    const bool started = next.tracker.arrived.count > 0;
+    if (!request.start && !started) {  // its start is being applied or was refused
       throw RequestError(404, "session '" + request.session + "': not started (\"start\")");
     }
-    Apply(request, &next);
+    try {
+      Apply(request, &next);
+    } catch (const RequestError&) {
+      // a refused first start leaves no session behind (it would hold a place until it expires)
+      if (!started) Forget(request.session, session);
+      throw;
+    }
     session->state = next;
     const TrackerView view = tracker_.View(next.tracker, next.t, next.fresh);
     const IntentEstimate e = filter_.Estimate(next.intent, view, next.line);
@@ -263,11 +270,14 @@ nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
                {"standing_s", e.standing_s},
                {"next_zone_posterior", Zones(e.next)}}}};
   }
-  if (request.end) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    sessions_.erase(request.session);
-  }
+  if (request.end) Forget(request.session, session);
   return reply;
+}
+
+void TrackSessions::Forget(const std::string& name, const std::shared_ptr<Session>& session) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = sessions_.find(name);
+  if (it != sessions_.end() && it->second == session) sessions_.erase(it);
 }
 
 PerceivedHuman TrackSessions::Perceive(const std::string& name, const ProcessState& line,
