@@ -79,6 +79,7 @@ TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
     }
     EXPECT_EQ(total + perceived, ObsDim(mode));
     EXPECT_EQ(perceived > 0, mode == PerceptionMode::kTracked);
+    EXPECT_EQ(s.contains("track"), mode == PerceptionMode::kTracked);
   }
 }
 

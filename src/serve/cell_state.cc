@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "hrc/eval.h"
+#include "hrc/layout.h"
 
 namespace hrc {
 namespace {
@@ -226,7 +227,20 @@ nlohmann::json CellStateSchema(PerceptionMode mode) {
   for (int a = 0; a < kNumActions; ++a) actions.push_back(ActionName(a));
   nlohmann::json schema = {
       {"layout", ObservationLayoutName(mode)}, {"fields", fields}, {"actions", actions}};
-  if (mode == PerceptionMode::kTracked) schema["perceived"] = perceived;
+  if (mode == PerceptionMode::kTracked) {
+    schema["perceived"] = perceived;
+    nlohmann::json zones = nlohmann::json::array();
+    for (const PlaceInfo& z : HumanZoneTable()) zones.push_back(z.name);
+    schema["track"] = {
+        {"session", "the cell's name, 1 to 64 characters (POST /v1/act names it too)"},
+        {"start", "optional, (re)starts the session: {t (s), position [x, y] (m, exact), line}"},
+        {"ticks",
+         "optional, oldest first, one per control tick: {t (s), arrived: [{t (s, when taken), "
+         "position [x, y] (m)}], line (only when it changed)}"},
+        {"line", "the line fields of the cell state (group 'line'), whole counts and flags"},
+        {"end", "optional true: forget the session after this request"},
+        {"zones", zones}};
+  }
   return schema;
 }
 
