@@ -65,6 +65,14 @@ int main(int argc, char** argv) {
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
   return hrc_app::Run([&] {
+    // a run folder's own config (perception mode, goal filter, line capacities) unless --config
+    const std::filesystem::path run_config = std::filesystem::path(o.policy) / "config.yaml";
+    if (common.config_file.empty() && !o.policy.empty() &&
+        std::filesystem::is_directory(o.policy) && std::filesystem::is_regular_file(run_config)) {
+      common.config_file = run_config.string();
+      std::fprintf(stderr, "config: %s (the run's; --config FILE for another)\n",
+                   common.config_file.c_str());
+    }
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
     const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;

@@ -280,8 +280,14 @@ TEST(AppsTest, ServeRefusesBadInputs) {
               "--max-sessions: Value 0 not in range 1 to 100000");
   ExpectError("hrc_serve --policy " + tracked + " --port 0 --host 0.0.0.0",
               "binding beyond loopback needs --token-file");
-  // a tracked-mode checkpoint served in oracle mode: both layouts named
-  Outcome o = RunApp("hrc_serve --policy " + tracked + " --port 0");
+  // a run folder brings its own config (here: tracked); a bare checkpoint file does not, and a
+  // tracked-mode one served in oracle mode is refused with both layouts named
+  Outcome o = RunApp("hrc_serve --policy " + tracked + " --print-config");
+  EXPECT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("config: " + tracked + "/config.yaml (the run's"), std::string::npos)
+      << o.output;
+  EXPECT_NE(o.output.find("mode: tracked"), std::string::npos) << o.output;
+  o = RunApp("hrc_serve --policy " + tracked + "/checkpoint.pt --port 0");
   EXPECT_NE(o.status, 0);
   EXPECT_NE(o.output.find("set perception.mode=tracked"), std::string::npos) << o.output;
   // the examples are one line of JSON each; the tracked act request names its session

@@ -64,6 +64,28 @@ TEST_F(RemotePolicyTest, RemoteTrackedEvaluationEqualsLocalEvaluation) {
   EXPECT_EQ(ToJson(remote), ToJson(local));
 }
 
+TEST_F(RemotePolicyTest, ALayoutMismatchIsNamedBeforeAnyDecision) {
+  ServerOptions o;
+  o.policy = kPolicy;  // oracle
+  o.port = 0;
+  PolicyServer server(hrc_test::MakeConfig(), o);
+  std::thread listener([&] { server.Listen(); });
+  const std::string url = "http://127.0.0.1:" + std::to_string(server.WaitUntilListening());
+  const Config tracked = hrc_test::MakeConfig({"env.time_limit_min=2", "perception.mode=tracked"});
+  try {
+    Evaluate(tracked, "remote", RemotePolicyFactory(url), 1, 1, 1);
+    ADD_FAILURE() << "evaluated against a server of another layout";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("serves a policy observing layout 'oracle', this "
+                                         "evaluation observes 'tracked': set "
+                                         "perception.mode=oracle"),
+              std::string::npos)
+        << e.what();
+  }
+  server.Stop();
+  listener.join();
+}
+
 TEST_F(RemotePolicyTest, AnUnreachableServerIsNamed) {
   const Config config = hrc_test::MakeConfig({"env.time_limit_min=2"});
   try {

@@ -43,6 +43,7 @@ class RemotePolicy : public Policy {
 
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
     (void)obs;  // the server rebuilds it from the raw values behind it
+    if (!layout_checked_) CheckLayout(env.twin().config().perception.mode);
     nlohmann::json body = ActRequest(env, mask);
     if (env.twin().config().perception.mode == PerceptionMode::kTracked) {
       Stream(env);
@@ -87,13 +88,28 @@ class RemotePolicy : public Policy {
     } while (first < n);
   }
 
-  nlohmann::json Post(const char* path, const nlohmann::json& body) {
-    httplib::Result res = client_.Post(path, headers_, body.dump(), "application/json");
+  // the served policy must observe as this evaluation does (else every field would be refused)
+  void CheckLayout(PerceptionMode mode) {
+    httplib::Result res = client_.Get("/v1/health", headers_);
+    const nlohmann::json health =
+        res ? nlohmann::json::parse(res->body, nullptr, false) : nlohmann::json();
+    Answer(res, "/v1/health", health);
+    const std::string mine = ObservationLayoutName(mode);
+    const std::string served = health.value("layout", "");
+    if (served != mine) {
+      throw std::runtime_error("--remote " + url_ + " serves a policy observing layout '" + served +
+                               "', this evaluation observes '" + mine +
+                               "': set perception.mode=" + served);
+    }
+    layout_checked_ = true;
+  }
+
+  // throws for a failed request
+  void Answer(const httplib::Result& res, const char* path, const nlohmann::json& reply) const {
     if (!res) {
       throw std::runtime_error("--remote " + url_ + ": no answer (" +
                                httplib::to_string(res.error()) + ")");
     }
-    nlohmann::json reply = nlohmann::json::parse(res->body, nullptr, false);
     if (res->status != 200) {
       const std::string what = reply.is_object() && reply.contains("error")
                                    ? reply["error"].get<std::string>()
@@ -102,6 +118,13 @@ class RemotePolicy : public Policy {
                                ": " + what);
     }
     if (!reply.is_object()) throw std::runtime_error("--remote " + url_ + ": not a JSON answer");
+  }
+
+  nlohmann::json Post(const char* path, const nlohmann::json& body) {
+    httplib::Result res = client_.Post(path, headers_, body.dump(), "application/json");
+    const nlohmann::json reply =
+        res ? nlohmann::json::parse(res->body, nullptr, false) : nlohmann::json();
+    Answer(res, path, reply);
     return reply;
   }
 
@@ -109,6 +132,7 @@ class RemotePolicy : public Policy {
   httplib::Client client_;
   httplib::Headers headers_;
   std::string session_;
+  bool layout_checked_ = false;   // the server observes as this evaluation does
   bool started_ = false;          // the session exists on the server
   bool episode_started_ = false;  // this episode's start has been sent
   ProcessState last_line_;        // the line state the session has

@@ -168,7 +168,7 @@ struct PolicyServer::Impl {
     if (!sessions) {
       throw RequestError(409,
                          "/v1/track: the served policy observes in oracle mode (no goal filter); "
-                         "serve a tracked-mode policy with --set perception.mode=tracked");
+                         "serve a tracked-mode policy (perception.mode=tracked)");
     }
     return Json(sessions->Track(TrackRequestFromJson(Parse(body), config.process), Now()));
   }
