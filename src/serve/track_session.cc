@@ -215,7 +215,7 @@ void TrackSessions::Apply(const TrackRequest& request, TrackSessionState* s) con
       const std::string at = where + ".arrived[" + std::to_string(j) + "].t' = ";
       if (m.t > tick.t) {
         throw RequestError(422, at + Number(m.t) + ": after its tick's time " + Number(tick.t) +
-                                    " (a measurement arrives after " + "it is taken)");
+                                    " (a measurement arrives after it is taken)");
       }
       if (m.t < s->tracker.arrived.back().t) {
         throw RequestError(422, at + Number(m.t) + ": before the latest measurement " +
