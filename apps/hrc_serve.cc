@@ -139,7 +139,9 @@ int main(int argc, char** argv) {
         server->Stop();
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (std::chrono::steady_clock::now() > deadline && !g_listen_done) {
-          std::fprintf(stderr, "stopped (idle keep-alive connections closed)\n");
+          std::fprintf(stderr,
+                       "stopped after a %d s grace period (open keep-alive connections dropped)\n",
+                       static_cast<int>(kStopGrace.count()));
           std::fflush(stderr);
           std::_Exit(0);
         }

@@ -105,5 +105,42 @@ TEST_F(CellStateTest, TrackedStatesLeaveThePerceivedFieldsToTheServer) {
   }
 }
 
+TEST_F(CellStateTest, LineStatesSurviveTheirNames) {
+  const Config config = hrc_test::MakeConfig();
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  GreedyPolicy greedy;
+  ResetResult r = env.Reset(4);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  for (int d = 0; d < 80 && !env.done(); ++d) {
+    const ProcessState& s = env.twin().state();
+    const nlohmann::json named = nlohmann::json::parse(LineToJson(s, config.process).dump());
+    const ProcessState back = LineFromJson(named, config.process, "line");
+    EXPECT_EQ(back.feeder, s.feeder);
+    EXPECT_EQ(back.crate, s.crate);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(back.slot[i].present, s.slot[i].present);
+      EXPECT_EQ(back.slot[i].fill, s.slot[i].fill);
+      EXPECT_EQ(back.slot[i].type, s.slot[i].type);
+      EXPECT_EQ(back.slot[i].closed, s.slot[i].closed);
+    }
+    // the same names and values as the act request's line fields
+    const nlohmann::json state = ActRequest(env, mask)["state"];
+    for (const auto& item : named.items()) EXPECT_EQ(state[item.key()], item.value());
+    StepResult st = env.Step(greedy.Act(env, obs, mask));
+    obs = st.obs;
+    mask = st.action_mask;
+  }
+  nlohmann::json bad = LineToJson(env.twin().state(), config.process);
+  bad["feeder_level"][0] = 2.5;
+  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+  bad = LineToJson(env.twin().state(), config.process);
+  bad["slot_fill"][1] = 0.3;  // not a whole number of pieces
+  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+  bad = LineToJson(env.twin().state(), config.process);
+  bad["tcp_position"] = {0, 0, 0};  // not a line field
+  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+}
+
 }  // namespace
 }  // namespace hrc

@@ -241,6 +241,50 @@ TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
   EXPECT_LT(worst, 4 * 0.05 * std::sqrt(2.0));
 }
 
+TEST_F(EnvTest, PerceptionLogHoldsTheLastStepsTicks) {
+  Env env = MakeEnv({"perception.mode=tracked"});
+  GreedyPolicy policy;
+  ResetResult rr = env.Reset(8);
+  EXPECT_TRUE(env.perception_log().ticks.empty());
+  Observation obs = rr.obs;
+  ActionMask mask = rr.action_mask;
+  long delivered = 0;
+  for (int d = 0; d < 30 && !env.done(); ++d) {
+    const double t0 = env.twin().time();
+    StepResult s = env.Step(policy.Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+    const PerceptionLog& log = env.perception_log();
+    ASSERT_FALSE(log.ticks.empty());
+    // one entry per tick of the step, the last at the decision, the line as it is now
+    const double dt = env.twin().config().env.control_dt;
+    EXPECT_NEAR(log.ticks.front().t, t0 + dt, 1e-9);
+    EXPECT_EQ(log.ticks.back().t, env.twin().time());
+    EXPECT_NEAR(log.ticks.size() * dt, env.twin().time() - t0, 1e-6);
+    EXPECT_EQ(log.ticks.back().line.feeder, env.twin().state().feeder);
+    int arrived = 0;
+    for (const PerceptionTick& k : log.ticks) {
+      EXPECT_EQ(k.first_arrived, arrived);
+      arrived += k.num_arrived;
+    }
+    EXPECT_EQ(arrived, static_cast<int>(log.arrived.size()));
+    delivered += arrived;
+    if (!log.arrived.empty()) {
+      EXPECT_EQ(log.arrived.back().t, env.tracker_view().measured_t);
+    }
+  }
+  // every measurement the tracker delivered, once (the first is the exact start)
+  const TrackerState& tracker = env.perception().tracker;
+  EXPECT_EQ(delivered, tracker.measurements - tracker.in_flight.count);
+  // a new episode, or a restored state, starts an empty log; oracle mode keeps none
+  env.Restore(env.Snapshot());
+  EXPECT_TRUE(env.perception_log().ticks.empty());
+  Env oracle = MakeEnv();
+  ResetResult r = oracle.Reset(8);
+  oracle.Step(policy.Act(oracle, r.obs, r.action_mask));
+  EXPECT_TRUE(oracle.perception_log().ticks.empty());
+}
+
 TEST_F(EnvTest, PerceptionDoesNotChangeTheEpisode) {
   // the tracker and filter have their own stream and only feed the observation: a policy that
   // reads the twin makes the same episode in both modes

@@ -77,42 +77,6 @@ TEST_F(TrackSessionTest, ASessionFedTheTwinsTicksObservesAsTheTwin) {
   EXPECT_GT(env.perception().tracker.measurements, 100);
 }
 
-TEST_F(TrackSessionTest, LineStatesSurviveTheirNames) {
-  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
-  GreedyPolicy greedy;
-  ResetResult r = env.Reset(4);
-  Observation obs = r.obs;
-  ActionMask mask = r.action_mask;
-  for (int d = 0; d < 80 && !env.done(); ++d) {
-    const ProcessState& s = env.twin().state();
-    const nlohmann::json named = nlohmann::json::parse(LineToJson(s, config.process).dump());
-    const ProcessState back = LineFromJson(named, config.process, "line");
-    EXPECT_EQ(back.feeder, s.feeder);
-    EXPECT_EQ(back.crate, s.crate);
-    for (int i = 0; i < 2; ++i) {
-      EXPECT_EQ(back.slot[i].present, s.slot[i].present);
-      EXPECT_EQ(back.slot[i].fill, s.slot[i].fill);
-      EXPECT_EQ(back.slot[i].type, s.slot[i].type);
-      EXPECT_EQ(back.slot[i].closed, s.slot[i].closed);
-    }
-    // the same names and values as the act request's line fields
-    const nlohmann::json state = ActRequest(env, mask)["state"];
-    for (const auto& item : named.items()) EXPECT_EQ(state[item.key()], item.value());
-    StepResult st = env.Step(greedy.Act(env, obs, mask));
-    obs = st.obs;
-    mask = st.action_mask;
-  }
-  nlohmann::json bad = LineToJson(env.twin().state(), config.process);
-  bad["feeder_level"][0] = 2.5;
-  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
-  bad = LineToJson(env.twin().state(), config.process);
-  bad["slot_fill"][1] = 0.3;  // not a whole number of pieces
-  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
-  bad = LineToJson(env.twin().state(), config.process);
-  bad["tcp_position"] = {0, 0, 0};  // not a line field
-  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
-}
-
 TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
   TrackSessions s = Sessions();
   s.Track(Parse(StartBody("a")), 0);
@@ -152,6 +116,20 @@ TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
   bad_start["ticks"] = {{{"t", 4.0}}};
   ExpectRefused(&s, bad_start, 422, "before the session's time 5");
   EXPECT_EQ(s.size(0), 1);
+  // values the filter's arithmetic would overflow on
+  ExpectRefused(&s,
+                {{"session", "a"},
+                 {"ticks", {{{"t", 1}, {"arrived", {{{"t", 0.5}, {"position", {1e308, 0}}}}}}}}},
+                422, "field 'ticks[0].arrived[0].position[0]' = 1e+308: outside [-1000, 1000]");
+  ExpectRefused(&s, {{"session", "a"}, {"ticks", {{{"t", 1e300}}}}}, 422,
+                "field 'ticks[0].t' = 1e+300: outside [-1000000000, 1000000000]");
+  TrackSessions near_zero = Sessions();
+  near_zero.Track(Parse(StartBody("z", 0)), 0);
+  ExpectRefused(
+      &near_zero,
+      {{"session", "z"},
+       {"ticks", {{{"t", 1e-307}, {"arrived", {{{"t", 1e-307}, {"position", {999.0, 0}}}}}}}}},
+      422, "infinite velocity");
   // the session still takes good ticks
   good["ticks"][0]["t"] = 0.5;
   good["ticks"][0]["arrived"][0]["t"] = 0.4;

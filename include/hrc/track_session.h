@@ -60,8 +60,8 @@ struct TrackRequest {
 TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfig& process);
 
 // Returns the ticks `log.ticks[first, first + count)` as a POST /v1/track "ticks" list; a tick
-// carries its line only if it differs from `*last_line` (updated to the last one sent; null:
-// every tick carries it).
+// carries its line only if it differs from the last one sent: `*last_line` (updated), or with
+// `last_line` null the first tick's and then each change.
 nlohmann::json TrackTicksToJson(const PerceptionLog& log, int first, int count,
                                 const ProcessConfig& process, ProcessState* last_line);
 
@@ -91,15 +91,18 @@ class TrackSessions {
   int size(double now);
 
  private:
+  // Locks: `mutex` guards `state` and `forgotten`; the registry's `mutex_` guards the map and
+  // `last_used`. A thread that holds both took `mutex` first.
   struct Session {
     std::mutex mutex;
     TrackSessionState state;
+    bool forgotten = false;  // removed from the registry (a request holding it finds it anew)
     double last_used = 0;
   };
   std::shared_ptr<Session> Find(const std::string& name, double now, bool create);
   void Apply(const TrackRequest& request, TrackSessionState* s) const;
-  // forgets `name` if it is still `session` (not restarted meanwhile)
-  void Forget(const std::string& name, const std::shared_ptr<Session>& session);
+  // forgets `name` if it is still `session`; the caller holds session->mutex
+  void Forget(const std::string& name, Session* session);
 
   Process process_;
   Tracker tracker_;

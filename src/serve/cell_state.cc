@@ -22,7 +22,8 @@ bool IsLine(const ObsField& f) { return std::strcmp(f.group, kLineGroup) == 0; }
 // reads the fields of mode's table that `sent` selects from the object `state` (named `where`)
 // into `raw` at their offsets; every selected field is required, nothing else is accepted
 void ReadFields(PerceptionMode mode, const nlohmann::json& state, const std::string& where,
-                const std::function<bool(const ObsField&)>& sent, double* raw) {
+                const std::function<bool(const ObsField&)>& sent, const std::string& listing,
+                double* raw) {
   if (!state.is_object()) {
     throw RequestError(422, "field '" + where + "': expected an object of observation fields");
   }
@@ -38,8 +39,7 @@ void ReadFields(PerceptionMode mode, const nlohmann::json& state, const std::str
                                   "measurements (POST /v1/track); do not send it");
     }
     if (!field || !sent(*field)) {
-      throw RequestError(422, name + ": unknown (GET /v1/schema lists the fields of layout '" +
-                                  ObservationLayoutName(mode) + "')");
+      throw RequestError(422, name + ": unknown (" + listing + ")");
     }
   }
   int k = 0;
@@ -119,6 +119,7 @@ std::vector<double> RawFromCellState(PerceptionMode mode, const nlohmann::json& 
   std::vector<double> raw(ObsDim(mode), 0.0);
   ReadFields(
       mode, state, "state", [mode](const ObsField& f) { return !IsPerceived(mode, f); },
+      "GET /v1/schema lists the fields of layout '" + ObservationLayoutName(mode) + "'",
       raw.data());
   return raw;
 }
@@ -164,7 +165,11 @@ ProcessState LineFromJson(const nlohmann::json& line, const ProcessConfig& proce
                           const std::string& where) {
   const PerceptionMode mode = PerceptionMode::kOracle;
   std::vector<double> raw(ObsDim(mode), 0.0);
-  ReadFields(mode, line, where, IsLine, raw.data());
+  std::string names;
+  for (const ObsField& f : ObservationTable(mode)) {
+    if (IsLine(f)) names += (names.empty() ? "" : ", ") + std::string(f.name);
+  }
+  ReadFields(mode, line, where, IsLine, "the line fields: " + names, raw.data());
   return LineFromRaw(mode, raw.data(), process, where);
 }
 

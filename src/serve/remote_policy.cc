@@ -17,6 +17,8 @@ namespace {
 
 // the ticks a /v1/track request carries at most (a long step streams several requests)
 constexpr int kTicksPerRequest = 500;
+// and at most this many bytes (hrc_serve's default --max-body is 64 KiB)
+constexpr size_t kMaxRequestBytes = 48 * 1024;
 
 class RemotePolicy : public Policy {
  public:
@@ -75,15 +77,27 @@ class RemotePolicy : public Policy {
     const int n = static_cast<int>(log.ticks.size());
     int first = 0;
     do {
-      const int count = std::min(kTicksPerRequest, n - first);
       nlohmann::json body = {{"session", session_}};
+      ProcessState line = last_line_;
       if (!episode_started_) {
         body["start"] = TrackStartToJson(env);
-        last_line_ = env.twin().state();
-        episode_started_ = started_ = true;
+        line = env.twin().state();
       }
-      body["ticks"] = TrackTicksToJson(log, first, count, process, &last_line_);
+      // fewer ticks while the body would exceed the server's default limit (many measurements
+      // per tick at a high tracker rate)
+      int count = std::min(kTicksPerRequest, n - first);
+      for (;;) {
+        ProcessState sent = line;
+        body["ticks"] = TrackTicksToJson(log, first, count, process, &sent);
+        if (count == 1 || body.dump().size() <= kMaxRequestBytes) {
+          line = sent;
+          break;
+        }
+        count = (count + 1) / 2;
+      }
       Post("/v1/track", body);
+      last_line_ = line;
+      episode_started_ = started_ = true;
       first += count;
     } while (first < n);
   }

@@ -19,11 +19,37 @@ double Finite(const nlohmann::json& v, const std::string& where) {
   return x;
 }
 
+// the largest |coordinate| (m) and |time| (s) accepted: a cell is metres across, a clock runs
+// for years; beyond these the filter's arithmetic would overflow
+constexpr double kMaxCoordinate = 1e3;
+constexpr double kMaxTime = 1e9;
+
+double Bounded(const nlohmann::json& v, const std::string& where, double bound) {
+  const double x = Finite(v, where);
+  if (std::abs(x) > bound) {
+    throw RequestError(422, "field '" + where + "' = " + Number(x) + ": outside [" +
+                                Number(-bound) + ", " + Number(bound) + "]");
+  }
+  return x;
+}
+
+double Time(const nlohmann::json& v, const std::string& where) {
+  return Bounded(v, where, kMaxTime);
+}
+
 Point2 Position(const nlohmann::json& v, const std::string& where) {
   if (!v.is_array() || v.size() != 2) {
     throw RequestError(422, "field '" + where + "': expected [x, y] (m)");
   }
-  return {Finite(v[0], where + "[0]"), Finite(v[1], where + "[1]")};
+  return {Bounded(v[0], where + "[0]", kMaxCoordinate),
+          Bounded(v[1], where + "[1]", kMaxCoordinate)};
+}
+
+bool AllFinite(const ZoneBelief& b) {
+  for (double v : b) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
 }
 
 const nlohmann::json& Required(const nlohmann::json& object, const char* key,
@@ -80,7 +106,7 @@ TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfi
     const nlohmann::json& start = body["start"];
     OnlyKeys(start, {"t", "position", "line"}, "start");
     TrackRequest::Start s;
-    s.t = Finite(Required(start, "t", "start"), "start.t");
+    s.t = Time(Required(start, "t", "start"), "start.t");
     s.position = Position(Required(start, "position", "start"), "start.position");
     s.line = LineFromJson(Required(start, "line", "start"), process, "start.line");
     r.start = s;
@@ -94,7 +120,7 @@ TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfi
       const nlohmann::json& tick = ticks[i];
       OnlyKeys(tick, {"t", "arrived", "line"}, where);
       TrackTick k;
-      k.t = Finite(Required(tick, "t", where), where + ".t");
+      k.t = Time(Required(tick, "t", where), where + ".t");
       if (tick.contains("arrived")) {
         const nlohmann::json& arrived = tick["arrived"];
         if (!arrived.is_array() || arrived.size() > static_cast<size_t>(kVelocityHistory)) {
@@ -105,7 +131,7 @@ TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfi
           const std::string at = where + ".arrived[" + std::to_string(j) + "]";
           OnlyKeys(arrived[j], {"t", "position"}, at);
           Measurement m;
-          m.t = Finite(Required(arrived[j], "t", at), at + ".t");
+          m.t = Time(Required(arrived[j], "t", at), at + ".t");
           m.position = Position(Required(arrived[j], "position", at), at + ".position");
           k.arrived.push_back(m);
         }
@@ -226,7 +252,15 @@ void TrackSessions::Apply(const TrackRequest& request, TrackSessionState* s) con
     }
     s->fresh = !tick.arrived.empty();
     if (tick.line) s->line = *tick.line;
-    filter_.Update(tick.t, s->line, tracker_.View(s->tracker, tick.t, s->fresh), &s->intent);
+    const TrackerView view = tracker_.View(s->tracker, tick.t, s->fresh);
+    if (!std::isfinite(view.velocity[0]) || !std::isfinite(view.velocity[1])) {
+      throw RequestError(422, where + ".arrived': the measurements imply an infinite velocity " +
+                                  "(times in s, positions in m)");
+    }
+    filter_.Update(tick.t, s->line, view, &s->intent);
+    if (!AllFinite(s->intent.belief) || !std::isfinite(s->intent.standing_s)) {
+      throw RequestError(422, where + "': the goal filter cannot follow these measurements");
+    }
     s->t = tick.t;
     ++s->ticks;
   }
@@ -236,7 +270,12 @@ nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
   std::shared_ptr<Session> session = Find(request.session, now, request.start.has_value());
   nlohmann::json reply;
   {
-    std::lock_guard<std::mutex> lock(session->mutex);
+    std::unique_lock<std::mutex> lock(session->mutex);
+    while (session->forgotten) {  // a refused start removed it while this request waited
+      lock.unlock();
+      session = Find(request.session, now, request.start.has_value());
+      lock = std::unique_lock<std::mutex>(session->mutex);
+    }
     // all or nothing: the ticks run on a copy that replaces the state once all are accepted
     TrackSessionState next = session->state;
     const bool started = next.tracker.arrived.count > 0;
@@ -245,9 +284,9 @@ nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
     }
     try {
       Apply(request, &next);
-    } catch (const RequestError&) {
+    } catch (...) {
       // a refused first start leaves no session behind (it would hold a place until it expires)
-      if (!started) Forget(request.session, session);
+      if (!started) Forget(request.session, session.get());
       throw;
     }
     session->state = next;
@@ -269,15 +308,16 @@ nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
                {"leave_s", e.leave_s},
                {"standing_s", e.standing_s},
                {"next_zone_posterior", Zones(e.next)}}}};
+    if (request.end) Forget(request.session, session.get());
   }
-  if (request.end) Forget(request.session, session);
   return reply;
 }
 
-void TrackSessions::Forget(const std::string& name, const std::shared_ptr<Session>& session) {
+void TrackSessions::Forget(const std::string& name, Session* session) {
+  session->forgotten = true;
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = sessions_.find(name);
-  if (it != sessions_.end() && it->second == session) sessions_.erase(it);
+  if (it != sessions_.end() && it->second.get() == session) sessions_.erase(it);
 }
 
 PerceivedHuman TrackSessions::Perceive(const std::string& name, const ProcessState& line,
@@ -285,7 +325,7 @@ PerceivedHuman TrackSessions::Perceive(const std::string& name, const ProcessSta
   std::shared_ptr<Session> session = Find(name, now, false);
   std::lock_guard<std::mutex> lock(session->mutex);
   const TrackSessionState& s = session->state;
-  if (s.tracker.arrived.count == 0) {
+  if (session->forgotten || s.tracker.arrived.count == 0) {
     throw RequestError(404, "session '" + name + "': not started (POST /v1/track with \"start\")");
   }
   PerceivedHuman p;
