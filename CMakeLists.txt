@@ -34,7 +34,7 @@ hrc_embed(${CMAKE_SOURCE_DIR}/mjcf/cell.xml default_cell_xml.h kDefaultCellXml)
 # the twin: physics, human, SSM, process (MuJoCo only, no torch, no rendering)
 add_library(hrc_twin
   src/config.cc src/rng.cc src/actions.cc src/process.cc src/ssm.cc src/human.cc src/human_trace.cc src/cell_model.cc
-  src/motion.cc src/twin.cc src/thread_pool.cc src/file_io.cc
+  src/motion.cc src/twin.cc src/thread_pool.cc src/file_io.cc src/text.cc
   ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h)
 target_include_directories(hrc_twin PUBLIC include PRIVATE ${HRC_GEN})
 target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads)

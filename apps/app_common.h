@@ -22,6 +22,7 @@
 #include "hrc/policy.h"
 #include "hrc/ppo.h"
 #include "hrc/rollout.h"
+#include "hrc/text.h"
 #include "hrc/train.h"
 
 namespace hrc_app {
@@ -145,7 +146,7 @@ inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Co
       return std::make_unique<hrc::RolloutPolicy>(planner, base, future);
     };
   }
-  if (std::filesystem::exists(policy)) {
+  if (hrc::KindOfPath(policy) != hrc::PathKind::kMissing) {
     return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions, config.perception.mode);
   }
   throw UsageError("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
@@ -158,7 +159,7 @@ inline std::string PolicyLabel(const std::string& policy) {
   if (hrc::MakePolicy(policy)) return policy;
   std::filesystem::path path = std::filesystem::path(policy).lexically_normal();
   if (path.filename().empty()) path = path.parent_path();  // a trailing slash
-  if (std::filesystem::is_regular_file(path)) path = path.parent_path();
+  if (hrc::KindOfPath(path.string()) == hrc::PathKind::kFile) path = path.parent_path();
   std::string name = path.filename().string();
   return name.empty() || name == ".." || name == "." ? policy : name;
 }
@@ -173,7 +174,7 @@ inline std::optional<int> Parse(CLI::App* app, int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app->exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "error: %s (see --help)\n", e.what());
+    std::fprintf(stderr, "error: %s (see --help)\n", hrc::PrintableLine(e.what()).c_str());
     return kExitBadInput;
   }
   return std::nullopt;
@@ -216,7 +217,7 @@ int Run(F&& body) {
   try {
     return body();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", hrc::PrintableLine(e.what()).c_str());
     return ExitCodeOf(e);
   } catch (...) {
     std::fprintf(stderr, "error: an unknown fault\n");

@@ -55,10 +55,13 @@ int main(int argc, char** argv) {
     // every point and output is checked before the work starts
     std::vector<hrc::FrontierRow> rows;
     if (!replot.empty()) {
-      if (!std::filesystem::is_regular_file(replot)) {
-        throw hrc_app::UsageError("--replot " + replot + ": no such file");
+      std::string text;
+      try {
+        text = hrc::ReadFile(replot, "frontier CSV");
+      } catch (const hrc::IoError& e) {
+        throw hrc_app::UsageError(std::string("--replot ") + e.what());
       }
-      rows = hrc::ReadFrontierCsv(hrc::ReadFile(replot), replot);
+      rows = hrc::ReadFrontierCsv(text, replot);
       episodes = static_cast<int>(rows[0].result.episodes.size());
       config.env.physics =
           rows[0].result.physics == "dynamic" ? hrc::Physics::kDynamic : hrc::Physics::kKinematic;

@@ -13,6 +13,7 @@
 #include "hrc/env.h"
 #include "hrc/policy.h"
 #include "hrc/server.h"
+#include "hrc/text.h"
 #include "hrc/track_session.h"
 
 namespace {
@@ -68,7 +69,8 @@ int main(int argc, char** argv) {
     // a run folder's own config (perception mode, goal filter, line capacities) unless --config
     const std::filesystem::path run_config = std::filesystem::path(o.policy) / "config.yaml";
     if (common.config_file.empty() && !o.policy.empty() &&
-        std::filesystem::is_directory(o.policy) && std::filesystem::is_regular_file(run_config)) {
+        hrc::KindOfPath(o.policy) == hrc::PathKind::kFolder &&
+        hrc::KindOfPath(run_config.string()) == hrc::PathKind::kFile) {
       common.config_file = run_config.string();
       std::fprintf(stderr, "config: %s (the run's; --config FILE for another)\n",
                    common.config_file.c_str());
@@ -103,7 +105,7 @@ int main(int argc, char** argv) {
     }
     if (o.policy.empty()) throw hrc_app::UsageError("--policy is required");
     if (!token_file.empty()) o.token = hrc_app::ReadTokenFile(token_file);
-    if (!std::filesystem::exists(o.policy)) {
+    if (hrc::KindOfPath(o.policy) == hrc::PathKind::kMissing) {
       throw hrc_app::UsageError("--policy '" + o.policy +
                                 "': no such checkpoint or run folder (hrc_serve serves trained "
                                 "policies; baselines read the twin)");
@@ -127,7 +129,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "reloaded: serving %s\n", server->Reload().c_str());
           } catch (const std::exception& e) {
             std::fprintf(stderr, "reload refused, still serving %s: %s\n",
-                         server->policy_id().c_str(), e.what());
+                         server->policy_id().c_str(), hrc::PrintableLine(e.what()).c_str());
           }
         }
       }

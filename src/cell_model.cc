@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
+#include <filesystem>
 #include <mutex>
+#include <vector>
 
 #include "default_cell_xml.h"
+#include "hrc/file_io.h"
 
 namespace hrc {
 namespace {
@@ -46,13 +48,91 @@ std::vector<int> Numbered(const mjModel* m, const std::string& prefix, int n,
   return out;
 }
 
-// world positions of the sites and bodies at the model's reference configuration
+// a number as the MJCF would spell it
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+// the files an MJCF text includes (<include file="..."/>), as written
+std::vector<std::string> IncludedFiles(const std::string& xml) {
+  std::vector<std::string> files;
+  for (size_t at = xml.find("<include"); at != std::string::npos;
+       at = xml.find("<include", at + 8)) {
+    const size_t end = xml.find('>', at);
+    const size_t attr = xml.find("file", at);
+    if (end == std::string::npos || attr == std::string::npos || attr > end) continue;
+    const size_t open = xml.find_first_of("\"'", attr);
+    if (open == std::string::npos || open > end) continue;
+    const size_t close = xml.find(xml[open], open + 1);
+    if (close == std::string::npos || close > end) continue;
+    files.push_back(xml.substr(open + 1, close - open - 1));
+  }
+  return files;
+}
+
+// refuses an MJCF (with the files it includes) over kMaxMjcfBytes per file or kMaxMjcfElements
+// in all before MuJoCo parses it: a huge model would take unbounded time to load
+void CheckMjcfSize(const std::string& source, const std::string& path, int depth, int* elements) {
+  std::string xml;
+  try {
+    xml = ReadFile(path, "MJCF file", kMaxMjcfBytes);
+  } catch (const IoError& e) {
+    throw ModelError(depth == 0 ? std::string(e.what())
+                                : source + ": includes " + std::string(e.what()));
+  }
+  for (size_t at = xml.find('<'); at != std::string::npos; at = xml.find('<', at + 1)) {
+    const char next = at + 1 < xml.size() ? xml[at + 1] : '/';
+    *elements += next != '/' && next != '!' && next != '?';
+  }
+  if (*elements > kMaxMjcfElements) {
+    throw ModelError(source + ": over " + std::to_string(kMaxMjcfElements) +
+                     " XML elements (a cell needs a few hundred); not loaded");
+  }
+  if (depth >= 8) throw ModelError(source + ": includes nested over 8 deep");
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (const std::string& file : IncludedFiles(xml)) {
+    const std::filesystem::path included(file);
+    CheckMjcfSize(source, (included.is_absolute() ? included : dir / included).string(),
+                  depth + 1, elements);
+  }
+}
+
+// world positions of the sites and bodies at the model's reference configuration; every
+// coordinate the twin reads must be finite and every work point over the floor
 CellLayout ReadLayout(const mjModel* m, const std::string& source) {
   CellLayout layout;
   std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
   mj_kinematics(m, d.get());
+  const int floor = mj_name2id(m, mjOBJ_GEOM, "floor");
+  if (floor >= 0 && m->geom_type[floor] == mjGEOM_PLANE) {
+    for (int i = 0; i < 2; ++i) {
+      const double c = d->geom_xpos[3 * floor + i], half = m->geom_size[3 * floor + i];
+      if (!std::isfinite(c) || !std::isfinite(half)) {
+        throw ModelError(source + ": geom 'floor' has a position or size that is not finite");
+      }
+      if (half > 0) {  // a plane of size 0 is infinite in that direction
+        layout.floor_min[i] = c - half;
+        layout.floor_max[i] = c + half;
+      }
+    }
+  }
   auto site = [&](const char* name) {
     const mjtNum* p = d->site_xpos + 3 * Id(m, mjOBJ_SITE, name, source);
+    const std::string at = "site '" + std::string(name) + "' at (" + Num(p[0]) + ", " +
+                           Num(p[1]) + ", " + Num(p[2]) + ")";
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+      throw ModelError(source + ": " + at + ": its coordinates must be finite numbers");
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (p[i] < layout.floor_min[i] || p[i] > layout.floor_max[i]) {
+        throw ModelError(source + ": " + at + ": lies outside the floor (geom 'floor': x in [" +
+                         Num(layout.floor_min[0]) + ", " + Num(layout.floor_max[0]) +
+                         "], y in [" + Num(layout.floor_min[1]) + ", " +
+                         Num(layout.floor_max[1]) + "])");
+      }
+    }
     return Point3{p[0], p[1], p[2]};
   };
   for (int p = 0; p < kNumPlaces; ++p) layout.place[p] = site(PlaceTable()[p].site);
@@ -62,32 +142,29 @@ CellLayout ReadLayout(const mjModel* m, const std::string& source) {
   }
   layout.robot_home = site(kRobotHomeSite);
   const int rail = Id(m, mjOBJ_JOINT, "rail", source);
-  if (!m->jnt_limited[rail] || !(m->jnt_range[2 * rail] < m->jnt_range[2 * rail + 1])) {
-    throw ModelError(source + ": joint 'rail' needs a range (the carriage's travel)");
+  if (!m->jnt_limited[rail] || !std::isfinite(m->jnt_range[2 * rail]) ||
+      !std::isfinite(m->jnt_range[2 * rail + 1]) ||
+      !(m->jnt_range[2 * rail] < m->jnt_range[2 * rail + 1])) {
+    throw ModelError(source + ": joint 'rail' needs a finite range (the carriage's travel)");
   }
   layout.rail_min = m->jnt_range[2 * rail];
   layout.rail_max = m->jnt_range[2 * rail + 1];
-  layout.rail_y = d->xpos[3 * Id(m, mjOBJ_BODY, "carriage", source) + 1];
+  const mjtNum* carriage = d->xpos + 3 * Id(m, mjOBJ_BODY, "carriage", source);
+  if (!std::isfinite(carriage[0]) || !std::isfinite(carriage[1]) || !std::isfinite(carriage[2])) {
+    throw ModelError(source + ": body 'carriage': its position must be finite numbers");
+  }
+  layout.rail_y = carriage[1];
   const int human = Id(m, mjOBJ_GEOM, "human", source);
   if (m->geom_type[human] != mjGEOM_BOX) {
     throw ModelError(source + ": geom 'human' must be a box (the human volume)");
   }
-  for (int i = 0; i < 3; ++i) layout.human_half[i] = m->geom_size[3 * human + i];
-  const int floor = mj_name2id(m, mjOBJ_GEOM, "floor");
-  if (floor >= 0 && m->geom_type[floor] == mjGEOM_PLANE) {
-    for (int i = 0; i < 2; ++i) {
-      layout.floor_min[i] = d->geom_xpos[3 * floor + i] - m->geom_size[3 * floor + i];
-      layout.floor_max[i] = d->geom_xpos[3 * floor + i] + m->geom_size[3 * floor + i];
+  for (int i = 0; i < 3; ++i) {
+    layout.human_half[i] = m->geom_size[3 * human + i];
+    if (!std::isfinite(layout.human_half[i]) || layout.human_half[i] <= 0) {
+      throw ModelError(source + ": geom 'human': its size must be positive finite numbers");
     }
   }
   return layout;
-}
-
-// a number as the MJCF would spell it
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%g", v);
-  return buf;
 }
 
 }  // namespace
@@ -159,7 +236,8 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
       mj_deleteVFS(&vfs);
     } else {
       cell->source_ = mjcf_path;
-      if (!std::ifstream(mjcf_path)) throw ModelError(mjcf_path + ": cannot read MJCF file");
+      int elements = 0;
+      CheckMjcfSize(mjcf_path, mjcf_path, 0, &elements);
       cell->model_ = mj_loadXML(mjcf_path.c_str(), nullptr, error, sizeof(error));
     }
   } catch (const MujocoError& e) {

@@ -318,6 +318,7 @@ const std::vector<Param>& Schema() {
         Real("perception.intent_switch_rate", HRC_FIELD(perception.intent_switch_rate), 0, 10));
     p.push_back(Real("perception.intent_speed_window_s",
                      HRC_FIELD(perception.intent_speed_window_s), 0.05, 5));
+    p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
 
     p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
     p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
@@ -559,6 +560,11 @@ void Validate(const Config& c) {
   if (c.process.order_crates_a + c.process.order_crates_b < 1) {
     throw ConfigError(
         "config: keys 'process.order_crates_a' + 'process.order_crates_b' must be >= 1");
+  }
+  if (c.human_source.source == HumanSource::kFsm && !c.human_source.trace.empty()) {
+    throw ConfigError("config: key 'human.trace' is set ('" + c.human_source.trace +
+                      "') but human.source is fsm, which would ignore it; set human.source=trace "
+                      "to replay it, or drop human.trace");
   }
   if (c.human_source.source == HumanSource::kTrace && c.human_source.trace.empty()) {
     throw ConfigError("config: key 'human.trace' must name a CSV file when human.source is trace");

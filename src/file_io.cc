@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -44,15 +45,76 @@ void WriteFileAtomic(const std::string& path, std::string_view bytes) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(errno, -1);
 }
 
-std::string ReadFile(const std::string& path, const std::string& what) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw IoError(path + ": cannot read " + what + " (a directory)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot read " + what + " (" + Reason(errno) + ")");
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw IoError(path + ": cannot read " + what);
-  return s.str();
+std::string DescribeFileType(unsigned mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISREG(mode)) return "a regular file";
+  return "a special file";
+}
+
+PathKind KindOfPath(const std::string& path) {
+  struct stat st;
+  if (path.empty()) return PathKind::kMissing;
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ELOOP) return PathKind::kLinkLoop;
+    return errno == ENOENT || errno == ENOTDIR ? PathKind::kMissing : PathKind::kUnusable;
+  }
+  if (S_ISREG(st.st_mode)) return PathKind::kFile;
+  if (S_ISDIR(st.st_mode)) return PathKind::kFolder;
+  return PathKind::kSpecial;
+}
+
+std::string ReadFile(const std::string& path, const std::string& what, size_t max_bytes) {
+  if (path.empty()) throw IoError("cannot read " + what + ": empty path");
+  // refuse what is not a regular file before opening it: open() of a FIFO waits for a writer
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) {
+    const int error = errno;
+    if (error == ELOOP) {
+      throw IoError(path + ": cannot read " + what +
+                    " (a loop of symbolic links: the link never reaches a file)");
+    }
+    throw IoError(path + ": cannot read " + what + " (" + Reason(error) + ")");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    throw IoError(path + ": cannot read " + what + " (" + DescribeFileType(st.st_mode) +
+                  ", expected a regular file)");
+  }
+  if (static_cast<uint64_t>(st.st_size) > max_bytes) {
+    throw IoError(path + ": cannot read " + what + " (" + std::to_string(st.st_size) +
+                  " bytes, over the limit of " + std::to_string(max_bytes) + ")");
+  }
+  // O_NONBLOCK: a file swapped for a FIFO since the check cannot block the open
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw IoError(path + ": cannot read " + what + " (" + Reason(errno) + ")");
+  struct stat opened;
+  if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) {
+    ::close(fd);
+    throw IoError(path + ": cannot read " + what + " (not a regular file)");
+  }
+  std::string text;
+  char buf[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fd, buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int error = errno;
+      ::close(fd);
+      throw IoError(path + ": cannot read " + what + " (" + Reason(error) + ")");
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<size_t>(n));
+    if (text.size() > max_bytes) {
+      ::close(fd);
+      throw IoError(path + ": cannot read " + what + " (over the limit of " +
+                    std::to_string(max_bytes) + " bytes)");
+    }
+  }
+  ::close(fd);
+  return text;
 }
 
 void PrepareOutputFile(const std::string& option, const std::string& path) {

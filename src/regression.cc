@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "hrc/file_io.h"
 #include "hrc/policy.h"
 
 namespace hrc {
@@ -64,10 +65,14 @@ std::string Baseline::ResolvePolicyPath(const BaselineEntry& entry) const {
 
 Baseline LoadBaseline(const std::string& path) {
   YAML::Node root;
+  std::string text;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot read baseline file");
+    text = ReadFile(path, "baseline file");
+  } catch (const IoError& e) {
+    throw ConfigError(e.what());  // a baseline that cannot be read is bad input
+  }
+  try {
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " +
                       e.msg);

@@ -12,7 +12,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
     vec_env gae ppo ppo_math ppo_grad sweep regression timeline plot renderer video episode_video scene apps
     thread_pool file_io hostile rollout frontier tracker intent human_trace distributed
-    cell_state track_session server remote_policy)
+    cell_state track_session server remote_policy text)
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)
   target_link_libraries(${name}_test PRIVATE hrc_learner hrc_renderer hrc_test_util
@@ -38,7 +38,7 @@ foreach(name ppo_math ppo_grad)
   target_link_libraries(${name}_test PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
 endforeach()
 add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
-add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier)
+add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
 add_dependencies(distributed_test hrc_train)
 # the service's tests speak HTTP themselves
 foreach(name cell_state track_session server remote_policy)

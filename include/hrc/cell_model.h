@@ -31,6 +31,10 @@ constexpr int kRobotDof = 7;  // rail + 6 arm joints
 constexpr double kMinTimestep = 0.0005;
 constexpr double kMaxTimestep = 0.01;
 using JointVector = std::array<double, kRobotDof>;
+// the largest MJCF a cell may be, checked before MuJoCo parses it (the default cell: 16 KB and
+// about 300 elements): bytes of the file and of each file it includes, and elements of them all
+constexpr size_t kMaxMjcfBytes = size_t(4) << 20;
+constexpr int kMaxMjcfElements = 20000;
 
 // Returns the embedded default cell MJCF (mjcf/cell.xml at build time).
 const char* DefaultCellXml();

@@ -222,6 +222,9 @@ struct PerceptionConfig {
   double intent_zone_radius = 0.3;     // m: standing this close to a zone's point is working there
   double intent_switch_rate = 0.02;    // 1/s: hazard that the goal changes while walking
   double intent_speed_window_s = 0.5;  // s of measurements the velocity estimate spans
+  // hrc_serve: the fastest a human may seem to move between two streamed measurements (plus
+  // their noise); a faster pair is refused as a bad tick
+  double max_speed = 5;  // m/s
 };
 
 // What hrc_render draws and how fast the video runs.

@@ -3,6 +3,7 @@
 #ifndef HRC_FILE_IO_H_
 #define HRC_FILE_IO_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -28,9 +29,29 @@ class BusyError : public std::runtime_error {
 // and IoError names the file and the reason.
 void WriteFileAtomic(const std::string& path, std::string_view bytes);
 
+// The largest file ReadFile reads unless told otherwise (1 GiB).
+constexpr size_t kMaxReadBytes = size_t(1) << 30;
+
 // Returns the content of the regular file at `path`. Throws IoError naming `what` (e.g.
-// "config file") if it is missing, a directory or unreadable.
-std::string ReadFile(const std::string& path, const std::string& what = "file");
+// "config file") if it is missing, unreadable, larger than `max_bytes`, or not a regular file
+// (a directory, FIFO, socket or device: refused before it is opened, so a FIFO never blocks);
+// a loop of symbolic links is named as such. Every input file of the toolkit is read here.
+std::string ReadFile(const std::string& path, const std::string& what = "file",
+                     size_t max_bytes = kMaxReadBytes);
+
+// What a path names, symbolic links followed (never throws).
+enum class PathKind {
+  kMissing,   // nothing there (or a dangling link)
+  kFile,      // a regular file
+  kFolder,    // a directory
+  kSpecial,   // a FIFO, socket or device
+  kLinkLoop,  // a loop of symbolic links
+  kUnusable,  // cannot be examined (e.g. no permission on a parent folder)
+};
+PathKind KindOfPath(const std::string& path);
+
+// Returns what kind of file a stat() mode is ("a regular file", "a FIFO (named pipe)", ...).
+std::string DescribeFileType(unsigned mode);
 
 // Checks, before any work is done, that `path` can be written as the output of `option` (e.g.
 // "--csv"): creates its missing parent folders and probes that a file can be created beside it.

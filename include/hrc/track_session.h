@@ -109,6 +109,8 @@ class TrackSessions {
   IntentFilter filter_;
   int max_sessions_;
   double ttl_s_;
+  // the largest step between two measurements dt apart: max_speed * dt + jump_m_
+  double max_speed_, jump_m_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
 };

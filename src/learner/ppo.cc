@@ -894,7 +894,7 @@ std::string ReadCheckpointRunState(const std::string& path) {
 }
 
 std::string CheckpointPath(const std::string& path) {
-  if (std::filesystem::is_directory(path)) return (std::filesystem::path(path) / "checkpoint.pt");
+  if (KindOfPath(path) == PathKind::kFolder) return (std::filesystem::path(path) / "checkpoint.pt");
   return path;
 }
 

@@ -185,6 +185,21 @@ void PrepareNewRunFolder(const fs::path& dir, bool force) {
   for (const std::string& name : run_files) fs::remove(dir / name);
 }
 
+// refuses a PPO budget below one update (it would run a whole update while the run stores the
+// smaller budget); 0 is an imitation-only run
+void CheckStepBudget(long total_steps, int n_steps, int envs, int world) {
+  const long per_update = long(n_steps) * envs * world;
+  if (total_steps > 0 && total_steps < per_update) {
+    throw ConfigError("--steps " + std::to_string(total_steps) +
+                      " (learner.total_steps): below one PPO update of " +
+                      std::to_string(per_update) + " steps (learner.n_steps " +
+                      std::to_string(n_steps) + " x " + std::to_string(envs) + " environments" +
+                      (world > 1 ? " x " + std::to_string(world) + " ranks" : "") +
+                      "); give at least " + std::to_string(per_update) +
+                      " (or 0 with imitation rounds: imitation only)");
+  }
+}
+
 std::string Clock(double s) {
   char buf[32];
   int t = static_cast<int>(s);
@@ -215,7 +230,7 @@ TrainResult Train(const TrainOptions& options) {
     RunState run;
     if (o.resume) {
       // a resumed run keeps the config, environments and seed it was started with
-      if (!fs::exists(ckpt)) {
+      if (KindOfPath(ckpt.string()) == PathKind::kMissing) {
         throw CheckpointError(ckpt.string() + ": no checkpoint to resume from");
       }
       result.lock =
@@ -245,8 +260,10 @@ TrainResult Train(const TrainOptions& options) {
                              " (torchrun: --nnodes x --nproc_per_node)");
       }
       if (o.steps > 0) trained.learner.total_steps = o.steps;
+      CheckStepBudget(trained.learner.total_steps, trained.learner.n_steps, run.envs, run.world);
       run.config_yaml = ToYaml(trained);
     } else {
+      CheckStepBudget(o.config.learner.total_steps, o.config.learner.n_steps, o.envs, world);
       std::error_code ec;
       fs::create_directories(dir, ec);
       if (ec || !fs::is_directory(dir)) {
@@ -313,7 +330,7 @@ TrainResult Train(const TrainOptions& options) {
   if (o.resume) {
     trainer.Load(ckpt.string(), &env);
     update = static_cast<int>(trainer.timesteps() / per_update);
-    if (lc.total_steps < trainer.timesteps()) {
+    if (long(total_updates) * per_update < trainer.timesteps()) {
       throw RunFolderError("--steps " + std::to_string(lc.total_steps) + ": below the " +
                            std::to_string(trainer.timesteps()) + " steps the run in " +
                            dir.string() + " has made");

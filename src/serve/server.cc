@@ -21,6 +21,7 @@
 #include "hrc/file_io.h"
 #include "hrc/policy.h"
 #include "hrc/ppo.h"
+#include "hrc/text.h"
 #include "hrc/track_session.h"
 
 namespace hrc {
@@ -40,8 +41,19 @@ bool IsLoopback(const std::string& host) {
 HttpReply Error(int status, const std::string& what) {
   HttpReply r;
   r.status = status;
-  r.body = nlohmann::json{{"error", what}}.dump() + "\n";
+  r.body = nlohmann::json{{"error", PrintableLine(what)}}.dump() + "\n";
   return r;
+}
+
+// the reason in a parse error of the JSON library, without its "[json.exception...] " prefix
+std::string ParseErrorReason(const std::string& what) {
+  const size_t at = what.find("] ");
+  std::string reason = at == std::string::npos ? what : what.substr(at + 2);
+  const size_t colon = reason.find(": ");
+  if (reason.rfind("parse error", 0) == 0 && colon != std::string::npos) {
+    reason = reason.substr(colon + 2);
+  }
+  return reason;
 }
 
 HttpReply Json(const nlohmann::json& j) {
@@ -144,7 +156,14 @@ struct PolicyServer::Impl {
     try {
       return nlohmann::json::parse(body);
     } catch (const nlohmann::json::parse_error& e) {
-      throw RequestError(400, std::string("malformed JSON: ") + e.what());
+      throw RequestError(400, "malformed JSON at byte " + std::to_string(e.byte) + ": " +
+                                  ParseErrorReason(e.what()));
+    } catch (const nlohmann::json::out_of_range&) {
+      // nlohmann's number overflow (e.g. 1e400): a number no double can hold
+      throw RequestError(400, "malformed JSON: a number outside the range of a double "
+                              "(about +-1.8e308)");
+    } catch (const nlohmann::json::exception&) {
+      throw RequestError(400, "malformed JSON");
     }
   }
 

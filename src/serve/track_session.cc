@@ -187,7 +187,11 @@ TrackSessions::TrackSessions(const Config& config, const CellLayout& layout, int
       tracker_(config.perception),
       filter_(config.perception, config.human, process_, layout),
       max_sessions_(max_sessions),
-      ttl_s_(ttl_s) {}
+      ttl_s_(ttl_s),
+      max_speed_(config.perception.max_speed),
+      // two measurements differ by up to 6 standard deviations of their noise (sqrt(2) sigma
+      // per coordinate, both coordinates) even when the human stands still
+      jump_m_(6 * 2 * config.perception.noise_std + 1e-6) {}
 
 std::shared_ptr<TrackSessions::Session> TrackSessions::Find(const std::string& name, double now,
                                                             bool create) {
@@ -232,9 +236,10 @@ void TrackSessions::Apply(const TrackRequest& request, TrackSessionState* s) con
   for (size_t i = 0; i < request.ticks.size(); ++i) {
     const TrackTick& tick = request.ticks[i];
     const std::string where = "field 'ticks[" + std::to_string(i) + "]";
-    if (tick.t < s->t) {
-      throw RequestError(
-          422, where + ".t' = " + Number(tick.t) + ": before the session's time " + Number(s->t));
+    if (tick.t <= s->t) {
+      throw RequestError(422, where + ".t' = " + Number(tick.t) +
+                                  ": not after the session's time " + Number(s->t) +
+                                  " (ticks move time forward)");
     }
     for (size_t j = 0; j < tick.arrived.size(); ++j) {
       const Measurement& m = tick.arrived[j];
@@ -243,10 +248,19 @@ void TrackSessions::Apply(const TrackRequest& request, TrackSessionState* s) con
         throw RequestError(422, at + Number(m.t) + ": after its tick's time " + Number(tick.t) +
                                     " (a measurement arrives after it is taken)");
       }
-      if (m.t < s->tracker.arrived.back().t) {
-        throw RequestError(422, at + Number(m.t) + ": before the latest measurement " +
-                                    Number(s->tracker.arrived.back().t) +
-                                    " (send them in time order)");
+      const Measurement& last = s->tracker.arrived.back();
+      if (m.t <= last.t) {
+        throw RequestError(422, at + Number(m.t) + ": not after the latest measurement " +
+                                    Number(last.t) + " (send each once, in time order)");
+      }
+      const double step = std::hypot(m.position[0] - last.position[0],
+                                     m.position[1] - last.position[1]);
+      if (step > max_speed_ * (m.t - last.t) + jump_m_) {
+        throw RequestError(422, where + ".arrived[" + std::to_string(j) + "]': " +
+                                    Number(step) + " m from the latest measurement in " +
+                                    Number(m.t - last.t) + " s: faster than a human (" +
+                                    "perception.max_speed " + Number(max_speed_) +
+                                    " m/s plus the measurement noise)");
       }
       tracker_.Arrive(tick.t, m, &s->tracker);
     }
