@@ -52,7 +52,10 @@ find_package(Torch REQUIRED)
 add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc
   src/learner/distributed.cc src/learner/train.cc)
 target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
+# glog: libtorch logs through it; the rendezvous silences it while a rank joins
+find_library(GLOG_LIBRARY glog REQUIRED)
+target_link_libraries(hrc_learner PUBLIC hrc_env PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen
+                      ${GLOG_LIBRARY})
 target_compile_options(hrc_learner PRIVATE ${HRC_WARNINGS})
 
 # plots (gnuplot) and episode timelines: read the twin's state, never change it
@@ -73,7 +76,7 @@ target_compile_options(hrc_renderer PRIVATE ${HRC_WARNINGS})
 # libcpp-httplib-dev, found through pkg-config: its header needs the library's build flags)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(hrc_service src/serve/cell_state.cc src/serve/track_session.cc src/serve/server.cc
+add_library(hrc_service src/serve/cell_state.cc src/serve/track_session.cc src/serve/http_server.cc src/serve/server.cc
                         src/serve/remote_policy.cc)
 target_link_libraries(hrc_service PUBLIC hrc_learner nlohmann_json::nlohmann_json
                       PRIVATE PkgConfig::HTTPLIB)

@@ -17,6 +17,7 @@
 
 #include "hrc/cell_model.h"
 #include "hrc/config.h"
+#include "hrc/distributed.h"
 #include "hrc/eval.h"
 #include "hrc/file_io.h"
 #include "hrc/policy.h"
@@ -205,7 +206,8 @@ inline int ExitCodeOf(const std::exception& e) {
   if (dynamic_cast<const hrc::IoError*>(&e)) return kExitIoFault;
   if (dynamic_cast<const hrc::ConfigError*>(&e) || dynamic_cast<const hrc::ModelError*>(&e) ||
       dynamic_cast<const hrc::CheckpointError*>(&e) ||
-      dynamic_cast<const hrc::RunFolderError*>(&e) || dynamic_cast<const UsageError*>(&e)) {
+      dynamic_cast<const hrc::RunFolderError*>(&e) || dynamic_cast<const UsageError*>(&e) ||
+      dynamic_cast<const hrc::LaunchError*>(&e)) {
     return kExitBadInput;
   }
   return kExitIoFault;  // anything else is a fault

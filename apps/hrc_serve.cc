@@ -51,10 +51,17 @@ int main(int argc, char** argv) {
   app.add_option("--port", o.port, "port (0: any free one, printed)")->check(CLI::Range(0, 65535));
   app.add_option("--token-file", token_file,
                  "file holding the bearer token every request must carry");
-  app.add_option("--threads", o.threads, "requests handled at once")->check(CLI::Range(1, 256));
+  app.add_option("--threads", o.threads, "requests handled at once (connections do not count)")
+      ->check(CLI::Range(1, 256));
+  app.add_option("--max-connections", o.max_connections,
+                 "connections open at once (one more gets 503)")
+      ->check(CLI::Range(1, 4096));
+  app.add_option("--keep-alive", o.keep_alive_s, "s an idle connection stays open")
+      ->check(CLI::Range(0.1, 3600.0));
   app.add_option("--max-body", o.max_body_bytes, "largest request body, bytes")
       ->check(CLI::Range(size_t(256), size_t(64) << 20));
-  app.add_option("--read-timeout", o.read_timeout_s, "s a client may take to send its request")
+  app.add_option("--read-timeout", o.read_timeout_s,
+                 "s a request may take to arrive whole, from its first byte (else 408)")
       ->check(CLI::Range(0.01, 600.0));
   app.add_option("--max-sessions", o.max_sessions,
                  "tracked mode: cell sessions (goal filters) live at once")

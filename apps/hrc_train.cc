@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   hrc_app::AddCommonOptions(&app, &common);
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
-  return hrc_app::Run([&] {
+  const int code = hrc_app::Run([&] {
     if (!resume.empty()) {
       // a run resumes as it started: what would change it is refused, not ignored
       for (const char* flag : {"--out", "--envs", "--seed", "--config", "--set", "--force"}) {
@@ -97,4 +97,11 @@ int main(int argc, char** argv) {
     if (!r.evaluation.empty()) std::cout << hrc::MarkdownTable(r.evaluation);
     return 0;
   });
+  if (code != 0) {
+    // a rendezvous that did not complete leaves libtorch's joining thread behind, in a wait of
+    // its own: end without running destructors under it (every output is written and synced)
+    std::fflush(nullptr);
+    std::_Exit(code);
+  }
+  return code;
 }

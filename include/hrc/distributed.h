@@ -22,6 +22,13 @@ class DistributedError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Thrown for a malformed or inconsistent launch variable (WORLD_SIZE=two, RANK >= WORLD_SIZE, a
+// port out of range): bad input, nothing was attempted.
+class LaunchError : public DistributedError {
+ public:
+  using DistributedError::DistributedError;
+};
+
 // Where this process stands in a distributed run, as torchrun (or the user) describes it in the
 // environment: RANK, WORLD_SIZE, LOCAL_RANK, LOCAL_WORLD_SIZE, MASTER_ADDR, MASTER_PORT, and
 // TORCHELASTIC_USE_AGENT_STORE / TORCHELASTIC_RESTART_COUNT (under torchrun's static rendezvous
@@ -36,8 +43,8 @@ struct ProcessGroupInfo {
 };
 
 // Reads the process group's description from the environment. Without WORLD_SIZE, returns a
-// single-process description (present = false). Throws DistributedError naming the variable and
-// its accepted values for a malformed or inconsistent one (e.g. RANK outside [0, WORLD_SIZE)).
+// single-process description (present = false). Throws LaunchError naming the variable and its
+// accepted values for a malformed or inconsistent one (e.g. RANK outside [0, WORLD_SIZE)).
 ProcessGroupInfo ProcessGroupFromEnvironment();
 
 // The collectives the learner needs. Every rank must call the same collectives in the same
@@ -68,9 +75,14 @@ class Collective {
 };
 
 // Joins the process group `info` describes (TCPStore rendezvous, then a Gloo group over TCP)
-// within `timeout_s`, which also bounds every later collective: a rank that dies or stops
-// answering ends the others' collectives with a DistributedError naming it. Throws
-// DistributedError if the rendezvous does not complete in time.
+// within `timeout_s` (plus at most kJoinMarginS), which also bounds every later collective: a
+// rank that dies or stops answering ends the others' collectives with a DistributedError naming
+// it. Throws DistributedError, one line naming the address and what answered there, if the
+// rendezvous does not complete in time, its port is taken by another program (rank 0), or what
+// listens there is no rendezvous store (a program that sends other bytes or never answers:
+// probed first by a store client in a child process, since such bytes make libtorch's client
+// thread end the process). libtorch's own log lines are silenced while it joins.
+constexpr double kJoinMarginS = 2;
 std::unique_ptr<Collective> JoinProcessGroup(const ProcessGroupInfo& info, double timeout_s);
 
 // Runs `produce` on rank 0 and returns its result on every rank (a collective). If `produce`

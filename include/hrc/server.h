@@ -18,8 +18,14 @@ struct ServerOptions {
   int port = 8080;                 // 0: any free port (see PolicyServer::port)
   std::string token;               // the bearer token every request must carry ("" : none)
   size_t max_body_bytes = 64 * 1024;
-  double read_timeout_s = 5;  // a client that sends its request slower than this is dropped
-  int threads = 8;            // requests handled at once
+  // a request must arrive whole (line, headers and body) within this many seconds from its
+  // first byte, else 408 and the connection is closed: a client that dribbles cannot hold on
+  double read_timeout_s = 5;
+  int threads = 8;  // requests handled at once (the handlers; connections do not count)
+  // connections open at once, each on a thread of its own that waits for its client's bytes
+  // (a slow client never holds a handler); one more is answered 503 and closed
+  int max_connections = 256;
+  double keep_alive_s = 60;  // an idle keep-alive connection is closed after this long
   // tracked mode: the cell sessions (POST /v1/track)
   int max_sessions = 64;       // live at once
   double session_ttl_s = 600;  // a session unused this long is forgotten
@@ -37,8 +43,8 @@ struct HttpReply {
 
 // Serves one policy at a time: POST /v1/act, GET /v1/schema, /v1/health, /v1/metrics,
 // POST /v1/reload, and in tracked mode POST /v1/track (a goal filter per cell session).
-// Thread-safe: Handle runs on the listener's worker threads; a reload swaps the policy
-// atomically while requests in flight finish on the old one.
+// Thread-safe: Handle runs on the connections' threads, at most options.threads at once; a
+// reload swaps the policy atomically while requests in flight finish on the old one.
 class PolicyServer {
  public:
   // Loads options.policy for `config`'s perception mode (tracked mode: with the cell model of
@@ -61,9 +67,8 @@ class PolicyServer {
 
   // Binds options.host:port (throws std::runtime_error naming the address if it cannot), then
   // serves until Stop. Call from one thread; Stop from any (also before Listen returns). After
-  // Stop, Listen returns once the requests in flight are answered and the clients' keep-alive
-  // connections are closed (by the client, or after 60 s idle: cpp-httplib 0.11 does not cut
-  // them short, so hrc_serve exits after a grace period instead of waiting).
+  // Stop, Listen returns once the requests in flight are answered (within about 0.1 s for
+  // idle and still-arriving requests, which are dropped).
   void Listen();
   void Stop();
 

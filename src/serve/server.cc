@@ -12,17 +12,20 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <semaphore>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
 #include "hrc/cell_model.h"
 #include "hrc/cell_state.h"
+#include "hrc/eval.h"
 #include "hrc/file_io.h"
 #include "hrc/policy.h"
 #include "hrc/ppo.h"
 #include "hrc/text.h"
 #include "hrc/track_session.h"
+#include "http_server.h"
 
 namespace hrc {
 namespace {
@@ -54,6 +57,12 @@ std::string ParseErrorReason(const std::string& what) {
     reason = reason.substr(colon + 2);
   }
   return reason;
+}
+
+// the content types httplib parses as forms (and whose bodies it limits to 8 KiB)
+bool IsFormType(const std::string& type) {
+  return type.rfind("application/x-www-form-urlencoded", 0) == 0 ||
+         type.rfind("multipart/form-data", 0) == 0;
 }
 
 HttpReply Json(const nlohmann::json& j) {
@@ -111,7 +120,8 @@ struct PolicyServer::Impl {
   size_t latency_next = 0;
   long reloads = 0;
 
-  httplib::Server http;
+  std::unique_ptr<BoundedHttpServer> http;
+  std::unique_ptr<std::counting_semaphore<>> handlers;  // options.threads at once
   mutable std::mutex listen_mutex;
   mutable std::condition_variable listen_cv;
   int bound_port = 0;
@@ -275,6 +285,17 @@ PolicyServer::PolicyServer(const Config& config, ServerOptions options)
   if (m.options.max_sessions < 1 || !(m.options.session_ttl_s > 0)) {
     throw std::invalid_argument("--max-sessions and --session-ttl must be positive");
   }
+  if (m.options.threads < 1 || m.options.max_connections < 1 ||
+      !(m.options.read_timeout_s > 0) || !(m.options.keep_alive_s > 0)) {
+    throw std::invalid_argument(
+        "--threads, --max-connections, --read-timeout and --keep-alive must be positive");
+  }
+  HttpLimits limits;
+  limits.request_timeout_s = m.options.read_timeout_s;
+  limits.keep_alive_s = m.options.keep_alive_s;
+  limits.max_connections = m.options.max_connections;
+  m.http = std::make_unique<BoundedHttpServer>(limits);
+  m.handlers = std::make_unique<std::counting_semaphore<>>(m.options.threads);
   m.policy = m.Load(m.options.policy);
   if (m.mode == PerceptionMode::kTracked) {
     m.sessions = std::make_unique<TrackSessions>(config, CellModel::Load(config.env.mjcf)->layout(),
@@ -362,44 +383,65 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
 
 void PolicyServer::Listen() {
   Impl& m = *impl_;
-  const int threads = std::max(1, m.options.threads);
-  m.http.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-  m.http.set_payload_max_length(m.options.max_body_bytes);
-  const auto timeout = std::chrono::microseconds(int64_t(m.options.read_timeout_s * 1e6));
-  m.http.set_read_timeout(std::chrono::duration_cast<std::chrono::seconds>(timeout).count(),
-                          timeout.count() % 1000000);
-  m.http.set_write_timeout(5, 0);
-  m.http.set_tcp_nodelay(true);
-  // a controller keeps its connection: httplib would close it after 5 requests (and Debian's
-  // build listens with a backlog of 5, so reconnect bursts can wait a SYN retransmit, ~1 s)
-  m.http.set_keep_alive_max_count(1 << 30);
-  m.http.set_keep_alive_timeout(60);
+  httplib::Server& http = *m.http;
+  http.set_payload_max_length(m.options.max_body_bytes);
+  http.set_tcp_nodelay(true);
   auto serve = [this](const httplib::Request& req, httplib::Response& res) {
-    HttpReply r = Handle(req.method, req.path, req.get_header_value("Authorization"), req.body);
+    HttpReply r;
+    const std::string type = req.get_header_value("Content-Type");
+    if (IsFormType(type)) {
+      r = Error(415, "Content-Type " + type + ": send the body as application/json");
+      impl_->Count(req.path, r.status, 0, false);
+    } else {
+      // the handlers run at most options.threads at once; connections wait here, not in line
+      // for a thread
+      impl_->handlers->acquire();
+      try {
+        r = Handle(req.method, req.path, req.get_header_value("Authorization"), req.body);
+      } catch (...) {
+        impl_->handlers->release();
+        throw;
+      }
+      impl_->handlers->release();
+    }
     res.status = r.status;
     res.set_content(r.body, r.content_type.c_str());
   };
-  m.http.Get(".*", serve);
-  m.http.Post(".*", serve);
-  m.http.Put(".*", serve);
-  m.http.Delete(".*", serve);
+  http.Get(".*", serve);
+  http.Post(".*", serve);
+  http.Put(".*", serve);
+  http.Delete(".*", serve);
   // what httplib refuses itself (a body over the limit, a bad request line) gets a JSON line too
   const size_t limit = m.options.max_body_bytes;
-  m.http.set_error_handler([this, limit](const httplib::Request& req, httplib::Response& res) {
+  const double read_timeout = m.options.read_timeout_s;
+  http.set_error_handler([this, limit, read_timeout](const httplib::Request& req,
+                                                     httplib::Response& res) {
     if (!res.body.empty()) return;
     std::string what = "bad request";
-    if (res.status == 413) what = "body over the limit of " + std::to_string(limit) + " bytes";
-    if (res.status == 408) what = "request not received within the read timeout";
+    const std::string type = req.get_header_value("Content-Type");
+    if (BoundedHttpServer::RequestTimedOut()) {
+      res.status = 408;
+      what = "request not received whole within " + FormatSignificant(read_timeout, 6) +
+             " s of its first byte (--read-timeout)";
+    } else if (IsFormType(type)) {
+      // httplib reads form bodies with a limit of its own (8 KiB); the type is refused anyway
+      res.status = 415;
+      what = "Content-Type " + type + ": send the body as application/json";
+    } else if (res.status == 413) {
+      what = "body over the limit of " + std::to_string(limit) + " bytes (--max-body)";
+    } else if (res.status == 414) {
+      what = "request line over cpp-httplib's limit of 8192 bytes";
+    }
     res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
     impl_->Count(req.path, res.status, 0, false);
   });
   int port = m.options.port;
   bool ok;
   if (port == 0) {
-    port = m.http.bind_to_any_port(m.options.host.c_str());
+    port = http.bind_to_any_port(m.options.host.c_str());
     ok = port > 0;
   } else {
-    ok = m.http.bind_to_port(m.options.host.c_str(), port);
+    ok = http.bind_to_port(m.options.host.c_str(), port);
   }
   {
     std::lock_guard<std::mutex> lock(m.listen_mutex);
@@ -411,13 +453,13 @@ void PolicyServer::Listen() {
     throw std::runtime_error(m.options.host + ":" + std::to_string(m.options.port) +
                              ": cannot listen (address in use or not available)");
   }
-  if (!m.stop_requested) m.http.listen_after_bind();
+  if (!m.stop_requested) http.listen_after_bind();
 }
 
 void PolicyServer::Stop() {
   if (!impl_) return;
   impl_->stop_requested = true;
-  impl_->http.stop();
+  if (impl_->http) impl_->http->stop();
 }
 
 int PolicyServer::port() const {
