@@ -113,10 +113,15 @@ inline std::vector<std::string> ProfileFiles(const std::string& dir) {
   return files;
 }
 
-// Returns the bearer token in `path` (trailing whitespace dropped). Throws IoError if it cannot
-// be read and UsageError if it is empty.
+// Returns the bearer token in `path` (trailing whitespace dropped). Throws UsageError if it
+// cannot be read or is empty.
 inline std::string ReadTokenFile(const std::string& path) {
-  std::string token = hrc::ReadFile(path, "token file");
+  std::string token;
+  try {
+    token = hrc::ReadFile(path, "token file");
+  } catch (const hrc::IoError& e) {
+    throw UsageError(std::string("--token-file ") + e.what());
+  }
   while (!token.empty() && std::isspace(static_cast<unsigned char>(token.back()))) {
     token.pop_back();
   }

@@ -1,8 +1,13 @@
 // hrc_bench: speed of the twin and the environment, against MuJoCo's own stepping of the same
 // MJCF in the same run.
+#include <arpa/inet.h>
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -292,6 +297,71 @@ struct ServeNumbers {
   double track_p50_ms = 0, track_p99_ms = 0, decision_p99_ms = 0;  // tracked mode
   double track_bytes = 0, track_ticks = 0;  // tracked mode: mean per track request
   long rss_before = 0, rss_after = 0;
+  int slow_connected = 0;  // slow clients connected when the load started
+  long slow_drops = 0;     // times the server dropped one (--read-timeout), each reconnecting
+};
+
+// `n` broken clients that send a request one byte every 100 ms on connections of their own
+// (reconnecting when the server drops them), until destroyed; loopback only
+class SlowClients {
+ public:
+  SlowClients(int port, int n) : port_(port), fds_(n, -1) {
+    if (n > 0) thread_ = std::thread([this] { Run(); });
+  }
+  ~SlowClients() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    for (int fd : fds_) {
+      if (fd >= 0) close(fd);
+    }
+  }
+  int connected() const { return connected_; }
+  long drops() const { return drops_; }
+
+ private:
+  void Run() {
+    const std::string request =
+        "POST /v1/act HTTP/1.1\r\nHost: bench\r\nContent-Length: 100000\r\n\r\n";
+    std::vector<size_t> at(fds_.size(), 0);
+    while (!stop_) {
+      int live = 0;
+      for (size_t i = 0; i < fds_.size(); ++i) {
+        if (fds_[i] < 0) {
+          fds_[i] = ConnectLoopback();
+          at[i] = 0;
+        }
+        if (fds_[i] < 0) continue;
+        const char byte = request[at[i]++ % request.size()];
+        if (send(fds_[i], &byte, 1, MSG_NOSIGNAL) != 1) {
+          close(fds_[i]);
+          fds_[i] = -1;
+          ++drops_;
+          continue;
+        }
+        ++live;
+      }
+      connected_ = live;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  int ConnectLoopback() const {
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    addr.sin_port = htons(static_cast<uint16_t>(port_));
+    if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+      close(fd);
+      return -1;
+    }
+    return fd;
+  }
+  int port_;
+  std::vector<int> fds_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> connected_{0};
+  std::atomic<long> drops_{0};
+  std::thread thread_;
 };
 
 // the median and 99th percentile of `v` (sorted in place)
@@ -302,7 +372,7 @@ std::pair<double, double> Quantiles(std::vector<double>* v) {
 }
 
 ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, int clients,
-                          int requests, uint64_t seed) {
+                          int requests, int slow, uint64_t seed) {
   const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
   // every decision of a greedy episode: its act body and (tracked) its track body, with the
   // session named by each client
@@ -354,6 +424,15 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
   hrc::PolicyServer server(config, o);
   std::thread listener([&] { server.Listen(); });
   const int port = server.WaitUntilListening();
+  // the broken clients dribble from before the first request to after the last
+  SlowClients slow_clients(port, slow);
+  if (slow > 0) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (slow_clients.connected() < slow && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    n.slow_connected = slow_clients.connected();
+  }
   n.rss_before = hrc::ResidentMemoryBytes();
   std::vector<std::vector<double>> latency(clients), track_latency(clients), decision(clients);
   std::vector<long> errors(clients, 0);
@@ -398,6 +477,7 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
   for (std::thread& t : threads) t.join();
   n.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   n.rss_after = hrc::ResidentMemoryBytes();
+  n.slow_drops = slow_clients.drops();
   connections.clear();  // the server's workers hold idle keep-alive connections until closed
   server.Stop();
   listener.join();
@@ -449,7 +529,7 @@ int main(int argc, char** argv) {
   app.add_option("--repeats", repeats, "interleaved rounds; the best of each figure is reported")
       ->check(CLI::Range(1, 100));
   std::string serve_policy;
-  int serve_clients = 8, serve_requests = 5000;
+  int serve_clients = 8, serve_requests = 5000, serve_slow = 0;
   app.add_option("--serve-load", serve_policy,
                  "instead: load-test hrc_serve serving this run folder or checkpoint "
                  "(--serve-clients x --serve-requests act requests over loopback)");
@@ -457,6 +537,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 256));
   app.add_option("--serve-requests", serve_requests, "requests per client of --serve-load")
       ->check(CLI::Range(1, 10000000));
+  app.add_option("--serve-slow", serve_slow,
+                 "broken clients connected during --serve-load, each sending a request one "
+                 "byte every 100 ms")
+      ->check(CLI::Range(0, 200));
   hrc_app::AddCommonOptions(&app, &common);
   if (auto code = hrc_app::Parse(&app, argc, argv)) return *code;
 
@@ -468,7 +552,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "serve: %d clients x %d requests to hrc_serve (%s)...\n", serve_clients,
                    serve_requests, serve_policy.c_str());
       const ServeNumbers n =
-          MeasureServe(config, serve_policy, serve_clients, serve_requests, seed);
+          MeasureServe(config, serve_policy, serve_clients, serve_requests, serve_slow, seed);
       nlohmann::ordered_json j;
       j["machine"] = {{"cpu", CpuName()}, {"threads", hrc::HardwareThreads()}};
       j["serve"] = {{"policy", serve_policy},
@@ -481,7 +565,10 @@ int main(int argc, char** argv) {
                     {"latency_p99_ms", n.p99_ms},
                     {"latency_max_ms", n.max_ms},
                     {"rss_before_bytes", n.rss_before},
-                    {"rss_after_bytes", n.rss_after}};
+                    {"rss_after_bytes", n.rss_after},
+                    {"slow_clients", serve_slow},
+                    {"slow_clients_connected", n.slow_connected},
+                    {"slow_client_drops", n.slow_drops}};
       if (config.perception.mode == hrc::PerceptionMode::kTracked) {
         j["serve"]["layout"] = "tracked";
         j["serve"]["track_latency_p50_ms"] = n.track_p50_ms;

@@ -81,7 +81,7 @@ std::string ReadFile(const std::string& path, const std::string& what, size_t ma
   }
   if (!S_ISREG(st.st_mode)) {
     throw IoError(path + ": cannot read " + what + " (" + DescribeFileType(st.st_mode) +
-                  ", expected a regular file)");
+                  (S_ISDIR(st.st_mode) ? ")" : ", not a regular file)"));
   }
   if (static_cast<uint64_t>(st.st_size) > max_bytes) {
     throw IoError(path + ": cannot read " + what + " (" + std::to_string(st.st_size) +

@@ -41,6 +41,6 @@ add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc
 add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
 add_dependencies(distributed_test hrc_train)
 # the service's tests speak HTTP themselves
-foreach(name cell_state track_session server remote_policy)
+foreach(name cell_state track_session server remote_policy hostile)
   target_link_libraries(${name}_test PRIVATE hrc_service PkgConfig::HTTPLIB)
 endforeach()

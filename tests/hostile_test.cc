@@ -1,12 +1,20 @@
 // Hostile and careless input to the apps (README "Exit codes"): every case is refused with one
 // clear line naming the file, key or value and the rule, a documented exit code, and no partial
 // output left behind; runs are never mixed up or lost.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <httplib.h>
+#include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -301,6 +309,15 @@ TEST(HostileTest, EditedRunConfigIsRefusedOnResume) {
   EXPECT_EQ(Slurp(dir + "/metrics.csv"), metrics);  // no rows lost
 }
 
+TEST(HostileTest, StepBudgetBelowOneUpdateIsRefused) {
+  // 2 envs x 32 steps: an update is 64 steps
+  const std::string dir = Fresh("below_update") + "/run";
+  ExpectFailure("hrc_train --steps 40 --out " + dir + kTinyRun, kExitBadInput,
+                {"--steps 40 (learner.total_steps): below one PPO update of 64 steps",
+                 "learner.n_steps 32 x 2 environments", "give at least 64"});
+  EXPECT_FALSE(fs::exists(dir));  // refused before the run folder
+}
+
 TEST(HostileTest, StepBudgetIsStoredAndChecked) {
   std::string dir = Fresh("budget") + "/run";
   ASSERT_EQ(RunApp("hrc_train --steps 64 --out " + dir + kTinyRun).status, 0);
@@ -311,7 +328,10 @@ TEST(HostileTest, StepBudgetIsStoredAndChecked) {
   ASSERT_EQ(o.status, 0) << o.output;
   EXPECT_NE(o.output.find(": 64 steps"), std::string::npos) << o.output;
   ExpectFailure("hrc_train --resume " + dir + " --steps 32 --no-eval", kExitBadInput,
-                {"--steps 32: below the 64 steps"});
+                {"--steps 32 (learner.total_steps): below one PPO update of 64 steps"});
+  // a budget that is no multiple of an update runs whole updates: resuming it is no refusal
+  ASSERT_EQ(RunApp("hrc_train --resume " + dir + " --steps 100 --quiet --no-eval").status, 0);
+  EXPECT_NE(Slurp(dir + "/config.yaml").find("total_steps: 100"), std::string::npos);
   // extending stores the new budget
   ASSERT_EQ(RunApp("hrc_train --resume " + dir + " --steps 128 --quiet --no-eval").status, 0);
   EXPECT_NE(Slurp(dir + "/config.yaml").find("total_steps: 128"), std::string::npos);
@@ -444,6 +464,500 @@ TEST(HostileTest, FullDiskFailsCleanlyAndLeavesNoPartialFile) {
       << train.output;
   listing = train.output.substr(train.output.find("LISTING"));
   EXPECT_EQ(listing.find("checkpoint.pt"), std::string::npos) << listing;
+}
+
+// --- special files, links, binary input ---------------------------------------------------
+
+// a FIFO (named pipe) nobody writes to: opening it for reading would block forever
+std::string Fifo(const std::string& name) {
+  const std::string path = Fresh("fifo_" + name) + "/" + name;
+  EXPECT_EQ(mkfifo(path.c_str(), 0644), 0);
+  return path;
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST(HostileTest, FifosAreRefusedForEveryInputWithoutBlocking) {
+  const std::string fifo = Fifo("input");
+  const std::string kind = "a FIFO (named pipe), not a regular file";
+  const auto t0 = std::chrono::steady_clock::now();
+  ExpectFailure("hrc_eval --config " + fifo, kExitBadInput,
+                {fifo + ": cannot read config file (" + kind + ")"});
+  ExpectFailure("hrc_eval --episodes 1 --policy " + fifo, kExitBadInput,
+                {fifo + ": cannot read checkpoint (" + kind + ")"});
+  ExpectFailure("hrc_eval --episodes 1 --set human.source=trace --set human.trace=" + fifo,
+                kExitBadInput, {"human.trace: " + fifo, kind});
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + fifo, kExitBadInput,
+                {fifo + ": cannot read MJCF file (" + kind + ")"});
+  ExpectFailure("hrc_eval --baseline " + fifo, kExitBadInput,
+                {fifo + ": cannot read baseline file (" + kind + ")"});
+  ExpectFailure("hrc_frontier --replot " + fifo, kExitBadInput, {"--replot " + fifo, kind});
+  ExpectFailure("hrc_train --steps 64 --out " + Fresh("fifo_train") + "/run" + kTinyRun +
+                    " --set learner.imitation_rounds=1 --set learner.imitation_teacher=" + fifo,
+                kExitBadInput, {fifo, kind});
+  ExpectFailure("hrc_serve --port 0 --policy " + fifo, kExitBadInput, {fifo, kind});
+  ExpectFailure("hrc_serve --port 0 --policy " HRC_SOURCE_DIR "/docs/runs/proactive --token-file " +
+                    fifo,
+                kExitBadInput, {"--token-file", kind});
+  // a device is no file either
+  ExpectFailure("hrc_eval --config /dev/zero", kExitBadInput,
+                {"/dev/zero: cannot read config file (a character device, not a regular file)"});
+  EXPECT_LT(SecondsSince(t0), 60);
+}
+
+TEST(HostileTest, SymlinkLoopsAreBadInputInOurWords) {
+  const std::string dir = Fresh("loop");
+  fs::create_symlink(dir + "/b", dir + "/a");
+  fs::create_symlink(dir + "/a", dir + "/b");
+  const std::string loop = dir + "/a";
+  const std::string words = "(a loop of symbolic links: the link never reaches a file)";
+  ExpectFailure("hrc_eval --config " + loop, kExitBadInput, {loop + ": cannot read config file " + words});
+  ExpectFailure("hrc_eval --episodes 1 --policy " + loop, kExitBadInput,
+                {loop + ": cannot read checkpoint " + words});
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + loop, kExitBadInput, {loop, words});
+  Outcome o = ExpectFailure("hrc_serve --port 0 --policy " + loop, kExitBadInput, {loop, words});
+  EXPECT_EQ(o.output.find("filesystem error"), std::string::npos) << o.output;
+}
+
+TEST(HostileTest, BinaryInputIsEchoedEscapedAndCutShort) {
+  std::string bytes = "ssm:\n  v_human: ";
+  for (int i = 0; i < 20000; ++i) bytes += static_cast<char>((i * 37 + 11) % 256);
+  const std::string path = Temp("binary.yaml", bytes);
+  Outcome o = ExpectFailure("hrc_eval --config " + path, kExitBadInput, {path});
+  EXPECT_LT(o.output.size(), 1200u) << o.output.size();
+  // printable ASCII (or UTF-8) only, one line
+  for (size_t i = 0; i + 1 < o.output.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(o.output[i]);
+    EXPECT_TRUE(c >= 0x20 && c != 0x7f) << "byte " << int(c) << " at " << i;
+  }
+  // an unknown key made of control bytes and invalid UTF-8
+  o = ExpectFailure(std::string("hrc_eval --set \"$(printf 'ssm.v\\001\\377\\033[31m=1')\""),
+                    kExitBadInput,
+                    {"unknown key 'ssm.v\\x01\\xff\\x1b[31m'"});
+}
+
+// --- MJCF ---------------------------------------------------------------------------------
+
+TEST(HostileTest, LayoutSitesMustBeFiniteAndOverTheFloor) {
+  const std::string nan = CellWith("nan_site.xml", "<site name=\"human_feeder_a\" pos=\"0 -0.75 0\"/>",
+                                   "<site name=\"human_feeder_a\" pos=\"nan -0.75 0\"/>");
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + nan, kExitBadInput,
+                {nan + ": site 'human_feeder_a' at (nan", "its coordinates must be finite numbers"});
+  const std::string far = CellWith("far_site.xml", "<site name=\"robot_feeder_a\" pos=\"0 -0.32 0.85\"/>",
+                                   "<site name=\"robot_feeder_a\" pos=\"40 -0.32 0.85\"/>");
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + far, kExitBadInput,
+                {"site 'robot_feeder_a' at (", "lies outside the floor (geom 'floor': x in ["});
+}
+
+TEST(HostileTest, ModelsTooLargeAreRefusedBeforeParsing) {
+  std::string xml = Slurp(std::string(HRC_SOURCE_DIR) + "/mjcf/cell.xml");
+  // 30,000 extra geoms (MuJoCo would take minutes; the limit is 20,000 elements)
+  std::string geoms;
+  for (int i = 0; i < 30000; ++i) {
+    geoms += "<geom type=\"sphere\" size=\"0.01\" pos=\"0 0 " + std::to_string(i) + "\"/>\n";
+  }
+  std::string many = xml;
+  many.insert(many.find("<worldbody>") + 11, "\n" + geoms);
+  const std::string many_path = Temp("many_geoms.xml", many);
+  const auto t0 = std::chrono::steady_clock::now();
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + many_path, kExitBadInput,
+                {many_path + ": over 20000 XML elements", "not loaded"});
+  // a file over 4 MiB (a comment that long is no model)
+  std::string big = xml + "<!-- " + std::string(size_t(5) << 20, 'x') + " -->\n";
+  const std::string big_path = Temp("big.xml", big);
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + big_path, kExitBadInput,
+                {big_path + ": cannot read MJCF file (", "over the limit of 4194304)"});
+  EXPECT_LT(SecondsSince(t0), 20);
+}
+
+// --- config -------------------------------------------------------------------------------
+
+TEST(HostileTest, TraceWithoutTraceSourceIsRefused) {
+  const std::string trace = std::string(HRC_SOURCE_DIR) + "/docs/traces/fast_restocker_10min.csv";
+  ExpectFailure("hrc_eval --episodes 1 --set human.trace=" + trace, kExitBadInput,
+                {"key 'human.trace' is set", "but human.source is fsm", "human.source=trace"});
+}
+
+// --- the rendezvous -----------------------------------------------------------------------
+
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
+  socklen_t len = sizeof(addr);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  close(fd);
+  return ntohs(addr.sin_port);
+}
+
+// a program on a loopback port that is no rendezvous store: it answers every connection with
+// garbage, or accepts and stays silent; it runs until destroyed
+class FakePeer {
+ public:
+  enum Mode { kGarbage, kSilent };
+  explicit FakePeer(Mode mode) : mode_(mode) {
+    listener_ = socket(AF_INET, SOCK_STREAM, 0);
+    const int on = 1;
+    setsockopt(listener_, SOL_SOCKET, SO_REUSEADDR, &on, sizeof(on));
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    bind(listener_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
+    listen(listener_, 16);
+    socklen_t len = sizeof(addr);
+    getsockname(listener_, reinterpret_cast<sockaddr*>(&addr), &len);
+    port_ = ntohs(addr.sin_port);
+    thread_ = std::thread([this] { Serve(); });
+  }
+  ~FakePeer() {
+    stop_ = true;
+    thread_.join();
+    for (int fd : clients_) close(fd);
+    close(listener_);
+  }
+  int port() const { return port_; }
+
+ private:
+  void Serve() {
+    const std::string garbage(4096, '\xff');
+    while (!stop_) {
+      pollfd p{listener_, POLLIN, 0};
+      if (poll(&p, 1, 20) > 0) {
+        const int fd = accept(listener_, nullptr, nullptr);
+        if (fd >= 0) clients_.push_back(fd);
+      }
+      if (mode_ == kGarbage) {
+        for (int fd : clients_) send(fd, garbage.data(), garbage.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+      }
+    }
+  }
+  Mode mode_;
+  int listener_ = -1, port_ = 0;
+  std::vector<int> clients_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// hrc_train as one rank of a two-rank run at `port`, with a rendezvous timeout of 3 s
+Outcome RankAt(int rank, int port, const std::string& name) {
+  return RunCommand("WORLD_SIZE=2 RANK=" + std::to_string(rank) +
+                    " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " timeout 60 " +
+                    HRC_BINARY_DIR + "/hrc_train --steps 64 --out " + Fresh(name) + "/run" +
+                    kTinyRun + " --set distributed.timeout_s=3");
+}
+
+// one error line naming `words`, exit 3, within the timeout and the documented 2 s margin
+void ExpectRendezvousFailure(const Outcome& o, double seconds,
+                             std::initializer_list<std::string> words) {
+  EXPECT_EQ(o.status, kExitIoFault) << o.output;
+  EXPECT_LT(seconds, 3 + 2 + 1.5) << o.output;  // + process start and config
+  for (const std::string& w : words) EXPECT_NE(o.output.find(w), std::string::npos) << o.output;
+  EXPECT_EQ(std::count(o.output.begin(), o.output.end(), '\n'), 1) << o.output;  // no glog
+  EXPECT_EQ(o.output.rfind("error: distributed: rank ", 0), 0u) << o.output;
+}
+
+TEST(HostileTest, RendezvousPeerThatSendsGarbageEndsTheRankCleanly) {
+  FakePeer peer(FakePeer::kGarbage);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Outcome o = RankAt(1, peer.port(), "peer_garbage");
+  ExpectRendezvousFailure(o, SecondsSince(t0),
+                          {"rank 1 of 2: the rendezvous at 127.0.0.1:" + std::to_string(peer.port()),
+                           "not the rendezvous store's protocol"});
+}
+
+TEST(HostileTest, RendezvousPeerThatNeverAnswersEndsWithinTheTimeout) {
+  FakePeer peer(FakePeer::kSilent);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Outcome o = RankAt(1, peer.port(), "peer_silent");
+  ExpectRendezvousFailure(o, SecondsSince(t0),
+                          {"did not complete within 3 s (distributed.timeout_s)",
+                           "accepts connections but does not answer as a rendezvous store"});
+}
+
+TEST(HostileTest, RankStartedAloneEndsWithinTheTimeout) {
+  for (int rank : {0, 1}) {
+    const int port = FreePort();
+    const auto t0 = std::chrono::steady_clock::now();
+    const Outcome o = RankAt(rank, port, "alone_" + std::to_string(rank));
+    ExpectRendezvousFailure(o, SecondsSince(t0),
+                            {"did not complete within 3 s",
+                             rank == 0 ? "not every rank joined" : "nothing listens there"});
+  }
+}
+
+TEST(HostileTest, RendezvousPortHeldByAnotherProgramIsNamed) {
+  FakePeer holder(FakePeer::kSilent);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Outcome o = RankAt(0, holder.port(), "port_taken");
+  ExpectRendezvousFailure(o, SecondsSince(t0),
+                          {"port " + std::to_string(holder.port()) +
+                           " is in use by another program on this machine"});
+  EXPECT_LT(SecondsSince(t0), 5);
+}
+
+TEST(HostileTest, MalformedLaunchVariablesAreBadInput) {
+  const std::string train = std::string(HRC_BINARY_DIR) + "/hrc_train --steps 64 --out " +
+                            Fresh("launch") + "/run" + kTinyRun;
+  for (const auto& [vars, words] : std::vector<std::pair<std::string, std::string>>{
+           {"WORLD_SIZE=two", "WORLD_SIZE='two': expected an integer in [1, 65536]"},
+           {"WORLD_SIZE=2 RANK=2 MASTER_ADDR=127.0.0.1", "RANK='2': expected an integer in [0, 1]"},
+           {"WORLD_SIZE=2 RANK=1 MASTER_ADDR=127.0.0.1 MASTER_PORT=70000",
+            "MASTER_PORT='70000': expected an integer in [1, 65535]"},
+           {"RANK=1", "RANK is set but WORLD_SIZE is not"}}) {
+    const Outcome o = RunCommand(vars + " " + train);
+    EXPECT_EQ(o.status, kExitBadInput) << vars << "\n" << o.output;
+    EXPECT_NE(o.output.find(words), std::string::npos) << o.output;
+  }
+}
+
+// --- hrc_serve ----------------------------------------------------------------------------
+
+// hrc_serve started in the background on a free loopback port, stopped (SIGTERM) when destroyed
+class Serve {
+ public:
+  explicit Serve(const std::vector<std::string>& extra) {
+    port_ = FreePort();
+    std::vector<std::string> args = {std::string(HRC_BINARY_DIR) + "/hrc_serve", "--port",
+                                     std::to_string(port_)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_ = Spawn(args);
+    httplib::Client c = Client();
+    const auto t0 = std::chrono::steady_clock::now();
+    while (SecondsSince(t0) < 60) {
+      if (auto r = c.Get("/v1/health"); r && r->status == 200) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ADD_FAILURE() << "hrc_serve did not come up";
+  }
+  ~Serve() {
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  }
+  httplib::Client Client() const {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_tcp_nodelay(true);
+    c.set_read_timeout(30, 0);
+    return c;
+  }
+  int port() const { return port_; }
+
+ private:
+  int port_ = 0;
+  pid_t pid_ = -1;
+};
+
+// a raw loopback connection to `port` (-1 if it cannot connect)
+int Connect(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+// `n` clients that each send a request a byte at a time, one byte every 100 ms, reconnecting
+// when the server drops them; they run until destroyed. Counts the drops.
+class Dribblers {
+ public:
+  Dribblers(int port, int n) : port_(port), fds_(n, -1) {
+    thread_ = std::thread([this] { Run(); });
+  }
+  ~Dribblers() {
+    stop_ = true;
+    thread_.join();
+    for (int fd : fds_) {
+      if (fd >= 0) close(fd);
+    }
+  }
+  int drops() const { return drops_; }
+  int connected() const { return connected_; }
+
+ private:
+  void Run() {
+    const std::string request = "POST /v1/act HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n";
+    std::vector<size_t> at(fds_.size(), 0);
+    while (!stop_) {
+      int live = 0;
+      for (size_t i = 0; i < fds_.size(); ++i) {
+        if (fds_[i] < 0) {
+          fds_[i] = Connect(port_);
+          at[i] = 0;
+        }
+        if (fds_[i] < 0) continue;
+        const char byte = request[at[i]++ % request.size()];
+        if (send(fds_[i], &byte, 1, MSG_NOSIGNAL) != 1) {
+          close(fds_[i]);
+          fds_[i] = -1;
+          ++drops_;
+          continue;
+        }
+        ++live;
+      }
+      connected_ = live;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  int port_;
+  std::vector<int> fds_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> drops_{0}, connected_{0};
+  std::thread thread_;
+};
+
+std::string ActBody() {
+  return RunApp("hrc_serve --example-request").output;
+}
+
+TEST(HostileTest, SlowClientsDoNotDelayTheController) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "1"});
+  const std::string act = ActBody();
+  Dribblers dribblers(serve.port(), 64);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_GE(dribblers.connected(), 60);
+  httplib::Client controller = serve.Client();
+  const auto health0 = std::chrono::steady_clock::now();
+  auto health = controller.Get("/v1/health");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_LT(SecondsSince(health0), 1.0);
+  // 300 act requests while the 64 dribble (and are dropped and reconnect)
+  std::vector<double> ms;
+  for (int i = 0; i < 300; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = controller.Post("/v1/act", act, "application/json");
+    ms.push_back(SecondsSince(t0) * 1e3);
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+  }
+  std::sort(ms.begin(), ms.end());
+  // the 5 ms target is measured by hrc_bench --serve-load --serve-slow 64 (README); here, with
+  // other tests on the same cores and possibly under a sanitizer, far below the seconds a
+  // dribbler used to cost
+  EXPECT_LT(ms[ms.size() * 99 / 100], 100) << "p99 " << ms[ms.size() * 99 / 100] << " ms";
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  EXPECT_GT(dribblers.drops(), 0);  // --read-timeout 1: none kept its connection
+}
+
+TEST(HostileTest, ARequestThatArrivesTooSlowlyGets408) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "0.5"});
+  const int fd = Connect(serve.port());
+  ASSERT_GE(fd, 0);
+  const std::string head = "POST /v1/act HTTP/1.1\r\nHost: x\r\nContent-Length: 50\r\n\r\n{";
+  ASSERT_EQ(send(fd, head.data(), head.size(), MSG_NOSIGNAL), ssize_t(head.size()));
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string reply;
+  char buf[4096];
+  ssize_t n;
+  // the server answers 408 and closes the connection
+  while ((n = recv(fd, buf, sizeof(buf), 0)) > 0) reply.append(buf, n);
+  close(fd);
+  EXPECT_LT(SecondsSince(t0), 3);
+  EXPECT_EQ(reply.rfind("HTTP/1.1 408", 0), 0u) << reply;
+  EXPECT_NE(reply.find("request not received whole within 0.5 s"), std::string::npos) << reply;
+}
+
+TEST(HostileTest, NumbersAndBodiesThatMakeNoSenseGetOurWords) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive"});
+  httplib::Client c = serve.Client();
+  nlohmann::json act = nlohmann::json::parse(ActBody());
+  const std::string body = act.dump();
+  // a number no double holds
+  auto r = c.Post("/v1/act", "{\"state\": {\"rail_position\": [1e400]}, \"action_mask\": []}",
+                  "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  EXPECT_NE(r->body.find("a number outside the range of a double"), std::string::npos) << r->body;
+  EXPECT_EQ(r->body.find("json.exception"), std::string::npos) << r->body;
+  // a form-encoded body, small or over httplib's own 8 KiB form limit: the type is refused
+  for (size_t size : {size_t(100), size_t(10000)}) {
+    r = c.Post("/v1/act", std::string(size, 'a'), "application/x-www-form-urlencoded");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 415) << size << " " << r->body;
+    EXPECT_NE(r->body.find("send the body as application/json"), std::string::npos) << r->body;
+  }
+  // over --max-body: says which limit
+  r = c.Post("/v1/act", std::string(70000, ' '), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 413);
+  EXPECT_NE(r->body.find("over the limit of 65536 bytes (--max-body)"), std::string::npos);
+  // and a good request still works
+  r = c.Post("/v1/act", body, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+}
+
+TEST(HostileTest, ReloadOfAFifoIsRefusedAndTheServerLives) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--threads", "2"});
+  const std::string fifo = Fifo("reload");
+  httplib::Client c = serve.Client();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 8; ++i) {
+    auto r = c.Post("/v1/reload", nlohmann::json{{"policy", fifo}}.dump(), "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 422);
+    EXPECT_NE(r->body.find("reload refused, still serving proactive@"), std::string::npos);
+    EXPECT_NE(r->body.find("a FIFO (named pipe), not a regular file"), std::string::npos)
+        << r->body;
+  }
+  EXPECT_LT(SecondsSince(t0), 10);
+  auto health = c.Get("/v1/health");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+}
+
+TEST(HostileTest, TicksThatMakeNoSenseAreRefused) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/tracked"});
+  httplib::Client c = serve.Client();
+  nlohmann::json track = nlohmann::json::parse(
+      RunApp("hrc_serve --set perception.mode=tracked --example-track").output);
+  const double t = track["start"]["t"].get<double>();
+  const nlohmann::json position = track["start"]["position"];
+  nlohmann::json start = {{"session", "s"}, {"start", track["start"]}};
+  auto post = [&](const nlohmann::json& j) {
+    auto r = c.Post("/v1/track", j.dump(), "application/json");
+    EXPECT_TRUE(r);
+    return r ? std::make_pair(r->status, r->body) : std::make_pair(0, std::string());
+  };
+  ASSERT_EQ(post(start).first, 200);
+  // a tick at the session's own time
+  auto [same, same_body] = post({{"session", "s"}, {"ticks", {{{"t", t}}}}});
+  EXPECT_EQ(same, 422);
+  EXPECT_NE(same_body.find("not after the session's time"), std::string::npos) << same_body;
+  // a metre in a nanosecond
+  const double x = position[0].get<double>(), y = position[1].get<double>();
+  nlohmann::json jump = {
+      {"session", "s"},
+      {"ticks",
+       {{{"t", t + 0.02}, {"arrived", {{{"t", t + 1e-9}, {"position", {x + 1.0, y}}}}}}}}};
+  auto [fast, fast_body] = post(jump);
+  EXPECT_EQ(fast, 422);
+  EXPECT_NE(fast_body.find("faster than a human (perception.max_speed 5 m/s"), std::string::npos)
+      << fast_body;
+  // the same measurement time twice
+  nlohmann::json twice = {
+      {"session", "s"},
+      {"ticks",
+       {{{"t", t + 0.02},
+         {"arrived", {{{"t", t + 0.01}, {"position", {x, y}}}, {{"t", t + 0.01}, {"position", {x, y}}}}}}}}};
+  auto [dup, dup_body] = post(twice);
+  EXPECT_EQ(dup, 422);
+  EXPECT_NE(dup_body.find("not after the latest measurement"), std::string::npos) << dup_body;
+  // all or nothing: the session still takes a good tick
+  nlohmann::json good = {
+      {"session", "s"},
+      {"ticks", {{{"t", t + 0.02}, {"arrived", {{{"t", t + 0.01}, {"position", {x + 0.01, y}}}}}}}}};
+  EXPECT_EQ(post(good).first, 200);
 }
 
 }  // namespace

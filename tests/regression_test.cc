@@ -97,7 +97,9 @@ TEST_F(RegressionTest, BadFilesAreNamed) {
     LoadBaseline("/nonexistent/baseline.yaml");
     ADD_FAILURE();
   } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/baseline.yaml: cannot read baseline file");
+    EXPECT_STREQ(e.what(),
+                 "/nonexistent/baseline.yaml: cannot read baseline file (No such file or "
+                 "directory)");
   }
 }
 

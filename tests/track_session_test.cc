@@ -82,11 +82,11 @@ TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
   s.Track(Parse(StartBody("a")), 0);
   nlohmann::json good = {
       {"session", "a"},
-      {"ticks", {{{"t", 0.1}, {"arrived", {{{"t", 0.0}, {"position", {0.05, 1.0}}}}}}}}};
+      {"ticks", {{{"t", 0.1}, {"arrived", {{{"t", 0.05}, {"position", {0.05, 1.0}}}}}}}}};
   const nlohmann::json once = s.Track(Parse(good), 0);
   // a request whose last tick goes back in time: none of its ticks is applied
   nlohmann::json back = {{"session", "a"}, {"ticks", {{{"t", 0.2}}, {{"t", 0.15}}}}};
-  ExpectRefused(&s, back, 422, "ticks[1].t' = 0.15: before the session's time 0.2");
+  ExpectRefused(&s, back, 422, "ticks[1].t' = 0.15: not after the session's time 0.2");
   EXPECT_EQ(s.Track(Parse({{"session", "a"}}), 0)["t"], once["t"]);
   ExpectRefused(&s,
                 {{"session", "a"},
@@ -95,7 +95,7 @@ TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
   ExpectRefused(&s,
                 {{"session", "a"},
                  {"ticks", {{{"t", 0.3}, {"arrived", {{{"t", -1.0}, {"position", {0, 0}}}}}}}}},
-                422, "before the latest measurement");
+                422, "not after the latest measurement");
   ExpectRefused(&s, {{"session", "b"}, {"ticks", nlohmann::json::array()}}, 404,
                 "session 'b': unknown or expired");
   ExpectRefused(&s, {{"session", "a"}, {"ticks", {{{"t", "soon"}}}}}, 422,
@@ -114,7 +114,7 @@ TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
   // a start whose ticks are refused leaves no session behind
   nlohmann::json bad_start = StartBody("d", 5);
   bad_start["ticks"] = {{{"t", 4.0}}};
-  ExpectRefused(&s, bad_start, 422, "before the session's time 5");
+  ExpectRefused(&s, bad_start, 422, "not after the session's time 5");
   EXPECT_EQ(s.size(0), 1);
   // values the filter's arithmetic would overflow on
   ExpectRefused(&s,
@@ -129,7 +129,7 @@ TEST_F(TrackSessionTest, BadTicksAreRefusedAndLeaveTheSessionAsItWas) {
       &near_zero,
       {{"session", "z"},
        {"ticks", {{{"t", 1e-307}, {"arrived", {{{"t", 1e-307}, {"position", {999.0, 0}}}}}}}}},
-      422, "infinite velocity");
+      422, "in 1e-307 s: faster than a human (perception.max_speed 5 m/s");
   // the session still takes good ticks
   good["ticks"][0]["t"] = 0.5;
   good["ticks"][0]["arrived"][0]["t"] = 0.4;

@@ -213,6 +213,11 @@ BoundedHttpServer::BoundedHttpServer(const HttpLimits& limits) : limits_(limits)
 
 bool BoundedHttpServer::RequestTimedOut() { return t_timed_out; }
 
+void BoundedHttpServer::WidenBacklog(int backlog) {
+  // listen() on a listening socket sets its backlog anew
+  if (svr_sock_ != INVALID_SOCKET) ::listen(svr_sock_, backlog);
+}
+
 bool BoundedHttpServer::process_and_close_socket(socket_t sock) {
   const int open = ++connections_;
   Connection c(sock, limits_, svr_sock_);

@@ -54,6 +54,10 @@ class BoundedHttpServer : public httplib::Server {
   // Connections open now.
   int connections() const { return connections_.load(); }
 
+  // Lets `backlog` connections wait for accept (call after binding): Debian's cpp-httplib
+  // listens with a backlog of 5, and a burst of connects beyond it waits for SYN retransmits.
+  void WidenBacklog(int backlog);
+
  private:
   bool process_and_close_socket(socket_t sock) override;
 

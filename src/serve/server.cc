@@ -443,6 +443,7 @@ void PolicyServer::Listen() {
   } else {
     ok = http.bind_to_port(m.options.host.c_str(), port);
   }
+  if (ok) m.http->WidenBacklog(std::max(64, m.options.max_connections));
   {
     std::lock_guard<std::mutex> lock(m.listen_mutex);
     m.bound_port = ok ? port : 0;
