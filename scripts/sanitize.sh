@@ -101,7 +101,9 @@ run_sanitizer() {  # run_sanitizer NAME FLAGS
     if [ -f "$supp/lsan.supp" ]; then LSAN_OPTIONS+=":suppressions=$supp/lsan.supp"; fi
     unset TSAN_OPTIONS
   else
-    export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=4"
+    # die_after_fork=0: a rank that does not host the rendezvous store probes it in a forked
+    # child whose store client starts a thread (distributed_test runs ranks as threads)
+    export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=4:die_after_fork=0"
     TSAN_OPTIONS+=":print_suppressions=0:$log"
     if [ -f "$supp/tsan.supp" ]; then TSAN_OPTIONS+=":suppressions=$supp/tsan.supp"; fi
     unset ASAN_OPTIONS UBSAN_OPTIONS LSAN_OPTIONS
