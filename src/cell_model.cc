@@ -94,8 +94,8 @@ void CheckMjcfSize(const std::string& source, const std::string& path, int depth
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   for (const std::string& file : IncludedFiles(xml)) {
     const std::filesystem::path included(file);
-    CheckMjcfSize(source, (included.is_absolute() ? included : dir / included).string(),
-                  depth + 1, elements);
+    CheckMjcfSize(source, (included.is_absolute() ? included : dir / included).string(), depth + 1,
+                  elements);
   }
 }
 
@@ -120,17 +120,16 @@ CellLayout ReadLayout(const mjModel* m, const std::string& source) {
   }
   auto site = [&](const char* name) {
     const mjtNum* p = d->site_xpos + 3 * Id(m, mjOBJ_SITE, name, source);
-    const std::string at = "site '" + std::string(name) + "' at (" + Num(p[0]) + ", " +
-                           Num(p[1]) + ", " + Num(p[2]) + ")";
+    const std::string at = "site '" + std::string(name) + "' at (" + Num(p[0]) + ", " + Num(p[1]) +
+                           ", " + Num(p[2]) + ")";
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
       throw ModelError(source + ": " + at + ": its coordinates must be finite numbers");
     }
     for (int i = 0; i < 2; ++i) {
       if (p[i] < layout.floor_min[i] || p[i] > layout.floor_max[i]) {
         throw ModelError(source + ": " + at + ": lies outside the floor (geom 'floor': x in [" +
-                         Num(layout.floor_min[0]) + ", " + Num(layout.floor_max[0]) +
-                         "], y in [" + Num(layout.floor_min[1]) + ", " +
-                         Num(layout.floor_max[1]) + "])");
+                         Num(layout.floor_min[0]) + ", " + Num(layout.floor_max[0]) + "], y in [" +
+                         Num(layout.floor_min[1]) + ", " + Num(layout.floor_max[1]) + "])");
       }
     }
     return Point3{p[0], p[1], p[2]};

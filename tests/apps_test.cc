@@ -260,7 +260,8 @@ TEST(AppsTest, ProfilesGiveOneRowPerProfileAndPolicy) {
   ExpectError("hrc_eval --profiles " + dir + " --csv x.csv", "--profiles prints one table");
   ExpectError("hrc_eval --profiles " + dir + " --baseline tests/regression/baseline.yaml",
               "drop --profiles");
-  ExpectError("hrc_frontier --replot /nonexistent.csv", "--replot /nonexistent.csv: cannot read frontier CSV (No such file or directory)");
+  ExpectError("hrc_frontier --replot /nonexistent.csv",
+              "--replot /nonexistent.csv: cannot read frontier CSV (No such file or directory)");
 }
 
 TEST(AppsTest, BaselineOptionsAreChecked) {

@@ -498,9 +498,9 @@ TEST(HostileTest, FifosAreRefusedForEveryInputWithoutBlocking) {
                     " --set learner.imitation_rounds=1 --set learner.imitation_teacher=" + fifo,
                 kExitBadInput, {fifo, kind});
   ExpectFailure("hrc_serve --port 0 --policy " + fifo, kExitBadInput, {fifo, kind});
-  ExpectFailure("hrc_serve --port 0 --policy " HRC_SOURCE_DIR "/docs/runs/proactive --token-file " +
-                    fifo,
-                kExitBadInput, {"--token-file", kind});
+  ExpectFailure(
+      "hrc_serve --port 0 --policy " HRC_SOURCE_DIR "/docs/runs/proactive --token-file " + fifo,
+      kExitBadInput, {"--token-file", kind});
   // a device is no file either
   ExpectFailure("hrc_eval --config /dev/zero", kExitBadInput,
                 {"/dev/zero: cannot read config file (a character device, not a regular file)"});
@@ -513,7 +513,8 @@ TEST(HostileTest, SymlinkLoopsAreBadInputInOurWords) {
   fs::create_symlink(dir + "/a", dir + "/b");
   const std::string loop = dir + "/a";
   const std::string words = "(a loop of symbolic links: the link never reaches a file)";
-  ExpectFailure("hrc_eval --config " + loop, kExitBadInput, {loop + ": cannot read config file " + words});
+  ExpectFailure("hrc_eval --config " + loop, kExitBadInput,
+                {loop + ": cannot read config file " + words});
   ExpectFailure("hrc_eval --episodes 1 --policy " + loop, kExitBadInput,
                 {loop + ": cannot read checkpoint " + words});
   ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + loop, kExitBadInput, {loop, words});
@@ -534,19 +535,21 @@ TEST(HostileTest, BinaryInputIsEchoedEscapedAndCutShort) {
   }
   // an unknown key made of control bytes and invalid UTF-8
   o = ExpectFailure(std::string("hrc_eval --set \"$(printf 'ssm.v\\001\\377\\033[31m=1')\""),
-                    kExitBadInput,
-                    {"unknown key 'ssm.v\\x01\\xff\\x1b[31m'"});
+                    kExitBadInput, {"unknown key 'ssm.v\\x01\\xff\\x1b[31m'"});
 }
 
 // --- MJCF ---------------------------------------------------------------------------------
 
 TEST(HostileTest, LayoutSitesMustBeFiniteAndOverTheFloor) {
-  const std::string nan = CellWith("nan_site.xml", "<site name=\"human_feeder_a\" pos=\"0 -0.75 0\"/>",
-                                   "<site name=\"human_feeder_a\" pos=\"nan -0.75 0\"/>");
-  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + nan, kExitBadInput,
-                {nan + ": site 'human_feeder_a' at (nan", "its coordinates must be finite numbers"});
-  const std::string far = CellWith("far_site.xml", "<site name=\"robot_feeder_a\" pos=\"0 -0.32 0.85\"/>",
-                                   "<site name=\"robot_feeder_a\" pos=\"40 -0.32 0.85\"/>");
+  const std::string nan =
+      CellWith("nan_site.xml", "<site name=\"human_feeder_a\" pos=\"0 -0.75 0\"/>",
+               "<site name=\"human_feeder_a\" pos=\"nan -0.75 0\"/>");
+  ExpectFailure(
+      "hrc_eval --episodes 1 --set env.mjcf=" + nan, kExitBadInput,
+      {nan + ": site 'human_feeder_a' at (nan", "its coordinates must be finite numbers"});
+  const std::string far =
+      CellWith("far_site.xml", "<site name=\"robot_feeder_a\" pos=\"0 -0.32 0.85\"/>",
+               "<site name=\"robot_feeder_a\" pos=\"40 -0.32 0.85\"/>");
   ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + far, kExitBadInput,
                 {"site 'robot_feeder_a' at (", "lies outside the floor (geom 'floor': x in ["});
 }
@@ -631,7 +634,8 @@ class FakePeer {
         if (fd >= 0) clients_.push_back(fd);
       }
       if (mode_ == kGarbage) {
-        for (int fd : clients_) send(fd, garbage.data(), garbage.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        for (int fd : clients_)
+          send(fd, garbage.data(), garbage.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
       }
     }
   }
@@ -664,9 +668,10 @@ TEST(HostileTest, RendezvousPeerThatSendsGarbageEndsTheRankCleanly) {
   FakePeer peer(FakePeer::kGarbage);
   const auto t0 = std::chrono::steady_clock::now();
   const Outcome o = RankAt(1, peer.port(), "peer_garbage");
-  ExpectRendezvousFailure(o, SecondsSince(t0),
-                          {"rank 1 of 2: the rendezvous at 127.0.0.1:" + std::to_string(peer.port()),
-                           "not the rendezvous store's protocol"});
+  ExpectRendezvousFailure(
+      o, SecondsSince(t0),
+      {"rank 1 of 2: the rendezvous at 127.0.0.1:" + std::to_string(peer.port()),
+       "not the rendezvous store's protocol"});
 }
 
 TEST(HostileTest, RendezvousPeerThatNeverAnswersEndsWithinTheTimeout) {
@@ -693,9 +698,9 @@ TEST(HostileTest, RendezvousPortHeldByAnotherProgramIsNamed) {
   FakePeer holder(FakePeer::kSilent);
   const auto t0 = std::chrono::steady_clock::now();
   const Outcome o = RankAt(0, holder.port(), "port_taken");
-  ExpectRendezvousFailure(o, SecondsSince(t0),
-                          {"port " + std::to_string(holder.port()) +
-                           " is in use by another program on this machine"});
+  ExpectRendezvousFailure(
+      o, SecondsSince(t0),
+      {"port " + std::to_string(holder.port()) + " is in use by another program on this machine"});
   EXPECT_LT(SecondsSince(t0), 5);
 }
 
@@ -785,7 +790,8 @@ class Dribblers {
 
  private:
   void Run() {
-    const std::string request = "POST /v1/act HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n";
+    const std::string request =
+        "POST /v1/act HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n";
     std::vector<size_t> at(fds_.size(), 0);
     while (!stop_) {
       int live = 0;
@@ -815,9 +821,7 @@ class Dribblers {
   std::thread thread_;
 };
 
-std::string ActBody() {
-  return RunApp("hrc_serve --example-request").output;
-}
+std::string ActBody() { return RunApp("hrc_serve --example-request").output; }
 
 TEST(HostileTest, SlowClientsDoNotDelayTheController) {
   Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "1"});
@@ -938,8 +942,7 @@ TEST(HostileTest, TicksThatMakeNoSenseAreRefused) {
   const double x = position[0].get<double>(), y = position[1].get<double>();
   nlohmann::json jump = {
       {"session", "s"},
-      {"ticks",
-       {{{"t", t + 0.02}, {"arrived", {{{"t", t + 1e-9}, {"position", {x + 1.0, y}}}}}}}}};
+      {"ticks", {{{"t", t + 0.02}, {"arrived", {{{"t", t + 1e-9}, {"position", {x + 1.0, y}}}}}}}}};
   auto [fast, fast_body] = post(jump);
   EXPECT_EQ(fast, 422);
   EXPECT_NE(fast_body.find("faster than a human (perception.max_speed 5 m/s"), std::string::npos)
@@ -949,14 +952,16 @@ TEST(HostileTest, TicksThatMakeNoSenseAreRefused) {
       {"session", "s"},
       {"ticks",
        {{{"t", t + 0.02},
-         {"arrived", {{{"t", t + 0.01}, {"position", {x, y}}}, {{"t", t + 0.01}, {"position", {x, y}}}}}}}}};
+         {"arrived",
+          {{{"t", t + 0.01}, {"position", {x, y}}}, {{"t", t + 0.01}, {"position", {x, y}}}}}}}}};
   auto [dup, dup_body] = post(twice);
   EXPECT_EQ(dup, 422);
   EXPECT_NE(dup_body.find("not after the latest measurement"), std::string::npos) << dup_body;
   // all or nothing: the session still takes a good tick
   nlohmann::json good = {
       {"session", "s"},
-      {"ticks", {{{"t", t + 0.02}, {"arrived", {{{"t", t + 0.01}, {"position", {x + 0.01, y}}}}}}}}};
+      {"ticks",
+       {{{"t", t + 0.02}, {"arrived", {{{"t", t + 0.01}, {"position", {x + 0.01, y}}}}}}}}};
   EXPECT_EQ(post(good).first, 200);
 }
 

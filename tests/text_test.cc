@@ -17,8 +17,8 @@ TEST(TextTest, ControlAndInvalidBytesAreEscaped) {
   EXPECT_EQ(PrintableLine(std::string("a\nb\tc\0d", 7)), "a\\x0ab\\x09c\\x00d");
   EXPECT_EQ(PrintableLine("\x7f"), "\\x7f");
   EXPECT_EQ(PrintableLine("\xff\xfe"), "\\xff\\xfe");
-  EXPECT_EQ(PrintableLine("\xc3"), "\\xc3");           // a cut sequence
-  EXPECT_EQ(PrintableLine("\xc0\xaf"), "\\xc0\\xaf");  // an overlong '/'
+  EXPECT_EQ(PrintableLine("\xc3"), "\\xc3");                    // a cut sequence
+  EXPECT_EQ(PrintableLine("\xc0\xaf"), "\\xc0\\xaf");           // an overlong '/'
   EXPECT_EQ(PrintableLine("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // a surrogate
 }
 

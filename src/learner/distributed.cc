@@ -73,8 +73,8 @@ c10d::TCPStoreOptions StoreOptions(const ProcessGroupInfo& info, double timeout_
   c10d::TCPStoreOptions opts;
   opts.port = static_cast<uint16_t>(info.master_port);
   opts.isServer = !probe && !info.agent_store && info.rank == 0;
-  opts.numWorkers = info.agent_store || probe ? c10::nullopt
-                                              : c10::optional<std::size_t>(info.world_size);
+  opts.numWorkers =
+      info.agent_store || probe ? c10::nullopt : c10::optional<std::size_t>(info.world_size);
   opts.waitWorkers = !info.agent_store && !probe;
   opts.timeout = std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000));
   opts.multiTenant = true;
@@ -173,8 +173,7 @@ std::string WhatAnswers(const std::string& host, int port) {
 }
 
 // rank 0 hosts the store: its port must be free (libtorch would only say it failed to listen)
-void CheckPortFree(const ProcessGroupInfo& info, const std::string& who,
-                   const std::string& where) {
+void CheckPortFree(const ProcessGroupInfo& info, const std::string& who, const std::string& where) {
   const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd < 0) return;
   const int on = 1;
@@ -183,8 +182,8 @@ void CheckPortFree(const ProcessGroupInfo& info, const std::string& who,
   a.sin_family = AF_INET;
   a.sin_port = htons(static_cast<uint16_t>(info.master_port));
   a.sin_addr.s_addr = htonl(INADDR_ANY);
-  const bool taken = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 &&
-                     errno == EADDRINUSE;
+  const bool taken =
+      ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 && errno == EADDRINUSE;
   ::close(fd);
   if (taken) {
     throw DistributedError(who + "cannot host the rendezvous at " + where + ": port " +

@@ -157,9 +157,10 @@ class Connection : public httplib::Stream {
 // a whole response with a JSON error body, for the answers given outside httplib's handlers
 void WriteError(Connection& c, int status, const char* reason, const std::string& what) {
   const std::string body = "{\"error\":\"" + what + "\"}\n";
-  const std::string head = "HTTP/1.1 " + std::to_string(status) + " " + reason +
-                           "\r\nContent-Type: application/json\r\nContent-Length: " +
-                           std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n";
+  const std::string head =
+      "HTTP/1.1 " + std::to_string(status) + " " + reason +
+      "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+      "\r\nConnection: close\r\n\r\n";
   const std::string all = head + body;
   size_t at = 0;
   while (at < all.size()) {

@@ -12,8 +12,8 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <semaphore>
 #include <nlohmann/json.hpp>
+#include <semaphore>
 #include <sstream>
 #include <vector>
 
@@ -170,8 +170,9 @@ struct PolicyServer::Impl {
                                   ParseErrorReason(e.what()));
     } catch (const nlohmann::json::out_of_range&) {
       // nlohmann's number overflow (e.g. 1e400): a number no double can hold
-      throw RequestError(400, "malformed JSON: a number outside the range of a double "
-                              "(about +-1.8e308)");
+      throw RequestError(400,
+                         "malformed JSON: a number outside the range of a double "
+                         "(about +-1.8e308)");
     } catch (const nlohmann::json::exception&) {
       throw RequestError(400, "malformed JSON");
     }
@@ -285,8 +286,8 @@ PolicyServer::PolicyServer(const Config& config, ServerOptions options)
   if (m.options.max_sessions < 1 || !(m.options.session_ttl_s > 0)) {
     throw std::invalid_argument("--max-sessions and --session-ttl must be positive");
   }
-  if (m.options.threads < 1 || m.options.max_connections < 1 ||
-      !(m.options.read_timeout_s > 0) || !(m.options.keep_alive_s > 0)) {
+  if (m.options.threads < 1 || m.options.max_connections < 1 || !(m.options.read_timeout_s > 0) ||
+      !(m.options.keep_alive_s > 0)) {
     throw std::invalid_argument(
         "--threads, --max-connections, --read-timeout and --keep-alive must be positive");
   }
@@ -414,27 +415,27 @@ void PolicyServer::Listen() {
   // what httplib refuses itself (a body over the limit, a bad request line) gets a JSON line too
   const size_t limit = m.options.max_body_bytes;
   const double read_timeout = m.options.read_timeout_s;
-  http.set_error_handler([this, limit, read_timeout](const httplib::Request& req,
-                                                     httplib::Response& res) {
-    if (!res.body.empty()) return;
-    std::string what = "bad request";
-    const std::string type = req.get_header_value("Content-Type");
-    if (BoundedHttpServer::RequestTimedOut()) {
-      res.status = 408;
-      what = "request not received whole within " + FormatSignificant(read_timeout, 6) +
-             " s of its first byte (--read-timeout)";
-    } else if (IsFormType(type)) {
-      // httplib reads form bodies with a limit of its own (8 KiB); the type is refused anyway
-      res.status = 415;
-      what = "Content-Type " + type + ": send the body as application/json";
-    } else if (res.status == 413) {
-      what = "body over the limit of " + std::to_string(limit) + " bytes (--max-body)";
-    } else if (res.status == 414) {
-      what = "request line over cpp-httplib's limit of 8192 bytes";
-    }
-    res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
-    impl_->Count(req.path, res.status, 0, false);
-  });
+  http.set_error_handler(
+      [this, limit, read_timeout](const httplib::Request& req, httplib::Response& res) {
+        if (!res.body.empty()) return;
+        std::string what = "bad request";
+        const std::string type = req.get_header_value("Content-Type");
+        if (BoundedHttpServer::RequestTimedOut()) {
+          res.status = 408;
+          what = "request not received whole within " + FormatSignificant(read_timeout, 6) +
+                 " s of its first byte (--read-timeout)";
+        } else if (IsFormType(type)) {
+          // httplib reads form bodies with a limit of its own (8 KiB); the type is refused anyway
+          res.status = 415;
+          what = "Content-Type " + type + ": send the body as application/json";
+        } else if (res.status == 413) {
+          what = "body over the limit of " + std::to_string(limit) + " bytes (--max-body)";
+        } else if (res.status == 414) {
+          what = "request line over cpp-httplib's limit of 8192 bytes";
+        }
+        res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
+        impl_->Count(req.path, res.status, 0, false);
+      });
   int port = m.options.port;
   bool ok;
   if (port == 0) {

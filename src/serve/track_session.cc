@@ -253,14 +253,13 @@ void TrackSessions::Apply(const TrackRequest& request, TrackSessionState* s) con
         throw RequestError(422, at + Number(m.t) + ": not after the latest measurement " +
                                     Number(last.t) + " (send each once, in time order)");
       }
-      const double step = std::hypot(m.position[0] - last.position[0],
-                                     m.position[1] - last.position[1]);
+      const double step =
+          std::hypot(m.position[0] - last.position[0], m.position[1] - last.position[1]);
       if (step > max_speed_ * (m.t - last.t) + jump_m_) {
-        throw RequestError(422, where + ".arrived[" + std::to_string(j) + "]': " +
-                                    Number(step) + " m from the latest measurement in " +
-                                    Number(m.t - last.t) + " s: faster than a human (" +
-                                    "perception.max_speed " + Number(max_speed_) +
-                                    " m/s plus the measurement noise)");
+        throw RequestError(422, where + ".arrived[" + std::to_string(j) + "]': " + Number(step) +
+                                    " m from the latest measurement in " + Number(m.t - last.t) +
+                                    " s: faster than a human (" + "perception.max_speed " +
+                                    Number(max_speed_) + " m/s plus the measurement noise)");
       }
       tracker_.Arrive(tick.t, m, &s->tracker);
     }
