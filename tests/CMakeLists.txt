@@ -38,6 +38,7 @@ foreach(name ppo_math ppo_grad)
   target_link_libraries(${name}_test PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
 endforeach()
 add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
+target_include_directories(hostile_test PRIVATE ${CMAKE_SOURCE_DIR}/apps)  # slow_clients.h
 add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
 add_dependencies(distributed_test hrc_train)
 # the service's tests speak HTTP themselves

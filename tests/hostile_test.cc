@@ -30,6 +30,7 @@
 #include "hrc/file_io.h"
 #include "hrc/observation.h"
 #include "hrc/ppo.h"
+#include "slow_clients.h"
 
 extern char** environ;
 
@@ -771,62 +772,12 @@ int Connect(int port) {
   return fd;
 }
 
-// `n` clients that each send a request a byte at a time, one byte every 100 ms, reconnecting
-// when the server drops them; they run until destroyed. Counts the drops.
-class Dribblers {
- public:
-  Dribblers(int port, int n) : port_(port), fds_(n, -1) {
-    thread_ = std::thread([this] { Run(); });
-  }
-  ~Dribblers() {
-    stop_ = true;
-    thread_.join();
-    for (int fd : fds_) {
-      if (fd >= 0) close(fd);
-    }
-  }
-  int drops() const { return drops_; }
-  int connected() const { return connected_; }
-
- private:
-  void Run() {
-    const std::string request =
-        "POST /v1/act HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n";
-    std::vector<size_t> at(fds_.size(), 0);
-    while (!stop_) {
-      int live = 0;
-      for (size_t i = 0; i < fds_.size(); ++i) {
-        if (fds_[i] < 0) {
-          fds_[i] = Connect(port_);
-          at[i] = 0;
-        }
-        if (fds_[i] < 0) continue;
-        const char byte = request[at[i]++ % request.size()];
-        if (send(fds_[i], &byte, 1, MSG_NOSIGNAL) != 1) {
-          close(fds_[i]);
-          fds_[i] = -1;
-          ++drops_;
-          continue;
-        }
-        ++live;
-      }
-      connected_ = live;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  }
-  int port_;
-  std::vector<int> fds_;
-  std::atomic<bool> stop_{false};
-  std::atomic<int> drops_{0}, connected_{0};
-  std::thread thread_;
-};
-
 std::string ActBody() { return RunApp("hrc_serve --example-request").output; }
 
 TEST(HostileTest, SlowClientsDoNotDelayTheController) {
   Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "1"});
   const std::string act = ActBody();
-  Dribblers dribblers(serve.port(), 64);
+  hrc_app::SlowClients dribblers(serve.port(), 64);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   EXPECT_GE(dribblers.connected(), 60);
   httplib::Client controller = serve.Client();
