@@ -59,6 +59,16 @@ std::string ParseErrorReason(const std::string& what) {
   return reason;
 }
 
+// the endpoint a path is counted under in /v1/metrics (any other path is "other": a client
+// cannot grow the table)
+std::string EndpointName(const std::string& path) {
+  for (const char* known :
+       {"/v1/act", "/v1/track", "/v1/schema", "/v1/health", "/v1/metrics", "/v1/reload"}) {
+    if (path == known) return path;
+  }
+  return "other";
+}
+
 // the content types httplib parses as forms (and whose bodies it limits to 8 KiB)
 bool IsFormType(const std::string& type) {
   return type.rfind("application/x-www-form-urlencoded", 0) == 0 ||
@@ -392,7 +402,7 @@ void PolicyServer::Listen() {
     const std::string type = req.get_header_value("Content-Type");
     if (IsFormType(type)) {
       r = Error(415, "Content-Type " + type + ": send the body as application/json");
-      impl_->Count(req.path, r.status, 0, false);
+      impl_->Count(EndpointName(req.path), r.status, 0, false);
     } else {
       // the handlers run at most options.threads at once; connections wait here, not in line
       // for a thread
@@ -434,7 +444,7 @@ void PolicyServer::Listen() {
           what = "request line over cpp-httplib's limit of 8192 bytes";
         }
         res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
-        impl_->Count(req.path, res.status, 0, false);
+        impl_->Count(EndpointName(req.path), res.status, 0, false);
       });
   int port = m.options.port;
   bool ok;
