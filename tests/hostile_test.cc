@@ -655,11 +655,18 @@ Outcome RankAt(int rank, int port, const std::string& name) {
                     kTinyRun + " --set distributed.timeout_s=3");
 }
 
+// seconds an app takes to start and load its config (much more under a sanitizer)
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kStartS = 6;
+#else
+constexpr double kStartS = 1.5;
+#endif
+
 // one error line naming `words`, exit 3, within the timeout and the documented 2 s margin
 void ExpectRendezvousFailure(const Outcome& o, double seconds,
                              std::initializer_list<std::string> words) {
   EXPECT_EQ(o.status, kExitIoFault) << o.output;
-  EXPECT_LT(seconds, 3 + 2 + 1.5) << o.output;  // + process start and config
+  EXPECT_LT(seconds, 3 + 2 + kStartS) << o.output;
   for (const std::string& w : words) EXPECT_NE(o.output.find(w), std::string::npos) << o.output;
   EXPECT_EQ(std::count(o.output.begin(), o.output.end(), '\n'), 1) << o.output;  // no glog
   EXPECT_EQ(o.output.rfind("error: distributed: rank ", 0), 0u) << o.output;
@@ -702,7 +709,7 @@ TEST(HostileTest, RendezvousPortHeldByAnotherProgramIsNamed) {
   ExpectRendezvousFailure(
       o, SecondsSince(t0),
       {"port " + std::to_string(holder.port()) + " is in use by another program on this machine"});
-  EXPECT_LT(SecondsSince(t0), 5);
+  EXPECT_LT(SecondsSince(t0), 1 + kStartS);  // at once, not after the timeout
 }
 
 TEST(HostileTest, MalformedLaunchVariablesAreBadInput) {

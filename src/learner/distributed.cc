@@ -106,14 +106,27 @@ Joined Connect(const ProcessGroupInfo& info, double timeout_s) {
   return joined;
 }
 
-// libtorch logs through glog to stderr; while a rank joins, its lines would come before ours
+// libtorch logs through glog to stderr; while a rank joins, its lines would come before ours.
+// Ranks may join on several threads at once (the tests do): the first silences, the last
+// restores.
 class QuietLibtorchLog {
  public:
-  QuietLibtorchLog() : level_(FLAGS_minloglevel) { FLAGS_minloglevel = google::GLOG_FATAL; }
-  ~QuietLibtorchLog() { FLAGS_minloglevel = level_; }
+  QuietLibtorchLog() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (joining_++ == 0) {
+      level_ = FLAGS_minloglevel;
+      FLAGS_minloglevel = google::GLOG_FATAL;
+    }
+  }
+  ~QuietLibtorchLog() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (--joining_ == 0) FLAGS_minloglevel = level_;
+  }
 
  private:
-  int level_;
+  static inline std::mutex mutex_;
+  static inline int joining_ = 0;  // joins in progress
+  static inline int level_ = 0;    // the level before the first of them
 };
 
 // a socket connected to host:port within `seconds`, or -1 with `why` in words
