@@ -208,8 +208,8 @@ void CheckPortFree(const ProcessGroupInfo& info, const std::string& who, const s
 
 // the store client of a rank that does not host the store, tried first in a child process: a
 // program at the address that is not a store can make libtorch's client thread end the process
-// (it reads a length from foreign bytes) or never answer. Returns by `deadline` or throws.
-// true: a store answered; false: the store client gave up early (e.g. nothing listens yet)
+// (it reads a length from foreign bytes) or never answer. Returns true if a store answered,
+// false if the client gave up early (e.g. nothing listens yet); throws by `deadline` otherwise.
 bool ProbeOnce(const ProcessGroupInfo& info, double deadline, const std::string& who,
                const std::string& where, const std::string& late) {
   const pid_t pid = ::fork();
