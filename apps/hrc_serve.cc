@@ -141,15 +141,15 @@ int main(int argc, char** argv) {
         }
       }
       // again until Listen has returned: a stop that lands while it binds is not lost. Requests
-      // in flight get the grace period to finish; an idle keep-alive connection would hold
-      // Listen for its timeout (60 s), so the process ends without waiting for it
+      // in flight get the grace period to finish; a handler still running after it does not
+      // hold the exit (idle connections close within ~0.1 s of the stop)
       const auto deadline = std::chrono::steady_clock::now() + kStopGrace;
       while (!g_listen_done) {
         server->Stop();
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (std::chrono::steady_clock::now() > deadline && !g_listen_done) {
           std::fprintf(stderr,
-                       "stopped after a %d s grace period (open keep-alive connections dropped)\n",
+                       "stopped after a %d s grace period (requests still in flight dropped)\n",
                        static_cast<int>(kStopGrace.count()));
           std::fflush(stderr);
           std::_Exit(0);

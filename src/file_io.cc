@@ -19,6 +19,16 @@ namespace fs = std::filesystem;
 
 std::string Reason(int error) { return std::strerror(error); }
 
+// what kind of file a stat() mode is, in words
+std::string DescribeFileType(unsigned mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  return "a special file";
+}
+
 }  // namespace
 
 void WriteFileAtomic(const std::string& path, std::string_view bytes) {
@@ -43,16 +53,6 @@ void WriteFileAtomic(const std::string& path, std::string_view bytes) {
   if (::fsync(fd) != 0) fail(errno, fd);
   if (::close(fd) != 0) fail(errno, -1);
   if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(errno, -1);
-}
-
-std::string DescribeFileType(unsigned mode) {
-  if (S_ISDIR(mode)) return "a directory";
-  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
-  if (S_ISSOCK(mode)) return "a socket";
-  if (S_ISCHR(mode)) return "a character device";
-  if (S_ISBLK(mode)) return "a block device";
-  if (S_ISREG(mode)) return "a regular file";
-  return "a special file";
 }
 
 PathKind KindOfPath(const std::string& path) {

@@ -829,6 +829,25 @@ TEST(HostileTest, ARequestThatArrivesTooSlowlyGets408) {
   EXPECT_NE(reply.find("request not received whole within 0.5 s"), std::string::npos) << reply;
 }
 
+TEST(HostileTest, ConnectionsBeyondTheLimitGet503) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--max-connections", "2"});
+  // two idle connections hold the limit; a third client is answered at once and closed
+  const int a = Connect(serve.port()), b = Connect(serve.port());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  httplib::Client c = serve.Client();
+  auto r = c.Get("/v1/health");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503);
+  EXPECT_NE(r->body.find("2 connections are open (--max-connections)"), std::string::npos)
+      << r->body;
+  close(a);
+  close(b);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  r = c.Get("/v1/health");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+}
+
 TEST(HostileTest, NumbersAndBodiesThatMakeNoSenseGetOurWords) {
   Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive"});
   httplib::Client c = serve.Client();

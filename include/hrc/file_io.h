@@ -50,8 +50,6 @@ enum class PathKind {
 };
 PathKind KindOfPath(const std::string& path);
 
-// Returns what kind of file a stat() mode is ("a regular file", "a FIFO (named pipe)", ...).
-std::string DescribeFileType(unsigned mode);
 
 // Checks, before any work is done, that `path` can be written as the output of `option` (e.g.
 // "--csv"): creates its missing parent folders and probes that a file can be created beside it.

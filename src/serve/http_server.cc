@@ -10,9 +10,11 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <string>
+
+#include "hrc/eval.h"
 
 namespace hrc {
 namespace {
@@ -67,11 +69,12 @@ class Connection : public httplib::Stream {
   // starts the clock of a request: it must arrive whole within the request timeout
   void StartRequest() {
     deadline_ = Now() + limits_.request_timeout_s;
-    timed_out_ = t_timed_out = false;
+    t_timed_out = false;
     wrote_ = false;
   }
 
-  bool timed_out() const { return timed_out_; }
+  // a connection runs on one thread, so the thread's flag is the connection's
+  bool timed_out() const { return t_timed_out; }
   bool wrote() const { return wrote_; }
 
   bool is_readable() const override { return at_ < end_ || Poll(POLLIN, 0) > 0; }
@@ -129,7 +132,7 @@ class Connection : public httplib::Stream {
     while (true) {
       const double left = deadline_ - Now();
       if (left <= 0) {
-        timed_out_ = t_timed_out = true;
+        t_timed_out = true;
         return -1;
       }
       if (Stopping()) return -1;
@@ -151,12 +154,12 @@ class Connection : public httplib::Stream {
   char buf_[4096];
   size_t at_ = 0, end_ = 0;
   double deadline_ = 0;
-  bool timed_out_ = false, wrote_ = false;
+  bool wrote_ = false;
 };
 
 // a whole response with a JSON error body, for the answers given outside httplib's handlers
 void WriteError(Connection& c, int status, const char* reason, const std::string& what) {
-  const std::string body = "{\"error\":\"" + what + "\"}\n";
+  const std::string body = nlohmann::json{{"error", what}}.dump() + "\n";
   const std::string head =
       "HTTP/1.1 " + std::to_string(status) + " " + reason +
       "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
@@ -168,12 +171,6 @@ void WriteError(Connection& c, int status, const char* reason, const std::string
     if (n <= 0) return;
     at += static_cast<size_t>(n);
   }
-}
-
-std::string Seconds(double s) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%g", s);
-  return buf;
 }
 
 }  // namespace
@@ -214,6 +211,11 @@ BoundedHttpServer::BoundedHttpServer(const HttpLimits& limits) : limits_(limits)
 
 bool BoundedHttpServer::RequestTimedOut() { return t_timed_out; }
 
+std::string BoundedHttpServer::TimeoutMessage() const {
+  return "request not received whole within " + FormatSignificant(limits_.request_timeout_s, 6) +
+         " s of its first byte (--read-timeout)";
+}
+
 void BoundedHttpServer::WidenBacklog(int backlog) {
   // listen() on a listening socket sets its backlog anew
   if (svr_sock_ != INVALID_SOCKET) ::listen(svr_sock_, backlog);
@@ -234,9 +236,7 @@ bool BoundedHttpServer::process_and_close_socket(socket_t sock) {
       bool closed = false;
       ok = process_request(c, false, closed, nullptr);
       if (c.timed_out() && !c.wrote()) {
-        WriteError(c, 408, "Request Timeout",
-                   "request not received whole within " + Seconds(limits_.request_timeout_s) +
-                       " s of its first byte (--read-timeout)");
+        WriteError(c, 408, "Request Timeout", TimeoutMessage());
       }
       if (!ok || closed || c.timed_out()) break;
     }

@@ -14,6 +14,7 @@
 #include <list>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 
 namespace hrc {
@@ -50,6 +51,9 @@ class BoundedHttpServer : public httplib::Server {
   // Whether the request being handled on the calling thread ran out of its time to arrive
   // (for the error handler: 408 instead of httplib's 400).
   static bool RequestTimedOut();
+
+  // The error line of a request that ran out of its time to arrive.
+  std::string TimeoutMessage() const;
 
   // Connections open now.
   int connections() const { return connections_.load(); }

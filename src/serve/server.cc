@@ -75,6 +75,10 @@ bool IsFormType(const std::string& type) {
          type.rfind("multipart/form-data", 0) == 0;
 }
 
+std::string FormRefusal(const std::string& type) {
+  return "Content-Type " + type + ": send the body as application/json";
+}
+
 HttpReply Json(const nlohmann::json& j) {
   HttpReply r;
   r.body = j.dump() + "\n";
@@ -401,7 +405,7 @@ void PolicyServer::Listen() {
     HttpReply r;
     const std::string type = req.get_header_value("Content-Type");
     if (IsFormType(type)) {
-      r = Error(415, "Content-Type " + type + ": send the body as application/json");
+      r = Error(415, FormRefusal(type));
       impl_->Count(EndpointName(req.path), r.status, 0, false);
     } else {
       // the handlers run at most options.threads at once; connections wait here, not in line
@@ -424,28 +428,25 @@ void PolicyServer::Listen() {
   http.Delete(".*", serve);
   // what httplib refuses itself (a body over the limit, a bad request line) gets a JSON line too
   const size_t limit = m.options.max_body_bytes;
-  const double read_timeout = m.options.read_timeout_s;
-  http.set_error_handler(
-      [this, limit, read_timeout](const httplib::Request& req, httplib::Response& res) {
-        if (!res.body.empty()) return;
-        std::string what = "bad request";
-        const std::string type = req.get_header_value("Content-Type");
-        if (BoundedHttpServer::RequestTimedOut()) {
-          res.status = 408;
-          what = "request not received whole within " + FormatSignificant(read_timeout, 6) +
-                 " s of its first byte (--read-timeout)";
-        } else if (IsFormType(type)) {
-          // httplib reads form bodies with a limit of its own (8 KiB); the type is refused anyway
-          res.status = 415;
-          what = "Content-Type " + type + ": send the body as application/json";
-        } else if (res.status == 413) {
-          what = "body over the limit of " + std::to_string(limit) + " bytes (--max-body)";
-        } else if (res.status == 414) {
-          what = "request line over cpp-httplib's limit of 8192 bytes";
-        }
-        res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
-        impl_->Count(EndpointName(req.path), res.status, 0, false);
-      });
+  http.set_error_handler([this, limit](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    std::string what = "bad request";
+    const std::string type = req.get_header_value("Content-Type");
+    if (BoundedHttpServer::RequestTimedOut()) {
+      res.status = 408;
+      what = impl_->http->TimeoutMessage();
+    } else if (IsFormType(type)) {
+      // httplib reads form bodies with a limit of its own (8 KiB); the type is refused anyway
+      res.status = 415;
+      what = FormRefusal(type);
+    } else if (res.status == 413) {
+      what = "body over the limit of " + std::to_string(limit) + " bytes (--max-body)";
+    } else if (res.status == 414) {
+      what = "request line over cpp-httplib's limit of 8192 bytes";
+    }
+    res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
+    impl_->Count(EndpointName(req.path), res.status, 0, false);
+  });
   int port = m.options.port;
   bool ok;
   if (port == 0) {
