@@ -1,14 +1,10 @@
 #!/usr/bin/env bash
-# Set-up (packages + build), then the default test suite: the unit tests, then the regression
-# check of cycle time and halts against tests/regression/baseline.yaml, then the unit tests under
-# the sanitizers (tests labelled "slow" are left out; run them with: ctest --test-dir build -L slow).
+# The README's test command: set-up (packages + build), then the unit tests, then the regression
+# check of cycle time and halts against tests/regression/baseline.yaml (about 10 minutes on
+# 2 cores after the build). Tests labelled "slow" are left out (ctest --test-dir build -L slow);
+# the sanitizer runs are scripts/sanitize.sh (CI, .ci/run, runs both).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 ctest --test-dir build --output-on-failure -j"$(nproc)" -L unit -LE slow
 ctest --test-dir build --output-on-failure -L regression -LE slow
-# the unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer and ThreadSanitizer
-# (two more builds, ~20 minutes on 2 cores; HRC_SKIP_SANITIZE=1 leaves them out)
-if [ "${HRC_SKIP_SANITIZE:-0}" != "1" ]; then
-  scripts/sanitize.sh all
-fi

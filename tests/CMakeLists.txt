@@ -22,7 +22,8 @@ foreach(name ${HRC_TESTS})
     HRC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HRC_BINARY_DIR="${CMAKE_BINARY_DIR}")
   if(NOT name STREQUAL "regression")
     gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS unit ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
+                         PROPERTIES LABELS unit TIMEOUT 900
+                         ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
   endif()
 endforeach()
 # the committed baseline (tests/regression/baseline.yaml) runs under the label `regression`

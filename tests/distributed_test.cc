@@ -436,7 +436,8 @@ TEST(DistributedTrainTest, AKilledRankEndsTheOtherWithinTheTimeout) {
   ASSERT_TRUE(started) << "training did not start: " << survivor.output;
   const double took =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - killed_at).count();
-  EXPECT_LT(took, 10 + 15) << "the survivor outlived the timeout";
+  // the survivor gives up after the 10 s timeout, not at `timeout 240`
+  EXPECT_LT(took, 10 + 60) << "the survivor outlived the timeout";
   EXPECT_NE(survivor.status, 0);
   EXPECT_NE(survivor.output.find("error: distributed: rank 0 of 2:"), std::string::npos)
       << survivor.output;

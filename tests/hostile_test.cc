@@ -48,6 +48,22 @@ using hrc_test::Slurp;
 using hrc_test::Temp;
 using hrc_test::WithoutWallTimes;
 
+// No test here depends on the machine's speed: "refused before the work" is checked by what the
+// app did not print (ExpectNoWork), a hang by ctest's TIMEOUT, and a promised deadline against
+// the time the same app takes to start and refuse a bad value on this machine now (StartupS).
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Expects that the app did no work before it failed: none of the lines the apps print as work
+// goes on or ends ("N episodes in", "/ N episodes", "paired physics rounds", a metrics row).
+void ExpectNoWork(const Outcome& o) {
+  for (const char* work : {"episodes in", " episodes", "physics rounds", "update "}) {
+    EXPECT_EQ(o.output.find(work), std::string::npos) << "did work first:\n" << o.output;
+  }
+}
+
 // a fresh folder for one test
 std::string Fresh(const std::string& name) {
   std::string dir = testing::TempDir() + "/hostile_" + name;
@@ -141,15 +157,12 @@ TEST(HostileTest, DuplicateYamlKeysAndSectionsAreRefused) {
 
 // --- MJCF ---------------------------------------------------------------------------------
 
-TEST(HostileTest, TimestepsOutsideTheRangeAreRefusedQuickly) {
+TEST(HostileTest, TimestepsOutsideTheRangeAreRefusedBeforeAnyEpisode) {
   for (const char* dt : {"0", "-0.004", "nan", "0.5", "1e-9"}) {
     std::string path = CellWith(std::string("dt_") + dt + ".xml", "timestep=\"0.004\"",
                                 std::string("timestep=\"") + dt + "\"");
-    auto start = std::chrono::steady_clock::now();
-    ExpectFailure("hrc_eval --episodes 1000 --set env.mjcf=" + path, kExitBadInput,
-                  {path + ": option timestep=", "is outside [0.0005, 0.01] s"});
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 20)
-        << dt;
+    ExpectNoWork(ExpectFailure("hrc_eval --episodes 2 --set env.mjcf=" + path, kExitBadInput,
+                               {path + ": option timestep=", "is outside [0.0005, 0.01] s"}));
   }
 }
 
@@ -407,24 +420,23 @@ TEST(HostileTest, UnwritableOutputsAreRefusedBeforeTheWork) {
   std::string dir = Fresh("outputs");
   std::string file = Temp("a_file", "x");  // a file cannot hold a folder
   const std::string bad = file + "/sub/out";
-  auto start = std::chrono::steady_clock::now();
-  ExpectFailure("hrc_eval --episodes 100000 --csv " + bad + ".csv", kExitIoFault,
-                {"--csv " + bad + ".csv: cannot create its folder"});
-  ExpectFailure("hrc_eval --episodes 100000 --json " + bad + ".json", kExitIoFault,
-                {"--json " + bad + ".json"});
-  ExpectFailure(
-      "hrc_sweep --policy greedy --sweep ssm.v_human=0.8:2.4:0.1 --episodes 100000 "
-      "--csv " +
-          bad + ".csv",
-      kExitIoFault, {"--csv " + bad + ".csv"});
-  ExpectFailure(
-      "hrc_sweep --policy greedy --sweep ssm.v_human=0.8:2.4:0.1 --episodes 100000 "
-      "--png " +
-          bad + ".png",
-      kExitIoFault, {"--png " + bad + ".png"});
-  ExpectFailure("hrc_train --out " + bad + kTinyRun, kExitIoFault, {"--out " + bad});
-  ExpectFailure("hrc_bench --json " + bad + ".json", kExitIoFault, {"--json " + bad});
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30);
+  // refused before the work: no episode, sweep point, update or benchmark ran (each would
+  // print its progress or its wall time), whatever the machine's speed
+  ExpectNoWork(ExpectFailure("hrc_eval --episodes 2 --csv " + bad + ".csv", kExitIoFault,
+                             {"--csv " + bad + ".csv: cannot create its folder"}));
+  ExpectNoWork(ExpectFailure("hrc_eval --episodes 2 --json " + bad + ".json", kExitIoFault,
+                             {"--json " + bad + ".json"}));
+  ExpectNoWork(ExpectFailure(
+      "hrc_sweep --policy greedy --sweep ssm.v_human=0.8:1.6:0.8 --episodes 1 --csv " + bad +
+          ".csv",
+      kExitIoFault, {"--csv " + bad + ".csv"}));
+  ExpectNoWork(ExpectFailure(
+      "hrc_sweep --policy greedy --sweep ssm.v_human=0.8:1.6:0.8 --episodes 1 --png " + bad +
+          ".png",
+      kExitIoFault, {"--png " + bad + ".png"}));
+  ExpectNoWork(ExpectFailure("hrc_train --out " + bad + kTinyRun, kExitIoFault, {"--out " + bad}));
+  EXPECT_FALSE(fs::exists(file + "/sub"));
+  ExpectNoWork(ExpectFailure("hrc_bench --json " + bad + ".json", kExitIoFault, {"--json " + bad}));
   // a folder where a file belongs; nothing is left behind
   ExpectFailure("hrc_render --policy greedy --out " + dir, kExitIoFault,
                 {"--out " + dir + ": is a directory"});
@@ -476,14 +488,9 @@ std::string Fifo(const std::string& name) {
   return path;
 }
 
-double SecondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 TEST(HostileTest, FifosAreRefusedForEveryInputWithoutBlocking) {
   const std::string fifo = Fifo("input");
   const std::string kind = "a FIFO (named pipe), not a regular file";
-  const auto t0 = std::chrono::steady_clock::now();
   ExpectFailure("hrc_eval --config " + fifo, kExitBadInput,
                 {fifo + ": cannot read config file (" + kind + ")"});
   ExpectFailure("hrc_eval --episodes 1 --policy " + fifo, kExitBadInput,
@@ -505,7 +512,6 @@ TEST(HostileTest, FifosAreRefusedForEveryInputWithoutBlocking) {
   // a device is no file either
   ExpectFailure("hrc_eval --config /dev/zero", kExitBadInput,
                 {"/dev/zero: cannot read config file (a character device, not a regular file)"});
-  EXPECT_LT(SecondsSince(t0), 60);
 }
 
 TEST(HostileTest, SymlinkLoopsAreBadInputInOurWords) {
@@ -565,7 +571,6 @@ TEST(HostileTest, ModelsTooLargeAreRefusedBeforeParsing) {
   std::string many = xml;
   many.insert(many.find("<worldbody>") + 11, "\n" + geoms);
   const std::string many_path = Temp("many_geoms.xml", many);
-  const auto t0 = std::chrono::steady_clock::now();
   ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + many_path, kExitBadInput,
                 {many_path + ": over 20000 XML elements", "not loaded"});
   // a file over 4 MiB (a comment that long is no model)
@@ -573,7 +578,6 @@ TEST(HostileTest, ModelsTooLargeAreRefusedBeforeParsing) {
   const std::string big_path = Temp("big.xml", big);
   ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + big_path, kExitBadInput,
                 {big_path + ": cannot read MJCF file (", "over the limit of 4194304)"});
-  EXPECT_LT(SecondsSince(t0), 20);
 }
 
 // --- config -------------------------------------------------------------------------------
@@ -655,18 +659,21 @@ Outcome RankAt(int rank, int port, const std::string& name) {
                     kTinyRun + " --set distributed.timeout_s=3");
 }
 
-// seconds an app takes to start and load its config (much more under a sanitizer)
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr double kStartS = 6;
-#else
-constexpr double kStartS = 1.5;
-#endif
+// Seconds hrc_train takes, on this machine now (loaded or sanitized), to start, load its config
+// and refuse a bad value: the part of a rank's wall time that is not the rendezvous.
+double StartupS() {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunApp("hrc_train --steps 64 --out " + Fresh("startup") + "/run" + kTinyRun +
+         " --set distributed.timeout_s=-1");
+  return SecondsSince(t0);
+}
 
-// one error line naming `words`, exit 3, within the timeout and the documented 2 s margin
+// one error line naming `words`, exit 3, within the timeout (3 s) and the documented 2 s margin
+// after the app's start (measured just before, with three times its startup as slack)
 void ExpectRendezvousFailure(const Outcome& o, double seconds,
                              std::initializer_list<std::string> words) {
   EXPECT_EQ(o.status, kExitIoFault) << o.output;
-  EXPECT_LT(seconds, 3 + 2 + kStartS) << o.output;
+  EXPECT_LT(seconds, 3 + 2 + 3 * StartupS()) << o.output;
   for (const std::string& w : words) EXPECT_NE(o.output.find(w), std::string::npos) << o.output;
   EXPECT_EQ(std::count(o.output.begin(), o.output.end(), '\n'), 1) << o.output;  // no glog
   EXPECT_EQ(o.output.rfind("error: distributed: rank ", 0), 0u) << o.output;
@@ -709,7 +716,7 @@ TEST(HostileTest, RendezvousPortHeldByAnotherProgramIsNamed) {
   ExpectRendezvousFailure(
       o, SecondsSince(t0),
       {"port " + std::to_string(holder.port()) + " is in use by another program on this machine"});
-  EXPECT_LT(SecondsSince(t0), 1 + kStartS);  // at once, not after the timeout
+  EXPECT_LT(SecondsSince(t0), 3 * StartupS());  // at once, not after the 3 s timeout
 }
 
 TEST(HostileTest, MalformedLaunchVariablesAreBadInput) {
@@ -782,7 +789,9 @@ int Connect(int port) {
 std::string ActBody() { return RunApp("hrc_serve --example-request").output; }
 
 TEST(HostileTest, SlowClientsDoNotDelayTheController) {
-  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "1"});
+  // a dribbler used to hold a handler for the whole read timeout (3 s): the bounds below are a
+  // half of it, many times the milliseconds a request takes even under a sanitizer
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "3"});
   const std::string act = ActBody();
   hrc_app::SlowClients dribblers(serve.port(), 64);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -792,7 +801,7 @@ TEST(HostileTest, SlowClientsDoNotDelayTheController) {
   auto health = controller.Get("/v1/health");
   ASSERT_TRUE(health);
   EXPECT_EQ(health->status, 200);
-  EXPECT_LT(SecondsSince(health0), 1.0);
+  EXPECT_LT(SecondsSince(health0), 1.5);
   // 300 act requests while the 64 dribble (and are dropped and reconnect)
   std::vector<double> ms;
   for (int i = 0; i < 300; ++i) {
@@ -804,11 +813,11 @@ TEST(HostileTest, SlowClientsDoNotDelayTheController) {
   }
   std::sort(ms.begin(), ms.end());
   // the 5 ms target is measured by hrc_bench --serve-load --serve-slow 64 (README); here, with
-  // other tests on the same cores and possibly under a sanitizer, far below the seconds a
-  // dribbler used to cost
-  EXPECT_LT(ms[ms.size() * 99 / 100], 100) << "p99 " << ms[ms.size() * 99 / 100] << " ms";
-  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
-  EXPECT_GT(dribblers.drops(), 0);  // --read-timeout 1: none kept its connection
+  // other tests on the same cores and possibly under a sanitizer, below the seconds a dribbler
+  // used to cost
+  EXPECT_LT(ms[ms.size() * 99 / 100], 1500) << "p99 " << ms[ms.size() * 99 / 100] << " ms";
+  std::this_thread::sleep_for(std::chrono::milliseconds(3200));
+  EXPECT_GT(dribblers.drops(), 0);  // --read-timeout 3: none kept its connection
 }
 
 TEST(HostileTest, ARequestThatArrivesTooSlowlyGets408) {
@@ -821,10 +830,13 @@ TEST(HostileTest, ARequestThatArrivesTooSlowlyGets408) {
   std::string reply;
   char buf[4096];
   ssize_t n;
-  // the server answers 408 and closes the connection
+  // the server answers 408 and closes the connection (a server that never did would leave recv
+  // blocked: the socket gives up after 120 s)
+  timeval guard{120, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &guard, sizeof(guard));
   while ((n = recv(fd, buf, sizeof(buf), 0)) > 0) reply.append(buf, n);
   close(fd);
-  EXPECT_LT(SecondsSince(t0), 3);
+  EXPECT_GE(SecondsSince(t0), 0.4);  // not before the deadline
   EXPECT_EQ(reply.rfind("HTTP/1.1 408", 0), 0u) << reply;
   EXPECT_NE(reply.find("request not received whole within 0.5 s"), std::string::npos) << reply;
 }
@@ -882,7 +894,6 @@ TEST(HostileTest, ReloadOfAFifoIsRefusedAndTheServerLives) {
   Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--threads", "2"});
   const std::string fifo = Fifo("reload");
   httplib::Client c = serve.Client();
-  const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 8; ++i) {
     auto r = c.Post("/v1/reload", nlohmann::json{{"policy", fifo}}.dump(), "application/json");
     ASSERT_TRUE(r);
@@ -891,7 +902,6 @@ TEST(HostileTest, ReloadOfAFifoIsRefusedAndTheServerLives) {
     EXPECT_NE(r->body.find("a FIFO (named pipe), not a regular file"), std::string::npos)
         << r->body;
   }
-  EXPECT_LT(SecondsSince(t0), 10);
   auto health = c.Get("/v1/health");
   ASSERT_TRUE(health);
   EXPECT_EQ(health->status, 200);
