@@ -49,7 +49,7 @@ target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
 # the learner: the only code that includes torch (ppo.cc, distributed.cc; the rest is torch-free)
 find_package(Torch REQUIRED)
-add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc
+add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc src/learner/network.cc
   src/learner/distributed.cc src/learner/train.cc)
 target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 # glog: libtorch logs through it; the rendezvous silences it while a rank joins

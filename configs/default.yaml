@@ -78,7 +78,9 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   max_grad_norm: 0.5
   target_kl: 0              # 0: no early stop
   normalize_advantage: true
-  hidden: 64                # units per hidden layer (2 layers, tanh) in actor and critic
+  hidden: 64                # units per hidden layer in actor and critic
+  depth: 2                  # hidden layers per head, 1..8
+  activation: tanh          # of the hidden layers: tanh | relu
   total_steps: 3000000      # PPO environment steps over all environments (~7 min on 2 cores
                             # with the imitation rounds)
   checkpoint_every: 5       # updates between checkpoints

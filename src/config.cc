@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -15,6 +16,10 @@
 
 namespace hrc {
 namespace {
+
+// the names of learner.activation
+constexpr std::array<std::pair<const char*, Activation>, 2> kActivationNames = {
+    {{"tanh", Activation::kTanh}, {"relu", Activation::kRelu}}};
 
 // one schema entry: a leaf key bound to a field of Config
 struct Param {
@@ -262,6 +267,10 @@ const std::vector<Param>& Schema() {
     p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
     p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
     p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
+    p.push_back(Int("learner.depth", HRC_FIELD(learner.depth), 1, 8));
+    p.push_back(Enum<Activation>("learner.activation", HRC_FIELD(learner.activation),
+                                 std::vector<std::pair<std::string, Activation>>(
+                                     kActivationNames.begin(), kActivationNames.end())));
     p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
     p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
     p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
@@ -453,6 +462,23 @@ const char* DefaultConfigYaml() { return kDefaultConfigYaml; }
 
 const char* PhysicsName(Physics physics) {
   return physics == Physics::kDynamic ? "dynamic" : "kinematic";
+}
+
+const char* ActivationName(Activation a) {
+  for (const auto& [name, value] : kActivationNames) {
+    if (value == a) return name;
+  }
+  return "?";
+}
+
+bool ActivationFromName(const std::string& name, Activation* out) {
+  for (const auto& [n, value] : kActivationNames) {
+    if (name == n) {
+      *out = value;
+      return true;
+    }
+  }
+  return false;
 }
 
 const char* PerceptionModeName(PerceptionMode mode) {

@@ -10,7 +10,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval
-    vec_env gae ppo ppo_math ppo_grad sweep regression timeline plot renderer video episode_video scene apps
+    vec_env gae ppo ppo_math ppo_grad network sweep regression timeline plot renderer video episode_video scene apps
     thread_pool file_io hostile rollout frontier tracker intent human_trace distributed
     cell_state track_session server remote_policy text)
 foreach(name ${HRC_TESTS})
@@ -34,7 +34,7 @@ gtest_discover_tests(regression_test DISCOVERY_TIMEOUT 60 TEST_FILTER "Regressio
                      ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
 add_dependencies(regression_test hrc_eval)
 # the math tests include the learner's internal torch and Eigen headers
-foreach(name ppo_math ppo_grad)
+foreach(name ppo_math ppo_grad network)
   target_include_directories(${name}_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
   target_link_libraries(${name}_test PRIVATE ${TORCH_LIBRARIES} Eigen3::Eigen)
 endforeach()

@@ -1,4 +1,5 @@
-// The Eigen minibatch step against torch autograd on the reference math of ppo_math.h.
+// The Eigen minibatch step against torch autograd on the reference math of ppo_math.h, for every
+// kind of network the spec describes (network.h).
 #include "../src/learner/ppo_grad.h"
 
 #include <gtest/gtest.h>
@@ -11,7 +12,44 @@
 namespace hrc::learner {
 namespace {
 
-constexpr int kObs = 7, kHidden = 16, kActions = 5;
+constexpr int kObs = 12, kActions = 5;
+
+// The networks the learner.* keys and the spec can make, each checked against autograd.
+struct Variant {
+  const char* name;
+  NetworkOptions options;
+};
+
+void PrintTo(const Variant& v, std::ostream* os) { *os << v.name; }
+
+std::vector<Variant> Variants() {
+  auto make = [](std::vector<int> actor, std::vector<int> critic, Activation a,
+                 std::vector<int> actor_columns = {}, std::vector<int> critic_columns = {}) {
+    NetworkOptions o;
+    o.input_dim = kObs;
+    o.num_actions = kActions;
+    o.actor_hidden = std::move(actor);
+    o.critic_hidden = std::move(critic);
+    o.activation = a;
+    o.actor_columns = std::move(actor_columns);
+    o.critic_columns = std::move(critic_columns);
+    return o;
+  };
+  return {
+      // the default shape (2 tanh layers per head)
+      {"Default", make({16, 16}, {16, 16}, Activation::kTanh)},
+      // other widths, depths and activations
+      {"DeepRelu", make({8, 8, 8}, {8, 8, 8}, Activation::kRelu)},
+      {"OneLayer", make({16}, {16}, Activation::kTanh)},
+      {"HeadsOfTheirOwn", make({16}, {8, 12}, Activation::kTanh)},
+      // an asymmetric actor-critic: the actor sees 6 of the 12 columns (what a tracker gives),
+      // the critic all of them (privileged fields in training only)
+      {"AsymmetricCritic", make({16, 16}, {16, 16}, Activation::kTanh, {0, 1, 2, 3, 4, 5}, {})},
+      // an observation history: the row is 3 frames of 4 floats, newest first; the actor reads
+      // the newest frame and field 1 of the two older ones, the critic the newest frame only
+      {"History", make({16, 16}, {16, 16}, Activation::kRelu, {0, 1, 2, 3, 5, 9}, {0, 1, 2, 3})},
+  };
+}
 
 // the network's parameters (or, with `grad`, their gradients) flattened in parameters() order
 std::vector<float> Flat(ActorCritic& net, bool grad = false) {
@@ -33,6 +71,8 @@ struct Rollout {
 };
 
 Rollout MakeRollout(ActorCritic& net, int n, uint64_t seed) {
+  const auto& spec = net->spec;
+  EXPECT_EQ(spec.input_dim, kObs);
   Rng rng(seed);
   Rollout r;
   r.rows.resize(size_t(n) * (kObs + kRowExtra));
@@ -77,36 +117,36 @@ PpoLosses TorchLosses(ActorCritic& net, const Rollout& r, const std::vector<int6
                           c.ent_coef, c.vf_coef);
 }
 
-class PpoGradientTest : public ::testing::TestWithParam<double> {};
+class PpoGradientTest : public ::testing::TestWithParam<std::tuple<Variant, double>> {};
 
 TEST_P(PpoGradientTest, LossesAndGradientMatchTorchAutograd) {
   torch::manual_seed(3);
-  ActorCritic net(kObs, kActions, kHidden);
+  const NetworkSpec spec = MakeNetworkSpec(std::get<0>(GetParam()).options);
+  ActorCritic net(spec);
   // larger output weights than the init, so that the policy is far from uniform
   {
     torch::NoGradGuard no_grad;
-    net->pi_out->weight.mul_(100);
+    net->actor.back()->weight.mul_(100);
   }
   const Rollout r = MakeRollout(net, 40, 11);
   const std::vector<int64_t> idx = {3, 17, 0, 25, 39, 8, 8, 12, 30, 21, 5, 14};
-  PpoCoefficients c{0.2, GetParam(), 0.01, 0.5, true};
+  PpoCoefficients c{0.2, std::get<1>(GetParam()), 0.01, 0.5, true};
 
   PpoLosses ref = TorchLosses(net, r, idx, c);
   ref.total.backward();
   const std::vector<float> want = FlatGrad(net);
 
-  NetShape shape{kObs, kHidden, kActions};
-  ASSERT_EQ(shape.size(), int64_t(want.size()));
+  ASSERT_EQ(spec.size(), int64_t(want.size()));
   const std::vector<float> params = Flat(net);
-  std::vector<float> grad(shape.size(), 7.f);  // overwritten, not accumulated
-  PpoGradient step(shape);
+  std::vector<float> grad(spec.size(), 7.f);  // overwritten, not accumulated
+  PpoGradient step(spec);
   for (int pass = 0; pass < 2; ++pass) {  // the second pass reuses the work matrices
     MinibatchStats s = step.Compute(params.data(), r.rows.data(), r.masks.data(), idx.data(),
                                     int(idx.size()), c, grad.data());
     EXPECT_NEAR(s.policy, ref.policy.item<double>(), 1e-5);
     EXPECT_NEAR(s.value, ref.value.item<double>(), 1e-5);
     EXPECT_NEAR(s.entropy, ref.entropy.item<double>(), 1e-5);
-    EXPECT_NEAR(s.clip_fraction, ref.clip_fraction, 1e-9);
+    EXPECT_NEAR(s.clip_fraction, ref.clip_fraction, 1e-7);  // torch's mean is in float
     EXPECT_NEAR(s.approx_kl, ref.approx_kl, 1e-5);
   }
   EXPECT_GT(ref.clip_fraction, 0.1);  // the clipped branch is exercised
@@ -118,12 +158,21 @@ TEST_P(PpoGradientTest, LossesAndGradientMatchTorchAutograd) {
   }
 }
 
-// without and with value clipping
-INSTANTIATE_TEST_SUITE_P(ValueClip, PpoGradientTest, ::testing::Values(0.0, 0.2));
+// every network, without and with value clipping
+INSTANTIATE_TEST_SUITE_P(Networks, PpoGradientTest,
+                         ::testing::Combine(::testing::ValuesIn(Variants()),
+                                            ::testing::Values(0.0, 0.2)),
+                         [](const auto& info) {
+                           return std::string(std::get<0>(info.param).name) +
+                                  (std::get<1>(info.param) > 0 ? "ValueClip" : "");
+                         });
 
-TEST(PpoGradientImitationTest, CrossEntropyGradientMatchesTorchAutograd) {
+class PpoGradientImitationTest : public ::testing::TestWithParam<Variant> {};
+
+TEST_P(PpoGradientImitationTest, CrossEntropyGradientMatchesTorchAutograd) {
   torch::manual_seed(4);
-  ActorCritic net(kObs, kActions, kHidden);
+  const NetworkSpec spec = MakeNetworkSpec(GetParam().options);
+  ActorCritic net(spec);
   const Rollout r = MakeRollout(net, 30, 12);
   const std::vector<int64_t> idx = {1, 4, 9, 16, 25, 29, 0, 7};
   PpoCoefficients c;
@@ -150,9 +199,8 @@ TEST(PpoGradientImitationTest, CrossEntropyGradientMatchesTorchAutograd) {
     agree += mode[k].item<int64_t>() == int64_t(batch[k][kObs + kColAction].item<float>());
   }
 
-  NetShape shape{kObs, kHidden, kActions};
-  std::vector<float> grad(shape.size());
-  PpoGradient step(shape);
+  std::vector<float> grad(spec.size());
+  PpoGradient step(spec);
   MinibatchStats s = step.Compute(Flat(net).data(), r.rows.data(), r.masks.data(), idx.data(),
                                   int(idx.size()), c, grad.data());
   EXPECT_NEAR(s.policy, ce.item<double>(), 1e-5);
@@ -163,20 +211,8 @@ TEST(PpoGradientImitationTest, CrossEntropyGradientMatchesTorchAutograd) {
   for (size_t i = 0; i < want.size(); ++i) ASSERT_NEAR(grad[i], want[i], 1e-4 * scale) << i;
 }
 
-TEST(NetShapeTest, LayoutIsTheActorCriticsParameterOrder) {
-  ActorCritic net(kObs, kActions, kHidden);
-  NetShape shape{kObs, kHidden, kActions};
-  std::vector<torch::Tensor> p = net->parameters();
-  ASSERT_EQ(p.size(), 12u);
-  int64_t at = 0;
-  for (int k = 0; k < 6; ++k) {
-    EXPECT_EQ(shape.offset(k), at);
-    EXPECT_EQ(p[2 * k].size(0), shape.out(k));
-    EXPECT_EQ(p[2 * k].size(1), shape.in(k));
-    at += p[2 * k].numel() + p[2 * k + 1].numel();
-  }
-  EXPECT_EQ(shape.size(), at);
-}
+INSTANTIATE_TEST_SUITE_P(Networks, PpoGradientImitationTest, ::testing::ValuesIn(Variants()),
+                         [](const auto& info) { return std::string(info.param.name); });
 
 TEST(ClipGradNormTest, ScalesOnlyAboveTheLimit) {
   std::vector<float> g = {3, 4};

@@ -82,15 +82,18 @@ TEST(PpoLossTest, InsideTheClipRangeTheGradientIsTheAdvantage) {
 }
 
 TEST(ActorCriticTest, OrthogonalInitGainsAndShapes) {
-  ActorCritic net(63, 9, 64);
+  NetworkOptions o;
+  o.input_dim = 63;
+  o.num_actions = 9;
+  ActorCritic net(MakeNetworkSpec(o));
   torch::NoGradGuard no_grad;
   EXPECT_EQ(net->Logits(torch::zeros({5, 63})).sizes(), (std::vector<int64_t>{5, 9}));
   EXPECT_EQ(net->Value(torch::zeros({5, 63})).sizes(), (std::vector<int64_t>{5}));
   // the action head (9 x 64) has orthogonal rows scaled by its gain 0.01: W W^T = 1e-4 I
-  torch::Tensor w = net->pi_out->weight;
+  torch::Tensor w = net->actor.back()->weight;
   torch::Tensor g = w.matmul(w.t());
   EXPECT_TRUE(torch::allclose(g, 1e-4 * torch::eye(9), 1e-6, 1e-7));
-  EXPECT_EQ(net->pi1->bias.abs().sum().item<float>(), 0);
+  EXPECT_EQ(net->actor[0]->bias.abs().sum().item<float>(), 0);
 }
 
 }  // namespace

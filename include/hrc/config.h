@@ -114,6 +114,9 @@ struct RewardConfig {
 };
 
 // Masked PPO hyperparameters; defaults are sb3-contrib MaskablePPO's unless noted.
+// The activation of the networks' hidden layers (learner.activation).
+enum class Activation { kTanh, kRelu };
+
 struct LearnerConfig {
   int n_steps = 2048;  // rollout steps per environment per update
   int batch_size = 64;
@@ -129,7 +132,10 @@ struct LearnerConfig {
   double max_grad_norm = 0.5;
   double target_kl = 0;  // 0: no early stop
   bool normalize_advantage = true;
-  int hidden = 64;  // units in each of the 2 hidden layers of actor and critic
+  // the actor and the critic: `depth` hidden layers of `hidden` units each, then their output
+  int hidden = 64;
+  int depth = 2;
+  Activation activation = Activation::kTanh;
   long total_steps = 3000000;
   int checkpoint_every = 5;  // updates between checkpoints
   // imitation before PPO (DAgger): round 0 the teacher acts, later rounds the student's most
@@ -309,6 +315,12 @@ std::string ToYaml(const Config& config);
 
 const char* PhysicsName(Physics physics);
 const char* PerceptionModeName(PerceptionMode mode);
+
+// Returns the name of `a` as learner.activation spells it ("tanh", "relu").
+const char* ActivationName(Activation a);
+
+// Sets `out` to the activation named `name`; returns false if there is none by that name.
+bool ActivationFromName(const std::string& name, Activation* out);
 
 }  // namespace hrc
 

@@ -14,9 +14,9 @@
 #include "hrc/file_io.h"
 #include "hrc/gae.h"
 #include "hrc/rng.h"
+#include "network.h"
 #include "ppo_grad.h"
 #include "ppo_math.h"
-#include "row_net.h"
 
 namespace hrc {
 namespace {
@@ -28,14 +28,6 @@ constexpr int64_t kEnvelopeTag = 0x4852437450544b31;  // "HRCtPTK1"
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-torch::Tensor FloatRows(const float* data, int rows, int cols) {
-  return torch::from_blob(const_cast<float*>(data), {rows, cols}, torch::kFloat).clone();
-}
-
-torch::Tensor MaskRows(const uint8_t* data, int rows, int cols) {
-  return torch::from_blob(const_cast<uint8_t*>(data), {rows, cols}, torch::kUInt8).to(torch::kBool);
 }
 
 // a byte string as a uint8 tensor
@@ -53,6 +45,24 @@ std::string FromBytes(const std::string& path, const std::string& what, torch::T
   return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), t.numel());
 }
 
+// The network a trainer or a checkpoint describes: `depth` hidden layers of `hidden` units per
+// head, both heads reading the whole observation.
+struct NetworkShape {
+  int hidden = 64, depth = 2;
+  Activation activation = Activation::kTanh;
+};
+
+learner::NetworkSpec SpecFor(int obs_dim, int n_actions, const NetworkShape& shape) {
+  learner::NetworkOptions o;
+  o.input_dim = obs_dim;
+  o.num_actions = n_actions;
+  o.actor_hidden = o.critic_hidden = std::vector<int>(shape.depth, shape.hidden);
+  o.activation = shape.activation;
+  return learner::MakeNetworkSpec(o);
+}
+
+NetworkShape ShapeOf(const LearnerConfig& c) { return {c.hidden, c.depth, c.activation}; }
+
 }  // namespace
 
 struct RolloutRows;
@@ -62,16 +72,17 @@ struct PpoTrainer::Impl {
   int obs_dim, n_actions;
   std::string obs_layout;  // the observation layout's name, recorded in checkpoints
   uint64_t seed;
+  // the network, described once: the torch module (checkpoints) and the Eigen passes
+  // (collection and update) read the same spec
+  learner::NetworkSpec spec;
   learner::ActorCritic net;
   // all parameters live in one flat tensor (the modules' parameters are views of it) that the
-  // Eigen update step works on, in learner::NetShape's layout
-  learner::NetShape shape;
+  // Eigen update step and the row forward pass of collection work on, in the spec's layout
   learner::PpoGradient gradient;
   torch::Tensor flat, flat_grad, adam_m, adam_v;
   int64_t adam_step = 0;
   Rng rng;                    // minibatch shuffling
   std::vector<Rng> env_rngs;  // action sampling, one stream per environment
-  learner::RowNet row_net;    // the torch-free copy collection acts with
   long timesteps = 0;
   int updates = 0;
   std::vector<uint8_t> last_episode_starts;  // per env, 1 before the first step
@@ -86,9 +97,9 @@ struct PpoTrainer::Impl {
         n_actions(actions),
         obs_layout(std::move(layout)),
         seed(s),
+        spec(SpecFor(obs, actions, ShapeOf(c))),
         net(nullptr),
-        shape{obs, c.hidden, actions},
-        gradient(shape),
+        gradient(spec),
         rng(s) {
     torch::set_num_threads(1);
     {
@@ -97,7 +108,7 @@ struct PpoTrainer::Impl {
       static std::mutex init_mutex;
       std::lock_guard<std::mutex> lock(init_mutex);
       torch::manual_seed(seed);
-      net = learner::ActorCritic(obs_dim, n_actions, cfg.hidden);
+      net = learner::ActorCritic(spec);
     }
     Flatten();
     adam_m = torch::zeros_like(flat);
@@ -111,7 +122,7 @@ struct PpoTrainer::Impl {
     std::vector<torch::Tensor> params = net->parameters();
     int64_t total = 0;
     for (const torch::Tensor& p : params) total += p.numel();
-    if (total != shape.size()) throw std::logic_error("PpoTrainer: parameter layout differs");
+    if (total != spec.size()) throw std::logic_error("PpoTrainer: parameter layout differs");
     flat = torch::empty({total});
     flat_grad = torch::zeros({total});
     int64_t at = 0;
@@ -123,24 +134,8 @@ struct PpoTrainer::Impl {
     }
   }
 
-  // copies the torch network into the row network collection acts with
-  void SyncRowNet() {
-    torch::NoGradGuard no_grad;
-    const torch::nn::Linear* layers[6] = {&net->pi1, &net->pi2, &net->pi_out,
-                                          &net->vf1, &net->vf2, &net->vf_out};
-    for (int k = 0; k < 6; ++k) {
-      torch::Tensor w = (*layers[k])->weight.detach().contiguous();
-      torch::Tensor b = (*layers[k])->bias.detach().contiguous();
-      learner::RowLayer& l = row_net.layers[k];
-      l.weight =
-          Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-              w.data_ptr<float>(), w.size(0), w.size(1));
-      l.bias = Eigen::Map<const Eigen::VectorXf>(b.data_ptr<float>(), b.numel());
-    }
-  }
-
-  // collects one rollout into `rows` with the row network (a fresh copy of the torch one) and
-  // fills in its advantages and returns
+  // collects one rollout into `rows` with the row forward pass on the flat parameters (which
+  // stay unchanged while the workers read them) and fills in its advantages and returns
   void Collect(BatchEnv* env, RolloutRows* rows);
 
   // imitation: every round's labelled rows, as rollout rows (the action column is the label)
@@ -230,7 +225,8 @@ struct RolloutRows : RowActor {
                        kReturn = learner::kColReturn;
   int N, D, A;
   double gamma;
-  const learner::RowNet& net;
+  const learner::NetworkSpec& spec;
+  const float* params;
   std::vector<Rng>& env_rngs;
   std::vector<uint8_t>& last_episode_starts;
   std::vector<float> packed;  // per row: obs (D), action, log prob, value, advantage, return
@@ -242,25 +238,32 @@ struct RolloutRows : RowActor {
   bool teacher_acts = false;
   std::vector<long> agreed;
 
-  RolloutRows(int t, int n, int d, int a, double g, const learner::RowNet& row_net,
+  RolloutRows(int t, int n, double g, const learner::NetworkSpec& network, const float* weights,
               std::vector<Rng>& rngs, std::vector<uint8_t>& starts_before)
       : N(n),
-        D(d),
-        A(a),
+        D(network.input_dim),
+        A(network.num_actions),
         gamma(g),
-        net(row_net),
+        spec(network),
+        params(weights),
         env_rngs(rngs),
         last_episode_starts(starts_before),
-        packed(size_t(t) * n * (d + learner::kRowExtra)),
+        packed(size_t(t) * n * (D + learner::kRowExtra)),
         rewards(size_t(t) * n),
         values(size_t(t) * n),
         advantages(size_t(t) * n),
         returns(size_t(t) * n),
-        masks(size_t(t) * n * a),
+        masks(size_t(t) * n * A),
         starts(size_t(t) * n),
         agreed(n, 0) {}
 
   float* Row(size_t row) { return packed.data() + row * (D + learner::kRowExtra); }
+
+  float Value(const float* obs) const {
+    float v;
+    learner::ForwardRow(spec, spec.critic, params, obs, &v);
+    return v;
+  }
 
   int Act(int env, int t, const float* obs, const uint8_t* mask) override {
     const size_t row = size_t(t) * N + env;
@@ -269,8 +272,8 @@ struct RolloutRows : RowActor {
     std::copy(mask, mask + A, masks.begin() + row * A);
     starts[row] = last_episode_starts[env];
     std::vector<float> logits(A);
-    float value;
-    net.Forward(obs, logits.data(), &value);
+    learner::ForwardRow(spec, spec.actor, params, obs, logits.data());
+    const float value = Value(obs);
     learner::RowDistribution dist(logits.data(), mask, A);
     int a;
     if (teacher) {
@@ -278,8 +281,7 @@ struct RolloutRows : RowActor {
       if (label < 0 || label >= A || !mask[label]) {
         throw std::logic_error("PpoTrainer: the teacher chose an invalid action");
       }
-      const int best = static_cast<int>(std::max_element(dist.probs.begin(), dist.probs.end()) -
-                                        dist.probs.begin());
+      const int best = dist.Mode();
       agreed[env] += best == label;
       a = teacher_acts ? label : best;
       r[D + kAction] = static_cast<float>(label);
@@ -297,7 +299,7 @@ struct RolloutRows : RowActor {
   void Observe(int env, int t, float reward, bool terminated, bool truncated,
                const float* final_obs) override {
     // a truncated episode is bootstrapped from V(final observation)
-    if (truncated && !terminated) reward += static_cast<float>(gamma * net.Value(final_obs));
+    if (truncated && !terminated) reward += static_cast<float>(gamma * Value(final_obs));
     rewards[size_t(t) * N + env] = reward;
     last_episode_starts[env] = terminated || truncated;
   }
@@ -306,10 +308,9 @@ struct RolloutRows : RowActor {
 void PpoTrainer::Impl::Collect(BatchEnv* env, RolloutRows* rows) {
   const int N = rows->N, D = rows->D;
   const int T = static_cast<int>(rows->rewards.size() / N);
-  SyncRowNet();
   env->Run(T, rows);
   std::vector<float> last_v(N);
-  for (int i = 0; i < N; ++i) last_v[i] = row_net.Value(env->obs() + size_t(i) * D);
+  for (int i = 0; i < N; ++i) last_v[i] = rows->Value(env->obs() + size_t(i) * D);
   ComputeGae(rows->rewards.data(), rows->values.data(), rows->starts.data(), last_v.data(),
              last_episode_starts.data(), T, N, cfg.gamma, cfg.gae_lambda, rows->advantages.data(),
              rows->returns.data());
@@ -352,7 +353,7 @@ long PpoTrainer::timesteps() const { return impl_->timesteps; }
 ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
   Impl& m = *impl_;
   const LearnerConfig& c = m.cfg;
-  const int N = env->num_envs(), T = c.imitation_steps, D = m.obs_dim, A = m.n_actions;
+  const int N = env->num_envs(), T = c.imitation_steps, A = m.n_actions;
   m.Prepare(env);
   if (!env->teacher_action()) {
     throw std::invalid_argument("PpoTrainer::Imitate: the environments have no teacher");
@@ -362,7 +363,8 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
 
   // collect: the teacher labels, the teacher (round 0) or the student acts
   double t0 = Now();
-  RolloutRows rows(T, N, D, A, c.gamma, m.row_net, m.env_rngs, m.last_episode_starts);
+  RolloutRows rows(T, N, c.gamma, m.spec, m.flat.data_ptr<float>(), m.env_rngs,
+                   m.last_episode_starts);
   rows.teacher = env->teacher_action();
   rows.teacher_acts = m.imitation_round == 0;
   m.Collect(env, &rows);
@@ -421,7 +423,7 @@ void PpoTrainer::EndImitation() {
 UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   Impl& m = *impl_;
   const LearnerConfig& c = m.cfg;
-  const int N = env->num_envs(), T = c.n_steps, D = m.obs_dim, A = m.n_actions;
+  const int N = env->num_envs(), T = c.n_steps, D = m.obs_dim;
   m.Prepare(env);
   UpdateMetrics out;
 
@@ -432,7 +434,8 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
 
   // rollout: every environment acts with the row network in its own worker job
   double t0 = Now();
-  RolloutRows rows(T, N, D, A, c.gamma, m.row_net, m.env_rngs, m.last_episode_starts);
+  RolloutRows rows(T, N, c.gamma, m.spec, m.flat.data_ptr<float>(), m.env_rngs,
+                   m.last_episode_starts);
   m.Collect(env, &rows);
   const int64_t B = int64_t(T) * N, W = D + learner::kRowExtra;
   const int64_t mb = c.batch_size / m.world();  // this rank's share of a minibatch
@@ -509,11 +512,14 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
 }
 
 void PpoTrainer::Predict(const float* obs, const uint8_t* mask, int n, int* actions) const {
-  torch::NoGradGuard no_grad;
-  learner::MaskedCategorical dist(impl_->net->Logits(FloatRows(obs, n, impl_->obs_dim)),
-                                  MaskRows(mask, n, impl_->n_actions));
-  torch::Tensor mode = dist.Mode();
-  for (int i = 0; i < n; ++i) actions[i] = static_cast<int>(mode[i].item<int64_t>());
+  const Impl& m = *impl_;
+  std::vector<float> logits(m.n_actions);
+  for (int i = 0; i < n; ++i) {
+    learner::ForwardRow(m.spec, m.spec.actor, m.flat.data_ptr<float>(), obs + size_t(i) * m.obs_dim,
+                        logits.data());
+    actions[i] =
+        learner::RowDistribution(logits.data(), mask + size_t(i) * m.n_actions, m.n_actions).Mode();
+  }
 }
 
 std::vector<float> PpoTrainer::Parameters() const {
@@ -592,6 +598,8 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
   a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.obs_dim), int64_t(m.n_actions),
                                  int64_t(m.cfg.hidden)}));
   a.write("obs_layout", Bytes(m.obs_layout));
+  a.write("net_depth", torch::tensor({int64_t(m.cfg.depth)}));
+  a.write("net_activation", Bytes(ActivationName(m.cfg.activation)));
   torch::serialize::OutputArchive model;
   m.net->save(model);
   a.write("model", model);
@@ -688,10 +696,12 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path, std::string file) {
   return out;
 }
 
-// checks the metadata and the observation layout; returns the hidden width the checkpoint was
-// trained with
-int CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
-               int n_actions, int hidden, const std::string& obs_layout) {
+// checks the metadata and the observation layout, and, with `want`, the network's shape; returns
+// the network's shape the checkpoint was trained with (before depth and activation were
+// recorded, every network had 2 tanh layers)
+NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
+                        int n_actions, const NetworkShape* want, const std::string& obs_layout) {
+  const int hidden = want ? want->hidden : 0;
   torch::Tensor meta;
   if (!a.try_read("meta", meta) || meta.scalar_type() != torch::kLong || meta.dim() != 1) {
     throw CheckpointError(path + ": not a HRC Twin checkpoint (no metadata)");
@@ -721,7 +731,28 @@ int CheckShape(const std::string& path, torch::serialize::InputArchive& a, int o
   if (v[3] < 1 || v[3] > 65536) {
     throw CheckpointError(path + ": checkpoint has hidden width " + std::to_string(v[3]));
   }
-  return static_cast<int>(v[3]);
+  NetworkShape shape;
+  shape.hidden = static_cast<int>(v[3]);
+  torch::Tensor depth, activation;
+  if (a.try_read("net_depth", depth)) {
+    if (depth.numel() != 1 || depth.scalar_type() != torch::kLong || depth.item<int64_t>() < 1 ||
+        depth.item<int64_t>() > 64) {
+      throw CheckpointError(path + ": checkpoint has no valid network depth");
+    }
+    shape.depth = static_cast<int>(depth.item<int64_t>());
+  }
+  if (a.try_read("net_activation", activation)) {
+    const std::string name = FromBytes(path, "network activation", activation);
+    if (!ActivationFromName(name, &shape.activation)) {
+      throw CheckpointError(path + ": checkpoint has an unknown activation '" + name + "'");
+    }
+  }
+  if (want && (shape.depth != want->depth || shape.activation != want->activation)) {
+    throw CheckpointError(path + ": checkpoint has " + std::to_string(shape.depth) + " " +
+                          ActivationName(shape.activation) + " layers per head; expected " +
+                          std::to_string(want->depth) + " " + ActivationName(want->activation));
+  }
+  return shape;
 }
 
 // refuses a network holding NaN or Inf: it would act on garbage
@@ -765,7 +796,8 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
           ? OpenCheckpoint(path, FromRankZero(*m.group, [&] { return ReadCheckpointFile(path); }))
           : OpenCheckpoint(path);
   torch::serialize::InputArchive& a = opened.archive;
-  CheckShape(path, a, m.obs_dim, m.n_actions, m.cfg.hidden, m.obs_layout);
+  const NetworkShape want = ShapeOf(m.cfg);
+  CheckShape(path, a, m.obs_dim, m.n_actions, &want, m.obs_layout);
   if (opened.legacy && env) {
     throw CheckpointError(path +
                           ": written by an older version (no checksum, no environment "
@@ -853,11 +885,8 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
 
 UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num_actions,
                                double seconds) {
-  const learner::NetShape shape{obs_dim, config.hidden, num_actions};
   UpdateFloor out;
-  double macs = 0;
-  for (int k = 0; k < 6; ++k) macs += double(shape.in(k)) * shape.out(k);
-  out.flops_per_sample = 3 * 2 * macs;
+  out.flops_per_sample = 3 * 2 * SpecFor(obs_dim, num_actions, ShapeOf(config)).macs();
   // the first layer's product on a minibatch, as the update runs it
   const int n = config.batch_size, h = config.hidden;
   learner::RowMatrix x = learner::RowMatrix::Random(n, obs_dim);
@@ -900,70 +929,57 @@ std::string CheckpointPath(const std::string& path) {
 
 namespace {
 
-// acts with the most likely valid action of a trained actor, or samples it
+// acts with the most likely valid action of a trained actor, or samples it, through the same
+// row forward pass as collection
 class TrainedPolicy : public Policy {
  public:
-  TrainedPolicy(const std::string& bytes, int obs_dim, int hidden, bool sample)
-      : obs_dim_(obs_dim), net_(obs_dim, kNumActions, hidden), sample_(sample) {
-    torch::set_num_threads(1);
-    torch::serialize::InputArchive a, model;
-    a.load_from(bytes.data(), bytes.size());
-    a.read("model", model);
-    net_->load(model);
-    net_->eval();
-  }
+  TrainedPolicy(std::shared_ptr<const learner::NetworkSpec> spec,
+                std::shared_ptr<const std::vector<float>> params, bool sample)
+      : spec_(std::move(spec)), params_(std::move(params)), sample_(sample) {}
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
     (void)env;
-    torch::NoGradGuard no_grad;
-    learner::MaskedCategorical dist = Distribution(obs, mask);
-    if (!sample_) return static_cast<int>(dist.Mode().item<int64_t>());
+    const learner::RowDistribution dist = Distribution(obs, mask);
+    if (!sample_) return dist.Mode();
     // inverse CDF over the valid actions only, so a masked action is never returned
-    torch::Tensor probs = dist.probs.reshape({kNumActions}).to(torch::kDouble);
-    const double* p = probs.data_ptr<double>();
     double total = 0;
-    for (int a = 0; a < kNumActions; ++a) total += mask[a] ? p[a] : 0;
+    for (int a = 0; a < kNumActions; ++a) total += mask[a] ? dist.probs[a] : 0;
     double u = rng_.Uniform() * total, c = 0;
     int last = -1;
     for (int a = 0; a < kNumActions; ++a) {
       if (!mask[a]) continue;
       last = a;
-      c += p[a];
+      c += dist.probs[a];
       if (u < c) return a;
     }
     return last;
   }
   std::optional<PolicyOutput> Evaluate(const Observation& obs, const ActionMask& mask) override {
-    torch::NoGradGuard no_grad;
-    learner::MaskedCategorical dist = Distribution(obs, mask);
+    const learner::RowDistribution dist = Distribution(obs, mask);
     PolicyOutput out;
-    out.action = static_cast<int>(dist.Mode().item<int64_t>());
-    torch::Tensor probs = dist.probs.reshape({kNumActions}).to(torch::kDouble);
-    const double* p = probs.data_ptr<double>();
-    for (int a = 0; a < kNumActions; ++a) out.probabilities[a] = mask[a] ? p[a] : 0;
+    out.action = dist.Mode();
+    for (int a = 0; a < kNumActions; ++a) out.probabilities[a] = mask[a] ? dist.probs[a] : 0;
     out.value = *Value(obs);
     return out;
   }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
   std::optional<double> Value(const Observation& obs) override {
-    torch::NoGradGuard no_grad;
-    return net_->Value(Row(obs)).item<double>();
+    float v;
+    learner::ForwardRow(*spec_, spec_->critic, params_->data(), obs.data(), &v);
+    return v;
   }
-  const learner::ActorCritic& net() const { return net_; }
 
  private:
-  // `obs` as a batch of one row (a view: no copy)
-  torch::Tensor Row(const Observation& obs) const {
-    return torch::from_blob(const_cast<float*>(obs.data()), {1, obs_dim_}, torch::kFloat);
-  }
   // the masked action distribution of `obs`
-  learner::MaskedCategorical Distribution(const Observation& obs, const ActionMask& mask) {
+  learner::RowDistribution Distribution(const Observation& obs, const ActionMask& mask) const {
+    float logits[kNumActions];
+    learner::ForwardRow(*spec_, spec_->actor, params_->data(), obs.data(), logits);
     uint8_t m[kNumActions];
     for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
-    return learner::MaskedCategorical(net_->Logits(Row(obs)), MaskRows(m, 1, kNumActions));
+    return learner::RowDistribution(logits, m, kNumActions);
   }
 
-  int64_t obs_dim_;
-  learner::ActorCritic net_;
+  std::shared_ptr<const learner::NetworkSpec> spec_;
+  std::shared_ptr<const std::vector<float>> params_;
   bool sample_;
   Rng rng_;
 };
@@ -976,17 +992,27 @@ std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string&
   const std::string file = CheckpointPath(path);
   OpenedCheckpoint opened = OpenCheckpoint(file);
   const int obs_dim = ObsDim(mode);
-  const int hidden =
-      CheckShape(file, opened.archive, obs_dim, kNumActions, 0, ObservationLayoutName(mode));
-  std::shared_ptr<const std::string> bytes = opened.bytes;
+  const NetworkShape shape =
+      CheckShape(file, opened.archive, obs_dim, kNumActions, nullptr, ObservationLayoutName(mode));
+  auto spec = std::make_shared<const learner::NetworkSpec>(SpecFor(obs_dim, kNumActions, shape));
+  auto params = std::make_shared<std::vector<float>>();
   try {
-    TrainedPolicy check(*bytes, obs_dim, hidden, sample_actions);
-    CheckFinite(file, check.net());
+    torch::set_num_threads(1);
+    learner::ActorCritic net(*spec);
+    torch::serialize::InputArchive model;
+    opened.archive.read("model", model);
+    net->load(model);
+    CheckFinite(file, net);
+    for (const torch::Tensor& p : net->parameters()) {
+      torch::Tensor f = p.detach().flatten().contiguous();
+      params->insert(params->end(), f.data_ptr<float>(), f.data_ptr<float>() + f.numel());
+    }
   } catch (const c10::Error&) {
     throw CheckpointError(file + ": checkpoint model does not load");
   }
-  return [bytes, obs_dim, hidden, sample_actions] {
-    return std::make_unique<TrainedPolicy>(*bytes, obs_dim, hidden, sample_actions);
+  std::shared_ptr<const std::vector<float>> weights = std::move(params);
+  return [spec, weights, sample_actions] {
+    return std::make_unique<TrainedPolicy>(spec, weights, sample_actions);
   };
 }
 

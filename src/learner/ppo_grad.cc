@@ -4,62 +4,11 @@
 #include <cmath>
 
 namespace hrc::learner {
-namespace {
-
-using ConstMatrixMap = Eigen::Map<const RowMatrix>;
-using MatrixMap = Eigen::Map<RowMatrix>;
-
-}  // namespace
-
-int64_t NetShape::offset(int k) const {
-  int64_t at = 0;
-  for (int j = 0; j < k; ++j) at += int64_t(out(j)) * in(j) + out(j);
-  return at;
-}
-
-void PpoGradient::Forward(const float* params, int k, RowMatrix* h1, RowMatrix* h2,
-                          RowMatrix* y) const {
-  auto weight = [&](int j) { return ConstMatrixMap(params + s_.offset(j), s_.out(j), s_.in(j)); };
-  auto bias = [&](int j) {
-    return Eigen::Map<const Eigen::RowVectorXf>(params + s_.offset(j) + s_.out(j) * s_.in(j),
-                                                s_.out(j));
-  };
-  h1->noalias() = x_ * weight(k).transpose();
-  h1->rowwise() += bias(k);
-  *h1 = h1->array().tanh();
-  h2->noalias() = *h1 * weight(k + 1).transpose();
-  h2->rowwise() += bias(k + 1);
-  *h2 = h2->array().tanh();
-  y->noalias() = *h2 * weight(k + 2).transpose();
-  y->rowwise() += bias(k + 2);
-}
-
-void PpoGradient::Backward(const float* params, int k, const RowMatrix& h1, const RowMatrix& h2,
-                           const RowMatrix& dy, RowMatrix* dh1, RowMatrix* dh2, float* grad) const {
-  auto weight = [&](int j) { return ConstMatrixMap(params + s_.offset(j), s_.out(j), s_.in(j)); };
-  auto dweight = [&](int j) { return MatrixMap(grad + s_.offset(j), s_.out(j), s_.in(j)); };
-  auto dbias = [&](int j) {
-    return Eigen::Map<Eigen::RowVectorXf>(grad + s_.offset(j) + s_.out(j) * s_.in(j), s_.out(j));
-  };
-  // output layer
-  dweight(k + 2).noalias() += dy.transpose() * h2;
-  dbias(k + 2) += dy.colwise().sum();
-  // second hidden layer, through tanh' = 1 - h^2
-  dh2->noalias() = dy * weight(k + 2);
-  *dh2 = dh2->array() * (1 - h2.array().square());
-  dweight(k + 1).noalias() += dh2->transpose() * h1;
-  dbias(k + 1) += dh2->colwise().sum();
-  // first hidden layer
-  dh1->noalias() = *dh2 * weight(k + 1);
-  *dh1 = dh1->array() * (1 - h1.array().square());
-  dweight(k).noalias() += dh1->transpose() * x_;
-  dbias(k) += dh1->colwise().sum();
-}
 
 MinibatchStats PpoGradient::Compute(const float* params, const float* rows, const uint8_t* masks,
                                     const int64_t* idx, int n, const PpoCoefficients& coef,
                                     float* grad, const double* advantage_moments) {
-  const int D = s_.obs_dim, A = s_.n_actions, W = D + kRowExtra;
+  const int D = s_.input_dim, A = s_.num_actions, W = D + kRowExtra;
   // gather the minibatch
   x_.resize(n, D);
   mask_.resize(size_t(n) * A);
@@ -70,9 +19,11 @@ MinibatchStats PpoGradient::Compute(const float* params, const float* rows, cons
     for (int k = 0; k < kRowExtra; ++k) columns_[k](r) = row[D + k];
     std::copy(masks + idx[r] * A, masks + idx[r] * A + A, mask_.begin() + size_t(r) * A);
   }
-  // both networks forward
-  Forward(params, 0, &ph1_, &ph2_, &logits_);
-  Forward(params, 3, &vh1_, &vh2_, &value_);
+  // both heads forward
+  actor_.Forward(s_, s_.actor, params, x_);
+  critic_.Forward(s_, s_.critic, params, x_);
+  const RowMatrix& logits = actor_.Output();
+  const RowMatrix& value = critic_.Output();
 
   // advantages, normalized over the minibatch (unbiased std, as torch's std())
   Eigen::VectorXd adv = columns_[kColAdvantage];
@@ -94,14 +45,14 @@ MinibatchStats PpoGradient::Compute(const float* params, const float* rows, cons
     const uint8_t* mask = mask_.data() + size_t(r) * A;
     double max_z = -INFINITY;
     for (int j = 0; j < A; ++j) {
-      if (mask[j]) max_z = std::max(max_z, double(logits_(r, j)));
+      if (mask[j]) max_z = std::max(max_z, double(logits(r, j)));
     }
     double sum = 0;
-    for (int j = 0; j < A; ++j) sum += mask[j] ? std::exp(double(logits_(r, j)) - max_z) : 0;
+    for (int j = 0; j < A; ++j) sum += mask[j] ? std::exp(double(logits(r, j)) - max_z) : 0;
     const double lse = max_z + std::log(sum);
     double entropy = 0;
     for (int j = 0; j < A; ++j) {
-      logp[j] = mask[j] ? double(logits_(r, j)) - lse : 0;
+      logp[j] = mask[j] ? double(logits(r, j)) - lse : 0;
       p[j] = mask[j] ? std::exp(logp[j]) : 0;
       entropy -= p[j] * logp[j];
     }
@@ -137,7 +88,7 @@ MinibatchStats PpoGradient::Compute(const float* params, const float* rows, cons
       dlogits_(r, j) = static_cast<float>(g * ((j == a) - p[j]) + d_entropy);
     }
     // value loss, with optional clipping around the rollout's value
-    const double v = value_(r, 0), old_v = columns_[kColValue](r), ret = columns_[kColReturn](r);
+    const double v = value(r, 0), old_v = columns_[kColValue](r), ret = columns_[kColReturn](r);
     double vc = v, pass = 1;
     if (coef.clip_range_vf > 0) {
       vc = old_v + std::clamp(v - old_v, -coef.clip_range_vf, coef.clip_range_vf);
@@ -147,10 +98,10 @@ MinibatchStats PpoGradient::Compute(const float* params, const float* rows, cons
     dvalue_(r, 0) = static_cast<float>(coef.vf_coef * 2 * inv_n * (vc - ret) * pass);
   }
 
-  // both networks backward
+  // both heads backward
   std::fill(grad, grad + s_.size(), 0.f);
-  Backward(params, 0, ph1_, ph2_, dlogits_, &d1_, &d2_, grad);
-  Backward(params, 3, vh1_, vh2_, dvalue_, &d1_, &d2_, grad);
+  actor_.Backward(s_, s_.actor, params, dlogits_, grad, x_);
+  critic_.Backward(s_, s_.critic, params, dvalue_, grad, x_);
   return out;
 }
 

@@ -6,28 +6,14 @@
 #ifndef HRC_SRC_LEARNER_PPO_GRAD_H_
 #define HRC_SRC_LEARNER_PPO_GRAD_H_
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
 
+#include "network.h"
+
 namespace hrc::learner {
 
-using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-// The flat layout of learner::ActorCritic's parameters(), in its order: pi1, pi2, pi_out, vf1,
-// vf2, vf_out, each weight [out, in] row-major followed by its bias [out].
-struct NetShape {
-  int obs_dim = 0, hidden = 0, n_actions = 0;
-
-  // Returns the number of floats of layer k's weight (in x out) and where it starts; its bias
-  // follows the weight.
-  int in(int k) const { return k == 0 || k == 3 ? obs_dim : hidden; }
-  int out(int k) const { return k == 2 ? n_actions : k == 5 ? 1 : hidden; }
-  int64_t offset(int k) const;
-  int64_t size() const { return offset(6); }
-};
-
-// The columns of one rollout row (after obs_dim observation floats).
+// The columns of one rollout row (after the network's input_dim input floats).
 enum RowColumn { kColAction = 0, kColLogProb, kColValue, kColAdvantage, kColReturn, kRowExtra };
 
 // The PPO coefficients of a minibatch step.
@@ -46,29 +32,24 @@ struct MinibatchStats {
   double policy = 0, value = 0, entropy = 0, clip_fraction = 0, approx_kl = 0, agreement = 0;
 };
 
-// Computes one minibatch's losses and writes their gradient into `grad` (size() floats). The
-// minibatch is rows[idx[0..n)] of a rollout whose rows hold obs_dim + kRowExtra floats and
-// whose masks hold n_actions bytes per row. Keeps its work matrices between calls (no
+// Computes one minibatch's losses and writes their gradient into `grad` (spec.size() floats).
+// The minibatch is rows[idx[0..n)] of a rollout whose rows hold input_dim + kRowExtra floats
+// and whose masks hold num_actions bytes per row. Keeps its work matrices between calls (no
 // allocation once they have grown). With `advantage_moments` ({mean, std}), advantages are
 // normalized with them instead of the minibatch's own (a data-parallel minibatch: the moments
 // of all ranks' rows). Not thread-safe: one instance per thread.
 class PpoGradient {
  public:
-  explicit PpoGradient(const NetShape& shape) : s_(shape) {}
+  explicit PpoGradient(const NetworkSpec& spec) : s_(spec) {}
 
   MinibatchStats Compute(const float* params, const float* rows, const uint8_t* masks,
                          const int64_t* idx, int n, const PpoCoefficients& coef, float* grad,
                          const double* advantage_moments = nullptr);
 
  private:
-  // forward of one MLP (layers k, k+1, k+2) on x: h1, h2 and the output
-  void Forward(const float* params, int k, RowMatrix* h1, RowMatrix* h2, RowMatrix* y) const;
-  // backward of that MLP from dy, adding into grad; dh1/dh2 are scratch
-  void Backward(const float* params, int k, const RowMatrix& h1, const RowMatrix& h2,
-                const RowMatrix& dy, RowMatrix* dh1, RowMatrix* dh2, float* grad) const;
-
-  NetShape s_;
-  RowMatrix x_, ph1_, ph2_, logits_, vh1_, vh2_, value_, dlogits_, dvalue_, d1_, d2_;
+  NetworkSpec s_;
+  RowMatrix x_, dlogits_, dvalue_;
+  HeadPass actor_, critic_;
   Eigen::VectorXd columns_[kRowExtra];  // the minibatch's action, log prob, value, ...
   std::vector<uint8_t> mask_;
 };

@@ -5,6 +5,8 @@
 
 #include <torch/torch.h>
 
+#include "network.h"
+
 namespace hrc::learner {
 
 // The logit given to invalid actions (sb3-contrib's HUGE_NEG).
@@ -69,34 +71,59 @@ inline PpoLosses ComputePpoLosses(const torch::Tensor& log_prob, const torch::Te
   return l;
 }
 
-// Separate actor and critic MLPs (2 tanh hidden layers each) with sb3's orthogonal init:
-// gain sqrt(2) for hidden layers, 0.01 for the action head, 1 for the value head; zero biases.
+// The actor-critic of a NetworkSpec as a torch module: the checkpoint format (its parameters'
+// names: pi1, pi2, ..., pi_out, vf1, ..., vf_out) and the autograd oracle of the tests. Its
+// parameters() are in the spec's flat order. sb3's orthogonal init: gain sqrt(2) for hidden
+// layers, 0.01 for the action head, 1 for the value head; zero biases (drawn in the order
+// MaskablePPO's separate actor and critic MLPs draw them).
 struct ActorCriticImpl : torch::nn::Module {
-  ActorCriticImpl(int obs_dim, int n_actions, int hidden)
-      : pi1(register_module("pi1", torch::nn::Linear(obs_dim, hidden))),
-        pi2(register_module("pi2", torch::nn::Linear(hidden, hidden))),
-        pi_out(register_module("pi_out", torch::nn::Linear(hidden, n_actions))),
-        vf1(register_module("vf1", torch::nn::Linear(obs_dim, hidden))),
-        vf2(register_module("vf2", torch::nn::Linear(hidden, hidden))),
-        vf_out(register_module("vf_out", torch::nn::Linear(hidden, 1))) {
-    torch::NoGradGuard no_grad;
-    const double root2 = std::sqrt(2.0);
-    for (auto* layer : {&pi1, &pi2, &vf1, &vf2}) {
-      torch::nn::init::orthogonal_((*layer)->weight, root2);
-      torch::nn::init::zeros_((*layer)->bias);
+  explicit ActorCriticImpl(const NetworkSpec& spec) : spec(spec) {
+    for (const Head* h : {&spec.actor, &spec.critic}) {
+      std::vector<torch::nn::Linear>& heads = h == &spec.actor ? actor : critic;
+      for (size_t j = 0; j < h->layers.size(); ++j) {
+        const DenseLayer& l = h->layers[j];
+        const std::string name =
+            h->prefix + (l.activated ? std::to_string(j + 1) : std::string("_out"));
+        heads.push_back(register_module(name, torch::nn::Linear(l.in, l.out)));
+      }
+      if (!h->columns.empty()) {
+        (h == &spec.actor ? actor_columns : critic_columns) =
+            torch::tensor(std::vector<int64_t>(h->columns.begin(), h->columns.end()));
+      }
     }
-    torch::nn::init::orthogonal_(pi_out->weight, 0.01);
-    torch::nn::init::zeros_(pi_out->bias);
-    torch::nn::init::orthogonal_(vf_out->weight, 1.0);
-    torch::nn::init::zeros_(vf_out->bias);
+    torch::NoGradGuard no_grad;
+    for (bool output : {false, true}) {
+      for (std::vector<torch::nn::Linear>* heads : {&actor, &critic}) {
+        const Head& h = heads == &actor ? spec.actor : spec.critic;
+        for (size_t j = 0; j < heads->size(); ++j) {
+          if (h.layers[j].activated == output) continue;
+          torch::nn::init::orthogonal_((*heads)[j]->weight, h.layers[j].init_gain);
+          torch::nn::init::zeros_((*heads)[j]->bias);
+        }
+      }
+    }
   }
-  torch::Tensor Logits(const torch::Tensor& obs) {
-    return pi_out(torch::tanh(pi2(torch::tanh(pi1(obs)))));
+  torch::Tensor Logits(const torch::Tensor& input) { return Run(actor, actor_columns, input); }
+  torch::Tensor Value(const torch::Tensor& input) {
+    return Run(critic, critic_columns, input).squeeze(-1);
   }
-  torch::Tensor Value(const torch::Tensor& obs) {
-    return vf_out(torch::tanh(vf2(torch::tanh(vf1(obs))))).squeeze(-1);
+
+  NetworkSpec spec;
+  std::vector<torch::nn::Linear> actor, critic;
+  torch::Tensor actor_columns, critic_columns;  // undefined: all columns
+
+ private:
+  torch::Tensor Run(std::vector<torch::nn::Linear>& layers, const torch::Tensor& columns,
+                    const torch::Tensor& input) {
+    torch::Tensor x = columns.defined() ? input.index_select(-1, columns) : input;
+    for (size_t j = 0; j < layers.size(); ++j) {
+      x = layers[j](x);
+      if (j + 1 < layers.size()) {
+        x = spec.activation == Activation::kTanh ? torch::tanh(x) : torch::relu(x);
+      }
+    }
+    return x;
   }
-  torch::nn::Linear pi1, pi2, pi_out, vf1, vf2, vf_out;
 };
 TORCH_MODULE(ActorCritic);
 
