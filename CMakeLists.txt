@@ -33,23 +33,25 @@ hrc_embed(${CMAKE_SOURCE_DIR}/mjcf/cell.xml default_cell_xml.h kDefaultCellXml)
 
 # the twin: physics, human, SSM, process (MuJoCo only, no torch, no rendering)
 add_library(hrc_twin
-  src/config.cc src/rng.cc src/actions.cc src/process.cc src/ssm.cc src/human.cc src/human_trace.cc src/cell_model.cc
-  src/motion.cc src/twin.cc src/thread_pool.cc src/file_io.cc src/text.cc
+  src/base/config.cc src/base/rng.cc src/twin/actions.cc src/twin/process.cc src/twin/ssm.cc src/twin/human_task.cc src/twin/human.cc src/twin/human_trace.cc src/twin/cell_model.cc
+  src/twin/motion.cc src/twin/twin.cc src/base/thread_pool.cc src/base/file_io.cc src/base/text.cc
   ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h)
 target_include_directories(hrc_twin PUBLIC include PRIVATE ${HRC_GEN})
 target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads)
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
-add_library(hrc_env src/tracker.cc src/intent.cc src/observation.cc src/env.cc src/policy.cc src/eval.cc src/vec_env.cc
-  src/sweep.cc src/frontier.cc src/regression.cc src/rollout.cc)
+add_library(hrc_env src/perception/tracker.cc src/perception/intent.cc src/env/observation.cc src/env/env.cc src/env/policy.cc src/eval/eval.cc src/env/vec_env.cc
+  src/eval/sweep.cc src/eval/frontier.cc src/eval/regression.cc src/eval/metrics.cc src/plan/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
 
-# the learner: the only code that includes torch (ppo.cc, distributed.cc; the rest is torch-free)
+# the learner: the only code that includes torch (ppo.cc, checkpoint.cc, distributed.cc; the rest
+# is torch-free)
 find_package(Torch REQUIRED)
-add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc src/learner/network.cc
+add_library(hrc_learner src/learner/gae.cc src/learner/ppo.cc src/learner/ppo_grad.cc src/learner/network.cc src/learner/registry.cc
+  src/learner/checkpoint.cc src/learner/trained_policy.cc
   src/learner/distributed.cc src/learner/train.cc)
 target_include_directories(hrc_learner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 # glog: libtorch logs through it; the rendezvous silences it while a rank joins

@@ -15,16 +15,16 @@
 #include <string>
 #include <vector>
 
-#include "hrc/cell_model.h"
-#include "hrc/config.h"
-#include "hrc/distributed.h"
-#include "hrc/eval.h"
-#include "hrc/file_io.h"
-#include "hrc/policy.h"
-#include "hrc/ppo.h"
-#include "hrc/rollout.h"
-#include "hrc/text.h"
-#include "hrc/train.h"
+#include "hrc/twin/cell_model.h"
+#include "hrc/base/config.h"
+#include "hrc/learner/distributed.h"
+#include "hrc/eval/eval.h"
+#include "hrc/base/file_io.h"
+#include "hrc/env/policy.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/plan/rollout.h"
+#include "hrc/base/text.h"
+#include "hrc/learner/train.h"
 
 namespace hrc_app {
 

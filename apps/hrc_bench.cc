@@ -14,21 +14,19 @@
 #include <tuple>
 
 #include "app_common.h"
-#include "hrc/cell_state.h"
-#include "hrc/episode_video.h"
-#include "hrc/eval.h"
-#include "hrc/ppo.h"
-#include "hrc/rollout.h"
-#include "hrc/server.h"
-#include "hrc/track_session.h"
-#include "hrc/vec_env.h"
+#include "hrc/base/clock.h"
+#include "hrc/serve/cell_state.h"
+#include "hrc/render/episode_video.h"
+#include "hrc/eval/eval.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/plan/rollout.h"
+#include "hrc/serve/server.h"
+#include "hrc/serve/track_session.h"
+#include "hrc/env/vec_env.h"
 #include "slow_clients.h"
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // mj_step on the bare cell with small control noise, as mujoco-testspeed does
 double TestspeedStepsPerSecond(const mjModel* m, int steps) {
@@ -37,12 +35,12 @@ double TestspeedStepsPerSecond(const mjModel* m, int steps) {
   std::mt19937_64 rng(0);
   std::normal_distribution<double> noise(0, 0.01);
   std::vector<double> base(d->ctrl, d->ctrl + m->nu);
-  double t0 = Now();
+  double t0 = hrc::MonotonicSeconds();
   for (int i = 0; i < steps; ++i) {
     for (int k = 0; k < m->nu; ++k) d->ctrl[k] = base[k] + noise(rng);
     mj_step(m, d);
   }
-  double rate = steps / (Now() - t0);
+  double rate = steps / (hrc::MonotonicSeconds() - t0);
   mj_deleteData(d);
   return rate;
 }
@@ -85,7 +83,7 @@ PairedPhysics PairedPhysicsRate(const hrc::Config& dyn, std::shared_ptr<const hr
   for (int k = 0; k < rounds; ++k) {
     double r = TestspeedStepsPerSecond(cell->model(), chunk);
     long start = env.twin().counters().physics_steps;
-    double t0 = Now();
+    double t0 = hrc::MonotonicSeconds();
     while (env.twin().counters().physics_steps - start < chunk) {
       if (env.done()) {
         rr = env.Reset(++seed);
@@ -97,7 +95,7 @@ PairedPhysics PairedPhysicsRate(const hrc::Config& dyn, std::shared_ptr<const hr
       obs = s.obs;
       mask = s.action_mask;
     }
-    double t = (env.twin().counters().physics_steps - start) / (Now() - t0);
+    double t = (env.twin().counters().physics_steps - start) / (hrc::MonotonicSeconds() - t0);
     ref.push_back(r);
     twin.push_back(t);
     ratio.push_back(t / r);
@@ -250,14 +248,14 @@ StateNumbers MeasureState(const hrc::Config& config, uint64_t seed) {
   hrc::EnvState state;
   env.Snapshot(&state);
   const int n = 2000;
-  double t0 = Now();
+  double t0 = hrc::MonotonicSeconds();
   for (int i = 0; i < n; ++i) env.Snapshot(&state);
-  double t1 = Now();
+  double t1 = hrc::MonotonicSeconds();
   for (int i = 0; i < n; ++i) {
     env.Snapshot(&state);
     env.Restore(state);
   }
-  double t2 = Now();
+  double t2 = hrc::MonotonicSeconds();
   StateNumbers out;
   out.snapshot_us = (t1 - t0) / n * 1e6;
   out.snapshot_restore_us = (t2 - t1) / n * 1e6;

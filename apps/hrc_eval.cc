@@ -4,11 +4,11 @@
 #include <iostream>
 
 #include "app_common.h"
-#include "hrc/eval.h"
-#include "hrc/observation.h"
-#include "hrc/plot.h"
-#include "hrc/regression.h"
-#include "hrc/remote_policy.h"
+#include "hrc/env/observation.h"
+#include "hrc/eval/eval.h"
+#include "hrc/eval/regression.h"
+#include "hrc/render/plot.h"
+#include "hrc/serve/remote_policy.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Evaluate scheduling policies on the HRC Twin cell over seeded episodes."};
@@ -172,8 +172,8 @@ int main(int argc, char** argv) {
       const std::string& p = policies[k];
       hrc::EvalResult r = hrc::Evaluate(config, p, factories[k], episodes, seed, threads);
       std::fprintf(stderr, "%s: %d episodes in %.1f s wall\n", p.c_str(), episodes, r.wall_s);
-      if (r.physics_faults > 0) {
-        std::fprintf(stderr, "warning: %d episodes ended by a physics fault\n", r.physics_faults);
+      if (const double faults = r.Value(hrc::kPhysicsFaultsMetric); faults > 0) {
+        std::fprintf(stderr, "warning: %.0f episodes ended by a physics fault\n", faults);
       }
       if (!json_paths.empty()) hrc::WriteFileAtomic(json_paths[k], hrc::ToJson(r));
       std::string rows = hrc::ToCsv(r);

@@ -6,8 +6,8 @@
 #include <iostream>
 
 #include "app_common.h"
-#include "hrc/frontier.h"
-#include "hrc/plot.h"
+#include "hrc/eval/frontier.h"
+#include "hrc/render/plot.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
       std::vector<hrc::TradeoffPoint> plotted;
       for (const hrc::FrontierRow& r : rows) {
         const hrc::EvalResult& e = r.result;
-        if (e.success_rate < 0.5) continue;
+        if (e.Value(hrc::kSuccessMetric) < 0.5) continue;
         hrc::FrontierSpec varying = r.spec;
         varying.settings.clear();
         for (const auto& setting : r.spec.settings) {
@@ -119,8 +119,10 @@ int main(int argc, char** argv) {
             }
           }
         }
-        plotted.push_back({r.label, varying.SettingLabel(), e.cycle_time_min.mean,
-                           e.cycle_time_min.ci95, e.halts.mean, e.halts.ci95, r.front});
+        const hrc::Summary& cycle = e.Metric(hrc::kCycleTimeMetric);
+        const hrc::Summary& halts = e.Metric(hrc::kHaltsMetric);
+        plotted.push_back({r.label, varying.SettingLabel(), cycle.mean, cycle.ci95, halts.mean,
+                           halts.ci95, r.front});
       }
       hrc::PlotTradeoff(plotted, png_path,
                         "Scheduling frontier: " + std::to_string(episodes) +

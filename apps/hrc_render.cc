@@ -5,8 +5,8 @@
 #include <iostream>
 
 #include "app_common.h"
-#include "hrc/episode_video.h"
-#include "hrc/plot.h"
+#include "hrc/render/episode_video.h"
+#include "hrc/render/plot.h"
 
 int main(int argc, char** argv) {
   CLI::App app{

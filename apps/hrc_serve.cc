@@ -9,12 +9,12 @@
 #include <thread>
 
 #include "app_common.h"
-#include "hrc/cell_state.h"
-#include "hrc/env.h"
-#include "hrc/policy.h"
-#include "hrc/server.h"
-#include "hrc/text.h"
-#include "hrc/track_session.h"
+#include "hrc/serve/cell_state.h"
+#include "hrc/env/env.h"
+#include "hrc/env/policy.h"
+#include "hrc/serve/server.h"
+#include "hrc/base/text.h"
+#include "hrc/serve/track_session.h"
 
 namespace {
 

@@ -5,8 +5,8 @@
 #include <iostream>
 
 #include "app_common.h"
-#include "hrc/plot.h"
-#include "hrc/sweep.h"
+#include "hrc/eval/sweep.h"
+#include "hrc/render/plot.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
         if (r.policy == p.name && r.pareto) {
           char item[160];
           std::snprintf(item, sizeof item, " [%s: %.2f min, %.2f halts]", r.point.Label().c_str(),
-                        r.result.cycle_time_min.mean, r.result.halts.mean);
+                        r.result.Value(hrc::kCycleTimeMetric), r.result.Value(hrc::kHaltsMetric));
           std::cout << item;
         }
       }
@@ -95,9 +95,10 @@ int main(int argc, char** argv) {
           std::snprintf(v, sizeof v, "%s%g", label.empty() ? "" : ", ", setting.second);
           label += v;
         }
-        points.push_back({r.policy, label, r.result.cycle_time_min.mean,
-                          r.result.cycle_time_min.ci95, r.result.halts.mean, r.result.halts.ci95,
-                          r.pareto});
+        const hrc::Summary& cycle = r.result.Metric(hrc::kCycleTimeMetric);
+        const hrc::Summary& halts = r.result.Metric(hrc::kHaltsMetric);
+        points.push_back(
+            {r.policy, label, cycle.mean, cycle.ci95, halts.mean, halts.ci95, r.pareto});
       }
       std::string keys;
       for (const hrc::SweepAxis& a : axes) keys += (keys.empty() ? "" : ", ") + a.key;

@@ -5,10 +5,10 @@
 #include <memory>
 
 #include "app_common.h"
-#include "hrc/distributed.h"
-#include "hrc/plot.h"
-#include "hrc/ppo.h"
-#include "hrc/train.h"
+#include "hrc/learner/distributed.h"
+#include "hrc/render/plot.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/learner/train.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Train a Masked-PPO scheduling policy on parallel copies of the HRC Twin cell."};

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -123,6 +124,25 @@ TEST(AppsTest, TrainWritesRunFolderAndResumes) {
   char magic[4] = {};
   png.read(magic, 4);
   EXPECT_EQ(std::string(magic + 1, 3), "PNG") << second.output;
+}
+
+// a checkpoint written before environment states were encoded field by field (checkpoint
+// version 3 with the environments' raw memory layout, by the previous build) resumes exactly:
+// the resumed run's rows equal the uninterrupted run's that build wrote
+TEST(AppsTest, TrainResumesACheckpointOfThePreviousEncoding) {
+  const std::string run = testing::TempDir() + "/resume_previous";
+  std::filesystem::remove_all(run);
+  std::filesystem::copy(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env", run);
+  Outcome o = RunApp("hrc_train --resume " + run + " --steps 512 --quiet --no-eval");
+  ASSERT_EQ(o.status, 0) << o.output;
+  std::string rows;
+  std::istringstream csv(hrc_test::Slurp(run + "/metrics.csv"));
+  for (std::string line; std::getline(csv, line);) {
+    size_t at = 0;
+    for (int k = 0; k < 16 && at != std::string::npos; ++k) at = line.find(',', at + 1);
+    rows += line.substr(0, at) + "\n";
+  }
+  EXPECT_EQ(rows, hrc_test::Slurp(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env/uninterrupted.csv"));
 }
 
 TEST(AppsTest, TrainImitatesATeacherBeforePpo) {

@@ -1,14 +1,14 @@
-#include "hrc/cell_model.h"
+#include "hrc/twin/cell_model.h"
 
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <random>
 
-#include "hrc/human.h"
-#include "hrc/motion.h"
-#include "hrc/scene.h"
-#include "hrc/twin.h"
+#include "hrc/twin/human.h"
+#include "hrc/twin/motion.h"
+#include "hrc/render/scene.h"
+#include "hrc/twin/twin.h"
 #include "test_util.h"
 
 namespace hrc {

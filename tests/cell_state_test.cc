@@ -1,11 +1,11 @@
-#include "hrc/cell_state.h"
+#include "hrc/serve/cell_state.h"
 
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "hrc/env.h"
-#include "hrc/policy.h"
+#include "hrc/env/env.h"
+#include "hrc/env/policy.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,4 +1,4 @@
-#include "hrc/config.h"
+#include "hrc/base/config.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hrc/distributed.h"
+#include "hrc/learner/distributed.h"
 
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "app_runner.h"
-#include "hrc/actions.h"
-#include "hrc/observation.h"
-#include "hrc/ppo.h"
-#include "hrc/vec_env.h"
+#include "hrc/twin/actions.h"
+#include "hrc/env/observation.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/env/vec_env.h"
 #include "test_util.h"
 
 extern char** environ;

@@ -1,4 +1,4 @@
-#include "hrc/env.h"
+#include "hrc/env/env.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <set>
 
-#include "hrc/policy.h"
+#include "hrc/env/policy.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,12 +1,12 @@
 // Rendering an episode: the outcome is the same as without rendering; frames and overlay.
-#include "hrc/episode_video.h"
+#include "hrc/render/episode_video.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <filesystem>
 
-#include "hrc/eval.h"
+#include "hrc/eval/eval.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,4 +1,4 @@
-#include "hrc/eval.h"
+#include "hrc/eval/eval.h"
 
 #include <gtest/gtest.h>
 

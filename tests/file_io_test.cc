@@ -1,4 +1,4 @@
-#include "hrc/file_io.h"
+#include "hrc/base/file_io.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>

@@ -1,4 +1,4 @@
-#include "hrc/frontier.h"
+#include "hrc/eval/frontier.h"
 
 #include <gtest/gtest.h>
 
@@ -11,9 +11,9 @@ FrontierRow Row(const std::string& policy, double cycle_min, double halts, doubl
   FrontierRow r;
   r.label = policy;
   r.spec.policy = policy;
-  r.result.cycle_time_min.mean = cycle_min;
-  r.result.halts.mean = halts;
-  r.result.success_rate = success;
+  r.result.Metric(kCycleTimeMetric).mean = cycle_min;
+  r.result.Metric(kHaltsMetric).mean = halts;
+  r.result.Metric(kSuccessMetric).mean = success;
   return r;
 }
 
@@ -106,7 +106,8 @@ TEST(FrontierTest, CsvReadsBackForRedrawing) {
   EXPECT_EQ(back[1].spec.SettingLabel(), "lambda=0.005");
   EXPECT_EQ(back[0].result.episodes.size(), 50u);
   EXPECT_EQ(back[0].result.physics, "dynamic");
-  EXPECT_DOUBLE_EQ(back[0].result.cycle_time_min.mean, 25.5);
+  EXPECT_DOUBLE_EQ(back[0].result.Value(kCycleTimeMetric), 25.5);
+  EXPECT_EQ(FrontierCsv(back), FrontierCsv(rows));
   EXPECT_EQ(back[0].front, rows[0].front);
   EXPECT_TRUE(back[1].bound);
   EXPECT_EQ(FrontierMarkdown(back), FrontierMarkdown(rows));

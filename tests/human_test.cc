@@ -1,4 +1,4 @@
-#include "hrc/human.h"
+#include "hrc/twin/human.h"
 
 #include <gtest/gtest.h>
 

@@ -1,15 +1,15 @@
-#include "hrc/human_trace.h"
+#include "hrc/twin/human_trace.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 
-#include "hrc/config.h"
-#include "hrc/env.h"
-#include "hrc/policy.h"
-#include "hrc/timeline.h"
-#include "hrc/twin.h"
+#include "hrc/base/config.h"
+#include "hrc/env/env.h"
+#include "hrc/env/policy.h"
+#include "hrc/render/timeline.h"
+#include "hrc/twin/twin.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,4 +1,4 @@
-#include "hrc/intent.h"
+#include "hrc/perception/intent.h"
 
 #include <gtest/gtest.h>
 

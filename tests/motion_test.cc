@@ -1,4 +1,4 @@
-#include "hrc/motion.h"
+#include "hrc/twin/motion.h"
 
 #include <gtest/gtest.h>
 

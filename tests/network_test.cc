@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "../src/learner/ppo_math.h"
-#include "hrc/rng.h"
+#include "hrc/base/rng.h"
 
 namespace hrc::learner {
 namespace {

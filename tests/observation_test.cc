@@ -1,10 +1,10 @@
-#include "hrc/observation.h"
+#include "hrc/env/observation.h"
 
 #include <gtest/gtest.h>
 
 #include <set>
 
-#include "hrc/env.h"
+#include "hrc/env/env.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,5 +1,5 @@
 // gnuplot plots: PNGs are written, bad inputs are named.
-#include "hrc/plot.h"
+#include "hrc/render/plot.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hrc/policy.h"
+#include "hrc/env/policy.h"
 
 #include <gtest/gtest.h>
 

@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "../src/learner/ppo_math.h"
-#include "hrc/rng.h"
+#include "hrc/base/rng.h"
 
 namespace hrc::learner {
 namespace {

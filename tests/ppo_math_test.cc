@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "hrc/rng.h"
+#include "hrc/base/rng.h"
 
 namespace hrc::learner {
 namespace {

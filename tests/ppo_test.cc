@@ -1,4 +1,4 @@
-#include "hrc/ppo.h"
+#include "hrc/learner/ppo.h"
 
 #include <gtest/gtest.h>
 
@@ -7,9 +7,9 @@
 #include <fstream>
 #include <set>
 
-#include "hrc/eval.h"
-#include "hrc/rng.h"
-#include "hrc/vec_env.h"
+#include "hrc/eval/eval.h"
+#include "hrc/base/rng.h"
+#include "hrc/env/vec_env.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -365,6 +365,44 @@ TEST(PpoTest, TrainedPolicyActsValidlyInTheCell) {
   EXPECT_TRUE(s1.episodes[0].decisions != r.episodes[0].decisions ||
               s1.episodes[0].sim_s != r.episodes[0].sim_s ||
               s1.episodes[1].sim_s != r.episodes[1].sim_s);
+}
+
+// collection, evaluation and serving act through one row forward pass: the trainer's (its flat
+// parameters, as collection reads them) and the trained policy's of the saved checkpoint (as
+// hrc_eval and hrc_serve load it) give the same action and value, for a network of another depth
+// and activation, which the checkpoint records
+TEST(PpoTest, EveryForwardPathGivesTheSameActionAndValue) {
+  Config c = ShortTraining();
+  c.learner.depth = 3;
+  c.learner.activation = Activation::kRelu;
+  const std::string path = testing::TempDir() + "/deep_relu.pt";
+  VecEnv env(c, 2, 1, 1);
+  PpoTrainer trainer(c.learner, kOracleDim, kNumActions, 1);
+  env.Reset();
+  trainer.Iterate(&env);
+  trainer.Save(path, &env);
+  auto policy = TrainedPolicyFactory(path)();  // the default config says 2 tanh layers
+  const Env cell(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  Rng rng(9);
+  for (int k = 0; k < 40; ++k) {
+    Observation obs(kOracleDim);
+    for (float& x : obs) x = static_cast<float>(2 * rng.Uniform() - 1);
+    ActionMask mask{};
+    uint8_t bytes[kNumActions];
+    for (int a = 0; a < kNumActions; ++a) bytes[a] = mask[a] = a == k % kNumActions || rng.Uniform() < 0.5;
+    int predicted = -1;
+    trainer.Predict(obs.data(), bytes, 1, &predicted);
+    std::optional<PolicyOutput> out = policy->Evaluate(obs, mask);
+    ASSERT_TRUE(out);
+    EXPECT_EQ(out->action, predicted);
+    EXPECT_TRUE(mask[out->action]);
+    EXPECT_EQ(policy->Act(cell, obs, mask), predicted);
+  }
+  // a trainer of another shape refuses it, naming both
+  PpoTrainer shallow(ShortTraining().learner, kOracleDim, kNumActions, 1);
+  std::string m = CheckpointError([&] { shallow.Load(path, &env); });
+  EXPECT_NE(m.find("checkpoint has 3 relu layers per head; expected 2 tanh"), std::string::npos)
+      << m;
 }
 
 TEST(PpoTest, SampledPolicyFollowsTheMaskedDistribution) {

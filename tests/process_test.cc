@@ -1,4 +1,4 @@
-#include "hrc/process.h"
+#include "hrc/twin/process.h"
 
 #include <gtest/gtest.h>
 

@@ -1,15 +1,15 @@
 // Regression baselines: file validation, tolerance math, and that a check fails when the
 // behaviour moves. The RegressionSuite tests run the committed baseline (ctest label
 // `regression`).
-#include "hrc/regression.h"
+#include "hrc/eval/regression.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
 
-#include "hrc/policy.h"
-#include "hrc/ppo.h"
+#include "hrc/env/policy.h"
+#include "hrc/learner/ppo.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -64,8 +64,10 @@ TEST_F(RegressionTest, LoadsAndRoundTripsAFile) {
   Baseline b = LoadBaseline(Temp("good.yaml", kGood));
   EXPECT_EQ(b.seed, 7u);
   EXPECT_EQ(b.episodes, 3);
-  EXPECT_EQ(b.halts.abs, 0.5);
-  EXPECT_EQ(b.cycle_time_min.rel, 0.02);
+  EXPECT_EQ(b.tolerance.at("halts").abs, 0.5);
+  EXPECT_EQ(b.tolerance.at("cycle_time_min").rel, 0.02);
+  EXPECT_EQ(b.tolerance.size(), MetricsIn(kHeadlineView).size());
+  EXPECT_EQ(b.entries[0].expected.size(), MetricsIn(kHeadlineView).size());
   ASSERT_EQ(b.entries.size(), 1u);
   EXPECT_EQ(b.entries[0].policy, "greedy");
   Baseline again = LoadBaseline(Temp("again.yaml", BaselineYaml(b)));
@@ -111,7 +113,7 @@ TEST_F(RegressionTest, BlessedBaselinePassesAndAnSsmChangeFails) {
   ASSERT_EQ(first.size(), 1u);
   EXPECT_FALSE(first[0].ok()) << "an all-zero baseline must fail";
   Baseline blessed = Bless(b, first);
-  EXPECT_EQ(blessed.entries[0].expected.halts, first[0].now.halts);
+  EXPECT_EQ(blessed.entries[0].expected.at("halts"), first[0].now.at("halts"));
   EXPECT_TRUE(CheckBaseline(blessed, config, Resolve, 1)[0].ok());
 
   Config stricter = hrc_test::MakeConfig({"ssm.v_human=2.6"});

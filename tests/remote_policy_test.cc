@@ -1,13 +1,13 @@
-#include "hrc/remote_policy.h"
+#include "hrc/serve/remote_policy.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 #include <thread>
 
-#include "hrc/eval.h"
-#include "hrc/ppo.h"
-#include "hrc/server.h"
+#include "hrc/eval/eval.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/serve/server.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,5 +1,5 @@
 // Offscreen rendering through OSMesa: frame size, content, orientation and bad options.
-#include "hrc/renderer.h"
+#include "hrc/render/renderer.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hrc/rng.h"
+#include "hrc/base/rng.h"
 
 #include <gtest/gtest.h>
 

@@ -1,11 +1,11 @@
-#include "hrc/rollout.h"
+#include "hrc/plan/rollout.h"
 
 #include <gtest/gtest.h>
 
 #include <memory>
 #include <vector>
 
-#include "hrc/eval.h"
+#include "hrc/eval/eval.h"
 #include "test_util.h"
 
 namespace hrc {

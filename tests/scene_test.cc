@@ -1,4 +1,4 @@
-#include "hrc/scene.h"
+#include "hrc/render/scene.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hrc/server.h"
+#include "hrc/serve/server.h"
 
 #include <gtest/gtest.h>
 #include <httplib.h>
@@ -11,10 +11,10 @@
 #include <thread>
 #include <vector>
 
-#include "hrc/cell_state.h"
-#include "hrc/env.h"
-#include "hrc/ppo.h"
-#include "hrc/track_session.h"
+#include "hrc/serve/cell_state.h"
+#include "hrc/env/env.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/serve/track_session.h"
 #include "test_util.h"
 
 namespace hrc {

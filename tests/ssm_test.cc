@@ -1,4 +1,4 @@
-#include "hrc/ssm.h"
+#include "hrc/twin/ssm.h"
 
 #include <gtest/gtest.h>
 

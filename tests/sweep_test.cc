@@ -1,5 +1,5 @@
 // Parameter sweeps: grid parsing, Pareto fronts, CSV, thread-count invariance.
-#include "hrc/sweep.h"
+#include "hrc/eval/sweep.h"
 
 #include <gtest/gtest.h>
 
@@ -60,9 +60,9 @@ TEST_F(SweepTest, GridIsFirstAxisSlowest) {
 SweepRow Row(const std::string& policy, double cycle, double halts, double success = 1) {
   SweepRow r;
   r.policy = policy;
-  r.result.cycle_time_min.mean = cycle;
-  r.result.halts.mean = halts;
-  r.result.success_rate = success;
+  r.result.Metric(kCycleTimeMetric).mean = cycle;
+  r.result.Metric(kHaltsMetric).mean = halts;
+  r.result.Metric(kSuccessMetric).mean = success;
   return r;
 }
 
@@ -102,8 +102,8 @@ TEST_F(SweepTest, ResultsDoNotDependOnThreadsAndMatchEvaluate) {
       ApplyPoint(base, grid[1]), "proactive-rule", [] { return MakePolicy("proactive-rule"); }, 3,
       50, 2);
   EXPECT_EQ(one[3].policy, "proactive-rule");
-  EXPECT_EQ(one[3].result.cycle_time_min.mean, direct.cycle_time_min.mean);
-  EXPECT_EQ(one[3].result.halts.mean, direct.halts.mean);
+  EXPECT_EQ(one[3].result.Value(kCycleTimeMetric), direct.Value(kCycleTimeMetric));
+  EXPECT_EQ(one[3].result.Value(kHaltsMetric), direct.Value(kHaltsMetric));
 
   std::string csv = SweepCsv(one, axes);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "hrc/cell_model.h"
-#include "hrc/config.h"
-#include "hrc/motion.h"
+#include "hrc/twin/cell_model.h"
+#include "hrc/base/config.h"
+#include "hrc/twin/motion.h"
 
 namespace hrc_test {
 

@@ -1,4 +1,4 @@
-#include "hrc/text.h"
+#include "hrc/base/text.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hrc/thread_pool.h"
+#include "hrc/base/thread_pool.h"
 
 #include <gtest/gtest.h>
 

@@ -1,11 +1,11 @@
 // Episode timelines: sampling interval, halts recorded, CSV layout.
-#include "hrc/timeline.h"
+#include "hrc/render/timeline.h"
 
 #include <gtest/gtest.h>
 
-#include "hrc/env.h"
-#include "hrc/eval.h"
-#include "hrc/policy.h"
+#include "hrc/env/env.h"
+#include "hrc/eval/eval.h"
+#include "hrc/env/policy.h"
 #include "test_util.h"
 
 namespace hrc {

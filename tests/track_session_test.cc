@@ -1,12 +1,12 @@
-#include "hrc/track_session.h"
+#include "hrc/serve/track_session.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "hrc/cell_state.h"
-#include "hrc/env.h"
-#include "hrc/policy.h"
+#include "hrc/serve/cell_state.h"
+#include "hrc/env/env.h"
+#include "hrc/env/policy.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -1,4 +1,4 @@
-#include "hrc/tracker.h"
+#include "hrc/perception/tracker.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hrc/twin.h"
+#include "hrc/twin/twin.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <thread>
 
-#include "hrc/byte_io.h"
+#include "hrc/base/byte_io.h"
 #include "test_util.h"
 
 namespace hrc {

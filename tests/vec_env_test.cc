@@ -1,8 +1,8 @@
-#include "hrc/vec_env.h"
+#include "hrc/env/vec_env.h"
 
 #include <gtest/gtest.h>
 
-#include "hrc/policy.h"
+#include "hrc/env/policy.h"
 #include "test_util.h"
 
 namespace hrc {

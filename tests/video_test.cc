@@ -1,5 +1,5 @@
 // MP4 writing through ffmpeg: the file decodes as H.264 yuv420p with every frame written.
-#include "hrc/video.h"
+#include "hrc/render/video.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,5 @@
-#include "hrc/distributed.h"
+#include "hrc/base/clock.h"
+#include "hrc/learner/distributed.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -26,9 +27,6 @@
 namespace hrc {
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // the first line of an exception's message (c10 errors append a backtrace)
 std::string FirstLine(const std::string& what) {
@@ -220,7 +218,7 @@ bool ProbeOnce(const ProcessGroupInfo& info, double deadline, const std::string&
     if (devnull >= 0) ::dup2(devnull, 2);
     try {
       c10d::TCPStore store(info.master_addr,
-                           StoreOptions(info, std::max(0.1, deadline - Now()), true));
+                           StoreOptions(info, std::max(0.1, deadline - MonotonicSeconds()), true));
       const std::string key = "hrc_probe/" + std::to_string(::getpid());
       const std::vector<uint8_t> value = ToVector("probe");
       store.set(key, value);
@@ -235,7 +233,7 @@ bool ProbeOnce(const ProcessGroupInfo& info, double deadline, const std::string&
   }
   int status = 0;
   bool ended = false;
-  while (!(ended = ::waitpid(pid, &status, WNOHANG) == pid) && Now() < deadline + 0.2) {
+  while (!(ended = ::waitpid(pid, &status, WNOHANG) == pid) && MonotonicSeconds() < deadline + 0.2) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (!ended) {
@@ -253,7 +251,7 @@ bool ProbeOnce(const ProcessGroupInfo& info, double deadline, const std::string&
                            " failed: a program there does not keep what is stored in it (not a "
                            "rendezvous store; is MASTER_PORT another program's port?)");
   }
-  if (ended && Now() < deadline - 0.25) return false;  // libtorch's client gave up: again
+  if (ended && MonotonicSeconds() < deadline - 0.25) return false;  // libtorch's client gave up: again
   throw DistributedError(late + WhatAnswers(info.master_addr, info.master_port));
 }
 
@@ -292,7 +290,7 @@ class GlooCollective : public Collective {
   }
 
   std::vector<std::string> Gather(const std::string& bytes) override {
-    const double t0 = Now();
+    const double t0 = MonotonicSeconds();
     const std::string key = "gather/" + std::to_string(seq_++) + "/";
     std::vector<std::string> out;
     try {
@@ -308,12 +306,12 @@ class GlooCollective : public Collective {
     } catch (const std::exception& e) {
       Fail("gather", e);
     }
-    comm_s_ += Now() - t0;
+    comm_s_ += MonotonicSeconds() - t0;
     return out;
   }
 
   std::string Broadcast(const std::string& bytes) override {
-    const double t0 = Now();
+    const double t0 = MonotonicSeconds();
     const std::string key = "broadcast/" + std::to_string(seq_++);
     std::string out = bytes;
     try {
@@ -330,12 +328,12 @@ class GlooCollective : public Collective {
     } catch (const std::exception& e) {
       Fail("broadcast", e);
     }
-    comm_s_ += Now() - t0;
+    comm_s_ += MonotonicSeconds() - t0;
     return out;
   }
 
   void Reduce(torch::Tensor t) {
-    const double t0 = Now();
+    const double t0 = MonotonicSeconds();
     try {
       std::vector<torch::Tensor> tensors = {t};
       c10::intrusive_ptr<c10d::Work> work = pg_->allreduce(tensors);
@@ -343,7 +341,7 @@ class GlooCollective : public Collective {
     } catch (const std::exception& e) {
       Fail("allreduce", e);
     }
-    comm_s_ += Now() - t0;
+    comm_s_ += MonotonicSeconds() - t0;
   }
 
   void ReportFailure(const std::string& what) override {
@@ -364,13 +362,13 @@ class GlooCollective : public Collective {
     try {
       store_->setTimeout(std::chrono::milliseconds(2000));
       store_->set("abort/" + std::to_string(info_.rank), ToVector(cause));
-      const double deadline = Now() + 2.0;
+      const double deadline = MonotonicSeconds() + 2.0;
       std::string silent, failed;
       for (int r = 0; r < info_.world_size; ++r) {
         if (r == info_.rank) continue;
         const std::string key = "abort/" + std::to_string(r);
         bool heard = false;
-        while (!heard && Now() < deadline) {
+        while (!heard && MonotonicSeconds() < deadline) {
           heard = store_->check({key});
           if (!heard) std::this_thread::sleep_for(std::chrono::milliseconds(50));
         }
@@ -442,7 +440,7 @@ std::unique_ptr<Collective> JoinProcessGroup(const ProcessGroupInfo& info, doubl
                           std::to_string(info.world_size) + ": ";
   const std::string late = who + "the rendezvous at " + where + " did not complete within " +
                            std::to_string(int(timeout_s)) + " s (distributed.timeout_s): ";
-  const double deadline = Now() + timeout_s;
+  const double deadline = MonotonicSeconds() + timeout_s;
   QuietLibtorchLog quiet;
   const bool hosts_store = !info.agent_store && info.rank == 0;
   if (hosts_store) {
@@ -451,7 +449,7 @@ std::unique_ptr<Collective> JoinProcessGroup(const ProcessGroupInfo& info, doubl
     ProbeStore(info, deadline, who, where, late);
   }
   auto attempt = std::make_shared<JoinAttempt>();
-  const double left = std::max(0.5, deadline - Now());
+  const double left = std::max(0.5, deadline - MonotonicSeconds());
   std::thread([attempt, info, left] {
     Joined joined;
     std::string error;

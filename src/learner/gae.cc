@@ -1,4 +1,4 @@
-#include "hrc/gae.h"
+#include "hrc/learner/gae.h"
 
 namespace hrc {
 

@@ -87,6 +87,15 @@ std::string NetworkSpec::Describe() const {
   return s.str();
 }
 
+NetworkSpec SpecFor(int obs_dim, int num_actions, const NetworkShape& shape) {
+  NetworkOptions o;
+  o.input_dim = obs_dim;
+  o.num_actions = num_actions;
+  o.actor_hidden = o.critic_hidden = std::vector<int>(shape.depth, shape.hidden);
+  o.activation = shape.activation;
+  return MakeNetworkSpec(o);
+}
+
 NetworkSpec MakeNetworkSpec(const NetworkOptions& o) {
   if (o.input_dim < 1 || o.num_actions < 1) {
     throw std::invalid_argument("network: no inputs or no actions");

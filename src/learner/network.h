@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "hrc/config.h"
+#include "hrc/base/config.h"
 
 namespace hrc::learner {
 
@@ -116,6 +116,31 @@ class HeadPass {
   std::vector<RowMatrix> act_;  // each layer's output, after its activation
   RowMatrix d_, d_prev_;
 };
+
+// The network a trainer or a checkpoint describes: `depth` hidden layers of `hidden` units per
+// head, both heads reading the whole observation (learner.hidden, learner.depth,
+// learner.activation).
+struct NetworkShape {
+  int hidden = 64, depth = 2;
+  Activation activation = Activation::kTanh;
+};
+
+// Returns the shape learner.* keys ask for.
+inline NetworkShape ShapeOf(const LearnerConfig& c) { return {c.hidden, c.depth, c.activation}; }
+
+// Returns the description of a network of `shape` on observations of obs_dim floats.
+NetworkSpec SpecFor(int obs_dim, int num_actions, const NetworkShape& shape);
+
+// A trained network: its description and its flat parameters (the spec's layout).
+struct TrainedNetwork {
+  NetworkSpec spec;
+  std::vector<float> params;
+};
+
+// Reads the network of the checkpoint file `file` for observations of `mode`, checking its
+// checksum, shapes, observation layout and finite parameters. Throws CheckpointError naming the
+// file. Defined with the checkpoint format (checkpoint.cc).
+TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode);
 
 }  // namespace hrc::learner
 

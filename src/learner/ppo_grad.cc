@@ -1,5 +1,8 @@
 #include "ppo_grad.h"
 
+#include "hrc/base/clock.h"
+#include "hrc/learner/ppo.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -132,3 +135,31 @@ void AdamStep(float* params, const float* grad, float* m, float* v, int64_t n, i
 }
 
 }  // namespace hrc::learner
+
+namespace hrc {
+
+UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num_actions,
+                               double seconds) {
+  UpdateFloor out;
+  out.flops_per_sample = 3 * 2 * learner::SpecFor(obs_dim, num_actions, learner::ShapeOf(config)).macs();
+  // the first layer's product on a minibatch, as the update runs it
+  const int n = config.batch_size, h = config.hidden;
+  learner::RowMatrix x = learner::RowMatrix::Random(n, obs_dim);
+  learner::RowMatrix w = learner::RowMatrix::Random(h, obs_dim), y(n, h);
+  long reps = 0;
+  const double t0 = MonotonicSeconds();
+  double t = t0;
+  while (t - t0 < seconds) {
+    for (int i = 0; i < 100; ++i) {
+      y.noalias() = x * w.transpose();
+      x(0, 0) += 1e-9f * y(0, 0);  // keeps the products from being optimized away
+    }
+    reps += 100;
+    t = MonotonicSeconds();
+  }
+  out.gemm_gflops = 2.0 * n * obs_dim * h * reps / (t - t0) / 1e9;
+  return out;
+}
+
+
+}  // namespace hrc

@@ -1,4 +1,4 @@
-#include "hrc/train.h"
+#include "hrc/learner/train.h"
 
 #include <chrono>
 #include <cstdio>
@@ -10,10 +10,11 @@
 #include <sstream>
 #include <utility>
 
-#include "hrc/byte_io.h"
-#include "hrc/file_io.h"
-#include "hrc/ppo.h"
-#include "hrc/vec_env.h"
+#include "hrc/base/byte_io.h"
+#include "hrc/base/file_io.h"
+#include "hrc/env/vec_env.h"
+#include "hrc/eval/metrics.h"
+#include "hrc/learner/ppo.h"
 
 namespace hrc {
 namespace {
@@ -24,10 +25,65 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-const char* kMetricsHeader =
-    "update,timesteps,ep_reward_mean,ep_length_mean,ep_halts_mean,ep_cycle_time_min_mean,"
-    "ep_success_rate,episodes,policy_loss,value_loss,entropy,approx_kl,clip_fraction,"
-    "explained_variance,learning_rate,epochs,collect_s,update_s,steps_per_s,comm_s\n";
+// an episode column of metrics.csv: the mean of a metric of the metric table over the recent
+// episodes, under the name the learning curves read
+struct EpisodeColumn {
+  const char* name;
+  const char* metric;  // its key in MetricTable()
+  int digits;          // decimals
+};
+const EpisodeColumn kEpisodeColumns[] = {{"ep_reward_mean", "episode_return", 4},
+                                         {"ep_length_mean", "decisions", 2},
+                                         {"ep_halts_mean", kHaltsMetric, 3},
+                                         {"ep_cycle_time_min_mean", kCycleTimeMetric, 3},
+                                         {"ep_success_rate", kSuccessMetric, 3}};
+// imitation.csv has the outcome columns only: halts, cycle time, success
+constexpr int kFirstOutcomeColumn = 2;
+
+// the header of the columns kEpisodeColumns[first...], each after a comma
+std::string EpisodeColumnsHeader(int first) {
+  std::string header;
+  for (int i = first; i < int(std::size(kEpisodeColumns)); ++i) {
+    header += std::string(",") + kEpisodeColumns[i].name;
+  }
+  return header;
+}
+
+// the means of kEpisodeColumns' metrics over `episodes` (0 without episodes)
+std::vector<double> EpisodeMeans(const std::vector<EpisodeStats>& episodes) {
+  std::vector<double> means;
+  for (const EpisodeColumn& c : kEpisodeColumns) {
+    means.push_back(SummarizeMetric(MetricByKey(c.metric), episodes).mean);
+  }
+  return means;
+}
+
+// the mean of metric `key` among EpisodeMeans' `means`
+double MeanOf(const std::vector<double>& means, const char* key) {
+  for (size_t i = 0; i < std::size(kEpisodeColumns); ++i) {
+    if (std::strcmp(kEpisodeColumns[i].metric, key) == 0) return means[i];
+  }
+  throw std::logic_error(std::string("no episode column of metric ") + key);
+}
+
+// the values of kEpisodeColumns[first...], each after a comma
+std::string EpisodeColumnsRow(const std::vector<double>& means, int first) {
+  std::string row;
+  for (int i = first; i < int(std::size(kEpisodeColumns)); ++i) {
+    char cell[64];
+    std::snprintf(cell, sizeof(cell), ",%.*f", kEpisodeColumns[i].digits, means[i]);
+    row += cell;
+  }
+  return row;
+}
+
+const std::string& MetricsHeader() {
+  static const std::string header = "update,timesteps" + EpisodeColumnsHeader(0) +
+                                    ",episodes,policy_loss,value_loss,entropy,approx_kl,"
+                                    "clip_fraction,explained_variance,learning_rate,epochs,"
+                                    "collect_s,update_s,steps_per_s,comm_s\n";
+  return header;
+}
 
 // the files a run folder holds (and --force replaces)
 bool IsRunFile(const std::string& name) {
@@ -221,7 +277,7 @@ TrainResult Train(const TrainOptions& options) {
   fs::path dir = o.out_dir;
   result.run_dir = dir.string();
   fs::path ckpt = dir / "checkpoint.pt";
-  std::string metrics = kMetricsHeader;
+  std::string metrics = MetricsHeader();
   std::deque<EpisodeStats> recent;  // the last 100 episodes, for the metrics
   if (o.steps > 0) o.config.learner.total_steps = o.steps;
   // the run folder, on the leader: a new one prepared, or a resumed one checked; returns the run
@@ -307,10 +363,10 @@ TrainResult Train(const TrainOptions& options) {
     o.envs = resumed.envs;
     o.seed = resumed.seed;
     metrics = resumed.metrics;
-    if (metrics.compare(0, std::strlen(kMetricsHeader), kMetricsHeader) != 0) {
+    if (metrics.compare(0, MetricsHeader().size(), MetricsHeader()) != 0) {
       // a run from before the comm_s column: the column added, 0 in its rows
       std::istringstream in(metrics);
-      std::string line, upgraded = kMetricsHeader;
+      std::string line, upgraded = MetricsHeader();
       std::getline(in, line);
       while (std::getline(in, line)) upgraded += line + ",0\n";
       metrics = upgraded;
@@ -379,32 +435,24 @@ TrainResult Train(const TrainOptions& options) {
     }
     const double t0 = Now();
     env.SetTeacher(o.teacher);
-    std::string csv =
-        "round,samples,agreement,fitted_agreement,policy_loss,value_loss,episodes,"
-        "ep_halts_mean,ep_cycle_time_min_mean,ep_success_rate,collect_s,fit_s\n";
+    std::string csv = "round,samples,agreement,fitted_agreement,policy_loss,value_loss,episodes" +
+                      EpisodeColumnsHeader(kFirstOutcomeColumn) + ",collect_s,fit_s\n";
     for (int round = 0; round < lc.imitation_rounds; ++round) {
       ImitationMetrics im = trainer.Imitate(&env);
-      double halts = 0, cycle = 0, success = 0;
       const std::vector<EpisodeStats> ended = GatherEpisodes(group, env.TakeFinished());
-      for (const EpisodeStats& e : ended) {
-        halts += e.halts;
-        cycle += e.sim_s / 60;
-        success += e.success;
-      }
-      const double n = std::max<size_t>(1, ended.size());
-      char row[320];
-      std::snprintf(row, sizeof(row), "%d,%ld,%.4f,%.4f,%.5f,%.5f,%zu,%.3f,%.3f,%.3f,%.2f,%.2f\n",
-                    im.round, im.samples, im.agreement, im.fitted_agreement, im.policy_loss,
-                    im.value_loss, ended.size(), halts / n, cycle / n, success / n, im.collect_s,
-                    im.fit_s);
-      csv += row;
+      const std::vector<double> means = EpisodeMeans(ended);
+      char head[160], tail[64];
+      std::snprintf(head, sizeof(head), "%d,%ld,%.4f,%.4f,%.5f,%.5f,%zu", im.round, im.samples,
+                    im.agreement, im.fitted_agreement, im.policy_loss, im.value_loss, ended.size());
+      std::snprintf(tail, sizeof(tail), ",%.2f,%.2f\n", im.collect_s, im.fit_s);
+      csv += head + EpisodeColumnsRow(means, kFirstOutcomeColumn) + tail;
       if (leader) WriteFileAtomic((dir / "imitation.csv").string(), csv);
       if (o.progress && leader) {
         std::fprintf(stderr,
                      "\rimitation round %d/%d: %ld labels, agreement %.3f (fitted %.3f), "
                      "episodes %zu: halts %.2f cycle %.1f min   ",
                      round + 1, lc.imitation_rounds, im.samples, im.agreement, im.fitted_agreement,
-                     ended.size(), halts / n, cycle / n);
+                     ended.size(), MeanOf(means, kHaltsMetric), MeanOf(means, kCycleTimeMetric));
       }
     }
     if (o.progress && leader) std::fprintf(stderr, "\n");
@@ -428,28 +476,19 @@ TrainResult Train(const TrainOptions& options) {
       recent.push_back(e);
       if (recent.size() > 100) recent.pop_front();
     }
-    double rew = 0, len = 0, halts = 0, cycle = 0, success = 0;
-    for (const EpisodeStats& e : recent) {
-      rew += e.episode_return;
-      len += e.decisions;
-      halts += e.halts;
-      cycle += e.sim_s / 60;
-      success += e.success;
-    }
-    const double n = std::max<size_t>(1, recent.size());
+    const std::vector<double> means =
+        EpisodeMeans(std::vector<EpisodeStats>(recent.begin(), recent.end()));
     const double sps = per_update / (m.collect_s + m.update_s);
     // seconds this update spent in collectives (rank 0's; 0 for one process)
     const double comm = group ? group->comm_s() - comm_before : 0;
     comm_before += comm;
-    char row[512];
-    std::snprintf(row, sizeof(row),
-                  "%d,%ld,%.4f,%.2f,%.3f,%.3f,%.3f,%zu,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.3g,%d,%.3f,"
-                  "%.3f,%.1f,%.3f\n",
-                  update, m.timesteps, rew / n, len / n, halts / n, cycle / n, success / n,
-                  recent.size(), m.policy_loss, m.value_loss, m.entropy, m.approx_kl,
-                  m.clip_fraction, m.explained_variance, m.learning_rate, m.epochs, m.collect_s,
-                  m.update_s, sps, comm);
-    metrics += row;
+    char head[64], tail[384];
+    std::snprintf(head, sizeof(head), "%d,%ld", update, m.timesteps);
+    std::snprintf(
+        tail, sizeof(tail), ",%zu,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.3g,%d,%.3f,%.3f,%.1f,%.3f\n",
+        recent.size(), m.policy_loss, m.value_loss, m.entropy, m.approx_kl, m.clip_fraction,
+        m.explained_variance, m.learning_rate, m.epochs, m.collect_s, m.update_s, sps, comm);
+    metrics += head + EpisodeColumnsRow(means, 0) + tail;
     if (leader) WriteFileAtomic((dir / "metrics.csv").string(), metrics);
     if (group && update % config.distributed.check_every == 0) {
       CheckParametersAgree(group, trainer.ParameterHash(), update);
@@ -465,8 +504,9 @@ TrainResult Train(const TrainOptions& options) {
       std::fprintf(stderr,
                    "\r[%d/%d] %ld steps  %.0f steps/s  ETA %s  ep reward %.2f  length %.0f  "
                    "halts %.2f  cycle %.1f min   ",
-                   update, total_updates, trainer.timesteps(), rate, Clock(eta).c_str(), rew / n,
-                   len / n, halts / n, cycle / n);
+                   update, total_updates, trainer.timesteps(), rate, Clock(eta).c_str(),
+                   MeanOf(means, "episode_return"), MeanOf(means, "decisions"),
+                   MeanOf(means, kHaltsMetric), MeanOf(means, kCycleTimeMetric));
     }
   }
   if (o.progress && leader) std::fprintf(stderr, "\n");

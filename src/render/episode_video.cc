@@ -1,4 +1,4 @@
-#include "hrc/episode_video.h"
+#include "hrc/render/episode_video.h"
 
 #include <chrono>
 #include <cmath>
@@ -6,11 +6,11 @@
 #include <memory>
 #include <optional>
 
-#include "hrc/cell_model.h"
-#include "hrc/eval.h"
-#include "hrc/human.h"
-#include "hrc/scene.h"
-#include "hrc/video.h"
+#include "hrc/twin/cell_model.h"
+#include "hrc/eval/eval.h"
+#include "hrc/twin/human.h"
+#include "hrc/render/scene.h"
+#include "hrc/render/video.h"
 
 namespace hrc {
 namespace {

@@ -1,4 +1,4 @@
-#include "hrc/plot.h"
+#include "hrc/render/plot.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -7,8 +7,8 @@
 #include <map>
 #include <sstream>
 
-#include "hrc/human.h"
-#include "hrc/process.h"
+#include "hrc/twin/human.h"
+#include "hrc/twin/process.h"
 #include "subprocess.h"
 
 namespace hrc {

@@ -1,4 +1,4 @@
-#include "hrc/renderer.h"
+#include "hrc/render/renderer.h"
 
 #include <GL/osmesa.h>
 

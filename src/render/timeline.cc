@@ -1,4 +1,4 @@
-#include "hrc/timeline.h"
+#include "hrc/render/timeline.h"
 
 #include <cstdio>
 

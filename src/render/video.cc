@@ -1,4 +1,4 @@
-#include "hrc/video.h"
+#include "hrc/render/video.h"
 
 #include <cstdio>
 #include <filesystem>

@@ -1,11 +1,11 @@
-#include "hrc/cell_state.h"
+#include "hrc/serve/cell_state.h"
 
 #include <cmath>
 #include <cstring>
 #include <functional>
 
-#include "hrc/eval.h"
-#include "hrc/layout.h"
+#include "hrc/eval/eval.h"
+#include "hrc/twin/layout.h"
 
 namespace hrc {
 namespace {

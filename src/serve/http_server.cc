@@ -14,14 +14,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "hrc/eval.h"
+#include "hrc/base/clock.h"
+#include "hrc/eval/eval.h"
 
 namespace hrc {
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // how often a waiting connection looks whether the server is stopping, s
 constexpr double kStopCheckS = 0.05;
@@ -55,9 +53,9 @@ class Connection : public httplib::Stream {
   // stayed idle past the keep-alive time or the server stops
   bool WaitForRequest() {
     if (at_ < end_) return true;
-    const double until = Now() + limits_.keep_alive_s;
+    const double until = MonotonicSeconds() + limits_.keep_alive_s;
     while (!Stopping()) {
-      const double left = until - Now();
+      const double left = until - MonotonicSeconds();
       if (left <= 0) return false;
       const int ready = Poll(POLLIN, std::min(left, kStopCheckS));
       if (ready < 0) return false;
@@ -68,7 +66,7 @@ class Connection : public httplib::Stream {
 
   // starts the clock of a request: it must arrive whole within the request timeout
   void StartRequest() {
-    deadline_ = Now() + limits_.request_timeout_s;
+    deadline_ = MonotonicSeconds() + limits_.request_timeout_s;
     t_timed_out = false;
     wrote_ = false;
   }
@@ -130,7 +128,7 @@ class Connection : public httplib::Stream {
   // reads what has arrived into the buffer, waiting at most until the request's deadline
   ssize_t Fill() {
     while (true) {
-      const double left = deadline_ - Now();
+      const double left = deadline_ - MonotonicSeconds();
       if (left <= 0) {
         t_timed_out = true;
         return -1;

@@ -1,4 +1,4 @@
-#include "hrc/remote_policy.h"
+#include "hrc/serve/remote_policy.h"
 
 #include <httplib.h>
 #include <unistd.h>
@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "hrc/cell_state.h"
-#include "hrc/observation.h"
-#include "hrc/track_session.h"
+#include "hrc/serve/cell_state.h"
+#include "hrc/env/observation.h"
+#include "hrc/serve/track_session.h"
 
 namespace hrc {
 namespace {

@@ -1,4 +1,5 @@
-#include "hrc/server.h"
+#include "hrc/base/clock.h"
+#include "hrc/serve/server.h"
 
 #include <httplib.h>
 #include <unistd.h>
@@ -17,22 +18,19 @@
 #include <sstream>
 #include <vector>
 
-#include "hrc/cell_model.h"
-#include "hrc/cell_state.h"
-#include "hrc/eval.h"
-#include "hrc/file_io.h"
-#include "hrc/policy.h"
-#include "hrc/ppo.h"
-#include "hrc/text.h"
-#include "hrc/track_session.h"
+#include "hrc/twin/cell_model.h"
+#include "hrc/serve/cell_state.h"
+#include "hrc/eval/eval.h"
+#include "hrc/base/file_io.h"
+#include "hrc/env/policy.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/base/text.h"
+#include "hrc/serve/track_session.h"
 #include "http_server.h"
 
 namespace hrc {
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // the latencies kept for the quantiles of /v1/metrics (the most recent act requests)
 constexpr size_t kLatencyWindow = 10000;
@@ -204,7 +202,7 @@ struct PolicyServer::Impl {
     if (!session->is_string()) throw RequestError(422, "field 'session': expected a name");
     std::vector<double> raw = RawFromCellState(mode, request["state"]);
     const ProcessState line = LineFromRaw(mode, raw.data(), config.process, "state");
-    const PerceivedHuman perceived = sessions->Perceive(session->get<std::string>(), line, Now());
+    const PerceivedHuman perceived = sessions->Perceive(session->get<std::string>(), line, MonotonicSeconds());
     return ObservationFromRaw(mode, std::move(raw), &perceived);
   }
 
@@ -214,7 +212,7 @@ struct PolicyServer::Impl {
                          "/v1/track: the served policy observes in oracle mode (no goal filter); "
                          "serve a tracked-mode policy (perception.mode=tracked)");
     }
-    return Json(sessions->Track(TrackRequestFromJson(Parse(body), config.process), Now()));
+    return Json(sessions->Track(TrackRequestFromJson(Parse(body), config.process), MonotonicSeconds()));
   }
 
   HttpReply Act(const std::string& body, double t0) {
@@ -245,7 +243,7 @@ struct PolicyServer::Impl {
                  {"probabilities", probs},
                  {"value", out->value},
                  {"policy", served->id},
-                 {"server_time_ms", (Now() - t0) * 1e3}});
+                 {"server_time_ms", (MonotonicSeconds() - t0) * 1e3}});
   }
 
   std::string Metrics() {
@@ -277,7 +275,7 @@ struct PolicyServer::Impl {
       << "# TYPE hrc_policy_reloads_total counter\nhrc_policy_reloads_total " << reloads << "\n";
     if (sessions) {
       s << "# HELP hrc_sessions Live cell sessions (tracked mode).\n"
-        << "# TYPE hrc_sessions gauge\nhrc_sessions " << sessions->size(Now()) << "\n";
+        << "# TYPE hrc_sessions gauge\nhrc_sessions " << sessions->size(MonotonicSeconds()) << "\n";
     }
     s << "# HELP process_resident_memory_bytes Resident memory of the server.\n"
       << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
@@ -339,7 +337,7 @@ std::string PolicyServer::Reload(const std::string& policy) {
 HttpReply PolicyServer::Handle(const std::string& method, const std::string& path,
                                const std::string& authorization, const std::string& body) {
   Impl& m = *impl_;
-  const double t0 = Now();
+  const double t0 = MonotonicSeconds();
   HttpReply reply;
   std::string endpoint = path;
   try {
@@ -359,7 +357,7 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
       if (method != "GET") throw RequestError(405, "/v1/health: use GET");
       nlohmann::json health = {
           {"status", "ok"}, {"policy", m.Current()->id}, {"layout", ObservationLayoutName(m.mode)}};
-      if (m.sessions) health["sessions"] = m.sessions->size(Now());
+      if (m.sessions) health["sessions"] = m.sessions->size(MonotonicSeconds());
       reply = Json(health);
     } else if (path == "/v1/metrics") {
       if (method != "GET") throw RequestError(405, "/v1/metrics: use GET");
@@ -392,7 +390,7 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
   } catch (const std::exception& e) {
     reply = Error(500, e.what());
   }
-  m.Count(endpoint, reply.status, Now() - t0, path == "/v1/act");
+  m.Count(endpoint, reply.status, MonotonicSeconds() - t0, path == "/v1/act");
   return reply;
 }
 

@@ -1,8 +1,8 @@
-#include "hrc/track_session.h"
+#include "hrc/serve/track_session.h"
 
 #include <cmath>
 
-#include "hrc/eval.h"
+#include "hrc/eval/eval.h"
 
 namespace hrc {
 namespace {

@@ -1,0 +1,20 @@
+// Text shown to a user that may hold bytes from their input (a binary file given as a config,
+// a request body): escaped so a message stays one printable line, and cut to a bounded length.
+#ifndef HRC_BASE_TEXT_H_
+#define HRC_BASE_TEXT_H_
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace hrc {
+
+// Returns `text` fit for a one-line message: valid UTF-8 is kept, every control character
+// (newlines included) and every byte that is not valid UTF-8 becomes \xNN, and a result over
+// `max_bytes` keeps its start and its end (where a message states its rule) around
+// " ... [N bytes cut] ... ".
+std::string PrintableLine(std::string_view text, size_t max_bytes = 1000);
+
+}  // namespace hrc
+
+#endif  // HRC_BASE_TEXT_H_

@@ -1,0 +1,248 @@
+// The scheduling environment: decision events, validity mask, observation, reward and episode
+// statistics on top of the twin (docs/DESIGN.md#the-decision-process).
+#ifndef HRC_ENV_ENV_H_
+#define HRC_ENV_ENV_H_
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hrc/env/observation.h"
+#include "hrc/twin/twin.h"
+
+namespace hrc {
+
+// What one decision step did, beyond observation and reward.
+struct StepInfo {
+  double duration_s = 0;  // simulated seconds the step took
+  int halts = 0;
+  double halted_s = 0;
+  double slowed_s = 0;
+  double proximity_s = 0;
+  bool success = false;        // the order is complete
+  bool physics_fault = false;  // the dynamic simulation diverged; the episode was truncated
+  bool redundant_tool_change = false;
+  bool needless_wait = false;
+};
+
+struct ResetResult {
+  Observation obs;
+  ActionMask action_mask;
+};
+
+struct StepResult {
+  Observation obs;
+  ActionMask action_mask;  // valid actions at the next decision
+  double reward = 0;
+  bool terminated = false;  // success, or a halt where env.terminate_on_halt is set
+  bool truncated = false;   // time limit or physics fault
+  StepInfo info;
+};
+
+// Goal-inference accuracy (tracked mode): control ticks binned by the seconds until the human
+// reaches its true target zone (kIntentBinS wide, the last walking bin open-ended), and one bin
+// for ticks where the human works at its zone.
+inline constexpr double kIntentBinS = 0.5;
+inline constexpr int kIntentWalkBins = 10;                 // [0, 0.5) ... [4.5, inf) s
+inline constexpr int kIntentWorkingBin = kIntentWalkBins;  // working at the target zone
+inline constexpr int kIntentBins = kIntentWalkBins + 1;
+struct IntentBin {
+  long ticks = 0;
+  long top1 = 0;         // the filter's most likely zone was the true target
+  double posterior = 0;  // sum of the posterior of the true target
+  // Returns the share of ticks with the true target most likely, and its mean posterior (0
+  // without ticks).
+  double top1_rate() const { return ticks ? double(top1) / ticks : 0.0; }
+  double mean_posterior() const { return ticks ? posterior / ticks : 0.0; }
+};
+
+template <typename V>
+void Fields(V& v, IntentBin& s) {
+  v(s.ticks, s.top1, s.posterior);
+}
+
+// Per-episode statistics (docs/DESIGN.md#evaluation-metrics).
+struct EpisodeStats {
+  double sim_s = 0;
+  int halts = 0;
+  double halted_s = 0;
+  double slowed_s = 0;
+  double min_separation_m = 0;
+  int waits = 0;
+  double wait_s = 0;
+  int tool_changes = 0;
+  int redundant_tool_changes = 0;
+  int needless_waits = 0;
+  int decisions = 0;
+  int productive_actions = 0;
+  // Opposite Side Tasking: of the productive actions started while the human works (stands) at a
+  // bench zone (a feeder or a box slot), those whose first work point is on the other half of the
+  // bench (x sign) from the human
+  int bench_actions = 0;
+  int opposite_side_actions = 0;
+  std::array<IntentBin, kIntentBins> intent{};  // tracked mode only
+  double episode_return = 0;
+  bool success = false;
+  bool physics_fault = false;
+  long physics_steps = 0;
+  long ticks = 0;
+};
+
+template <typename V>
+void Fields(V& v, EpisodeStats& s) {
+  v(s.sim_s, s.halts, s.halted_s, s.slowed_s, s.min_separation_m, s.waits, s.wait_s,
+    s.tool_changes, s.redundant_tool_changes, s.needless_waits, s.decisions, s.productive_actions,
+    s.bench_actions, s.opposite_side_actions, s.intent, s.episode_return, s.success,
+    s.physics_fault, s.physics_steps, s.ticks);
+}
+
+// Returns the smallest horizontal distance between the human (its volume now, and along the
+// rest of its task's route) and the robot's path through the work points of `plan` (a plan of
+// the twin's current state), m. Large for a plan without work points (Wait).
+double ActionClearance(const Twin& twin, const MotionPlan& plan);
+
+// What the cell perceives of the human in tracked mode (unused in oracle mode).
+struct PerceptionState {
+  TrackerState tracker;
+  IntentState intent;
+  bool fresh = false;  // a measurement arrived at the last tick
+};
+
+template <typename V>
+void Fields(V& v, PerceptionState& s) {
+  v(s.tracker, s.intent, s.fresh);
+}
+
+// One control tick of tracked perception as a cell controller streams it to hrc_serve
+// (POST /v1/track): its time, the measurements that arrived at it and the line state after it.
+struct PerceptionTick {
+  double t = 0;
+  int first_arrived = 0, num_arrived = 0;  // a range of PerceptionLog::arrived
+  ProcessState line;
+};
+
+// The ticks of tracked perception since the last decision.
+struct PerceptionLog {
+  std::vector<PerceptionTick> ticks;
+  std::vector<Measurement> arrived;
+  void clear() { ticks.clear(), arrived.clear(); }
+};
+
+// The environment's state besides the twin's: the perception's and the decision process's.
+struct EnvLogic {
+  PerceptionState perception;
+  EpisodeStats stats;
+  int last_action = -1;
+  double last_duration = 0;
+  double idle_since = 0;
+  bool done = false;
+};
+
+template <typename V>
+void Fields(V& v, EnvLogic& s) {
+  v(s.perception, s.stats, s.last_action, s.last_duration, s.idle_since, s.done);
+}
+
+// An environment's complete state: the twin's and its own.
+struct EnvState {
+  TwinState twin;
+  EnvLogic logic;
+};
+
+// Writes `state` as bytes (for checkpoints), field by field (byte_io.h), and reads it back
+// (throws std::invalid_argument); also reads the bytes of earlier versions (the raw layout of
+// this build, which checkpoints held before).
+std::string EnvStateToBytes(const EnvState& state);
+EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes);
+
+// One environment: a twin plus the decision process. Reset/Step as in Gym; not thread-safe.
+class Env {
+ public:
+  Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> planner,
+      const Config& config);
+
+  // Starts an episode from `seed` and returns the first observation and action mask.
+  ResetResult Reset(uint64_t seed);
+
+  // Runs `action` to its decision event. `action` must be valid (throws std::invalid_argument).
+  StepResult Step(int action);
+
+  // Returns the current validity mask.
+  ActionMask action_mask() const { return twin_.process().Mask(twin_.state()); }
+
+  // Returns the motion plan `action` would follow at the current decision. Computed once per
+  // decision (shared by the step, the policies and the statistics).
+  const MotionPlan& Plan(int action) const;
+
+  // Returns ActionClearance of `action` at the current decision, computed once per decision.
+  double Clearance(int action) const;
+
+  // Writes the complete state into `out` (reusing its memory); the environment is unchanged.
+  void Snapshot(EnvState* out) const;
+  EnvState Snapshot() const;
+
+  // Restores an exact copy of `state` (see Twin::Restore).
+  void Restore(const EnvState& state);
+
+  // Restores `state` with a new human future (see Twin::Fork).
+  void Fork(const EnvState& state, uint64_t human_seed);
+
+  // Returns the observation of the current state (ObsDim(perception.mode) floats).
+  Observation Observe() const;
+  // Writes the observation into `out` (obs_dim floats) and, if given, its raw values (before
+  // normalization and clipping) into `raw_out`.
+  void Observe(float* out, double* raw_out = nullptr) const;
+  int obs_dim() const { return ObsDim(config_.perception.mode); }
+
+  // Returns what the tracker reports and the goal-inference estimate now (tracked mode; in
+  // oracle mode the tracker and filter do not run and these hold their reset values).
+  TrackerView tracker_view() const;
+  IntentEstimate intent_estimate() const;
+  // Returns the goal-inference filter (tracked mode runs it every tick).
+  const IntentFilter& intent_filter() const { return intent_; }
+  const PerceptionState& perception() const { return s_.perception; }
+  // Returns the ticks of tracked perception since the last decision (Reset or Step): what a
+  // remote policy streams to hrc_serve's goal filter. Empty in oracle mode; a trace, not part
+  // of the state (Restore and Fork clear it).
+  const PerceptionLog& perception_log() const { return log_; }
+
+  // Returns what the oracle observation is built from now (for raw-range checks and tools;
+  // Observe() adds the tracker's report and the goal-inference estimate in tracked mode).
+  ObsContext obs_context() const;
+
+  const EpisodeStats& stats() const { return s_.stats; }
+  const Twin& twin() const { return twin_; }
+  // For tests and what-if scenarios; the decision's cached plans are dropped.
+  Twin& mutable_twin() {
+    ClearPlans();
+    return twin_;
+  }
+  bool done() const { return s_.done; }
+
+  // Called after every control tick (e.g. by the renderer); must not change the twin.
+  std::function<void(const Twin&)> on_tick;
+
+ private:
+  void RunTicksWhile(const std::function<bool()>& keep_going);
+  // tracked mode: the tracker and the goal-inference filter follow the tick just run
+  void Perceive();
+  void ClearPlans() const { planned_.fill(false), measured_.fill(false); }
+
+  Config config_;
+  Twin twin_;
+  Tracker tracker_;
+  IntentFilter intent_;
+  EnvLogic s_;  // with the twin's state, everything that determines the future
+  PerceptionLog log_;
+
+  // derived from the state at the current decision, computed on first use
+  mutable std::array<MotionPlan, kNumActions> plans_;
+  mutable std::array<double, kNumActions> clearance_{};
+  mutable std::array<bool, kNumActions> planned_{}, measured_{};
+};
+
+}  // namespace hrc
+
+#endif  // HRC_ENV_ENV_H_

@@ -1,0 +1,94 @@
+// The observation layout: one table that is the single source of the layout, its normalization
+// and its documentation (docs/DESIGN.md#observation).
+#ifndef HRC_ENV_OBSERVATION_H_
+#define HRC_ENV_OBSERVATION_H_
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "hrc/base/config.h"
+#include "hrc/perception/intent.h"
+#include "hrc/perception/tracker.h"
+#include "hrc/twin/twin.h"
+
+namespace hrc {
+
+// One observation: ObsDim(mode) floats in the layout of the perception mode in force.
+using Observation = std::vector<float>;
+
+// What the observation is built from. The line fields read only `line` and `process`, the
+// perceived fields (IsPerceived) only `tracker`, `intent` and `rail_x`, so hrc_serve fills them
+// without a twin (FillGroup); the others read the twin.
+struct ObsContext {
+  const Twin* twin = nullptr;
+  int last_action = -1;      // -1 before the first decision
+  double last_duration = 0;  // s, of the last step
+  double idle_s = 0;         // s since the robot last finished a productive action
+  PerceptionMode mode = PerceptionMode::kOracle;
+  const ProcessState* line = nullptr;      // the line state (the twin's)
+  const ProcessConfig* process = nullptr;  // the line's capacities
+  const TrackerView* tracker = nullptr;    // tracked mode: what the tracker reports
+  const IntentEstimate* intent = nullptr;  // tracked mode: the goal-inference estimate
+  double rail_x = 0;                       // tracked mode: the rail position (m)
+};
+
+// One entry of the observation table: `size` floats named `name` in `group`. Raw values in
+// [lo, hi] map linearly onto [-1, 1]; values outside are clipped (only `clipped` fields may go
+// outside in normal operation).
+struct ObsField {
+  const char* group;
+  const char* name;
+  int size;
+  double lo, hi;
+  bool clipped;
+  const char* doc;
+  void (*fill)(const ObsContext& c, double* raw);
+};
+
+// The groups of fields a server fills without a twin (FillGroup).
+inline constexpr char kLineGroup[] = "line";
+inline constexpr char kHumanGroup[] = "human";
+inline constexpr char kIntentGroup[] = "intent";
+
+// Returns whether field `f` of `mode`'s table is perceived: tracked mode's human and intent
+// fields, filled from the tracker's report, the goal-inference estimate and the rail position.
+// A cell controller does not send them to hrc_serve: the server fills them from its session's
+// tracker and goal filter.
+bool IsPerceived(PerceptionMode mode, const ObsField& f);
+
+// Returns the observation table of `mode`, in layout order. Both modes share the robot, line,
+// process, time and SSM fields; oracle mode reads the human FSM (destination, task, time left),
+// tracked mode only the tracker and the goal-inference filter.
+const std::vector<ObsField>& ObservationTable(PerceptionMode mode = PerceptionMode::kOracle);
+
+// Returns the number of floats in the observation of `mode` (the sum of its table's sizes).
+int ObsDim(PerceptionMode mode);
+
+// Returns the name of `mode`'s layout as checkpoints record it ("oracle", "tracked").
+std::string ObservationLayoutName(PerceptionMode mode);
+
+// Returns raw value `raw` of field `f` mapped onto [-1, 1] and clipped, as BuildObservation
+// normalizes it.
+float NormalizeObsValue(const ObsField& f, double raw);
+
+// Writes the normalized observation of `context.mode` into `out` (ObsDim floats). If `raw_out`
+// is given it receives the raw values (before normalization and clipping).
+void BuildObservation(const ObsContext& context, float* out, double* raw_out = nullptr);
+
+// Writes the raw values of the fields of `context.mode`'s table in group `group` into `raw`
+// (ObsDim values, at the fields' offsets; the other values stay as they are).
+void FillGroup(const ObsContext& context, const char* group, double* raw);
+
+// Returns the offset of field `name` in `mode`'s table (-1 if it has none).
+int FieldOffset(PerceptionMode mode, const char* name);
+
+// Returns the normalized observation of the raw values `raw` (ObsDim(mode) values).
+Observation NormalizeObservation(PerceptionMode mode, const double* raw);
+
+// Returns the table of `mode` as Markdown (offset, group, name, size, raw range, meaning).
+std::string ObservationTableMarkdown(PerceptionMode mode = PerceptionMode::kOracle);
+
+}  // namespace hrc
+
+#endif  // HRC_ENV_OBSERVATION_H_

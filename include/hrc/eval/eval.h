@@ -1,0 +1,84 @@
+// Seeded, parallel evaluation of policies and its summary statistics
+// (docs/DESIGN.md#evaluation-metrics).
+#ifndef HRC_EVAL_EVAL_H_
+#define HRC_EVAL_EVAL_H_
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hrc/base/config.h"
+#include "hrc/base/file_io.h"
+#include "hrc/env/env.h"
+#include "hrc/env/policy.h"
+#include "hrc/eval/metrics.h"
+
+namespace hrc {
+
+// The evaluation metrics (docs/DESIGN.md#evaluation-metrics) over a set of episodes.
+struct EvalResult {
+  std::string policy;
+  std::string physics;
+  std::string perception = "oracle";  // the observation layout the policy acted on
+  int obs_dim = 0;                    // its size
+  uint64_t seed = 0;
+  std::vector<EpisodeStats> episodes;  // in seed order
+  // the aggregate of every metric of the metric table over the episodes, in table order
+  std::vector<Summary> metrics = std::vector<Summary>(MetricTable().size());
+  std::array<IntentBin, kIntentBins> intent{};  // goal inference over all episodes (tracked)
+  double wall_s = 0;                            // running the episodes (model loading excluded)
+
+  // Returns the aggregate of metric `key`. Throws std::out_of_range naming an unknown key.
+  const Summary& Metric(std::string_view key) const;
+  Summary& Metric(std::string_view key);
+  // Returns the single number reported for metric `key` (MetricValue: a mean, rate or sum).
+  double Value(std::string_view key) const;
+};
+
+// Runs one episode of `policy` on `env` from `seed` to its end and returns its statistics.
+EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed);
+
+// Runs `episodes` episodes with seeds seed, seed+1, ... on `threads` threads (0: all cores).
+// Each worker owns its Env and policy; results do not depend on the thread count.
+EvalResult Evaluate(const Config& config, const std::string& policy_name,
+                    const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads);
+
+// Fills the metrics (every row of the metric table) and the goal-inference bins of `result`
+// from its episodes.
+void Summarize(EvalResult* result);
+
+// Formats results as a Markdown table (one row per result; a column per metric of the table's
+// kEvalTableView). With `labels` (one per result), a first column headed `label_header` holds
+// them (e.g. the operator profile).
+std::string MarkdownTable(const std::vector<EvalResult>& results,
+                          const std::string& label_header = "",
+                          const std::vector<std::string>& labels = {});
+
+// Formats the goal-inference accuracy of a tracked-mode result as a Markdown table: one row per
+// bin of seconds before the human reaches its target (and one while it works there), with the
+// ticks counted, the top-1 accuracy and the mean posterior of the true zone.
+std::string IntentAccuracyMarkdown(const EvalResult& result);
+
+// Returns the label of intent bin `bin` ("0.0-0.5 s", ..., "4.5+ s", "working").
+std::string IntentBinLabel(int bin);
+
+// Formats one result as JSON (schema in README; "metrics" holds the table's kJsonView
+// metrics) and as CSV (one row per episode; a column per metric of kEpisodeCsvView).
+std::string ToJson(const EvalResult& result);
+std::string ToCsv(const EvalResult& result);
+
+// Formats `v` with `digits` decimals (printf %.*f), e.g. for tables.
+std::string FormatFixed(double v, int digits);
+
+// Formats `v` with at most `digits` significant digits (printf %.*g), e.g. for CSV and YAML.
+std::string FormatSignificant(double v, int digits);
+
+// Returns the number of hardware threads (at least 1).
+int HardwareThreads();
+
+}  // namespace hrc
+
+#endif  // HRC_EVAL_EVAL_H_

@@ -1,0 +1,104 @@
+// Goal inference: an online Bayesian filter that turns a tracked human trajectory into a
+// posterior over the zone the human is heading for (or works at) and estimates of when it will
+// arrive and leave (docs/DESIGN.md#perception). Its state is a value (IntentState); the filter
+// is immutable. It knows the cell's zones, the task table's structure (which zones a task visits,
+// in which order) and a prior: the config's nominal task weights and durations (midpoints of
+// their ranges), never the episode's draws.
+#ifndef HRC_PERCEPTION_INTENT_H_
+#define HRC_PERCEPTION_INTENT_H_
+
+#include <array>
+
+#include "hrc/base/config.h"
+#include "hrc/twin/human.h"
+#include "hrc/twin/layout.h"
+#include "hrc/twin/process.h"
+#include "hrc/perception/tracker.h"
+
+namespace hrc {
+
+using ZoneBelief = std::array<double, kNumHumanZones>;
+
+// The filter's state.
+struct IntentState {
+  ZoneBelief belief{};            // posterior over the target zone, sums to 1
+  int standing_zone = kZoneNone;  // the zone the human is taken to work at (none: walking)
+  int left_zone = kZoneDesk;      // the zone the human last left
+  double standing_s = 0;          // s the human has stood at standing_zone
+  double t = 0;                   // time of the last update
+};
+
+template <typename V>
+void Fields(V& v, IntentState& s) {
+  v(s.belief, s.standing_zone, s.left_zone, s.standing_s, s.t);
+}
+
+// What the filter estimates now.
+struct IntentEstimate {
+  ZoneBelief belief{};
+  int standing_zone = kZoneNone;
+  double arrive_s = 0;    // expected s until the human reaches its target zone (0 when there)
+  double leave_s = 0;     // expected s until the human leaves its target zone
+  ZoneBelief next{};      // posterior over the zone the human goes to after its target
+  double standing_s = 0;  // s the human has worked at standing_zone (0 while walking)
+};
+
+// The goal-inference filter. Immutable; safe to share between threads.
+class IntentFilter {
+ public:
+  // `nominal` (the config's human section, not an episode's draws) supplies the prior's
+  // weights, durations, walking speed and line-state rule; `process` (which must outlive the
+  // filter) the line's capacities.
+  IntentFilter(const PerceptionConfig& config, const HumanConfig& nominal, const Process& process,
+               const CellLayout& layout);
+
+  // Starts an episode: the human is at the desk (where every episode starts) and the belief is
+  // the prior of leaving it in line state `line`.
+  void Reset(double t, const ProcessState& line, IntentState* s) const;
+
+  // Updates the belief at time `t` (every control tick) from the tracker's report `view`:
+  // the goal may switch while walking (towards the prior); a fresh measurement of a walking
+  // human weighs each zone by how well its direction matches the heading; a standing human
+  // near a zone is taken to work there; a human who starts walking from a zone is heading for
+  // one of the zones the prior allows after it.
+  void Update(double t, const ProcessState& line, const TrackerView& view, IntentState* s) const;
+
+  // Returns the estimate of state `s` with the human as `view` reports it, in line state `line`
+  // (the prior of what follows the target).
+  IntentEstimate Estimate(const IntentState& s, const TrackerView& view,
+                          const ProcessState& line) const;
+
+  // Returns the prior over the next target zone for a human who has just left `left_zone` in
+  // line state `line`: the next leg of a task that visits `left_zone` before its last leg, or
+  // else the first zone of a new task, weighted by the nominal task weights under the line's
+  // rule; never `left_zone` itself.
+  ZoneBelief Prior(const ProcessState& line, int left_zone) const;
+
+  // Draws, from the human's own stream `h->rng`, a hidden intent consistent with what the filter
+  // state `s` knows in line state `line`, and writes it into `h` (its task, route, leg, walking
+  // flag and work times; position, speed and weights stay): working at `s.standing_zone` for a
+  // time drawn from its leg's nominal range given the `s.standing_s` already spent there (a
+  // stay longer than the range at a zone where a one-leg task works, such as the desk, is a run
+  // of such tasks: earlier ones are drawn and taken off), or
+  // walking to a zone drawn from `s.belief`. The leg is the continuation of a task that visited
+  // `s.left_zone` where one exists, else the first leg of a task drawn by the nominal weights
+  // under the line's rule. The belief planner's forks (RolloutFuture::kBelief) use it, so they
+  // plan on what a tracker can know instead of the human's true draws.
+  void SampleHuman(const IntentState& s, const ProcessState& line, HumanState* h) const;
+
+  // Returns the nominal mean work time at `zone` (s).
+  double MeanWork(int zone) const { return mean_work_[zone]; }
+
+ private:
+  PerceptionConfig config_;
+  HumanConfig human_;  // the nominal parameters (work time ranges)
+  Human nominal_;      // the task table's line-state rule with the nominal parameters
+  CellLayout layout_;
+  std::array<double, kNumHumanTasks> weight_{};  // nominal per-task weights
+  std::array<double, kNumHumanZones> mean_work_{};
+  double walk_speed_ = 1;  // nominal mean walking speed
+};
+
+}  // namespace hrc
+
+#endif  // HRC_PERCEPTION_INTENT_H_

@@ -1,0 +1,82 @@
+// Model-predictive scheduling on the twin: the `rollout` policy simulates every valid action
+// forward on forks of the twin and picks the best; `clairvoyant` does the same on exact copies
+// (the true human future) and bounds what any scheduler of this action set could reach;
+// `belief` plans on forks whose human intent is drawn from the goal filter (tracked perception).
+#ifndef HRC_PLAN_ROLLOUT_H_
+#define HRC_PLAN_ROLLOUT_H_
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hrc/base/config.h"
+#include "hrc/env/env.h"
+#include "hrc/env/policy.h"
+#include "hrc/base/thread_pool.h"
+
+namespace hrc {
+
+// What the planner found at one decision.
+struct RolloutDecision {
+  int action = -1;
+  std::array<double, kNumActions> score;  // mean branch score per action; NaN if invalid
+  int branches = 0;                       // branches simulated
+  long env_steps = 0;                     // environment steps simulated in them
+};
+
+// At each decision, for every valid action and each of `planner.copies` futures: restore the
+// decision's state into a scratch environment on the kinematic twin (Env::Fork with a seed from
+// the planner's RNG, or Env::Restore for kExact; for kBelief a fork whose human's hidden intent
+// is then drawn by IntentFilter::SampleHuman from the decision's filter state), take the action,
+// continue with the base policy until `planner.horizon_s` simulated seconds have passed (or the
+// episode ends) and score the branch with the environment's own reward. Past
+// `planner.safety_window_s` (and, with `planner.charge_next_motion`, once the branch's first
+// productive motion has run under SSM, so that a Wait or a tool change is charged for the motion it
+// leads to) the scratch twin bypasses SSM (Twin::BypassSsm): the human's future is chaotic in the
+// robot's actions, so later halts are noise, and the time the branch needs is what the action
+// changed. At the horizon the branch adds the base policy's value estimate where it has one (a
+// trained checkpoint) or else the work value (the reward of the work left minus its nominal robot
+// time, planner.work_*_s). The action with the best mean score wins; ties go to the lowest action
+// index. Every action sees the same futures (common random numbers; forks key the human's streams
+// per task, Human::KeyTaskStreams). Branch seeds depend only on the episode seed, the decision
+// index and the copy, so results do not depend on `planner.threads`. The evaluated environment is
+// only read (Env::Snapshot).
+//
+// Not thread-safe: one instance serves one environment; it runs its branches on its own pool of
+// `planner.threads` threads.
+class RolloutPolicy : public Policy {
+ public:
+  RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future);
+  ~RolloutPolicy() override;
+
+  void Reset(uint64_t seed) override;
+  int Act(const Env& env, const Observation& obs, const ActionMask& mask) override;
+
+  // Returns what the last call of Act found.
+  const RolloutDecision& last_decision() const { return last_; }
+
+ private:
+  // one branch: `action` on a copy of `state`, then the base policy to the horizon
+  double Branch(int worker, const EnvState& state, int action, uint64_t human_seed, long* steps);
+
+  PlannerConfig config_;
+  PolicyFactory make_base_;
+  RolloutFuture future_;
+  uint64_t episode_seed_ = 0;
+  long decision_ = 0;
+  std::unique_ptr<ThreadPool> pool_;
+  // per worker of the pool: a scratch environment of the evaluated env's cell and its base policy
+  std::vector<std::unique_ptr<Env>> scratch_;
+  std::vector<std::unique_ptr<Policy>> base_;
+  const CellModel* scratch_cell_ = nullptr;  // the cell the scratch environments were made for
+  std::string scratch_config_;               // and their config (YAML), checked once per episode
+  bool check_config_ = true;                 // set by Reset
+  EnvState state_;
+  RolloutDecision last_;
+};
+
+}  // namespace hrc
+
+#endif  // HRC_PLAN_ROLLOUT_H_

@@ -1,0 +1,71 @@
+// PNG plots drawn by gnuplot (pngcairo): learning curves, episode timelines and SSM trade-offs.
+#ifndef HRC_RENDER_PLOT_H_
+#define HRC_RENDER_PLOT_H_
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hrc/render/timeline.h"
+
+namespace hrc {
+
+// A failure to draw a plot (gnuplot missing or failing, a bad input file).
+class PlotError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Returns whether gnuplot is installed (the plots need it).
+bool GnuplotAvailable();
+
+// Runs the gnuplot `script` (which must set its own terminal and output) and checks that
+// `png` was written. Throws PlotError with gnuplot's message.
+void RunGnuplot(const std::string& script, const std::string& png);
+
+// One training run's metrics.csv and the label its curves get.
+struct LearningRun {
+  std::string label;
+  std::string metrics_csv;
+};
+
+// Draws the learning curves of `runs` (mean episode reward, length, halts and cycle time
+// against timesteps, one line per run) into `png`. Throws PlotError naming the file and the
+// missing column if a metrics.csv lacks one.
+void PlotLearningCurves(const std::vector<LearningRun>& runs, const std::string& png,
+                        const std::string& title);
+
+// Draws an episode timeline into `png`: robot action per time, human task per time (walking
+// lighter), and below them the speed override and the separation against S_p and the slowing
+// distance, with halts marked.
+void PlotTimeline(const Timeline& timeline, const std::string& png, const std::string& title);
+
+// One point of an SSM trade-off: a policy evaluated at one parameter setting.
+struct TradeoffPoint {
+  std::string policy;
+  std::string label;  // the setting, e.g. "v_human=1.2"
+  double cycle_time_min = 0, cycle_time_ci = 0;
+  double halts = 0, halts_ci = 0;
+  bool pareto = false;  // on its policy's Pareto front of (cycle time, halts)
+};
+
+// Draws cycle time against halts per episode with 95% CI bars, one line per policy, each point
+// labelled with its setting and Pareto-front points circled.
+void PlotTradeoff(const std::vector<TradeoffPoint>& points, const std::string& png,
+                  const std::string& title);
+
+// One goal-inference accuracy curve: per bin of seconds before the human reaches its target
+// (bin midpoints), the top-1 accuracy and the mean posterior of the true zone.
+struct IntentCurve {
+  std::string label;
+  std::vector<double> seconds, top1, posterior;
+};
+
+// Draws top-1 accuracy (solid) and mean posterior of the true zone (dashed) against seconds
+// before arrival, one colour per curve, into `png`.
+void PlotIntentAccuracy(const std::vector<IntentCurve>& curves, const std::string& png,
+                        const std::string& title);
+
+}  // namespace hrc
+
+#endif  // HRC_RENDER_PLOT_H_

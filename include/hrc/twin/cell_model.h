@@ -1,0 +1,105 @@
+// The MuJoCo model of the cell: loading, named ids and inverse kinematics.
+#ifndef HRC_TWIN_CELL_MODEL_H_
+#define HRC_TWIN_CELL_MODEL_H_
+
+#include <mujoco/mujoco.h>
+
+#include <array>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hrc/twin/layout.h"
+
+namespace hrc {
+
+// Thrown when the MJCF cannot be loaded or lacks a body, joint, site or geom the twin needs.
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Thrown in place of MuJoCo's fatal errors (mju_error), which would otherwise end the process.
+class MujocoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+constexpr int kRobotDof = 7;  // rail + 6 arm joints
+// the physics step a cell's MJCF may set (option timestep, seconds)
+constexpr double kMinTimestep = 0.0005;
+constexpr double kMaxTimestep = 0.01;
+using JointVector = std::array<double, kRobotDof>;
+// the largest MJCF a cell may be, checked before MuJoCo parses it (the default cell: 16 KB and
+// about 300 elements): bytes of the file and of each file it includes, and elements of them all
+constexpr size_t kMaxMjcfBytes = size_t(4) << 20;
+constexpr int kMaxMjcfElements = 20000;
+
+// Returns the embedded default cell MJCF (mjcf/cell.xml at build time).
+const char* DefaultCellXml();
+
+// Installs MuJoCo error and warning handlers that never wait on stdin or exit: errors throw
+// MujocoError with MuJoCo's message; warnings print one line on stderr and are counted (see
+// MujocoWarningCount). Called by CellModel::Load; safe to call repeatedly.
+void InstallMujocoHandlers();
+
+// Returns the number of MuJoCo warnings seen by the installed handler in this process.
+int MujocoWarningCount();
+
+// The loaded cell: an immutable mjModel plus the ids and the layout the twin uses. Shared by all
+// twins (and threads); nothing writes into it after Load.
+class CellModel {
+ public:
+  // Loads `mjcf_path`, or the embedded cell if empty, and reads the layout from its sites.
+  // Throws ModelError with the file name and MuJoCo's message, or the first missing name.
+  static std::shared_ptr<const CellModel> Load(const std::string& mjcf_path);
+
+  ~CellModel();
+  CellModel(const CellModel&) = delete;
+  CellModel& operator=(const CellModel&) = delete;
+
+  const mjModel* model() const { return model_; }
+  const std::string& source() const { return source_; }
+  const CellLayout& layout() const { return layout_; }
+
+  // Solves position + "tool pointing down" inverse kinematics for the TCP at world `target`
+  // with the rail at `rail_x`, starting from the arm angles of `seed`. Returns the residual
+  // error (m + rad); `q` receives the solution.
+  double SolveIk(const double target[3], double rail_x, const JointVector& seed,
+                 JointVector* q) const;
+
+  // Computes the frames of the robot's bodies (the subtree of body 'carriage'), their geoms and
+  // sites in `d` from d->qpos, with the same operations as mj_kinematics (bit-identical
+  // results) but skipping the rest of the cell, which never moves with the robot. Reads the
+  // world body's frame from `d` (set by any mj_forward or mj_kinematics, e.g. at reset).
+  void RobotKinematics(mjData* d) const;
+
+  // Computes the TCP position for joint vector `q` into `tcp`.
+  void Tcp(const JointVector& q, double tcp[3]) const;
+
+  // ids
+  int qpos_adr[kRobotDof];  // qpos address of rail, shoulder_pan, ..., wrist_3
+  int dof_adr[kRobotDof];
+  int actuator[kRobotDof];
+  int tcp_site;
+  std::vector<int> robot_geoms;  // links always counted in the SSM distance
+  std::vector<int> robot_bodies, robot_body_geoms, robot_body_sites;  // the carriage's subtree
+  int geom_tool[2];                                                   // tool_component, tool_crate
+  int geom_payload[3];  // payload_piece, payload_box, payload_crate
+  int mocap_human, mocap_box[2], mocap_crate[2], mocap_rack_tool[2];
+  std::array<std::vector<int>, 2> geom_feeder_pieces, geom_box_pieces, geom_crate_boxes,
+      geom_shipped;
+  int geom_lid[2];
+
+ private:
+  CellModel() = default;
+  mjModel* model_ = nullptr;
+  std::string source_;
+  CellLayout layout_;
+  uint64_t uid_ = 0;  // unique per loaded model (keys per-thread IK scratch data)
+};
+
+}  // namespace hrc
+
+#endif  // HRC_TWIN_CELL_MODEL_H_

@@ -1,0 +1,121 @@
+// The human operator: a probabilistic finite state machine moving a kinematic volume
+// (docs/DESIGN.md#the-human). Its state is a value (HumanState); the FSM (Human) is immutable.
+#ifndef HRC_TWIN_HUMAN_H_
+#define HRC_TWIN_HUMAN_H_
+
+#include <array>
+#include <memory>
+
+#include "hrc/base/config.h"
+#include "hrc/twin/human_task.h"
+#include "hrc/twin/human_trace.h"
+#include "hrc/twin/layout.h"
+#include "hrc/twin/process.h"
+#include "hrc/base/rng.h"
+
+namespace hrc {
+
+// One leg of the current task with its drawn work time.
+struct HumanLeg {
+  int zone = kZoneDesk;
+  double work_s = 0;
+};
+
+template <typename V>
+void Fields(V& v, HumanLeg& s) {
+  v(s.zone, s.work_s);
+}
+
+// Everything that determines the human's future: position, the current task and its drawn
+// durations, the per-episode weights and the human's own random stream.
+struct HumanState {
+  std::array<double, kNumHumanTasks> weight{};  // per-episode task weights
+  Point2 position{}, velocity{};
+  int task = kDeskWork;
+  std::array<HumanLeg, 2> legs{};
+  int num_legs = 1, leg = 0;
+  bool walking = false;
+  double speed = 1, work_left = 0;
+  Rng rng;  // the human's random stream (tasks, durations, speeds)
+  // nonzero (forks): each task reseeds `rng` from this key and its index (Human::KeyTaskStreams)
+  uint64_t task_key = 0;
+  long tasks_started = 0;
+  // trace replay (human.source: trace): seconds since the reset and the trace's point cursor
+  double trace_t = 0;
+  long trace_point = 0;
+
+  // Returns the zone of the current leg's destination.
+  int target_zone() const { return legs[leg].zone; }
+  // Returns the zone the human stands in (kZoneNone while walking between zones).
+  int current_zone() const { return walking ? kZoneNone : legs[leg].zone; }
+  // Writes the zones the human will still go to in this task (current leg first) into `zones`;
+  // returns how many (1 or 2).
+  int RemainingRoute(int zones[2]) const;
+};
+
+template <typename V>
+void Fields(V& v, HumanState& s) {
+  v(s.weight, s.position, s.velocity, s.task, s.legs, s.num_legs, s.leg, s.walking, s.speed,
+    s.work_left, s.rng, s.task_key, s.tasks_started, s.trace_t, s.trace_point);
+}
+
+// The human FSM. Each task is a list of legs: walk to a zone, then work there for a while; the
+// task's effect on the process state is applied when its last leg ends. The human is the leader:
+// nothing the robot does changes what the human does. Immutable; safe to share between threads.
+class Human {
+ public:
+  // With `trace`, the human replays it instead of choosing tasks: its position, walking and
+  // task follow the trace, and a labelled task's effect applies when its label ends with the
+  // human at the task's last zone (and the line allows it).
+  Human(const HumanConfig& config, const Process& process, const CellLayout& layout,
+        std::shared_ptr<const HumanTrace> trace = nullptr);
+
+  // Seeds the human's stream with `seed`, draws the per-episode weights, puts the human at the
+  // desk and picks a first task.
+  void Reset(const ProcessState& state, uint64_t seed, HumanState* h) const;
+
+  // Re-draws the per-episode weights from their configured ranges with the human's own stream
+  // (forks use this after reseeding, so they cannot know the episode's true weights).
+  void DrawWeights(HumanState* h) const;
+
+  // From the next task on, task k draws from a stream of its own, seeded from `key` and k,
+  // instead of continuing one sequential stream. Two forks with the same key whose line states
+  // differ (so whose humans may choose different tasks) still share every task's random numbers:
+  // the planner's branches compare actions on common futures.
+  void KeyTaskStreams(uint64_t key, HumanState* h) const;
+
+  // Advances the human by `dt` seconds. Applies task effects to `state`; returns true if the
+  // process state changed.
+  bool Step(double dt, ProcessState* state, HumanState* h) const;
+
+  // Puts the human in `zone`, working there (no effect on the line) for `seconds`; then the FSM
+  // goes on. For tests and what-if scenarios.
+  void Hold(int zone, double seconds, HumanState* h) const;
+
+  // Writes into `w` the weight of each task starting now in line state `s` for per-episode task
+  // weights `weight` (0 for a task the line does not call for: a full feeder, no full open box,
+  // no empty slot); a task is drawn with probability proportional to it.
+  void TaskWeights(const ProcessState& s, const std::array<double, kNumHumanTasks>& weight,
+                   double w[kNumHumanTasks]) const;
+
+  // Returns the seconds left in the current task if walking went at the current speed.
+  double TaskTimeLeft(const HumanState& h) const;
+
+  // Returns where the human stands to work in `zone` (x, y).
+  const Point2& ZonePoint(int zone) const { return layout_.zone[zone]; }
+
+ private:
+  void StartTask(const ProcessState& state, HumanState* h) const;
+  // trace replay: moves the human to the trace's sample at h->trace_t
+  bool FollowTrace(ProcessState* state, HumanState* h) const;
+  bool Finish(ProcessState* state, const HumanState& h) const;
+
+  HumanConfig config_;
+  const Process* process_;
+  CellLayout layout_;
+  std::shared_ptr<const HumanTrace> trace_;
+};
+
+}  // namespace hrc
+
+#endif  // HRC_TWIN_HUMAN_H_

@@ -1,0 +1,683 @@
+#include "hrc/base/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include "default_config_yaml.h"
+#include "hrc/base/file_io.h"
+#include "hrc/base/rng.h"
+
+namespace hrc {
+namespace {
+
+// the names of learner.activation
+constexpr std::array<std::pair<const char*, Activation>, 2> kActivationNames = {
+    {{"tanh", Activation::kTanh}, {"relu", Activation::kRelu}}};
+
+// one schema entry: a leaf key bound to a field of Config
+struct Param {
+  std::string key;
+  std::string range;
+  // parses `text` into the field; returns false if the value is not accepted
+  std::function<bool(Config*, const std::string&)> set;
+  std::function<std::string(const Config&)> get;
+  enum Kind { kOther, kReal, kInteger } kind = kOther;  // numeric keys may be randomized
+};
+
+std::string FormatNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool ParseDouble(const std::string& text, double* out) {
+  try {
+    size_t used = 0;
+    double v = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(v)) return false;
+    *out = v;
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+bool ParseInt(const std::string& text, int* out) {
+  try {
+    size_t used = 0;
+    long v = std::stol(text, &used);
+    if (used != text.size()) return false;
+    *out = static_cast<int>(v);
+    return v == *out;
+  } catch (...) {
+    return false;
+  }
+}
+
+template <typename Member>
+Param Real(const std::string& key, Member member, double lo, double hi) {
+  return {key, "a number in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            double v;
+            if (!ParseDouble(t, &v) || v < lo || v > hi) return false;
+            member(*c) = v;
+            return true;
+          },
+          [=](const Config& c) { return FormatNumber(member(const_cast<Config&>(c))); },
+          Param::kReal};
+}
+
+template <typename Member>
+Param EvenInt(const std::string& key, Member member, int lo, int hi) {
+  return {key, "an even integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            int v;
+            if (!ParseInt(t, &v) || v < lo || v > hi || v % 2 != 0) return false;
+            member(*c) = v;
+            return true;
+          },
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); }};
+}
+
+template <typename Member>
+Param Int(const std::string& key, Member member, int lo, int hi) {
+  return {key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            int v;
+            if (!ParseInt(t, &v) || v < lo || v > hi) return false;
+            member(*c) = v;
+            return true;
+          },
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); },
+          Param::kInteger};
+}
+
+template <typename Member>
+Param Long(const std::string& key, Member member, long long lo, long long hi) {
+  return {key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+          [=](Config* c, const std::string& t) {
+            try {
+              size_t used = 0;
+              long long v = std::stoll(t, &used);
+              if (used != t.size() || v < lo || v > hi) return false;
+              member(*c) = v;
+              return true;
+            } catch (...) {
+              return false;
+            }
+          },
+          [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); }};
+}
+
+template <typename Member>
+Param Bool(const std::string& key, Member member) {
+  return {key, "true | false",
+          [=](Config* c, const std::string& t) {
+            if (t == "true") {
+              member(*c) = true;
+            } else if (t == "false") {
+              member(*c) = false;
+            } else {
+              return false;
+            }
+            return true;
+          },
+          [=](const Config& c) {
+            return std::string(member(const_cast<Config&>(c)) ? "true" : "false");
+          }};
+}
+
+template <typename E, typename Member>
+Param Enum(const std::string& key, Member member, std::vector<std::pair<std::string, E>> names) {
+  std::string range;
+  for (const auto& [n, e] : names) range += (range.empty() ? "" : " | ") + n;
+  return {key, range,
+          [=](Config* c, const std::string& t) {
+            for (const auto& [n, e] : names) {
+              if (n == t) {
+                member(*c) = e;
+                return true;
+              }
+            }
+            return false;
+          },
+          [=](const Config& c) {
+            for (const auto& [n, e] : names) {
+              if (member(const_cast<Config&>(c)) == e) return n;
+            }
+            return std::string("?");
+          }};
+}
+
+// two leaves key.min and key.max for a Range
+template <typename Member>
+void AddRange(std::vector<Param>* out, const std::string& key, Member member, double lo,
+              double hi) {
+  out->push_back(Real(
+      key + ".min", [=](Config& c) -> double& { return member(c).min; }, lo, hi));
+  out->push_back(Real(
+      key + ".max", [=](Config& c) -> double& { return member(c).max; }, lo, hi));
+}
+
+#define HRC_FIELD(path) \
+  [](Config & c) -> auto& { return c.path; }
+
+// the schema: every key a user may set, its type and accepted range
+const std::vector<Param>& Schema() {
+  static const std::vector<Param> schema = [] {
+    std::vector<Param> p;
+    p.push_back(
+        Enum<Physics>("env.physics", HRC_FIELD(env.physics),
+                      {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
+    p.push_back({"env.mjcf", "a path to an MJCF file, or empty for the embedded cell",
+                 [](Config* c, const std::string& t) {
+                   c->env.mjcf = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.env.mjcf; }});
+    p.push_back(Real("env.control_dt", HRC_FIELD(env.control_dt), 0.004, 0.1));
+    p.push_back(Real("env.time_limit_min", HRC_FIELD(env.time_limit_min), 1, 600));
+    p.push_back(Real("env.max_wait_s", HRC_FIELD(env.max_wait_s), 0.5, 300));
+    p.push_back(Bool("env.terminate_on_halt", HRC_FIELD(env.terminate_on_halt)));
+    p.push_back(Bool("env.skip_free_ticks", HRC_FIELD(env.skip_free_ticks)));
+
+    p.push_back(Int("process.box_capacity", HRC_FIELD(process.box_capacity), 1, 6));
+    p.push_back(Int("process.crate_capacity", HRC_FIELD(process.crate_capacity), 1, 4));
+    p.push_back(Int("process.feeder_capacity", HRC_FIELD(process.feeder_capacity), 1, 12));
+    p.push_back(Int("process.feeder_initial", HRC_FIELD(process.feeder_initial), 0, 12));
+    p.push_back(Int("process.order_crates_a", HRC_FIELD(process.order_crates_a), 0, 20));
+    p.push_back(Int("process.order_crates_b", HRC_FIELD(process.order_crates_b), 0, 20));
+
+    p.push_back(Real("robot.rail_vmax", HRC_FIELD(robot.rail_vmax), 0.05, 3));
+    p.push_back(Real("robot.rail_amax", HRC_FIELD(robot.rail_amax), 0.05, 10));
+    p.push_back(Real("robot.joint_vmax", HRC_FIELD(robot.joint_vmax), 0.05, 3.2));
+    p.push_back(Real("robot.joint_amax", HRC_FIELD(robot.joint_amax), 0.05, 20));
+    p.push_back(Real("robot.approach_height", HRC_FIELD(robot.approach_height), 0.05, 0.4));
+    p.push_back(Real("robot.grasp_s", HRC_FIELD(robot.grasp_s), 0, 10));
+    p.push_back(Real("robot.release_s", HRC_FIELD(robot.release_s), 0, 10));
+    p.push_back(Real("robot.tool_lock_s", HRC_FIELD(robot.tool_lock_s), 0, 10));
+
+    AddRange(&p, "human.walk_speed", HRC_FIELD(human.walk_speed), 0.1, 3);
+    AddRange(&p, "human.pick_s", HRC_FIELD(human.pick_s), 0, 600);
+    AddRange(&p, "human.load_s", HRC_FIELD(human.load_s), 0, 600);
+    AddRange(&p, "human.close_lid_s", HRC_FIELD(human.close_lid_s), 0, 600);
+    AddRange(&p, "human.place_box_s", HRC_FIELD(human.place_box_s), 0, 600);
+    AddRange(&p, "human.desk_s", HRC_FIELD(human.desk_s), 0.1, 3600);
+    AddRange(&p, "human.weight_restock", HRC_FIELD(human.weight_restock), 0, 100);
+    AddRange(&p, "human.weight_close_lid", HRC_FIELD(human.weight_close_lid), 0, 100);
+    AddRange(&p, "human.weight_bring_box", HRC_FIELD(human.weight_bring_box), 0, 100);
+    AddRange(&p, "human.weight_desk", HRC_FIELD(human.weight_desk), 0.001, 100);
+    p.push_back(Enum<HumanSource>("human.source", HRC_FIELD(human_source.source),
+                                  {{"fsm", HumanSource::kFsm}, {"trace", HumanSource::kTrace}}));
+    p.push_back({"human.trace",
+                 "a CSV file of the human's trajectory (columns t, x, y and optionally task), or "
+                 "empty",
+                 [](Config* c, const std::string& t) {
+                   c->human_source.trace = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.human_source.trace; }});
+    p.push_back(Int("human.low_feeder_level", HRC_FIELD(human.low_feeder_level), 0, 12));
+    p.push_back(Real("human.low_feeder_boost", HRC_FIELD(human.low_feeder_boost), 1, 100));
+
+    p.push_back(Enum<SsmModel>("ssm.model", HRC_FIELD(ssm.model),
+                               {{"iso15066", SsmModel::kIso15066}, {"zones", SsmModel::kZones}}));
+    p.push_back(Real("ssm.v_human", HRC_FIELD(ssm.v_human), 0, 5));
+    p.push_back(Real("ssm.v_robot", HRC_FIELD(ssm.v_robot), 0, 5));
+    p.push_back(Real("ssm.t_reaction", HRC_FIELD(ssm.t_reaction), 0, 2));
+    p.push_back(Real("ssm.t_stop", HRC_FIELD(ssm.t_stop), 0.02, 2));
+    p.push_back(Real("ssm.c_intrusion", HRC_FIELD(ssm.c_intrusion), 0, 1.5));
+    p.push_back(Real("ssm.z_human", HRC_FIELD(ssm.z_human), 0, 0.5));
+    p.push_back(Real("ssm.z_robot", HRC_FIELD(ssm.z_robot), 0, 0.5));
+    p.push_back(Real("ssm.slow_margin", HRC_FIELD(ssm.slow_margin), 0.01, 3));
+    p.push_back(Real("ssm.zone_slow_override", HRC_FIELD(ssm.zone_slow_override), 0.05, 1));
+    p.push_back(Real("ssm.ramp_up", HRC_FIELD(ssm.ramp_up), 0.1, 100));
+
+    p.push_back(Real("reward.w_time", HRC_FIELD(reward.w_time), -10, 0));
+    p.push_back(Real("reward.piece", HRC_FIELD(reward.piece), 0, 100));
+    p.push_back(Real("reward.box", HRC_FIELD(reward.box), 0, 100));
+    p.push_back(Real("reward.crate", HRC_FIELD(reward.crate), 0, 100));
+    p.push_back(Real("reward.order", HRC_FIELD(reward.order), 0, 1000));
+    p.push_back(Real("reward.lambda", HRC_FIELD(reward.lambda), 0, 1000));
+    p.push_back(Real("reward.halt_penalty", HRC_FIELD(reward.halt_penalty), 0, 1000));
+    p.push_back(Real("reward.terminal_penalty", HRC_FIELD(reward.terminal_penalty), 0, 1000));
+    p.push_back(
+        Real("reward.redundant_tool_change", HRC_FIELD(reward.redundant_tool_change), 0, 100));
+    p.push_back(Real("reward.needless_wait", HRC_FIELD(reward.needless_wait), 0, 100));
+
+    p.push_back(Int("learner.n_steps", HRC_FIELD(learner.n_steps), 8, 1 << 20));
+    p.push_back(Int("learner.batch_size", HRC_FIELD(learner.batch_size), 2, 1 << 20));
+    p.push_back(Int("learner.n_epochs", HRC_FIELD(learner.n_epochs), 1, 100));
+    p.push_back(Real("learner.learning_rate", HRC_FIELD(learner.learning_rate), 1e-7, 1));
+    p.push_back(Bool("learner.anneal_lr", HRC_FIELD(learner.anneal_lr)));
+    p.push_back(Real("learner.gamma", HRC_FIELD(learner.gamma), 0, 1));
+    p.push_back(Real("learner.gae_lambda", HRC_FIELD(learner.gae_lambda), 0, 1));
+    p.push_back(Real("learner.clip_range", HRC_FIELD(learner.clip_range), 0.001, 10));
+    p.push_back(Real("learner.clip_range_vf", HRC_FIELD(learner.clip_range_vf), 0, 1000));
+    p.push_back(Real("learner.ent_coef", HRC_FIELD(learner.ent_coef), 0, 10));
+    p.push_back(Real("learner.vf_coef", HRC_FIELD(learner.vf_coef), 0, 100));
+    p.push_back(Real("learner.max_grad_norm", HRC_FIELD(learner.max_grad_norm), 0.001, 1000));
+    p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
+    p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
+    p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
+    p.push_back(Int("learner.depth", HRC_FIELD(learner.depth), 1, 8));
+    p.push_back(Enum<Activation>("learner.activation", HRC_FIELD(learner.activation),
+                                 std::vector<std::pair<std::string, Activation>>(
+                                     kActivationNames.begin(), kActivationNames.end())));
+    p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
+    p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
+    p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
+    p.push_back(Int("learner.imitation_steps", HRC_FIELD(learner.imitation_steps), 1, 1 << 20));
+    p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
+    p.push_back(Real("learner.imitation_lr", HRC_FIELD(learner.imitation_lr), 1e-7, 1));
+    p.push_back({"learner.imitation_teacher",
+                 "a policy name (greedy, proactive-rule, rollout, clairvoyant, belief, ...) or a "
+                 "checkpoint file or run folder",
+                 [](Config* c, const std::string& t) {
+                   if (t.empty()) return false;
+                   c->learner.imitation_teacher = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.learner.imitation_teacher; }});
+
+    p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
+    p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
+    p.push_back(Bool("eval.sample_actions", HRC_FIELD(eval.sample_actions)));
+
+    p.push_back(Int("planner.copies", HRC_FIELD(planner.copies), 1, 256));
+    p.push_back(Real("planner.horizon_s", HRC_FIELD(planner.horizon_s), 1, 3600));
+    p.push_back(Real("planner.safety_window_s", HRC_FIELD(planner.safety_window_s), 0, 3600));
+    p.push_back(Bool("planner.charge_next_motion", HRC_FIELD(planner.charge_next_motion)));
+    p.push_back(Real("planner.work_piece_s", HRC_FIELD(planner.work_piece_s), 0, 600));
+    p.push_back(Real("planner.work_box_s", HRC_FIELD(planner.work_box_s), 0, 600));
+    p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600));
+    p.push_back({"planner.base",
+                 "greedy | proactive-rule | random | a checkpoint file or run folder",
+                 [](Config* c, const std::string& t) {
+                   if (t.empty() || FindPlannerPolicy(t)) return false;
+                   c->planner.base = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.planner.base; }});
+    p.push_back(Int("planner.threads", HRC_FIELD(planner.threads), 0, 1024));
+    p.push_back(Real("distributed.timeout_s", HRC_FIELD(distributed.timeout_s), 1, 86400));
+    p.push_back(Int("distributed.check_every", HRC_FIELD(distributed.check_every), 1, 1000000));
+
+    p.push_back(Enum<PerceptionMode>(
+        "perception.mode", HRC_FIELD(perception.mode),
+        {{"oracle", PerceptionMode::kOracle}, {"tracked", PerceptionMode::kTracked}}));
+    p.push_back(Real("perception.noise_std", HRC_FIELD(perception.noise_std), 0, 1));
+    p.push_back(Real("perception.latency_s", HRC_FIELD(perception.latency_s), 0, 2));
+    p.push_back(Real("perception.rate_hz", HRC_FIELD(perception.rate_hz), 0.5, 250));
+    p.push_back(Real("perception.dropout_prob", HRC_FIELD(perception.dropout_prob), 0, 0.5));
+    p.push_back(Real("perception.dropout_mean_s", HRC_FIELD(perception.dropout_mean_s), 0, 60));
+    p.push_back(Real("perception.intent_kappa", HRC_FIELD(perception.intent_kappa), 0, 100));
+    p.push_back(
+        Real("perception.intent_stop_speed", HRC_FIELD(perception.intent_stop_speed), 0.01, 2));
+    p.push_back(
+        Real("perception.intent_zone_radius", HRC_FIELD(perception.intent_zone_radius), 0.05, 2));
+    p.push_back(
+        Real("perception.intent_switch_rate", HRC_FIELD(perception.intent_switch_rate), 0, 10));
+    p.push_back(Real("perception.intent_speed_window_s",
+                     HRC_FIELD(perception.intent_speed_window_s), 0.05, 5));
+    p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
+
+    p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
+    p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
+    p.push_back({"render.camera", "a camera name of the cell model (overview, top, side)",
+                 [](Config* c, const std::string& t) {
+                   if (t.empty()) return false;
+                   c->render.camera = t;
+                   return true;
+                 },
+                 [](const Config& c) { return c.render.camera; }});
+    p.push_back(Real("render.fps", HRC_FIELD(render.fps), 1, 120));
+    p.push_back(Real("render.speed", HRC_FIELD(render.speed), 0.1, 1000));
+    p.push_back(Real("render.max_seconds", HRC_FIELD(render.max_seconds), 0, 36000));
+    p.push_back(Real("render.timeline_dt", HRC_FIELD(render.timeline_dt), 0.02, 60));
+    return p;
+  }();
+  return schema;
+}
+
+#undef HRC_FIELD
+
+const Param* FindParam(const std::string& key) {
+  for (const Param& p : Schema()) {
+    if (p.key == key) return &p;
+  }
+  return nullptr;
+}
+
+constexpr char kRandomize[] = "randomize.";
+constexpr char kRandomizeRange[] =
+    "ranges for numeric human.* and ssm.* keys, drawn per episode: randomize.KEY.min and "
+    "randomize.KEY.max (each accepted as KEY itself)";
+
+// the key a randomize.* key draws, if it may be randomized
+const Param* RandomizableParam(const std::string& key) {
+  const Param* p = FindParam(key);
+  if (!p || p->kind == Param::kOther) return nullptr;
+  if (key.rfind("human.", 0) != 0 && key.rfind("ssm.", 0) != 0) return nullptr;
+  return p;
+}
+
+// sets one end of a randomize.KEY range; the value must be one KEY itself accepts
+void SetRandomizeKey(const std::string& source, const std::string& key, const std::string& value,
+                     Config* config) {
+  const size_t dot = key.rfind('.');
+  const std::string end = dot == std::string::npos ? "" : key.substr(dot + 1);
+  const std::string target = dot == std::string::npos
+                                 ? ""
+                                 : key.substr(sizeof(kRandomize) - 1, dot - sizeof(kRandomize) + 1);
+  const Param* p = RandomizableParam(target);
+  if ((end != "min" && end != "max") || !p) {
+    throw ConfigError(source + ": unknown key '" + key + "' (the randomize section takes " +
+                      kRandomizeRange + ")");
+  }
+  Config scratch;
+  if (!p->set(&scratch, value)) {
+    throw ConfigError(source + ": key '" + key + "' expects " + p->range + " (as '" + target +
+                      "'), got '" + value + "'");
+  }
+  double v = 0;
+  ParseDouble(value, &v);
+  RandomizedKey& r = config->randomize[target];
+  (end == "min" ? r.range.min : r.range.max) = v;
+  (end == "min" ? r.has_min : r.has_max) = true;
+}
+
+void SetKey(const std::string& source, const std::string& key, const std::string& value,
+            Config* config) {
+  if (key.rfind(kRandomize, 0) == 0) return SetRandomizeKey(source, key, value, config);
+  const Param* p = FindParam(key);
+  if (!p) throw ConfigError(source + ": unknown key '" + key + "'");
+  if (!p->set(config, value)) {
+    throw ConfigError(source + ": key '" + key + "' expects " + p->range + ", got '" + value + "'");
+  }
+}
+
+// flattens nested maps into dotted leaf keys
+void Walk(const YAML::Node& node, const std::string& prefix, const std::string& source,
+          Config* config) {
+  if (node.IsMap()) {
+    // yaml-cpp keeps repeated keys of a mapping: refuse them instead of letting one win
+    std::map<std::string, int> seen;  // key -> line
+    for (const auto& kv : node) {
+      std::string name = kv.first.as<std::string>();
+      std::string key = prefix.empty() ? name : prefix + "." + name;
+      const int line = kv.first.Mark().line + 1;
+      auto [at, fresh] = seen.emplace(name, line);
+      if (!fresh) {
+        throw ConfigError(source + ": line " + std::to_string(line) + ": duplicate key '" + key +
+                          "' (first given at line " + std::to_string(at->second) + ")");
+      }
+      Walk(kv.second, key, source, config);
+    }
+    return;
+  }
+  if (prefix.empty()) {
+    if (node.IsNull()) return;  // an empty file changes nothing
+    throw ConfigError(source + ": expected a mapping of sections at the top level");
+  }
+  if (!node.IsScalar() && !node.IsNull()) {
+    if (prefix.rfind(kRandomize, 0) == 0) {
+      throw ConfigError(source + ": key '" + prefix + "' expects a number, got a " +
+                        (node.IsSequence() ? "list" : "mapping") +
+                        " (the randomize section takes " + kRandomizeRange + ")");
+    }
+    if (!FindParam(prefix)) throw ConfigError(source + ": unknown key '" + prefix + "'");
+    throw ConfigError(source + ": key '" + prefix + "' expects " + FindParam(prefix)->range +
+                      ", got a " + (node.IsSequence() ? "list" : "mapping"));
+  }
+  SetKey(source, prefix, node.IsNull() ? "" : node.Scalar(), config);
+}
+
+}  // namespace
+
+const std::array<PlannerPolicy, 3>& PlannerPolicies() {
+  static const std::array<PlannerPolicy, 3> kPlanners = {{
+      {"rollout", RolloutFuture::kSampled},
+      {"clairvoyant", RolloutFuture::kExact},
+      {"belief", RolloutFuture::kBelief},
+  }};
+  return kPlanners;
+}
+
+const PlannerPolicy* FindPlannerPolicy(const std::string& name) {
+  for (const PlannerPolicy& p : PlannerPolicies()) {
+    if (name == p.name) return &p;
+  }
+  return nullptr;
+}
+
+const char* DefaultConfigYaml() { return kDefaultConfigYaml; }
+
+const char* PhysicsName(Physics physics) {
+  return physics == Physics::kDynamic ? "dynamic" : "kinematic";
+}
+
+const char* ActivationName(Activation a) {
+  for (const auto& [name, value] : kActivationNames) {
+    if (value == a) return name;
+  }
+  return "?";
+}
+
+bool ActivationFromName(const std::string& name, Activation* out) {
+  for (const auto& [n, value] : kActivationNames) {
+    if (name == n) {
+      *out = value;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* PerceptionModeName(PerceptionMode mode) {
+  return mode == PerceptionMode::kTracked ? "tracked" : "oracle";
+}
+
+void ApplyYaml(const std::string& text, const std::string& source, Config* config) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source + ": malformed YAML at line " + std::to_string(e.mark.line + 1) +
+                      ": " + e.msg);
+  }
+  Walk(root, "", source, config);
+}
+
+void ApplyYamlFile(const std::string& path, Config* config) {
+  std::string text;
+  try {
+    text = ReadFile(path, "config file");
+  } catch (const IoError& e) {
+    throw ConfigError(e.what());  // a config that cannot be read is bad input
+  }
+  ApplyYaml(text, path, config);
+}
+
+void ApplyOverride(const std::string& assignment, Config* config) {
+  size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set '" + assignment + "': expected key.path=value");
+  }
+  SetKey("--set", assignment.substr(0, eq), assignment.substr(eq + 1), config);
+}
+
+void SetConfigKey(const std::string& source, const std::string& key, const std::string& value,
+                  Config* config) {
+  SetKey(source, key, value, config);
+}
+
+void Validate(const Config& c) {
+  auto check_range = [](const std::string& key, const Range& r) {
+    if (r.min > r.max) {
+      throw ConfigError("config: key '" + key + "' needs min <= max, got min " +
+                        FormatNumber(r.min) + " > max " + FormatNumber(r.max));
+    }
+  };
+  const HumanConfig& h = c.human;
+  check_range("human.walk_speed", h.walk_speed);
+  check_range("human.pick_s", h.pick_s);
+  check_range("human.load_s", h.load_s);
+  check_range("human.close_lid_s", h.close_lid_s);
+  check_range("human.place_box_s", h.place_box_s);
+  check_range("human.desk_s", h.desk_s);
+  check_range("human.weight_restock", h.weight_restock);
+  check_range("human.weight_close_lid", h.weight_close_lid);
+  check_range("human.weight_bring_box", h.weight_bring_box);
+  check_range("human.weight_desk", h.weight_desk);
+  if (c.process.feeder_initial > c.process.feeder_capacity) {
+    throw ConfigError("config: key 'process.feeder_initial' must be <= process.feeder_capacity (" +
+                      std::to_string(c.process.feeder_capacity) + ")");
+  }
+  // randomized keys: both ends given, min <= max, and a human range stays a range whatever
+  // is drawn (the most its min can be is at most the least its max can be)
+  for (const auto& [key, r] : c.randomize) {
+    if (!r.has_min || !r.has_max) {
+      throw ConfigError("config: key 'randomize." + key + "' needs both min and max");
+    }
+    check_range("randomize." + key, r.range);
+  }
+  auto bound = [&](const std::string& key, bool upper) {
+    auto it = c.randomize.find(key);
+    if (it != c.randomize.end()) return upper ? it->second.range.max : it->second.range.min;
+    double v = 0;
+    ParseDouble(FindParam(key)->get(c), &v);
+    return v;
+  };
+  for (const auto& [key, r] : c.randomize) {
+    const size_t dot = key.rfind('.');
+    if (key.compare(dot + 1, std::string::npos, "min") != 0) continue;
+    const std::string range = key.substr(0, dot);
+    if (!FindParam(range + ".max")) continue;
+    if (bound(range + ".min", true) > bound(range + ".max", false)) {
+      throw ConfigError("config: key 'randomize." + key + "' may draw above " + range + ".max (" +
+                        FormatNumber(bound(range + ".max", false)) + "); keep randomize." + key +
+                        ".max <= the least " + range + ".max");
+    }
+  }
+  for (const auto& [key, r] : c.randomize) {
+    const size_t dot = key.rfind('.');
+    if (key.compare(dot + 1, std::string::npos, "max") != 0) continue;
+    const std::string range = key.substr(0, dot);
+    if (!FindParam(range + ".min") || c.randomize.count(range + ".min")) continue;
+    if (bound(range + ".min", true) > bound(range + ".max", false)) {
+      throw ConfigError("config: key 'randomize." + key + "' may draw below " + range + ".min (" +
+                        FormatNumber(bound(range + ".min", true)) + "); keep randomize." + key +
+                        ".min >= " + range + ".min");
+    }
+  }
+  if (c.learner.total_steps == 0 && c.learner.imitation_rounds == 0) {
+    throw ConfigError(
+        "config: key 'learner.total_steps' may be 0 only with learner.imitation_rounds > 0 "
+        "(nothing would be trained)");
+  }
+  if (c.process.order_crates_a + c.process.order_crates_b < 1) {
+    throw ConfigError(
+        "config: keys 'process.order_crates_a' + 'process.order_crates_b' must be >= 1");
+  }
+  if (c.human_source.source == HumanSource::kFsm && !c.human_source.trace.empty()) {
+    throw ConfigError("config: key 'human.trace' is set ('" + c.human_source.trace +
+                      "') but human.source is fsm, which would ignore it; set human.source=trace "
+                      "to replay it, or drop human.trace");
+  }
+  if (c.human_source.source == HumanSource::kTrace && c.human_source.trace.empty()) {
+    throw ConfigError("config: key 'human.trace' must name a CSV file when human.source is trace");
+  }
+  // the tracker measures at control ticks and holds the measurements still in flight
+  const PerceptionConfig& pc = c.perception;
+  if (pc.rate_hz * c.env.control_dt > 1 + 1e-9) {
+    throw ConfigError("config: key 'perception.rate_hz' must be <= 1 / env.control_dt (" +
+                      FormatNumber(1 / c.env.control_dt) + "), got " + FormatNumber(pc.rate_hz));
+  }
+  if (pc.latency_s * pc.rate_hz > kMaxMeasurementsInFlight) {
+    throw ConfigError("config: keys 'perception.latency_s' x 'perception.rate_hz' must be <= " +
+                      std::to_string(kMaxMeasurementsInFlight) + " (measurements in flight), got " +
+                      FormatNumber(pc.latency_s * pc.rate_hz));
+  }
+}
+
+Config LoadConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  Config config;
+  ApplyYaml(DefaultConfigYaml(), "embedded default config", &config);
+  if (!file.empty()) ApplyYamlFile(file, &config);
+  for (const std::string& o : overrides) ApplyOverride(o, &config);
+  Validate(config);
+  return config;
+}
+
+std::vector<ConfigKeyInfo> DescribeConfig(const Config& config) {
+  std::vector<ConfigKeyInfo> out;
+  for (const Param& p : Schema()) out.push_back({p.key, p.range, p.get(config)});
+  std::string drawn;
+  for (const auto& [key, r] : config.randomize) {
+    drawn += (drawn.empty() ? "" : ", ") + key + " in [" + FormatNumber(r.range.min) + ", " +
+             FormatNumber(r.range.max) + "]";
+  }
+  out.push_back({"randomize", kRandomizeRange, drawn.empty() ? "none" : drawn});
+  return out;
+}
+
+Config DrawRandomized(const Config& config, uint64_t seed) {
+  Config out = config;
+  if (config.randomize.empty()) return out;
+  Rng rng(seed ^ 0x52414e444f4d495aULL);  // "RANDOMIZ": a stream apart from the human's
+  for (const auto& [key, r] : config.randomize) {
+    const Param* p = FindParam(key);
+    char text[64];
+    if (p->kind == Param::kInteger) {
+      const long lo = std::lround(std::ceil(r.range.min)),
+                 hi = std::lround(std::floor(r.range.max));
+      const long v = lo + static_cast<long>(rng.Next() % static_cast<uint64_t>(hi - lo + 1));
+      std::snprintf(text, sizeof(text), "%ld", v);
+    } else {
+      std::snprintf(text, sizeof(text), "%.17g", rng.Uniform(r.range));
+    }
+    p->set(&out, text);
+  }
+  return out;
+}
+
+std::string ToYaml(const Config& config) {
+  // nest dotted keys back into sections, keeping schema order
+  std::ostringstream out;
+  std::vector<std::string> open;
+  for (const Param& p : Schema()) {
+    std::vector<std::string> parts;
+    std::stringstream ss(p.key);
+    for (std::string s; std::getline(ss, s, '.');) parts.push_back(s);
+    size_t common = 0;
+    while (common < open.size() && common + 1 < parts.size() && open[common] == parts[common]) {
+      ++common;
+    }
+    open.resize(common);
+    for (size_t i = common; i + 1 < parts.size(); ++i) {
+      out << std::string(2 * i, ' ') << parts[i] << ":\n";
+      open.push_back(parts[i]);
+    }
+    std::string v = p.get(config);
+    if (v.empty()) v = "\"\"";
+    out << std::string(2 * (parts.size() - 1), ' ') << parts.back() << ": " << v << "\n";
+  }
+  if (!config.randomize.empty()) {
+    out << "randomize:\n";
+    for (const auto& [key, r] : config.randomize) {
+      out << "  " << key << ": {min: " << FormatNumber(r.range.min)
+          << ", max: " << FormatNumber(r.range.max) << "}\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace hrc

@@ -1,0 +1,363 @@
+#include "hrc/env/env.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "hrc/base/byte_io.h"
+
+namespace hrc {
+namespace {
+
+double PointSegment(const Point2& p, const Point2& a, const Point2& b) {
+  double dx = b[0] - a[0], dy = b[1] - a[1];
+  double len2 = dx * dx + dy * dy;
+  double t = len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0;
+  return std::hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
+}
+
+double Cross(const Point2& o, const Point2& a, const Point2& b) {
+  return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+// distance between 2-D segments ab and cd
+double SegmentSegment(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  double d1 = Cross(c, d, a), d2 = Cross(c, d, b), d3 = Cross(a, b, c), d4 = Cross(a, b, d);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) {
+    return 0;
+  }
+  return std::min(
+      {PointSegment(a, c, d), PointSegment(b, c, d), PointSegment(c, a, b), PointSegment(d, a, b)});
+}
+
+}  // namespace
+
+double ActionClearance(const Twin& twin, const MotionPlan& plan) {
+  if (plan.segments.empty()) return 1e9;
+  const CellLayout& layout = twin.cell().layout();
+  // the robot's path over the floor: from the rail now through the work points in order;
+  // the human's: from where it stands along the rest of its task's route
+  int route[2];
+  const int n_route = twin.human().RemainingRoute(route);
+  const double human_radius = layout.human_half[1];
+  double best = 1e9;
+  Point2 h0 = twin.human().position;
+  for (int k = 0; k < n_route; ++k) {
+    const Point2& h1 = twin.human_fsm().ZonePoint(route[k]);
+    Point2 prev = {twin.rail_x(), layout.rail_y};
+    for (const Segment& s : plan.segments) {
+      if (s.place < 0) continue;
+      const Point3& p3 = layout.place[s.place];
+      Point2 p = {p3[0], p3[1]};
+      best = std::min(best, SegmentSegment(prev, p, h0, h1));
+      prev = p;
+    }
+    h0 = h1;
+  }
+  return std::max(0.0, best - human_radius);
+}
+
+namespace {
+
+// format tags: v2 wrote the members as this build's memory (read back by builds of the same
+// layout only); v3 writes them field by field (byte_io.h)
+constexpr uint64_t kEnvStateTagV2 = 0x4852434556530002ULL;      // "HRCEVS" v2 (with perception)
+constexpr uint64_t kEnvStateTagFields = 0x4852434556530003ULL;  // "HRCEVS" v3
+constexpr uint32_t kEnvFieldsVersion = 1;  // of the field lists (byte_io.h)
+
+}  // namespace
+
+std::string EnvStateToBytes(const EnvState& state) {
+  ByteWriter w;
+  w.Put(kEnvStateTagFields);
+  w.Put(kEnvFieldsVersion);
+  PutTwinState(state.twin, &w);
+  FieldWriter fields(&w, kEnvFieldsVersion);
+  fields(state.logic);
+  return w.bytes();
+}
+
+EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes) {
+  ByteReader r(bytes, "environment state");
+  EnvState state;
+  const uint64_t tag = r.Get<uint64_t>();
+  if (tag == kEnvStateTagFields) {
+    const uint32_t version = r.Get<uint32_t>();
+    if (version < 1 || version > kEnvFieldsVersion) r.Fail();
+    state.twin = GetTwinState(m, &r);
+    FieldReader fields(&r, version);
+    fields(state.logic);
+  } else if (tag == kEnvStateTagV2) {
+    state.twin = GetTwinState(m, &r);
+    EnvLogic& s = state.logic;
+    s.perception = r.Get<PerceptionState>();
+    s.stats = r.Get<EpisodeStats>();
+    s.last_action = r.Get<int>();
+    s.last_duration = r.Get<double>();
+    s.idle_since = r.Get<double>();
+    s.done = r.Get<bool>();
+  } else {
+    r.Fail();
+  }
+  if (!r.done()) r.Fail();
+  return state;
+}
+
+Env::Env(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner> planner,
+         const Config& config)
+    : config_(config),
+      twin_(std::move(cell), std::move(planner), config),
+      tracker_(config.perception),
+      intent_(config.perception, config.human, twin_.process(), twin_.cell().layout()) {}
+
+ResetResult Env::Reset(uint64_t seed) {
+  if (config_.randomize.empty()) {
+    twin_.Reset(seed);
+  } else {
+    // the episode's operator and SSM, drawn from the randomize ranges
+    const Config drawn = DrawRandomized(config_, seed);
+    twin_.Reset(seed, TwinConditions{drawn.human, drawn.ssm});
+  }
+  s_ = EnvLogic();
+  log_.clear();
+  // the tracker starts at the operator's known start; the filter from the line's prior
+  if (config_.perception.mode == PerceptionMode::kTracked) {
+    tracker_.Reset(seed, twin_.time(), twin_.human().position, &s_.perception.tracker);
+    intent_.Reset(twin_.time(), twin_.state(), &s_.perception.intent);
+  }
+  s_.stats.min_separation_m = twin_.separation();
+  ClearPlans();
+  return {Observe(), action_mask()};
+}
+
+const MotionPlan& Env::Plan(int action) const {
+  if (!planned_[action]) {
+    plans_[action] = twin_.PlanFor(action);
+    planned_[action] = true;
+  }
+  return plans_[action];
+}
+
+double Env::Clearance(int action) const {
+  if (!measured_[action]) {
+    clearance_[action] = ActionClearance(twin_, Plan(action));
+    measured_[action] = true;
+  }
+  return clearance_[action];
+}
+
+void Env::Snapshot(EnvState* out) const {
+  twin_.Snapshot(&out->twin);
+  out->logic = s_;
+}
+
+EnvState Env::Snapshot() const {
+  EnvState out;
+  Snapshot(&out);
+  return out;
+}
+
+void Env::Restore(const EnvState& state) {
+  twin_.Restore(state.twin);
+  s_ = state.logic;
+  log_.clear();
+  ClearPlans();
+}
+
+void Env::Fork(const EnvState& state, uint64_t human_seed) {
+  Restore(state);
+  twin_.Fork(state.twin, human_seed);
+}
+
+TrackerView Env::tracker_view() const {
+  return tracker_.View(s_.perception.tracker, twin_.time(), s_.perception.fresh);
+}
+
+IntentEstimate Env::intent_estimate() const {
+  return intent_.Estimate(s_.perception.intent, tracker_view(), twin_.state());
+}
+
+ObsContext Env::obs_context() const {
+  ObsContext c;
+  c.twin = &twin_;
+  c.last_action = s_.last_action;
+  c.last_duration = s_.last_duration;
+  c.idle_s = twin_.time() - s_.idle_since;
+  c.line = &twin_.state();
+  c.process = &twin_.process().config();
+  return c;
+}
+
+Observation Env::Observe() const {
+  Observation obs(obs_dim());
+  Observe(obs.data());
+  return obs;
+}
+
+void Env::Observe(float* out, double* raw_out) const {
+  ObsContext context = obs_context();
+  TrackerView view;
+  IntentEstimate intent;
+  if (config_.perception.mode == PerceptionMode::kTracked) {
+    view = tracker_view();
+    intent = intent_.Estimate(s_.perception.intent, view, twin_.state());
+    context.mode = PerceptionMode::kTracked;
+    context.tracker = &view;
+    context.intent = &intent;
+    context.rail_x = twin_.rail_x();
+  }
+  BuildObservation(context, out, raw_out);
+}
+
+void Env::Perceive() {
+  if (config_.perception.mode != PerceptionMode::kTracked) return;
+  const double t = twin_.time();
+  const HumanState& h = twin_.human();
+  PerceptionTick tick;
+  tick.t = t;
+  tick.first_arrived = static_cast<int>(log_.arrived.size());
+  s_.perception.fresh = tracker_.Step(t, h.position, &s_.perception.tracker, &log_.arrived);
+  tick.num_arrived = static_cast<int>(log_.arrived.size()) - tick.first_arrived;
+  tick.line = twin_.state();
+  log_.ticks.push_back(tick);
+  intent_.Update(t, twin_.state(), tracker_.View(s_.perception.tracker, t, s_.perception.fresh),
+                 &s_.perception.intent);
+  // how well the filter knows the true target, by the seconds until the human reaches it
+  const int target = h.target_zone();
+  int bin = kIntentWorkingBin;
+  if (h.walking) {
+    const Point2& goal = twin_.human_fsm().ZonePoint(target);
+    const double eta =
+        std::hypot(goal[0] - h.position[0], goal[1] - h.position[1]) / std::max(h.speed, 1e-6);
+    bin = std::min(kIntentWalkBins - 1, static_cast<int>(eta / kIntentBinS));
+  }
+  const ZoneBelief& b = s_.perception.intent.belief;
+  IntentBin& out = s_.stats.intent[bin];
+  ++out.ticks;
+  out.top1 += std::max_element(b.begin(), b.end()) - b.begin() == target;
+  out.posterior += b[target];
+}
+
+void Env::RunTicksWhile(const std::function<bool()>& keep_going) {
+  const double limit = 60 * config_.env.time_limit_min;
+  do {
+    twin_.Tick();
+    Perceive();
+    if (on_tick) on_tick(twin_);
+  } while (keep_going() && twin_.time() < limit && !twin_.physics_fault());
+}
+
+StepResult Env::Step(int action) {
+  if (s_.done) throw std::logic_error("Env::Step called after the episode ended; call Reset");
+  const ActionMask mask = action_mask();
+  if (action < 0 || action >= kNumActions || !mask[action]) {
+    throw std::invalid_argument("Env::Step: action " + std::to_string(action) + " (" +
+                                ActionName(action) + ") is not valid now");
+  }
+  log_.clear();
+  const ProcessState before = twin_.state();
+  const TwinCounters c0 = twin_.counters();
+  const double t0 = twin_.time();
+  const RewardConfig& w = config_.reward;
+  StepResult r;
+
+  // penalties judged at the decision
+  bool productive_now = twin_.process().AnyProductive(before, before.tool);
+  if (action == kToolChange) {
+    ++s_.stats.tool_changes;
+    r.info.redundant_tool_change = productive_now;
+  } else if (action == kWait) {
+    ++s_.stats.waits;
+    const double slow = twin_.ssm().SlowDistance();
+    for (int a = 0; a < kNumActions && !r.info.needless_wait; ++a) {
+      r.info.needless_wait = IsProductive(a) && mask[a] && Clearance(a) > slow;
+    }
+  } else {
+    ++s_.stats.productive_actions;
+    const MotionPlan& plan = Plan(action);
+    const int zone = twin_.human().current_zone();
+    const bool at_bench =
+        zone == kZoneFeederA || zone == kZoneFeederB || zone == kZoneSlotL || zone == kZoneSlotR;
+    if (at_bench && !plan.segments.empty() && plan.segments[0].place >= 0) {
+      const double px = twin_.cell().layout().place[plan.segments[0].place][0];
+      const double hx = twin_.human().position[0];
+      ++s_.stats.bench_actions;
+      if (px * hx < 0) ++s_.stats.opposite_side_actions;
+    }
+  }
+
+  if (action == kWait) {
+    // conditional interrupt: the blocking zone is where the human is, or is heading
+    const HumanState& h = twin_.human();
+    const int blocking = h.current_zone() != kZoneNone ? h.current_zone() : h.target_zone();
+    const double max_wait = config_.env.max_wait_s;
+    RunTicksWhile([&] {
+      if (twin_.time() - t0 >= max_wait) return false;
+      if (h.current_zone() != blocking && h.target_zone() != blocking) return false;
+      return action_mask() == mask;
+    });
+    s_.stats.wait_s += twin_.time() - t0;
+  } else {
+    Plan(action);
+    planned_[action] = false;  // the plan moves into the twin
+    twin_.StartAction(std::move(plans_[action]));
+    RunTicksWhile([&] { return twin_.busy(); });
+    if (IsProductive(action)) s_.idle_since = twin_.time();
+  }
+  ClearPlans();  // a new decision
+
+  // what the step did
+  const ProcessState& after = twin_.state();
+  const TwinCounters& c1 = twin_.counters();
+  StepInfo& info = r.info;
+  info.duration_s = twin_.time() - t0;
+  info.halts = c1.halts - c0.halts;
+  info.halted_s = c1.halted_s - c0.halted_s;
+  info.slowed_s = c1.slowed_s - c0.slowed_s;
+  info.proximity_s = c1.proximity_s - c0.proximity_s;
+  info.success = twin_.process().OrderComplete(after);
+  info.physics_fault = twin_.physics_fault();
+
+  // reward: living penalty + progress + safety + penalties
+  int pieces = (after.pieces_placed[0] + after.pieces_placed[1]) -
+               (before.pieces_placed[0] + before.pieces_placed[1]);
+  int boxes = after.boxes_delivered - before.boxes_delivered;
+  int crates = (after.shipped[0] + after.shipped[1]) - (before.shipped[0] + before.shipped[1]);
+  r.reward = w.w_time * info.duration_s + w.piece * pieces + w.box * boxes + w.crate * crates +
+             (info.success ? w.order : 0);
+  r.reward -= w.lambda * (info.proximity_s + w.halt_penalty * info.halts);
+  if (info.redundant_tool_change) r.reward -= w.redundant_tool_change;
+  if (info.needless_wait) r.reward -= w.needless_wait;
+  const bool halt_end = config_.env.terminate_on_halt && info.halts > 0;
+  if (halt_end) r.reward -= w.terminal_penalty;
+
+  r.terminated = info.success || halt_end;
+  r.truncated =
+      !r.terminated && (twin_.time() >= 60 * config_.env.time_limit_min || info.physics_fault);
+  s_.done = r.terminated || r.truncated;
+
+  // episode statistics
+  ++s_.stats.decisions;
+  s_.stats.redundant_tool_changes += info.redundant_tool_change;
+  s_.stats.needless_waits += info.needless_wait;
+  s_.stats.episode_return += r.reward;
+  s_.stats.sim_s = twin_.time();
+  s_.stats.halts = c1.halts;
+  s_.stats.halted_s = c1.halted_s;
+  s_.stats.slowed_s = c1.slowed_s;
+  s_.stats.min_separation_m = c1.min_separation;
+  s_.stats.success = info.success;
+  s_.stats.physics_fault = info.physics_fault;
+  s_.stats.physics_steps = c1.physics_steps;
+  s_.stats.ticks = c1.ticks;
+
+  s_.last_action = action;
+  s_.last_duration = info.duration_s;
+  r.obs = Observe();
+  r.action_mask = action_mask();
+  return r;
+}
+
+}  // namespace hrc

@@ -1,0 +1,277 @@
+#include "hrc/env/observation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+namespace hrc {
+namespace {
+
+const ProcessState& S(const ObsContext& c) { return c.twin->state(); }
+const ProcessState& L(const ObsContext& c) { return *c.line; }
+const HumanState& H(const ObsContext& c) { return c.twin->human(); }
+
+void OneHot(int index, int n, double* raw) {
+  for (int i = 0; i < n; ++i) raw[i] = i == index ? 1 : 0;
+}
+
+// the fields both modes share before the human's: robot, line, process
+// (built on first use: other translation units may ask during their static initialization)
+const std::vector<ObsField>& CellFields() {
+  static const std::vector<ObsField> fields = {
+      {"robot", "tcp_position", 3, -3, 3, false, "TCP x, y, z in the world frame (m)",
+       [](const ObsContext& c, double* r) { c.twin->TcpPosition(r); }},
+      {"robot", "rail_position", 1, -1.7, 1.7, false, "carriage position on the rail (m)",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->rail_x(); }},
+      {"robot", "mounted_tool", 2, 0, 1, false, "one-hot: component gripper, crate gripper",
+       [](const ObsContext& c, double* r) { OneHot(S(c).tool, 2, r); }},
+      {"robot", "speed_override", 1, 0, 1, false, "current SSM speed override",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->speed_override(); }},
+      {kLineGroup, "feeder_level", 2, 0, 12, false, "pieces at feeder A, B",
+       [](const ObsContext& c, double* r) { r[0] = L(c).feeder[0], r[1] = L(c).feeder[1]; }},
+      {kLineGroup, "slot_present", 2, 0, 1, false, "a box is in slot L, R",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].present;
+       }},
+      {kLineGroup, "slot_fill", 2, 0, 1, false,
+       "fill of the box in slot L, R (fraction of capacity)",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].fill / double(c.process->box_capacity);
+       }},
+      {kLineGroup, "slot_type_a", 2, 0, 1, false, "the box in slot L, R holds type A",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].type == kTypeA;
+       }},
+      {kLineGroup, "slot_type_b", 2, 0, 1, false, "the box in slot L, R holds type B",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].type == kTypeB;
+       }},
+      {kLineGroup, "slot_closed", 2, 0, 1, false, "the box in slot L, R is closed",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].closed;
+       }},
+      {kLineGroup, "crate_fill", 2, 0, 1, false, "fill of crate A, B (fraction of capacity)",
+       [](const ObsContext& c, double* r) {
+         double cap = c.process->crate_capacity;
+         for (int i = 0; i < 2; ++i) r[i] = L(c).crate[i] / cap;
+       }},
+      {"process", "crates_shipped", 2, 0, 1, false,
+       "crates of A, B shipped (fraction of the order)",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) {
+           r[i] = S(c).shipped[i] / std::max(1.0, double(c.twin->process().ordered_crates(i)));
+         }
+       }},
+      {"process", "boxes_to_start", 2, 0, 1, false,
+       "boxes of A, B the order still needs started (fraction of the order)",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < 2; ++i) {
+           double need =
+               c.twin->process().ordered_crates(i) * c.twin->process().config().crate_capacity;
+           r[i] = need > 0 ? (need - S(c).boxes_started[i]) / need : 0;
+         }
+       }},
+      {"process", "order_progress", 1, 0, 1, false, "fraction of the order done",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->process().Progress(S(c)); }},
+  };
+  return fields;
+}
+
+// oracle mode: the human as the FSM knows it
+// (built on first use: other translation units may ask during their static initialization)
+const std::vector<ObsField>& OracleHuman() {
+  static const std::vector<ObsField> fields = {
+      {kHumanGroup, "position", 2, -3.5, 3.5, false, "human x, y (m)",
+       [](const ObsContext& c, double* r) { r[0] = H(c).position[0], r[1] = H(c).position[1]; }},
+      {kHumanGroup, "velocity", 2, -3, 3, false, "human vx, vy (m/s)",
+       [](const ObsContext& c, double* r) { r[0] = H(c).velocity[0], r[1] = H(c).velocity[1]; }},
+      {kHumanGroup, "target_zone", 7, 0, 1, false,
+       "one-hot destination: feeder A, slot L, slot R, feeder B, shelf, box stack, desk",
+       [](const ObsContext& c, double* r) { OneHot(H(c).target_zone(), kNumHumanZones, r); }},
+      {kHumanGroup, "activity", 7, 0, 1, false,
+       "one-hot task: restock A, restock B, close lid L, close lid R, bring box L, bring box R, "
+       "desk",
+       [](const ObsContext& c, double* r) { OneHot(H(c).task, kNumHumanTasks, r); }},
+      {kHumanGroup, "walking", 1, 0, 1, false, "the human is walking (else working)",
+       [](const ObsContext& c, double* r) { r[0] = H(c).walking; }},
+      {kHumanGroup, "separation", 1, 0, 4, true, "SSM separation robot-human (m)",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->separation(); }},
+      {kHumanGroup, "dx_to_robot", 1, -5, 5, false, "human x minus rail x (m)",
+       [](const ObsContext& c, double* r) { r[0] = H(c).position[0] - c.twin->rail_x(); }},
+      {kHumanGroup, "task_time_left", 1, 0, 120, true,
+       "seconds left in the human's task (estimate)",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->human_fsm().TaskTimeLeft(H(c)); }},
+  };
+  return fields;
+}
+
+// tracked mode: what a tracker and goal inference give (no FSM internals)
+const TrackerView& T(const ObsContext& c) { return *c.tracker; }
+const IntentEstimate& I(const ObsContext& c) { return *c.intent; }
+// (built on first use: other translation units may ask during their static initialization)
+const std::vector<ObsField>& TrackedHuman() {
+  static const std::vector<ObsField> fields = {
+      {kHumanGroup, "measured_position", 2, -3.5, 3.5, true, "latest tracked human x, y (m)",
+       [](const ObsContext& c, double* r) { r[0] = T(c).position[0], r[1] = T(c).position[1]; }},
+      {kHumanGroup, "measured_velocity", 2, -3, 3, true,
+       "tracked human vx, vy over the velocity window (m/s)",
+       [](const ObsContext& c, double* r) { r[0] = T(c).velocity[0], r[1] = T(c).velocity[1]; }},
+      {kHumanGroup, "measurement_age", 1, 0, 2, true,
+       "seconds since the reported position was true (latency plus time since it arrived)",
+       [](const ObsContext& c, double* r) { r[0] = T(c).age_s; }},
+      {kHumanGroup, "dx_to_robot", 1, -5, 5, true, "tracked human x minus rail x (m)",
+       [](const ObsContext& c, double* r) { r[0] = T(c).position[0] - c.rail_x; }},
+      {kIntentGroup, "zone_posterior", 7, 0, 1, false,
+       "goal inference: posterior over the human's target zone (zones as in target_zone)",
+       [](const ObsContext& c, double* r) {
+         for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).belief[z];
+       }},
+      {kIntentGroup, "standing", 1, 0, 1, false, "the human is taken to work at a zone",
+       [](const ObsContext& c, double* r) { r[0] = I(c).standing_zone != kZoneNone; }},
+      {kIntentGroup, "arrive_s", 1, 0, 30, true,
+       "expected seconds until the human reaches its target",
+       [](const ObsContext& c, double* r) { r[0] = I(c).arrive_s; }},
+      {kIntentGroup, "leave_s", 1, 0, 120, true,
+       "expected seconds until the human leaves its target",
+       [](const ObsContext& c, double* r) { r[0] = I(c).leave_s; }},
+      {kIntentGroup, "next_zone_posterior", 7, 0, 1, false,
+       "goal inference: posterior over the zone the human goes to after its target (the line "
+       "state's prior after each zone, weighted by the target posterior)",
+       [](const ObsContext& c, double* r) {
+         for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).next[z];
+       }},
+      {kIntentGroup, "standing_s", 1, 0, 120, true,
+       "seconds the human has worked at the zone it is taken to work at (0 while walking)",
+       [](const ObsContext& c, double* r) { r[0] = I(c).standing_s; }},
+  };
+  return fields;
+}
+
+// the fields both modes share after the human's: time, SSM
+// (built on first use: other translation units may ask during their static initialization)
+const std::vector<ObsField>& TailFields() {
+  static const std::vector<ObsField> fields = {
+      {"time", "elapsed", 1, 0, 1, false, "simulated time over the episode time limit",
+       [](const ObsContext& c, double* r) {
+         r[0] = std::min(1.0, c.twin->time() / (60 * c.twin->config().env.time_limit_min));
+       }},
+      {"time", "last_action", 9, 0, 1, false, "one-hot last action (zeros before the first)",
+       [](const ObsContext& c, double* r) { OneHot(c.last_action, kNumActions, r); }},
+      {"time", "last_duration", 1, 0, 60, true, "duration of the last step (s)",
+       [](const ObsContext& c, double* r) { r[0] = c.last_duration; }},
+      {"time", "idle", 1, 0, 60, true, "seconds since the robot last finished productive work",
+       [](const ObsContext& c, double* r) { r[0] = c.idle_s; }},
+      {"time", "halts", 1, 0, 40, true, "halts so far in the episode",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->counters().halts; }},
+      {"ssm", "protective_distance", 1, 0, 3, false, "S_p of the current SSM parameters (m)",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->ssm().ProtectiveDistance(); }},
+      {"ssm", "slow_distance", 1, 0, 4, false, "S_p + slow_margin (m)",
+       [](const ObsContext& c, double* r) { r[0] = c.twin->ssm().SlowDistance(); }},
+  };
+  return fields;
+}
+
+std::vector<ObsField> Concat(std::initializer_list<const std::vector<ObsField>*> parts) {
+  std::vector<ObsField> out;
+  for (const auto* p : parts) out.insert(out.end(), p->begin(), p->end());
+  return out;
+}
+
+int SizeOf(const std::vector<ObsField>& table) {
+  int n = 0;
+  for (const ObsField& f : table) n += f.size;
+  return n;
+}
+
+// the largest observation of any mode
+constexpr int kMaxObsDim = 128;
+
+}  // namespace
+
+const std::vector<ObsField>& ObservationTable(PerceptionMode mode) {
+  static const std::vector<ObsField> oracle =
+      Concat({&CellFields(), &OracleHuman(), &TailFields()});
+  static const std::vector<ObsField> tracked =
+      Concat({&CellFields(), &TrackedHuman(), &TailFields()});
+  return mode == PerceptionMode::kTracked ? tracked : oracle;
+}
+
+int ObsDim(PerceptionMode mode) {
+  static const int oracle = SizeOf(ObservationTable(PerceptionMode::kOracle));
+  static const int tracked = SizeOf(ObservationTable(PerceptionMode::kTracked));
+  return mode == PerceptionMode::kTracked ? tracked : oracle;
+}
+
+bool IsPerceived(PerceptionMode mode, const ObsField& f) {
+  return mode == PerceptionMode::kTracked &&
+         (std::strcmp(f.group, kHumanGroup) == 0 || std::strcmp(f.group, kIntentGroup) == 0);
+}
+
+void FillGroup(const ObsContext& context, const char* group, double* raw) {
+  int k = 0;
+  for (const ObsField& f : ObservationTable(context.mode)) {
+    if (std::strcmp(f.group, group) == 0) f.fill(context, raw + k);
+    k += f.size;
+  }
+}
+
+int FieldOffset(PerceptionMode mode, const char* name) {
+  int k = 0;
+  for (const ObsField& f : ObservationTable(mode)) {
+    if (std::strcmp(f.name, name) == 0) return k;
+    k += f.size;
+  }
+  return -1;
+}
+
+Observation NormalizeObservation(PerceptionMode mode, const double* raw) {
+  Observation obs(ObsDim(mode));
+  int k = 0;
+  for (const ObsField& f : ObservationTable(mode)) {
+    for (int i = 0; i < f.size; ++i, ++k) obs[k] = NormalizeObsValue(f, raw[k]);
+  }
+  return obs;
+}
+
+std::string ObservationLayoutName(PerceptionMode mode) { return PerceptionModeName(mode); }
+
+float NormalizeObsValue(const ObsField& f, double raw) {
+  const double v = 2 * (raw - f.lo) / (f.hi - f.lo) - 1;
+  return static_cast<float>(std::clamp(v, -1.0, 1.0));
+}
+
+void BuildObservation(const ObsContext& context, float* out, double* raw_out) {
+  double raw[kMaxObsDim];
+  const std::vector<ObsField>& table = ObservationTable(context.mode);
+  const int dim = ObsDim(context.mode);
+  if (dim > kMaxObsDim) throw std::logic_error("BuildObservation: raise kMaxObsDim");
+  if (!context.twin || !context.line || !context.process) {
+    throw std::invalid_argument("BuildObservation: needs the twin, the line and its capacities");
+  }
+  if (context.mode == PerceptionMode::kTracked && (!context.tracker || !context.intent)) {
+    throw std::invalid_argument("BuildObservation: tracked mode needs the tracker and intent");
+  }
+  int k = 0;
+  for (const ObsField& f : table) {
+    f.fill(context, raw + k);
+    for (int i = 0; i < f.size; ++i, ++k) out[k] = NormalizeObsValue(f, raw[k]);
+  }
+  if (raw_out) std::copy(raw, raw + dim, raw_out);
+}
+
+std::string ObservationTableMarkdown(PerceptionMode mode) {
+  std::ostringstream s;
+  s << "| offset | group | name | size | raw range (maps to [-1, 1]) | meaning |\n";
+  s << "|---|---|---|---|---|---|\n";
+  int k = 0;
+  for (const ObsField& f : ObservationTable(mode)) {
+    s << "| " << k << " | " << f.group << " | `" << f.name << "` | " << f.size << " | [" << f.lo
+      << ", " << f.hi << "]" << (f.clipped ? " clipped" : "") << " | " << f.doc << " |\n";
+    k += f.size;
+  }
+  return s.str();
+}
+
+}  // namespace hrc

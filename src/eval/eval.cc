@@ -1,0 +1,220 @@
+#include "hrc/eval/eval.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "hrc/base/thread_pool.h"
+
+namespace hrc {
+namespace {
+
+nlohmann::ordered_json JsonSummary(const Summary& s) {
+  return {{"mean", s.mean}, {"std", s.std}, {"ci95", s.ci95}};
+}
+
+// a metric's entry in the JSON: its summary, or its single number (an integer for a count)
+nlohmann::ordered_json JsonMetric(const EpisodeMetric& m, const Summary& s) {
+  if (m.aggregate == Aggregate::kMean) return JsonSummary(s);
+  const double v = MetricValue(m, s);
+  if (m.count && m.aggregate == Aggregate::kSum) return static_cast<long long>(v);
+  return v;
+}
+
+}  // namespace
+
+std::string FormatFixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
+  return buf;
+}
+
+std::string FormatSignificant(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+  return buf;
+}
+
+int HardwareThreads() { return std::max(1u, std::thread::hardware_concurrency()); }
+
+const Summary& EvalResult::Metric(std::string_view key) const {
+  const int i = MetricIndex(key);
+  if (i < 0 || i >= static_cast<int>(metrics.size())) {
+    throw std::out_of_range("EvalResult: no metric '" + std::string(key) + "'");
+  }
+  return metrics[i];
+}
+
+Summary& EvalResult::Metric(std::string_view key) {
+  return const_cast<Summary&>(static_cast<const EvalResult*>(this)->Metric(key));
+}
+
+double EvalResult::Value(std::string_view key) const {
+  return MetricValue(MetricByKey(key), Metric(key));
+}
+
+void Summarize(EvalResult* r) {
+  r->intent = {};
+  for (const EpisodeStats& e : r->episodes) {
+    for (int b = 0; b < kIntentBins; ++b) {
+      r->intent[b].ticks += e.intent[b].ticks;
+      r->intent[b].top1 += e.intent[b].top1;
+      r->intent[b].posterior += e.intent[b].posterior;
+    }
+  }
+  r->metrics.clear();
+  for (const EpisodeMetric& m : MetricTable())
+    r->metrics.push_back(SummarizeMetric(m, r->episodes));
+}
+
+EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed) {
+  policy->Reset(seed);
+  ResetResult rr = env->Reset(seed);
+  Observation obs = rr.obs;
+  ActionMask mask = rr.action_mask;
+  while (!env->done()) {
+    StepResult st = env->Step(policy->Act(*env, obs, mask));
+    obs = st.obs;
+    mask = st.action_mask;
+  }
+  return env->stats();
+}
+
+EvalResult Evaluate(const Config& config, const std::string& policy_name,
+                    const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads) {
+  EvalResult result;
+  result.policy = policy_name;
+  result.physics = PhysicsName(config.env.physics);
+  result.perception = PerceptionModeName(config.perception.mode);
+  result.obs_dim = ObsDim(config.perception.mode);
+  result.seed = seed;
+  result.episodes.resize(episodes);
+  auto cell = CellModel::Load(config.env.mjcf);
+  auto planner = std::make_shared<const Planner>(cell, config.robot);
+  auto start = std::chrono::steady_clock::now();
+  if (threads <= 0) threads = HardwareThreads();
+  ThreadPool pool(std::max(1, std::min(threads, episodes)));
+  // each worker owns an Env and a policy, made on its first episode; episode i always uses
+  // seed + i and writes only result.episodes[i]
+  struct WorkerState {
+    std::unique_ptr<Env> env;
+    std::unique_ptr<Policy> policy;
+  };
+  std::vector<WorkerState> workers(pool.size());
+  pool.ParallelFor(episodes, [&](int i, int worker) {
+    WorkerState& mine = workers[worker];
+    if (!mine.env) {
+      mine.env = std::make_unique<Env>(cell, planner, config);
+      mine.policy = make_policy();
+    }
+    result.episodes[i] =
+        RunEpisode(mine.env.get(), mine.policy.get(), seed + static_cast<uint64_t>(i));
+  });
+  Summarize(&result);
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::string MarkdownTable(const std::vector<EvalResult>& results, const std::string& label_header,
+                          const std::vector<std::string>& labels) {
+  if (!labels.empty() && labels.size() != results.size()) {
+    throw std::invalid_argument("MarkdownTable: one label per result");
+  }
+  const std::vector<const EpisodeMetric*> columns = MetricsIn(kEvalTableView);
+  std::ostringstream s;
+  if (!labels.empty()) s << "| " << label_header << " ";
+  s << "| policy | physics | episodes |";
+  for (const EpisodeMetric* m : columns) s << " " << m->header << " |";
+  s << "\n";
+  if (!labels.empty()) s << "|---";
+  s << "|---|---|---|";
+  for (size_t c = 0; c < columns.size(); ++c) s << "---|";
+  s << "\n";
+  for (size_t i = 0; i < results.size(); ++i) {
+    const EvalResult& r = results[i];
+    if (!labels.empty()) s << "| " << labels[i] << " ";
+    s << "| " << r.policy << " | " << r.physics << " | " << r.episodes.size() << " |";
+    for (const EpisodeMetric* m : columns) s << " " << MetricCell(*m, r.Metric(m->key)) << " |";
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::string IntentBinLabel(int bin) {
+  if (bin == kIntentWorkingBin) return "working";
+  if (bin == kIntentWalkBins - 1) return FormatFixed(bin * kIntentBinS, 1) + "+ s";
+  return FormatFixed(bin * kIntentBinS, 1) + "-" + FormatFixed((bin + 1) * kIntentBinS, 1) + " s";
+}
+
+std::string IntentAccuracyMarkdown(const EvalResult& r) {
+  std::ostringstream s;
+  s << "| seconds before the human reaches its target | ticks | top-1 accuracy | mean posterior "
+       "of the true zone |\n|---|---|---|---|\n";
+  for (int b = 0; b < kIntentBins; ++b) {
+    const IntentBin& x = r.intent[b];
+    s << "| " << IntentBinLabel(b) << " | " << x.ticks << " | "
+      << (x.ticks ? FormatFixed(x.top1_rate(), 3) : "-") << " | "
+      << (x.ticks ? FormatFixed(x.mean_posterior(), 3) : "-") << " |\n";
+  }
+  return s.str();
+}
+
+std::string ToJson(const EvalResult& r) {
+  // nlohmann/json escapes names and writes non-finite numbers as null: always valid JSON
+  nlohmann::ordered_json j;
+  j["policy"] = r.policy;
+  j["episodes"] = r.episodes.size();
+  j["seed"] = r.seed;
+  j["env"] = {{"obs_dim", r.obs_dim},
+              {"n_actions", kNumActions},
+              {"physics", r.physics},
+              {"perception", r.perception}};
+  nlohmann::ordered_json metrics = nlohmann::ordered_json::object();
+  for (const EpisodeMetric* m : MetricsIn(kJsonView))
+    metrics[m->key] = JsonMetric(*m, r.Metric(m->key));
+  j["metrics"] = metrics;
+  if (r.perception == "tracked") {
+    nlohmann::ordered_json bins = nlohmann::ordered_json::array();
+    for (int b = 0; b < kIntentBins; ++b) {
+      const IntentBin& x = r.intent[b];
+      bins.push_back({{"bin", IntentBinLabel(b)},
+                      {"ticks", x.ticks},
+                      {"top1", x.top1_rate()},
+                      {"mean_posterior", x.mean_posterior()}});
+    }
+    j["intent_accuracy"] = bins;
+  }
+  j["wall_s"] = r.wall_s;
+  return j.dump(2) + "\n";
+}
+
+std::string ToCsv(const EvalResult& r) {
+  const std::vector<const EpisodeMetric*> columns = MetricsIn(kEpisodeCsvView);
+  std::ostringstream s;
+  s << "policy,physics,seed";
+  for (const EpisodeMetric* m : columns) s << ',' << m->episode_column;
+  s << '\n';
+  for (size_t i = 0; i < r.episodes.size(); ++i) {
+    const EpisodeStats& e = r.episodes[i];
+    s << r.policy << ',' << r.physics << ',' << r.seed + i;
+    for (const EpisodeMetric* m : columns) {
+      const double v = m->value(e);
+      s << ',';
+      if (m->count) {
+        s << static_cast<long long>(v);
+      } else {
+        s << v;
+      }
+    }
+    s << '\n';
+  }
+  return s.str();
+}
+
+}  // namespace hrc

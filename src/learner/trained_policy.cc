@@ -1,0 +1,80 @@
+// The policy of a trained checkpoint, as evaluation, rendering and serving act with it: the
+// network's row forward pass on the checkpoint's parameters (torch-free).
+#include <memory>
+#include <vector>
+
+#include "hrc/learner/ppo.h"
+#include "network.h"
+
+namespace hrc {
+namespace {
+
+// acts with the most likely valid action of a trained actor, or samples it, through the same
+// row forward pass as collection
+class TrainedPolicy : public Policy {
+ public:
+  TrainedPolicy(std::shared_ptr<const learner::NetworkSpec> spec,
+                std::shared_ptr<const std::vector<float>> params, bool sample)
+      : spec_(std::move(spec)), params_(std::move(params)), sample_(sample) {}
+  int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
+    (void)env;
+    const learner::RowDistribution dist = Distribution(obs, mask);
+    if (!sample_) return dist.Mode();
+    // inverse CDF over the valid actions only, so a masked action is never returned
+    double total = 0;
+    for (int a = 0; a < kNumActions; ++a) total += mask[a] ? dist.probs[a] : 0;
+    double u = rng_.Uniform() * total, c = 0;
+    int last = -1;
+    for (int a = 0; a < kNumActions; ++a) {
+      if (!mask[a]) continue;
+      last = a;
+      c += dist.probs[a];
+      if (u < c) return a;
+    }
+    return last;
+  }
+  std::optional<PolicyOutput> Evaluate(const Observation& obs, const ActionMask& mask) override {
+    const learner::RowDistribution dist = Distribution(obs, mask);
+    PolicyOutput out;
+    out.action = dist.Mode();
+    for (int a = 0; a < kNumActions; ++a) out.probabilities[a] = mask[a] ? dist.probs[a] : 0;
+    out.value = *Value(obs);
+    return out;
+  }
+  void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
+  std::optional<double> Value(const Observation& obs) override {
+    float v;
+    learner::ForwardRow(*spec_, spec_->critic, params_->data(), obs.data(), &v);
+    return v;
+  }
+
+ private:
+  // the masked action distribution of `obs`
+  learner::RowDistribution Distribution(const Observation& obs, const ActionMask& mask) const {
+    float logits[kNumActions];
+    learner::ForwardRow(*spec_, spec_->actor, params_->data(), obs.data(), logits);
+    uint8_t m[kNumActions];
+    for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
+    return learner::RowDistribution(logits, m, kNumActions);
+  }
+
+  std::shared_ptr<const learner::NetworkSpec> spec_;
+  std::shared_ptr<const std::vector<float>> params_;
+  bool sample_;
+  Rng rng_;
+};
+
+}  // namespace
+
+std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
+                                                              bool sample_actions,
+                                                              PerceptionMode mode) {
+  learner::TrainedNetwork net = learner::ReadTrainedNetwork(CheckpointPath(path), mode);
+  auto spec = std::make_shared<const learner::NetworkSpec>(std::move(net.spec));
+  auto params = std::make_shared<const std::vector<float>>(std::move(net.params));
+  return [spec, params, sample_actions] {
+    return std::make_unique<TrainedPolicy>(spec, params, sample_actions);
+  };
+}
+
+}  // namespace hrc

@@ -1,0 +1,241 @@
+#include "hrc/perception/intent.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace hrc {
+namespace {
+
+// no zone's belief falls below this (a wrong turn of the evidence can be recovered from)
+constexpr double kBeliefFloor = 1e-6;
+
+double Mid(const Range& r) { return 0.5 * (r.min + r.max); }
+
+double Distance(const Point2& a, const Point2& b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
+
+void Normalize(ZoneBelief* b) {
+  double total = 0;
+  for (double v : *b) total += v;
+  if (!(total > 0)) {  // no evidence left: uniform
+    b->fill(1.0);
+    total = kNumHumanZones;
+  }
+  double floored = 0;
+  for (double& v : *b) floored += v = std::max(v / total, kBeliefFloor);
+  for (double& v : *b) v /= floored;
+}
+
+}  // namespace
+
+IntentFilter::IntentFilter(const PerceptionConfig& config, const HumanConfig& nominal,
+                           const Process& process, const CellLayout& layout)
+    : config_(config), human_(nominal), nominal_(nominal, process, layout), layout_(layout) {
+  // the nominal per-task weights: each weight group's midpoint
+  const Range* groups[] = {&nominal.weight_restock, &nominal.weight_close_lid,
+                           &nominal.weight_bring_box, &nominal.weight_desk};
+  const auto& table = HumanTaskTable();
+  for (int t = 0; t < kNumHumanTasks; ++t) {
+    weight_[t] = Mid(*groups[static_cast<int>(table[t].weight)]);
+  }
+  // the mean work time at each zone, over the task legs that work there (weighted)
+  std::array<double, kNumHumanZones> total{};
+  for (int t = 0; t < kNumHumanTasks; ++t) {
+    for (int k = 0; k < table[t].num_legs; ++k) {
+      const TaskLeg& leg = table[t].legs[k];
+      mean_work_[leg.zone] += weight_[t] * Mid(nominal.*leg.work);
+      total[leg.zone] += weight_[t];
+    }
+  }
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    if (total[z] > 0) mean_work_[z] /= total[z];
+  }
+  walk_speed_ = std::max(0.1, Mid(nominal.walk_speed));
+}
+
+ZoneBelief IntentFilter::Prior(const ProcessState& line, int left_zone) const {
+  double w[kNumHumanTasks];
+  nominal_.TaskWeights(line, weight_, w);
+  const auto& table = HumanTaskTable();
+  ZoneBelief prior{};
+  // a task that continues after `left_zone`: its next leg (weighted as when it was chosen,
+  // or by the nominal weights if the line has changed since)
+  for (const auto* weights : {static_cast<const double*>(w), weight_.data()}) {
+    for (int t = 0; t < kNumHumanTasks; ++t) {
+      for (int k = 0; k + 1 < table[t].num_legs; ++k) {
+        if (table[t].legs[k].zone == left_zone) prior[table[t].legs[k + 1].zone] += weights[t];
+      }
+    }
+    double sum = 0;
+    for (double v : prior) sum += v;
+    if (sum > 0) break;
+  }
+  // else a new task: its first leg
+  double total = 0;
+  for (double v : prior) total += v;
+  if (total == 0) {
+    for (int t = 0; t < kNumHumanTasks; ++t) prior[table[t].legs[0].zone] += w[t];
+  }
+  if (left_zone >= 0) prior[left_zone] = 0;
+  total = 0;
+  for (double v : prior) total += v;
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    prior[z] = total > 0 ? prior[z] / total : (z == left_zone ? 0.0 : 1.0 / (kNumHumanZones - 1));
+  }
+  return prior;
+}
+
+void IntentFilter::Reset(double t, const ProcessState& line, IntentState* s) const {
+  *s = IntentState();
+  s->t = t;
+  s->left_zone = kZoneDesk;
+  s->belief = Prior(line, kZoneDesk);
+}
+
+void IntentFilter::Update(double t, const ProcessState& line, const TrackerView& view,
+                          IntentState* s) const {
+  const double dt = std::max(0.0, t - s->t);
+  s->t = t;
+  const double speed = std::hypot(view.velocity[0], view.velocity[1]);
+  // the nearest zone, if the human is within reach of its work point
+  int near = kZoneNone;
+  double near_d = config_.intent_zone_radius;
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    const double d = Distance(view.position, layout_.zone[z]);
+    if (d < near_d) near = z, near_d = d;
+  }
+  // working at a zone: until the human is measured outside its radius or clearly walking
+  // (twice the stop speed: the speed of a standing human is noisy); arriving: slow and near a zone
+  bool working =
+      s->standing_zone != kZoneNone &&
+      Distance(view.position, layout_.zone[s->standing_zone]) < config_.intent_zone_radius &&
+      speed < 2 * config_.intent_stop_speed;
+  if (working) {
+    s->standing_s += dt;
+  } else if (s->standing_zone == kZoneNone && speed < config_.intent_stop_speed) {
+    if (near == kZoneNone) return;  // standing between zones: no evidence
+    s->standing_zone = near;
+    s->standing_s = 0;
+    working = true;
+  }
+  if (working) {
+    if (view.fresh) {
+      const double r2 = config_.intent_zone_radius * config_.intent_zone_radius;
+      for (int z = 0; z < kNumHumanZones; ++z) {
+        const double d = Distance(view.position, layout_.zone[z]);
+        s->belief[z] *= std::exp(-d * d / (2 * r2));
+      }
+      Normalize(&s->belief);
+    }
+    return;
+  }
+  // walking: a human who has just left a zone heads for what may follow it
+  const ZoneBelief prior =
+      Prior(line, s->standing_zone != kZoneNone ? s->standing_zone : s->left_zone);
+  if (s->standing_zone != kZoneNone) {
+    s->left_zone = s->standing_zone;
+    s->standing_zone = kZoneNone;
+    s->standing_s = 0;
+    s->belief = prior;
+  }
+  // the goal may change while walking
+  const double h = 1 - std::exp(-config_.intent_switch_rate * dt);
+  for (int z = 0; z < kNumHumanZones; ++z) s->belief[z] = (1 - h) * s->belief[z] + h * prior[z];
+  // the heading: a walking human heads for its goal (von Mises noise)
+  if (view.fresh && config_.intent_kappa > 0 && speed > 1e-6) {
+    const double hx = view.velocity[0] / speed, hy = view.velocity[1] / speed;
+    for (int z = 0; z < kNumHumanZones; ++z) {
+      const double dx = layout_.zone[z][0] - view.position[0];
+      const double dy = layout_.zone[z][1] - view.position[1];
+      const double d = std::hypot(dx, dy);
+      // arriving: the heading says nothing (the zone just left it does: the human walks away)
+      if (d < config_.intent_zone_radius) continue;
+      const double cosine = (hx * dx + hy * dy) / d;
+      s->belief[z] *= std::exp(config_.intent_kappa * (cosine - 1));
+    }
+  }
+  Normalize(&s->belief);
+}
+
+void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
+                               HumanState* h) const {
+  const bool standing = s.standing_zone != kZoneNone;
+  const int zone = standing ? s.standing_zone : h->rng.Categorical(s.belief.data(), kNumHumanZones);
+  // the legs that work at `zone`: a continuation of a task that visited left_zone first,
+  // else a task's first leg, else any (the filter may have missed a stop)
+  double w[kNumHumanTasks];
+  nominal_.TaskWeights(line, weight_, w);
+  const auto& table = HumanTaskTable();
+  struct Candidate {
+    int task, leg;
+    double weight;
+  };
+  std::vector<Candidate> found;
+  for (int pass = 0; pass < 3 && found.empty(); ++pass) {
+    for (int t = 0; t < kNumHumanTasks; ++t) {
+      for (int k = 0; k < table[t].num_legs; ++k) {
+        if (table[t].legs[k].zone != zone) continue;
+        const bool continues = k > 0 && table[t].legs[k - 1].zone == s.left_zone;
+        if ((pass == 0 && continues) || (pass == 1 && k == 0) || pass == 2) {
+          found.push_back({t, k, w[t] > 0 ? w[t] : weight_[t]});
+        }
+      }
+    }
+  }
+  if (found.empty()) found.push_back({kDeskWork, 0, 1.0});  // a zone no task works at
+  std::vector<double> weights;
+  for (const Candidate& c : found) weights.push_back(c.weight);
+  const Candidate& c = found[h->rng.Categorical(weights.data(), static_cast<int>(weights.size()))];
+  const HumanTaskDef& def = table[c.task];
+  h->task = c.task;
+  h->num_legs = def.num_legs;
+  for (int k = 0; k < def.num_legs; ++k) {
+    h->legs[k] = {def.legs[k].zone, h->rng.Uniform(human_.*def.legs[k].work)};
+  }
+  h->leg = c.leg;
+  h->walking = !standing;
+  h->work_left = h->legs[c.leg].work_s;
+  if (standing) {
+    // the work time given the time already spent: uniform over what the range still allows
+    const Range& r = human_.*def.legs[c.leg].work;
+    double spent = s.standing_s;
+    // a stay longer than one task allows at a zone where a task starts and ends (desk work
+    // after desk work) is several tasks: the current one began after whole earlier draws
+    if (def.num_legs == 1 && r.max > 0) {
+      for (int guard = 0; spent > r.max && guard < 1000; ++guard) spent -= h->rng.Uniform(r);
+      spent = std::max(0.0, spent);
+    }
+    const double lo = std::max(r.min, spent), hi = std::max(r.max, spent);
+    h->legs[c.leg].work_s = h->rng.Uniform(Range{lo, hi});
+    h->work_left = h->legs[c.leg].work_s - spent;
+  }
+}
+
+IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& view,
+                                      const ProcessState& line) const {
+  IntentEstimate e;
+  e.belief = s.belief;
+  e.standing_zone = s.standing_zone;
+  e.standing_s = s.standing_s;
+  // what follows the target: the prior after each zone, weighted by the belief in it
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    if (s.belief[z] < 1e-3) continue;
+    const ZoneBelief after = Prior(line, z);
+    for (int k = 0; k < kNumHumanZones; ++k) e.next[k] += s.belief[z] * after[k];
+  }
+  Normalize(&e.next);
+  if (s.standing_zone != kZoneNone) {
+    e.arrive_s = 0;
+    e.leave_s = std::max(0.0, mean_work_[s.standing_zone] - s.standing_s);
+    return e;
+  }
+  const double speed = std::max(walk_speed_, std::hypot(view.velocity[0], view.velocity[1]));
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    const double arrive = Distance(view.position, layout_.zone[z]) / speed;
+    e.arrive_s += s.belief[z] * arrive;
+    e.leave_s += s.belief[z] * (arrive + mean_work_[z]);
+  }
+  return e;
+}
+
+}  // namespace hrc
