@@ -15,16 +15,17 @@
 #include <string>
 #include <vector>
 
-#include "hrc/twin/cell_model.h"
 #include "hrc/base/config.h"
-#include "hrc/learner/distributed.h"
-#include "hrc/eval/eval.h"
 #include "hrc/base/file_io.h"
-#include "hrc/env/policy.h"
-#include "hrc/learner/ppo.h"
-#include "hrc/plan/rollout.h"
 #include "hrc/base/text.h"
+#include "hrc/env/policy.h"
+#include "hrc/eval/eval.h"
+#include "hrc/learner/distributed.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/learner/registry.h"
 #include "hrc/learner/train.h"
+#include "hrc/plan/rollout.h"
+#include "hrc/twin/cell_model.h"
 
 namespace hrc_app {
 
@@ -129,46 +130,16 @@ inline std::string ReadTokenFile(const std::string& path) {
   return token;
 }
 
-// Returns the baseline names as one comma-separated list.
-inline std::string PolicyNameList() {
-  std::string names;
-  for (const auto& n : hrc::PolicyNames()) names += (names.empty() ? "" : ", ") + n;
-  for (const hrc::PlannerPolicy& p : hrc::PlannerPolicies()) names += std::string(", ") + p.name;
-  return names;
-}
+// Returns the registered policy names as one comma-separated list (help texts).
+inline std::string PolicyNameList() { return hrc::RegisteredPolicyNames(); }
 
-// Returns a factory for `policy`: a baseline by name, else a trained policy from a checkpoint
-// file or run folder (acting as eval.sample_actions of `config` says). Throws
-// UsageError naming the option for anything else.
+// Returns a factory for the --policy `policy` from the library's registry (hrc::ResolvePolicy).
 inline hrc::PolicyFactory ResolvePolicy(const std::string& policy, const hrc::Config& config) {
-  if (hrc::MakePolicy(policy)) return [policy] { return hrc::MakePolicy(policy); };
-  if (const hrc::PlannerPolicy* p = hrc::FindPlannerPolicy(policy)) {
-    // the planner over its base policy (planner.base is never itself a planner: the schema)
-    hrc::PolicyFactory base = ResolvePolicy(config.planner.base, config);
-    hrc::PlannerConfig planner = config.planner;
-    const hrc::RolloutFuture future = p->future;
-    if (future == hrc::RolloutFuture::kExact) planner.copies = 1;  // exact copies are all alike
-    return [planner, base, future] {
-      return std::make_unique<hrc::RolloutPolicy>(planner, base, future);
-    };
-  }
-  if (hrc::KindOfPath(policy) != hrc::PathKind::kMissing) {
-    return hrc::TrainedPolicyFactory(policy, config.eval.sample_actions, config.perception.mode);
-  }
-  throw UsageError("--policy '" + policy + "': unknown policy (known: " + PolicyNameList() +
-                   ") and no such checkpoint or run folder");
+  return hrc::ResolvePolicy(policy, config, "--policy");
 }
 
-// Returns a short display name for `policy`: a baseline's name, or the run folder's name
-// (e.g. "proactive" for docs/runs/proactive/ or docs/runs/proactive/checkpoint.pt).
-inline std::string PolicyLabel(const std::string& policy) {
-  if (hrc::MakePolicy(policy)) return policy;
-  std::filesystem::path path = std::filesystem::path(policy).lexically_normal();
-  if (path.filename().empty()) path = path.parent_path();  // a trailing slash
-  if (hrc::KindOfPath(path.string()) == hrc::PathKind::kFile) path = path.parent_path();
-  std::string name = path.filename().string();
-  return name.empty() || name == ".." || name == "." ? policy : name;
-}
+// Returns a short display name for `policy` (hrc::PolicyLabel).
+inline std::string PolicyLabel(const std::string& policy) { return hrc::PolicyLabel(policy); }
 
 // Parses the command line; returns an exit code if the app should stop (0 after --help, 2 with
 // one error line for a bad command line), else nothing.
@@ -212,7 +183,7 @@ inline int ExitCodeOf(const std::exception& e) {
   if (dynamic_cast<const hrc::ConfigError*>(&e) || dynamic_cast<const hrc::ModelError*>(&e) ||
       dynamic_cast<const hrc::CheckpointError*>(&e) ||
       dynamic_cast<const hrc::RunFolderError*>(&e) || dynamic_cast<const UsageError*>(&e) ||
-      dynamic_cast<const hrc::LaunchError*>(&e)) {
+      dynamic_cast<const hrc::PolicyNameError*>(&e) || dynamic_cast<const hrc::LaunchError*>(&e)) {
     return kExitBadInput;
   }
   return kExitIoFault;  // anything else is a fault

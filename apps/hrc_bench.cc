@@ -15,18 +15,17 @@
 
 #include "app_common.h"
 #include "hrc/base/clock.h"
-#include "hrc/serve/cell_state.h"
-#include "hrc/render/episode_video.h"
+#include "hrc/env/vec_env.h"
 #include "hrc/eval/eval.h"
 #include "hrc/learner/ppo.h"
 #include "hrc/plan/rollout.h"
+#include "hrc/render/episode_video.h"
+#include "hrc/serve/cell_state.h"
 #include "hrc/serve/server.h"
 #include "hrc/serve/track_session.h"
-#include "hrc/env/vec_env.h"
 #include "slow_clients.h"
 
 namespace {
-
 
 // mj_step on the bare cell with small control noise, as mujoco-testspeed does
 double TestspeedStepsPerSecond(const mjModel* m, int steps) {
@@ -149,8 +148,8 @@ struct ModeNumbers {
 };
 
 ModeNumbers Measure(const hrc::Config& config, int episodes, int threads, uint64_t seed) {
-  hrc::EvalResult r = hrc::Evaluate(
-      config, "greedy", [] { return hrc::MakePolicy("greedy"); }, episodes, seed, threads);
+  hrc::EvalResult r = hrc::Evaluate(config, "greedy", hrc::ResolvePolicy("greedy", config),
+                                    episodes, seed, threads);
   ModeNumbers n;
   double decisions = 0, steps = 0;
   for (const auto& e : r.episodes) {
@@ -198,8 +197,8 @@ PlannerNumbers MeasurePlanner(hrc::Config config, int threads, int decisions, ui
   auto cell = hrc::CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
   hrc::Env env(cell, planner, config);
-  hrc::RolloutPolicy rollout(
-      config.planner, [] { return hrc::MakePolicy("greedy"); }, hrc::RolloutFuture::kSampled);
+  hrc::RolloutPolicy rollout(config.planner, hrc::ResolvePolicy("greedy", config),
+                             hrc::RolloutFuture::kSampled);
   hrc::GreedyPolicy greedy;
   rollout.Reset(seed);
   hrc::ResetResult r = env.Reset(seed);
@@ -274,7 +273,7 @@ RenderNumbers MeasureRender(const hrc::Config& config, int frames, uint64_t seed
   o.render.speed = 3;
   o.render.max_seconds = frames * o.render.speed / o.render.fps;
   o.video_path = "/tmp/hrc_bench_render.mp4";
-  auto policy = hrc::MakePolicy("greedy");
+  auto policy = hrc::ResolvePolicy("greedy", config)();
   hrc::EpisodeVideoResult r = hrc::RenderEpisode(config, "greedy", policy.get(), seed, o);
   std::remove(o.video_path.c_str());
   return {r.frames, r.frames / r.render_s, r.frames / r.frames_wall_s};

@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
       const std::string& p = row.spec.policy;
       if (!row.spec.name.empty()) {
         row.label = row.spec.name;
-      } else if (hrc::MakePolicy(p) || hrc::FindPlannerPolicy(p)) {
+      } else if (hrc::FindRegisteredPolicy(p)) {
         row.label = p;
       } else {
         row.label = "PPO " + hrc_app::PolicyLabel(p);  // a checkpoint or run folder

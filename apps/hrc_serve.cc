@@ -9,11 +9,11 @@
 #include <thread>
 
 #include "app_common.h"
-#include "hrc/serve/cell_state.h"
+#include "hrc/base/text.h"
 #include "hrc/env/env.h"
 #include "hrc/env/policy.h"
+#include "hrc/serve/cell_state.h"
 #include "hrc/serve/server.h"
-#include "hrc/base/text.h"
 #include "hrc/serve/track_session.h"
 
 namespace {

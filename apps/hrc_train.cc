@@ -6,9 +6,9 @@
 
 #include "app_common.h"
 #include "hrc/learner/distributed.h"
-#include "hrc/render/plot.h"
 #include "hrc/learner/ppo.h"
 #include "hrc/learner/train.h"
+#include "hrc/render/plot.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Train a Masked-PPO scheduling policy on parallel copies of the HRC Twin cell."};
@@ -53,9 +53,10 @@ int main(int argc, char** argv) {
     o.steps = steps;
     if (!o.resume && o.config.learner.imitation_rounds > 0) {
       try {
-        o.teacher = hrc_app::ResolvePolicy(o.config.learner.imitation_teacher, o.config);
-      } catch (const hrc_app::UsageError& e) {
-        throw hrc::ConfigError(std::string("key 'learner.imitation_teacher': ") + e.what());
+        o.teacher = hrc::ResolvePolicy(o.config.learner.imitation_teacher, o.config,
+                                       "config: key 'learner.imitation_teacher':");
+      } catch (const hrc::PolicyNameError& e) {
+        throw hrc::ConfigError(e.what());
       }
     }
     o.evaluate = !no_eval;

@@ -142,7 +142,8 @@ TEST(AppsTest, TrainResumesACheckpointOfThePreviousEncoding) {
     for (int k = 0; k < 16 && at != std::string::npos; ++k) at = line.find(',', at + 1);
     rows += line.substr(0, at) + "\n";
   }
-  EXPECT_EQ(rows, hrc_test::Slurp(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env/uninterrupted.csv"));
+  EXPECT_EQ(rows,
+            hrc_test::Slurp(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env/uninterrupted.csv"));
 }
 
 TEST(AppsTest, TrainImitatesATeacherBeforePpo) {
@@ -160,8 +161,9 @@ TEST(AppsTest, TrainImitatesATeacherBeforePpo) {
   EXPECT_EQ(lines[0].rfind("round,samples,agreement", 0), 0u);
   EXPECT_EQ(lines[2].rfind("1,64,", 0), 0u) << lines[2];  // 2 rounds x 2 envs x 16 steps
   // a teacher that does not exist is bad input, named
-  ExpectError("hrc_train --steps 64 --out " + dir + "_bad --set learner.imitation_teacher=nope",
-              "key 'learner.imitation_teacher': --policy 'nope': unknown policy");
+  ExpectError(
+      "hrc_train --steps 64 --out " + dir + "_bad --set learner.imitation_teacher=nope",
+      "config: key 'learner.imitation_teacher': 'nope': unknown policy (known: random, greedy");
 }
 
 TEST(AppsTest, RenderRejectsOddSize) {

@@ -5,9 +5,9 @@
 #include <fstream>
 #include <random>
 
+#include "hrc/render/scene.h"
 #include "hrc/twin/human.h"
 #include "hrc/twin/motion.h"
-#include "hrc/render/scene.h"
 #include "hrc/twin/twin.h"
 #include "test_util.h"
 

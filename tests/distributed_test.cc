@@ -18,10 +18,11 @@
 #include <vector>
 
 #include "app_runner.h"
-#include "hrc/twin/actions.h"
 #include "hrc/env/observation.h"
-#include "hrc/learner/ppo.h"
 #include "hrc/env/vec_env.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/learner/registry.h"
+#include "hrc/twin/actions.h"
 #include "test_util.h"
 
 extern char** environ;
@@ -237,7 +238,7 @@ TEST(DistributedTest, TwoRankImitationEqualsOneProcessOverTheUnion) {
   Config c = FullBatch(4);
   c.learner.imitation_steps = 32;
   c.learner.imitation_epochs = 1;  // one minibatch of all 4 x 32 labelled rows
-  auto greedy = [] { return MakePolicy("greedy"); };
+  auto greedy = ResolvePolicy("greedy", hrc_test::MakeConfig());
   VecEnv env(c, 4, 1, 17);
   env.SetTeacher(greedy);
   PpoTrainer one(c.learner, kOracleDim, kNumActions, 17);

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "hrc/env/policy.h"
+#include "hrc/learner/registry.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -334,7 +335,7 @@ std::vector<std::string> Trace(bool skip, const char* policy_name, uint64_t seed
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(),
           hrc_test::MakeConfig({std::string("env.skip_free_ticks=") + (skip ? "true" : "false"),
                                 "env.time_limit_min=20"}));
-  std::unique_ptr<Policy> policy = MakePolicy(policy_name);
+  std::unique_ptr<Policy> policy = ResolvePolicy(policy_name, hrc_test::MakeConfig())();
   policy->Reset(seed);
   ResetResult r = env.Reset(seed);
   Observation obs = r.obs;

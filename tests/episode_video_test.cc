@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "hrc/eval/eval.h"
+#include "hrc/learner/registry.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -33,15 +34,15 @@ void ExpectSameStats(const EpisodeStats& a, const EpisodeStats& b) {
 TEST_F(EpisodeVideoTest, RenderingDoesNotChangeTheOutcome) {
   for (const char* physics : {"kinematic", "dynamic"}) {
     Config config = hrc_test::MakeConfig({std::string("env.physics=") + physics});
-    EvalResult plain = Evaluate(
-        config, "greedy", [] { return MakePolicy("greedy"); }, 1, 1000, 1);
+    EvalResult plain =
+        Evaluate(config, "greedy", ResolvePolicy("greedy", hrc_test::MakeConfig()), 1, 1000, 1);
     EpisodeVideoOptions o;
     o.render = config.render;
     o.render.width = 64;
     o.render.height = 48;
     o.render.speed = 300;  // a frame per 10 simulated seconds
     o.video_path = testing::TempDir() + "/episode_" + physics + ".mp4";
-    auto policy = MakePolicy("greedy");
+    auto policy = ResolvePolicy("greedy", hrc_test::MakeConfig())();
     EpisodeVideoResult r = RenderEpisode(config, "greedy", policy.get(), 1000, o);
     SCOPED_TRACE(physics);
     ExpectSameStats(r.stats, plain.episodes[0]);
@@ -59,7 +60,7 @@ TEST_F(EpisodeVideoTest, MaxSecondsCutsTheVideoNotTheEpisode) {
   o.render.height = 32;
   o.render.fps = 10;
   o.render.max_seconds = 6;  // 60 frames at 1x
-  auto policy = MakePolicy("greedy");
+  auto policy = ResolvePolicy("greedy", hrc_test::MakeConfig())();
   EpisodeVideoResult r = RenderEpisode(config, "greedy", policy.get(), 1000, o);
   EXPECT_EQ(r.frames, 60);
   EXPECT_TRUE(r.stats.success);

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "hrc/learner/registry.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -26,7 +27,7 @@ TEST(EvalTest, SummaryMatchesHandComputation) {
 
 TEST(EvalTest, ResultsIdenticalAcrossThreadCounts) {
   Config c = hrc_test::MakeConfig({"env.time_limit_min=8"});
-  auto make = [] { return MakePolicy("greedy"); };
+  auto make = ResolvePolicy("greedy", hrc_test::MakeConfig());
   EvalResult one = Evaluate(c, "greedy", make, 4, 11, 1);
   EvalResult two = Evaluate(c, "greedy", make, 4, 11, 2);
   EvalResult four = Evaluate(c, "greedy", make, 4, 11, 4);
@@ -83,8 +84,7 @@ TEST(EvalTest, PolicyExceptionOnAWorkerThreadReachesTheCaller) {
 
 TEST(EvalTest, JsonHasTheDocumentedKeys) {
   Config c = hrc_test::MakeConfig({"env.time_limit_min=3"});
-  EvalResult r = Evaluate(
-      c, "random", [] { return MakePolicy("random"); }, 2, 0, 2);
+  EvalResult r = Evaluate(c, "random", ResolvePolicy("random", hrc_test::MakeConfig()), 2, 0, 2);
   std::string json = ToJson(r);
   for (const char* key : {"\"policy\": \"random\"", "\"episodes\": 2", "\"obs_dim\": 63",
                           "\"n_actions\": 9", "\"physics\": \"kinematic\"", "\"cycle_time_min\"",

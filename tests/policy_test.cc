@@ -12,12 +12,6 @@ class PolicyTest : public hrc_test::MujocoTest {
   Env env_{hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig()};
 };
 
-TEST_F(PolicyTest, RegistryListsBaselines) {
-  for (const std::string& name : PolicyNames()) EXPECT_NE(MakePolicy(name), nullptr) << name;
-  EXPECT_EQ(MakePolicy("no-such-policy"), nullptr);
-  EXPECT_EQ(PolicyNames().size(), 3u);
-}
-
 TEST_F(PolicyTest, RandomPicksOnlyValidActionsAndAllOfThem) {
   RandomPolicy policy;
   policy.Reset(1);

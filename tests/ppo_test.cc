@@ -7,9 +7,9 @@
 #include <fstream>
 #include <set>
 
-#include "hrc/eval/eval.h"
 #include "hrc/base/rng.h"
 #include "hrc/env/vec_env.h"
+#include "hrc/eval/eval.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -389,7 +389,8 @@ TEST(PpoTest, EveryForwardPathGivesTheSameActionAndValue) {
     for (float& x : obs) x = static_cast<float>(2 * rng.Uniform() - 1);
     ActionMask mask{};
     uint8_t bytes[kNumActions];
-    for (int a = 0; a < kNumActions; ++a) bytes[a] = mask[a] = a == k % kNumActions || rng.Uniform() < 0.5;
+    for (int a = 0; a < kNumActions; ++a)
+      bytes[a] = mask[a] = a == k % kNumActions || rng.Uniform() < 0.5;
     int predicted = -1;
     trainer.Predict(obs.data(), bytes, 1, &predicted);
     std::optional<PolicyOutput> out = policy->Evaluate(obs, mask);

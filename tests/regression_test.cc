@@ -10,6 +10,7 @@
 
 #include "hrc/env/policy.h"
 #include "hrc/learner/ppo.h"
+#include "hrc/learner/registry.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -33,8 +34,7 @@ std::string ErrorOf(const std::string& text) {
 }
 
 PolicyFactory Resolve(const std::string& policy) {
-  if (MakePolicy(policy)) return [policy] { return MakePolicy(policy); };
-  return TrainedPolicyFactory(policy);
+  return ResolvePolicy(policy, hrc_test::MakeConfig());
 }
 
 constexpr char kGood[] = R"(seed: 7

@@ -6,13 +6,14 @@
 #include <vector>
 
 #include "hrc/eval/eval.h"
+#include "hrc/learner/registry.h"
 #include "test_util.h"
 
 namespace hrc {
 namespace {
 
 PolicyFactory Baseline(const std::string& name) {
-  return [name] { return MakePolicy(name); };
+  return ResolvePolicy(name, hrc_test::MakeConfig());
 }
 
 // a short scenario: one crate of A within 12 minutes
@@ -181,8 +182,9 @@ TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
             "--set: key 'planner.copies' expects an integer in [1, 256], got '0'");
   EXPECT_EQ(message("planner.horizon_s=-5"),
             "--set: key 'planner.horizon_s' expects a number in [1, 3600], got '-5'");
-  EXPECT_NE(message("planner.base=rollout").find("key 'planner.base' expects greedy"),
-            std::string::npos);
+  // an empty base is refused at load; a planner as base when the planner is resolved
+  // (RegistryTest.UnknownNamesAndPlannersAsBaseAreRefusedNamingTheirSource)
+  EXPECT_NE(message("planner.base=").find("key 'planner.base' expects greedy"), std::string::npos);
   EXPECT_NE(message("planner.threads=-1").find("planner.threads"), std::string::npos);
   EXPECT_EQ(message("planner.safety_window_s=-1"),
             "--set: key 'planner.safety_window_s' expects a number in [0, 3600], got '-1'");

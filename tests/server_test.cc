@@ -11,9 +11,9 @@
 #include <thread>
 #include <vector>
 
-#include "hrc/serve/cell_state.h"
 #include "hrc/env/env.h"
 #include "hrc/learner/ppo.h"
+#include "hrc/serve/cell_state.h"
 #include "hrc/serve/track_session.h"
 #include "test_util.h"
 

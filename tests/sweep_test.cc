@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hrc/learner/registry.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -84,8 +85,8 @@ TEST_F(SweepTest, ParetoFrontPerPolicyAmongBestSuccess) {
 TEST_F(SweepTest, ResultsDoNotDependOnThreadsAndMatchEvaluate) {
   Config base = hrc_test::MakeConfig();
   std::vector<SweepPolicy> policies = {
-      {"greedy", [] { return MakePolicy("greedy"); }},
-      {"proactive-rule", [] { return MakePolicy("proactive-rule"); }}};
+      {"greedy", ResolvePolicy("greedy", hrc_test::MakeConfig())},
+      {"proactive-rule", ResolvePolicy("proactive-rule", hrc_test::MakeConfig())}};
   std::vector<SweepAxis> axes = {{"ssm.v_human", {1.0, 2.0}}};
   auto grid = SweepGrid(axes);
   std::vector<SweepRow> one = RunSweep(base, policies, grid, 3, 50, 1);
@@ -98,9 +99,8 @@ TEST_F(SweepTest, ResultsDoNotDependOnThreadsAndMatchEvaluate) {
     }
   }
   // a sweep point is the same evaluation as hrc_eval with that setting
-  EvalResult direct = Evaluate(
-      ApplyPoint(base, grid[1]), "proactive-rule", [] { return MakePolicy("proactive-rule"); }, 3,
-      50, 2);
+  EvalResult direct = Evaluate(ApplyPoint(base, grid[1]), "proactive-rule",
+                               ResolvePolicy("proactive-rule", hrc_test::MakeConfig()), 3, 50, 2);
   EXPECT_EQ(one[3].policy, "proactive-rule");
   EXPECT_EQ(one[3].result.Value(kCycleTimeMetric), direct.Value(kCycleTimeMetric));
   EXPECT_EQ(one[3].result.Value(kHaltsMetric), direct.Value(kHaltsMetric));

@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "hrc/env/env.h"
-#include "hrc/eval/eval.h"
 #include "hrc/env/policy.h"
+#include "hrc/eval/eval.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -4,9 +4,9 @@
 
 #include <string>
 
-#include "hrc/serve/cell_state.h"
 #include "hrc/env/env.h"
 #include "hrc/env/policy.h"
+#include "hrc/serve/cell_state.h"
 #include "test_util.h"
 
 namespace hrc {

@@ -298,10 +298,12 @@ const std::vector<Param>& Schema() {
     p.push_back(Real("planner.work_piece_s", HRC_FIELD(planner.work_piece_s), 0, 600));
     p.push_back(Real("planner.work_box_s", HRC_FIELD(planner.work_box_s), 0, 600));
     p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600));
+    // a name of the policy registry that acts alone (resolving a planner refuses a planner
+    // here, naming this key), or a checkpoint file or run folder
     p.push_back({"planner.base",
                  "greedy | proactive-rule | random | a checkpoint file or run folder",
                  [](Config* c, const std::string& t) {
-                   if (t.empty() || FindPlannerPolicy(t)) return false;
+                   if (t.empty()) return false;
                    c->planner.base = t;
                    return true;
                  },
@@ -441,22 +443,6 @@ void Walk(const YAML::Node& node, const std::string& prefix, const std::string& 
 }
 
 }  // namespace
-
-const std::array<PlannerPolicy, 3>& PlannerPolicies() {
-  static const std::array<PlannerPolicy, 3> kPlanners = {{
-      {"rollout", RolloutFuture::kSampled},
-      {"clairvoyant", RolloutFuture::kExact},
-      {"belief", RolloutFuture::kBelief},
-  }};
-  return kPlanners;
-}
-
-const PlannerPolicy* FindPlannerPolicy(const std::string& name) {
-  for (const PlannerPolicy& p : PlannerPolicies()) {
-    if (name == p.name) return &p;
-  }
-  return nullptr;
-}
 
 const char* DefaultConfigYaml() { return kDefaultConfigYaml; }
 

@@ -65,7 +65,7 @@ namespace {
 // layout only); v3 writes them field by field (byte_io.h)
 constexpr uint64_t kEnvStateTagV2 = 0x4852434556530002ULL;      // "HRCEVS" v2 (with perception)
 constexpr uint64_t kEnvStateTagFields = 0x4852434556530003ULL;  // "HRCEVS" v3
-constexpr uint32_t kEnvFieldsVersion = 1;  // of the field lists (byte_io.h)
+constexpr uint32_t kEnvFieldsVersion = 1;                       // of the field lists (byte_io.h)
 
 }  // namespace
 

@@ -62,29 +62,4 @@ int ProactiveRulePolicy::Act(const Env& env, const Observation& obs, const Actio
   return best_clear >= slow ? best : kWait;
 }
 
-using Registry = std::vector<std::pair<std::string, std::function<std::unique_ptr<Policy>()>>>;
-
-// the registry: an explicit list, no static self-registration
-const Registry& Baselines() {
-  static const Registry registry = {
-      {"random", [] { return std::make_unique<RandomPolicy>(); }},
-      {"greedy", [] { return std::make_unique<GreedyPolicy>(); }},
-      {"proactive-rule", [] { return std::make_unique<ProactiveRulePolicy>(); }},
-  };
-  return registry;
-}
-
-std::vector<std::string> PolicyNames() {
-  std::vector<std::string> names;
-  for (const auto& entry : Baselines()) names.push_back(entry.first);
-  return names;
-}
-
-std::unique_ptr<Policy> MakePolicy(const std::string& name) {
-  for (const auto& [n, make] : Baselines()) {
-    if (n == name) return make();
-  }
-  return nullptr;
-}
-
 }  // namespace hrc

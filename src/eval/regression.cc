@@ -60,10 +60,15 @@ bool EntryCheck::ok() const {
 }
 
 std::string Baseline::ResolvePolicyPath(const BaselineEntry& entry) const {
-  if (MakePolicy(entry.policy)) return entry.policy;
   std::filesystem::path p(entry.policy);
   if (p.is_absolute()) return entry.policy;
-  return (std::filesystem::path(path).parent_path() / p).lexically_normal().string();
+  const std::string relative =
+      (std::filesystem::path(path).parent_path() / p).lexically_normal().string();
+  // a path (it has a folder, or names something next to the file); else a policy name, which
+  // the registry resolves
+  const bool is_path = entry.policy.find('/') != std::string::npos ||
+                       (!entry.policy.empty() && KindOfPath(relative) != PathKind::kMissing);
+  return is_path ? relative : entry.policy;
 }
 
 Baseline LoadBaseline(const std::string& path) {

@@ -402,7 +402,6 @@ std::string CheckpointPath(const std::string& path) {
   return path;
 }
 
-
 namespace learner {
 
 TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode) {

@@ -1,4 +1,3 @@
-#include "hrc/base/clock.h"
 #include "hrc/learner/distributed.h"
 
 #include <arpa/inet.h>
@@ -24,9 +23,10 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include "hrc/base/clock.h"
+
 namespace hrc {
 namespace {
-
 
 // the first line of an exception's message (c10 errors append a backtrace)
 std::string FirstLine(const std::string& what) {
@@ -233,7 +233,8 @@ bool ProbeOnce(const ProcessGroupInfo& info, double deadline, const std::string&
   }
   int status = 0;
   bool ended = false;
-  while (!(ended = ::waitpid(pid, &status, WNOHANG) == pid) && MonotonicSeconds() < deadline + 0.2) {
+  while (!(ended = ::waitpid(pid, &status, WNOHANG) == pid) &&
+         MonotonicSeconds() < deadline + 0.2) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (!ended) {
@@ -251,7 +252,8 @@ bool ProbeOnce(const ProcessGroupInfo& info, double deadline, const std::string&
                            " failed: a program there does not keep what is stored in it (not a "
                            "rendezvous store; is MASTER_PORT another program's port?)");
   }
-  if (ended && MonotonicSeconds() < deadline - 0.25) return false;  // libtorch's client gave up: again
+  if (ended && MonotonicSeconds() < deadline - 0.25)
+    return false;  // libtorch's client gave up: again
   throw DistributedError(late + WhatAnswers(info.master_addr, info.master_port));
 }
 

@@ -1,10 +1,10 @@
 #include "ppo_grad.h"
 
-#include "hrc/base/clock.h"
-#include "hrc/learner/ppo.h"
-
 #include <algorithm>
 #include <cmath>
+
+#include "hrc/base/clock.h"
+#include "hrc/learner/ppo.h"
 
 namespace hrc::learner {
 
@@ -141,7 +141,8 @@ namespace hrc {
 UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num_actions,
                                double seconds) {
   UpdateFloor out;
-  out.flops_per_sample = 3 * 2 * learner::SpecFor(obs_dim, num_actions, learner::ShapeOf(config)).macs();
+  out.flops_per_sample =
+      3 * 2 * learner::SpecFor(obs_dim, num_actions, learner::ShapeOf(config)).macs();
   // the first layer's product on a minibatch, as the update runs it
   const int n = config.batch_size, h = config.hidden;
   learner::RowMatrix x = learner::RowMatrix::Random(n, obs_dim);
@@ -160,6 +161,5 @@ UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num
   out.gemm_gflops = 2.0 * n * obs_dim * h * reps / (t - t0) / 1e9;
   return out;
 }
-
 
 }  // namespace hrc

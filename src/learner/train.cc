@@ -15,6 +15,7 @@
 #include "hrc/env/vec_env.h"
 #include "hrc/eval/metrics.h"
 #include "hrc/learner/ppo.h"
+#include "hrc/learner/registry.h"
 
 namespace hrc {
 namespace {
@@ -517,13 +518,11 @@ TrainResult Train(const TrainOptions& options) {
     // the trained policy and the baselines on the same seeds, never used in training
     const int episodes = config.eval.episodes;
     const uint64_t seed = config.eval.seed;
-    result.evaluation.push_back(Evaluate(
-        config, "trained",
-        TrainedPolicyFactory(ckpt.string(), config.eval.sample_actions, config.perception.mode),
-        episodes, seed, 0));
+    result.evaluation.push_back(
+        Evaluate(config, "trained", ResolvePolicy(ckpt.string(), config), episodes, seed, 0));
     for (std::string name : {"greedy", "proactive-rule"}) {
-      result.evaluation.push_back(Evaluate(
-          config, name, [name] { return MakePolicy(name); }, episodes, seed, 0));
+      result.evaluation.push_back(
+          Evaluate(config, name, ResolvePolicy(name, config), episodes, seed, 0));
     }
     WriteFileAtomic((dir / "eval.md").string(), MarkdownTable(result.evaluation));
     for (const EvalResult& r : result.evaluation) {

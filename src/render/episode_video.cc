@@ -6,11 +6,11 @@
 #include <memory>
 #include <optional>
 
-#include "hrc/twin/cell_model.h"
 #include "hrc/eval/eval.h"
-#include "hrc/twin/human.h"
 #include "hrc/render/scene.h"
 #include "hrc/render/video.h"
+#include "hrc/twin/cell_model.h"
+#include "hrc/twin/human.h"
 
 namespace hrc {
 namespace {

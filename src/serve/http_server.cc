@@ -20,7 +20,6 @@
 namespace hrc {
 namespace {
 
-
 // how often a waiting connection looks whether the server is stopping, s
 constexpr double kStopCheckS = 0.05;
 

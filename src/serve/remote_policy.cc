@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "hrc/serve/cell_state.h"
 #include "hrc/env/observation.h"
+#include "hrc/serve/cell_state.h"
 #include "hrc/serve/track_session.h"
 
 namespace hrc {

@@ -1,4 +1,3 @@
-#include "hrc/base/clock.h"
 #include "hrc/serve/server.h"
 
 #include <httplib.h>
@@ -18,19 +17,19 @@
 #include <sstream>
 #include <vector>
 
-#include "hrc/twin/cell_model.h"
-#include "hrc/serve/cell_state.h"
-#include "hrc/eval/eval.h"
+#include "hrc/base/clock.h"
 #include "hrc/base/file_io.h"
-#include "hrc/env/policy.h"
-#include "hrc/learner/ppo.h"
 #include "hrc/base/text.h"
+#include "hrc/env/policy.h"
+#include "hrc/eval/eval.h"
+#include "hrc/learner/ppo.h"
+#include "hrc/serve/cell_state.h"
 #include "hrc/serve/track_session.h"
+#include "hrc/twin/cell_model.h"
 #include "http_server.h"
 
 namespace hrc {
 namespace {
-
 
 // the latencies kept for the quantiles of /v1/metrics (the most recent act requests)
 constexpr size_t kLatencyWindow = 10000;
@@ -202,7 +201,8 @@ struct PolicyServer::Impl {
     if (!session->is_string()) throw RequestError(422, "field 'session': expected a name");
     std::vector<double> raw = RawFromCellState(mode, request["state"]);
     const ProcessState line = LineFromRaw(mode, raw.data(), config.process, "state");
-    const PerceivedHuman perceived = sessions->Perceive(session->get<std::string>(), line, MonotonicSeconds());
+    const PerceivedHuman perceived =
+        sessions->Perceive(session->get<std::string>(), line, MonotonicSeconds());
     return ObservationFromRaw(mode, std::move(raw), &perceived);
   }
 
@@ -212,7 +212,8 @@ struct PolicyServer::Impl {
                          "/v1/track: the served policy observes in oracle mode (no goal filter); "
                          "serve a tracked-mode policy (perception.mode=tracked)");
     }
-    return Json(sessions->Track(TrackRequestFromJson(Parse(body), config.process), MonotonicSeconds()));
+    return Json(
+        sessions->Track(TrackRequestFromJson(Parse(body), config.process), MonotonicSeconds()));
   }
 
   HttpReply Act(const std::string& body, double t0) {

@@ -517,7 +517,7 @@ namespace {
 // same layout only, checked by its size); v2 writes them field by field (byte_io.h)
 constexpr uint64_t kTwinStateTagV1 = 0x48524354574e0001ULL;      // "HRCTWN" v1
 constexpr uint64_t kTwinStateTagFields = 0x48524354574e0002ULL;  // "HRCTWN" v2
-constexpr uint32_t kTwinFieldsVersion = 1;  // of the field lists (byte_io.h)
+constexpr uint32_t kTwinFieldsVersion = 1;                       // of the field lists (byte_io.h)
 
 // reads version 1 bytes: the members as this build lays them out in memory
 TwinLogic GetLogicV1(ByteReader* r) {

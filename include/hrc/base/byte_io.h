@@ -102,7 +102,9 @@ struct IsStdVector : std::false_type {};
 template <typename T, typename A>
 struct IsStdVector<std::vector<T, A>> : std::true_type {};
 template <typename T>
-concept HasStateAccess = requires(T t) { t.set_state(t.state()); };
+concept HasStateAccess = requires(T t) {
+  t.set_state(t.state());
+};
 
 // Writes values field by field (see above).
 class FieldWriter {

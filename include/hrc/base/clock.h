@@ -8,8 +8,7 @@ namespace hrc {
 
 // Returns seconds on the monotonic clock (steady_clock): for durations only, never a date.
 inline double MonotonicSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace hrc

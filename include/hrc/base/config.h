@@ -84,8 +84,7 @@ struct HumanConfig {
 template <typename V>
 void Fields(V& v, HumanConfig& s) {
   v(s.walk_speed, s.pick_s, s.load_s, s.close_lid_s, s.place_box_s, s.desk_s, s.weight_restock,
-    s.weight_close_lid, s.weight_bring_box, s.weight_desk, s.low_feeder_level,
-    s.low_feeder_boost);
+    s.weight_close_lid, s.weight_bring_box, s.weight_desk, s.low_feeder_level, s.low_feeder_boost);
 }
 
 struct SsmConfig {
@@ -172,18 +171,6 @@ enum class RolloutFuture {
   kBelief,   // `belief`: forks whose human's hidden intent (task, route, work time left) is drawn
              // from the goal filter's state (perception.mode=tracked): what a tracker can know
 };
-
-// One planner policy: the name --policy accepts and the future its branches see.
-struct PlannerPolicy {
-  const char* name;
-  RolloutFuture future;
-};
-
-// Returns the planner policies, in the order help texts list them.
-const std::array<PlannerPolicy, 3>& PlannerPolicies();
-
-// Returns the planner policy called `name`, or nullptr if `name` names none.
-const PlannerPolicy* FindPlannerPolicy(const std::string& name);
 
 // The rollout planner (policies `rollout`, `clairvoyant` and `belief`): at each decision every
 // valid action is simulated forward on `copies` forks of the twin, continued by the `base` policy

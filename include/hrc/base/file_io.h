@@ -50,7 +50,6 @@ enum class PathKind {
 };
 PathKind KindOfPath(const std::string& path);
 
-
 // Checks, before any work is done, that `path` can be written as the output of `option` (e.g.
 // "--csv"): creates its missing parent folders and probes that a file can be created beside it.
 // Throws IoError ("--csv out/x.csv: ...") if `path` is a directory or cannot be created.

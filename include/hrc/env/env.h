@@ -92,10 +92,10 @@ struct EpisodeStats {
 
 template <typename V>
 void Fields(V& v, EpisodeStats& s) {
-  v(s.sim_s, s.halts, s.halted_s, s.slowed_s, s.min_separation_m, s.waits, s.wait_s,
-    s.tool_changes, s.redundant_tool_changes, s.needless_waits, s.decisions, s.productive_actions,
-    s.bench_actions, s.opposite_side_actions, s.intent, s.episode_return, s.success,
-    s.physics_fault, s.physics_steps, s.ticks);
+  v(s.sim_s, s.halts, s.halted_s, s.slowed_s, s.min_separation_m, s.waits, s.wait_s, s.tool_changes,
+    s.redundant_tool_changes, s.needless_waits, s.decisions, s.productive_actions, s.bench_actions,
+    s.opposite_side_actions, s.intent, s.episode_return, s.success, s.physics_fault,
+    s.physics_steps, s.ticks);
 }
 
 // Returns the smallest horizontal distance between the human (its volume now, and along the

@@ -74,11 +74,7 @@ class ProactiveRulePolicy : public Policy {
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override;
 };
 
-// Returns the names of the registered baseline policies, in registry order.
-std::vector<std::string> PolicyNames();
-
-// Makes the baseline named `name`; returns nullptr for an unknown name.
-std::unique_ptr<Policy> MakePolicy(const std::string& name);
+// The baselines are named in the policy registry (hrc/learner/registry.h).
 
 }  // namespace hrc
 

@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "hrc/base/thread_pool.h"
 #include "hrc/env/batch_env.h"
 #include "hrc/env/env.h"
 #include "hrc/env/policy.h"
-#include "hrc/base/thread_pool.h"
 
 namespace hrc {
 

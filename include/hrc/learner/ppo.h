@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "hrc/env/batch_env.h"
 #include "hrc/base/config.h"
+#include "hrc/env/batch_env.h"
 #include "hrc/env/policy.h"
 
 namespace hrc {

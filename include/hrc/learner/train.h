@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "hrc/base/config.h"
-#include "hrc/learner/distributed.h"
-#include "hrc/eval/eval.h"
 #include "hrc/base/file_io.h"
 #include "hrc/env/policy.h"
+#include "hrc/eval/eval.h"
+#include "hrc/learner/distributed.h"
 
 namespace hrc {
 

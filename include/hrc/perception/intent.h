@@ -10,10 +10,10 @@
 #include <array>
 
 #include "hrc/base/config.h"
+#include "hrc/perception/tracker.h"
 #include "hrc/twin/human.h"
 #include "hrc/twin/layout.h"
 #include "hrc/twin/process.h"
-#include "hrc/perception/tracker.h"
 
 namespace hrc {
 

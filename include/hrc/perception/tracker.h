@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "hrc/base/config.h"
-#include "hrc/twin/layout.h"
 #include "hrc/base/rng.h"
+#include "hrc/twin/layout.h"
 
 namespace hrc {
 

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "hrc/base/config.h"
+#include "hrc/base/thread_pool.h"
 #include "hrc/env/env.h"
 #include "hrc/env/policy.h"
-#include "hrc/base/thread_pool.h"
 
 namespace hrc {
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "hrc/twin/actions.h"
 #include "hrc/base/config.h"
 #include "hrc/env/env.h"
 #include "hrc/env/observation.h"
+#include "hrc/twin/actions.h"
 #include "hrc/twin/process.h"
 
 namespace hrc {

@@ -13,13 +13,13 @@
 #include <string>
 #include <vector>
 
-#include "hrc/serve/cell_state.h"
 #include "hrc/base/config.h"
 #include "hrc/env/env.h"
 #include "hrc/perception/intent.h"
+#include "hrc/perception/tracker.h"
+#include "hrc/serve/cell_state.h"
 #include "hrc/twin/layout.h"
 #include "hrc/twin/process.h"
-#include "hrc/perception/tracker.h"
 
 namespace hrc {
 

@@ -7,11 +7,11 @@
 #include <memory>
 
 #include "hrc/base/config.h"
+#include "hrc/base/rng.h"
 #include "hrc/twin/human_task.h"
 #include "hrc/twin/human_trace.h"
 #include "hrc/twin/layout.h"
 #include "hrc/twin/process.h"
-#include "hrc/base/rng.h"
 
 namespace hrc {
 

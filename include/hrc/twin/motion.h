@@ -6,8 +6,8 @@
 #include <memory>
 #include <vector>
 
-#include "hrc/twin/cell_model.h"
 #include "hrc/base/config.h"
+#include "hrc/twin/cell_model.h"
 #include "hrc/twin/process.h"
 
 namespace hrc {

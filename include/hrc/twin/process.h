@@ -5,8 +5,8 @@
 
 #include <array>
 
-#include "hrc/twin/actions.h"
 #include "hrc/base/config.h"
+#include "hrc/twin/actions.h"
 
 namespace hrc {
 

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "hrc/twin/cell_model.h"
 #include "hrc/base/config.h"
+#include "hrc/base/rng.h"
+#include "hrc/twin/cell_model.h"
 #include "hrc/twin/human.h"
 #include "hrc/twin/motion.h"
 #include "hrc/twin/process.h"
-#include "hrc/base/rng.h"
 #include "hrc/twin/ssm.h"
 
 namespace hrc {
