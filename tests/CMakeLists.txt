@@ -11,7 +11,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval metrics
     vec_env gae ppo ppo_math ppo_grad network sweep regression timeline plot renderer video episode_video scene apps
-    thread_pool file_io byte_io registry hostile rollout frontier tracker intent human_trace distributed
+    thread_pool file_io byte_io registry subprocess hostile rollout frontier tracker intent human_trace distributed
     cell_state track_session server remote_policy text)
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)

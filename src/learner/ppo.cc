@@ -173,29 +173,21 @@ ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {
   // fit actor and critic over all rounds' rows
   t0 = MonotonicSeconds();
   const int64_t B = int64_t(m.imitation_masks.size()) / A;
-  const int64_t mb = c.batch_size / m.world();  // this rank's share of a minibatch
   out.samples = B * m.world();
   learner::PpoCoefficients coef;
   coef.vf_coef = c.vf_coef;
   coef.imitation = true;
-  std::vector<int64_t> order(B);
   for (int epoch = 0; epoch < c.imitation_epochs; ++epoch) {
-    for (int64_t i = 0; i < B; ++i) order[i] = i;
-    for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[m.rng.Next() % (i + 1)]);
     double pg = 0, vf = 0, agree = 0;
     int batches = 0;
-    for (int64_t start = 0; start < B; start += mb) {
-      const int n = static_cast<int>(std::min<int64_t>(mb, B - start));
-      learner::MinibatchStats l = m.gradient.Compute(
-          m.flat.data_ptr<float>(), m.imitation_rows.data(), m.imitation_masks.data(),
-          order.data() + start, n, coef, m.flat_grad.data_ptr<float>());
-      m.ReduceGradient(n, {&l.policy, &l.value, &l.agreement});
-      m.ApplyGradient(c.imitation_lr);
-      pg += l.policy;
-      vf += l.value;
-      agree += l.agreement;
-      ++batches;
-    }
+    m.Epoch(m.imitation_rows.data(), m.imitation_masks.data(), B, coef, c.imitation_lr, nullptr,
+            [&](const learner::MinibatchStats& l) {
+              pg += l.policy;
+              vf += l.value;
+              agree += l.agreement;
+              ++batches;
+              return true;
+            });
     out.policy_loss = pg / batches;
     out.value_loss = vf / batches;
     out.fitted_agreement = agree / batches;
@@ -231,7 +223,6 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
                    m.last_episode_starts);
   m.Collect(env, &rows);
   const int64_t B = int64_t(T) * N, W = D + learner::kRowExtra;
-  const int64_t mb = c.batch_size / m.world();  // this rank's share of a minibatch
   m.timesteps += long(T) * N * m.world();
   out.collect_s = MonotonicSeconds() - t0;
 
@@ -239,35 +230,21 @@ UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   t0 = MonotonicSeconds();
   learner::PpoCoefficients coef{c.clip_range, c.clip_range_vf, c.ent_coef, c.vf_coef,
                                 c.normalize_advantage};
-  std::vector<int64_t> order(B);
   double pg_sum = 0, vf_sum = 0, ent_sum = 0, clip_sum = 0, kl_sum = 0;
   int batches = 0;
   bool keep_training = true;
   for (int epoch = 0; epoch < c.n_epochs && keep_training; ++epoch) {
-    for (int64_t i = 0; i < B; ++i) order[i] = i;
-    for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[m.rng.Next() % (i + 1)]);
-    const std::vector<double> moments = m.AdvantageMoments(rows.advantages, order, mb);
-    for (int64_t start = 0; start < B; start += mb) {
-      int64_t n = std::min<int64_t>(mb, B - start);
-      learner::MinibatchStats l = m.gradient.Compute(
-          m.flat.data_ptr<float>(), rows.packed.data(), rows.masks.data(), order.data() + start,
-          static_cast<int>(n), coef, m.flat_grad.data_ptr<float>(),
-          moments.empty() ? nullptr : moments.data() + 2 * (start / mb));
-      // every rank decides on the early stop from the same, all-reduced KL
-      m.ReduceGradient(static_cast<int>(n),
-                       {&l.approx_kl, &l.policy, &l.value, &l.entropy, &l.clip_fraction});
-      kl_sum += l.approx_kl;
-      if (c.target_kl > 0 && l.approx_kl > 1.5 * c.target_kl) {
-        keep_training = false;
-        break;
-      }
-      m.ApplyGradient(lr);
-      pg_sum += l.policy;
-      vf_sum += l.value;
-      ent_sum += l.entropy;
-      clip_sum += l.clip_fraction;
-      ++batches;
-    }
+    keep_training = m.Epoch(rows.packed.data(), rows.masks.data(), B, coef, lr, &rows.advantages,
+                            [&](const learner::MinibatchStats& l) {
+                              kl_sum += l.approx_kl;
+                              if (c.target_kl > 0 && l.approx_kl > 1.5 * c.target_kl) return false;
+                              pg_sum += l.policy;
+                              vf_sum += l.value;
+                              ent_sum += l.entropy;
+                              clip_sum += l.clip_fraction;
+                              ++batches;
+                              return true;
+                            });
     ++out.epochs;
   }
   ++m.updates;

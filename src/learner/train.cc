@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "hrc/base/byte_io.h"
+#include "hrc/base/clock.h"
 #include "hrc/base/file_io.h"
 #include "hrc/env/vec_env.h"
 #include "hrc/eval/metrics.h"
@@ -21,10 +22,6 @@ namespace hrc {
 namespace {
 
 namespace fs = std::filesystem;
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // an episode column of metrics.csv: the mean of a metric of the metric table over the recent
 // episodes, under the name the learning curves read
@@ -110,7 +107,11 @@ struct RunState {
 };
 
 constexpr uint64_t kRunStateTagV1 = 0x48524352554e3031;  // "HRCRUN01": one process
-constexpr uint64_t kRunStateTag = 0x48524352554e3032;    // "HRCRUN02": with the world size
+constexpr uint64_t kRunStateTagV2 = 0x48524352554e3032;  // "HRCRUN02": with the world size
+// "HRCRUN03": the episode window field by field (byte_io.h); v1 and v2 held it as this build's
+// memory layout
+constexpr uint64_t kRunStateTag = 0x48524352554e3033;
+constexpr uint32_t kRunFieldsVersion = 1;
 
 std::string ToBytes(const RunState& r) {
   ByteWriter w;
@@ -119,7 +120,8 @@ std::string ToBytes(const RunState& r) {
   w.Put<int64_t>(r.envs);
   w.Put(r.seed);
   w.PutVector(std::vector<char>(r.metrics.begin(), r.metrics.end()));
-  w.PutVector(r.window);
+  w.Put(kRunFieldsVersion);
+  FieldWriter(&w, kRunFieldsVersion)(r.window);
   w.Put<int64_t>(r.world);
   return w.bytes();
 }
@@ -132,7 +134,7 @@ RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
                           "evaluated but not resumed");
   }
   const uint64_t tag = in.Get<uint64_t>();
-  if (tag != kRunStateTag && tag != kRunStateTagV1) in.Fail();
+  if (tag != kRunStateTag && tag != kRunStateTagV2 && tag != kRunStateTagV1) in.Fail();
   RunState r;
   std::vector<char> text = in.GetVector<char>();
   r.config_yaml.assign(text.begin(), text.end());
@@ -140,8 +142,14 @@ RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
   r.seed = in.Get<uint64_t>();
   text = in.GetVector<char>();
   r.metrics.assign(text.begin(), text.end());
-  r.window = in.GetVector<EpisodeStats>();
-  if (tag == kRunStateTag) r.world = static_cast<int>(in.Get<int64_t>());
+  if (tag == kRunStateTag) {
+    const uint32_t version = in.Get<uint32_t>();
+    if (version < 1 || version > kRunFieldsVersion) in.Fail();
+    FieldReader(&in, version)(r.window);
+  } else {
+    r.window = in.GetVector<EpisodeStats>();
+  }
+  if (tag != kRunStateTagV1) r.world = static_cast<int>(in.Get<int64_t>());
   if (!in.done()) in.Fail();
   return r;
 }
@@ -267,7 +275,7 @@ std::string Clock(double s) {
 }  // namespace
 
 TrainResult Train(const TrainOptions& options) {
-  const double start = Now();
+  const double start = MonotonicSeconds();
   TrainResult result;
   TrainOptions o = options;
   Collective* group = o.group;
@@ -434,7 +442,7 @@ TrainResult Train(const TrainOptions& options) {
     if (!o.teacher) {
       throw std::invalid_argument("Train: learner.imitation_rounds > 0 needs a teacher");
     }
-    const double t0 = Now();
+    const double t0 = MonotonicSeconds();
     env.SetTeacher(o.teacher);
     std::string csv = "round,samples,agreement,fitted_agreement,policy_loss,value_loss,episodes" +
                       EpisodeColumnsHeader(kFirstOutcomeColumn) + ",collect_s,fit_s\n";
@@ -459,13 +467,13 @@ TrainResult Train(const TrainOptions& options) {
     if (o.progress && leader) std::fprintf(stderr, "\n");
     env.SetTeacher({});
     trainer.EndImitation();
-    result.imitation_s = Now() - t0;
+    result.imitation_s = MonotonicSeconds() - t0;
     // the imitated policy is a checkpoint of its own: a run may stop here (total_steps 0)
     run.metrics = metrics;
     trainer.Save(ckpt.string(), &env, ToBytes(run));
   }
 
-  const double loop_start = Now();
+  const double loop_start = MonotonicSeconds();
   double comm_before = group ? group->comm_s() : 0;
   const long steps_at_start = trainer.timesteps();
   while (update < total_updates) {
@@ -500,7 +508,7 @@ TrainResult Train(const TrainOptions& options) {
       trainer.Save(ckpt.string(), &env, ToBytes(run));
     }
     if (o.progress && leader) {
-      double rate = (trainer.timesteps() - steps_at_start) / (Now() - loop_start);
+      double rate = (trainer.timesteps() - steps_at_start) / (MonotonicSeconds() - loop_start);
       double eta = (long(total_updates) * per_update - trainer.timesteps()) / std::max(rate, 1e-9);
       std::fprintf(stderr,
                    "\r[%d/%d] %ld steps  %.0f steps/s  ETA %s  ep reward %.2f  length %.0f  "
@@ -529,7 +537,7 @@ TrainResult Train(const TrainOptions& options) {
       WriteFileAtomic((dir / ("eval." + r.policy + ".json")).string(), ToJson(r));
     }
   }
-  result.wall_s = Now() - start;
+  result.wall_s = MonotonicSeconds() - start;
   return result;
 }
 

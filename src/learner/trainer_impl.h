@@ -151,6 +151,38 @@ struct PpoTrainer::Impl {
     return moments;
   }
 
+  // One epoch of the update, the one minibatch loop of imitation and PPO: `B` rows (packed as
+  // rollout rows, with their masks) in minibatches of this rank's share of learner.batch_size,
+  // in a fresh order drawn from the trainer's stream; with `advantages` (PPO) the minibatches'
+  // advantage moments are all ranks'. Each minibatch's gradient and statistics are all-reduced
+  // over the ranks, then `take(stats)` says whether to apply the gradient (Adam at `lr`) and go
+  // on: false ends the epoch without applying it. Returns false if it was ended so.
+  template <typename Take>
+  bool Epoch(const float* rows, const uint8_t* masks, int64_t B,
+             const learner::PpoCoefficients& coef, double lr, const std::vector<float>* advantages,
+             Take take) {
+    const int64_t mb = cfg.batch_size / world();
+    order.resize(B);
+    for (int64_t i = 0; i < B; ++i) order[i] = i;
+    for (int64_t i = B - 1; i > 0; --i) std::swap(order[i], order[rng.Next() % (i + 1)]);
+    const std::vector<double> moments =
+        advantages ? AdvantageMoments(*advantages, order, mb) : std::vector<double>();
+    for (int64_t start = 0; start < B; start += mb) {
+      const int n = static_cast<int>(std::min<int64_t>(mb, B - start));
+      learner::MinibatchStats l =
+          gradient.Compute(flat.data_ptr<float>(), rows, masks, order.data() + start, n, coef,
+                           flat_grad.data_ptr<float>(),
+                           moments.empty() ? nullptr : moments.data() + 2 * (start / mb));
+      // every rank decides from the same, all-reduced statistics (PPO's early stop on the KL)
+      ReduceGradient(
+          n, {&l.approx_kl, &l.policy, &l.value, &l.entropy, &l.clip_fraction, &l.agreement});
+      if (!take(l)) return false;
+      ApplyGradient(lr);
+    }
+    return true;
+  }
+  std::vector<int64_t> order;  // the epoch's order of the rows
+
   // data-parallel: turns flat_grad, this rank's mean over its `n` rows, into the mean over all
   // ranks' rows, and `stats` (this rank's means) into all ranks' means; no-op for one process
   void ReduceGradient(int n, std::initializer_list<double*> stats) {

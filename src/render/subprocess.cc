@@ -1,6 +1,8 @@
 #include "subprocess.h"
 
 #include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -30,8 +32,6 @@ bool ProgramInPath(const std::string& program) {
 
 Subprocess::Subprocess(const std::vector<std::string>& argv, std::string install_hint)
     : program_(argv.at(0)), install_hint_(std::move(install_hint)) {
-  // a write to a child that has exited must fail with EPIPE, not kill us
-  std::signal(SIGPIPE, SIG_IGN);
   char log_template[] = "/tmp/hrc_subprocess_XXXXXX";
   int log_fd = mkstemp(log_template);
   if (log_fd < 0) throw std::runtime_error("cannot create a log file in /tmp");
@@ -71,14 +71,31 @@ Subprocess::~Subprocess() {
 }
 
 bool Subprocess::Write(const void* bytes, size_t n) {
+  // a write to a child that has exited must fail with EPIPE, not kill the process: SIGPIPE is
+  // blocked in this thread around the write and the one it raised is taken before unblocking
+  // (the process's signal dispositions belong to the app, not to this library)
+  sigset_t pipe_signal, before;
+  sigemptyset(&pipe_signal);
+  sigaddset(&pipe_signal, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe_signal, &before);
   const char* p = static_cast<const char*>(bytes);
+  bool broken = false;
   while (n > 0 && stdin_fd_ >= 0) {
     ssize_t k = write(stdin_fd_, p, n);
     if (k < 0 && errno == EINTR) continue;
-    if (k <= 0) return false;
+    if (k <= 0) {
+      broken = k < 0 && errno == EPIPE;
+      break;
+    }
     p += k;
     n -= static_cast<size_t>(k);
   }
+  if (broken) {
+    const timespec now{0, 0};
+    while (sigtimedwait(&pipe_signal, nullptr, &now) < 0 && errno == EINTR) {
+    }
+  }
+  pthread_sigmask(SIG_SETMASK, &before, nullptr);
   return n == 0;
 }
 

@@ -44,8 +44,11 @@ struct ImitationMetrics {
 
 class Collective;
 
-// The trainer. Not thread-safe: called only from the learner thread. Uses one torch thread so
-// that results do not depend on the machine's core count.
+// The trainer. Not thread-safe: called only from the learner thread. The learner owns torch's
+// process-wide settings: a trainer (and reading a checkpoint) sets one torch thread, so that
+// results do not depend on the machine's core count, and a trainer reseeds torch's global
+// generator with its seed, under a lock, while it initializes its network (torch's modules draw
+// their initialization from it); nothing else in the toolkit uses torch.
 //
 // Data-parallel (`group` with more than one rank, DD-PPO style): every rank runs a trainer on
 // its own slice of environments, global indices [first_env, first_env + N) of the ranks' pool
