@@ -29,7 +29,7 @@
 
 namespace hrc_app {
 
-// The exit codes of every app (README "Exit codes").
+// The exit codes of every app (docs/apps.md, "Exit codes").
 enum ExitCode : int {
   kExitOk = 0,
   kExitRegression = 1,  // hrc_eval --baseline: a metric is outside its tolerance

@@ -1,5 +1,5 @@
 // hrc_serve: a trained scheduling policy as an HTTP/JSON service a cell controller can call
-// (README "Deploying to a cell").
+// (docs/serving.md).
 #include <signal.h>
 
 #include <atomic>

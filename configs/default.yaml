@@ -1,4 +1,4 @@
-# HRC Twin default configuration. Every key is validated at load time; see README "Configuration".
+# HRC Twin default configuration. Every key is validated at load time; see docs/configuration.md.
 # Override any key from the command line: --set section.key=value
 env:
   physics: kinematic        # dynamic (mj_step, position servos) | kinematic (mj_kinematics, exact tracking)
@@ -39,7 +39,7 @@ human:
   low_feeder_level: 4                      # a feeder at or below this raises restocking
   low_feeder_boost: 3.0                    # weight multiplier for a low feeder
   source: fsm                              # fsm | trace: replay human.trace instead of the FSM
-  trace: ""                                # CSV: t, x, y[, task] (README "Recorded humans")
+  trace: ""                                # CSV: t, x, y[, task] (docs/perception.md)
 ssm:
   model: iso15066           # iso15066 (continuous) | zones (staircase)
   v_human: 1.6              # m/s, ISO 13855 walking speed
@@ -102,7 +102,7 @@ planner:                    # policies rollout / clairvoyant / belief: model-pre
                             # action always does); later the robot ignores the human (>= H: all)
   charge_next_motion: false # true: SSM stays on until a branch's first productive motion has
                             # run, so a Wait is charged for the motion it leads to (never stalls
-                            # under a strict SSM, more halts on the default cell; README)
+                            # under a strict SSM, more halts on the default cell; docs/evaluation.md)
   work_piece_s: 7.25        # value of a branch's end state under a baseline base: the reward of
   work_box_s: 20.7          # the work left minus its nominal robot seconds per piece, box (its
   work_crate_s: 15.2        # move and the tool changes it implies) and crate (measured: greedy
@@ -124,7 +124,7 @@ perception:                 # what the policy sees of the human (SSM always uses
   intent_speed_window_s: 0.5 # s of measurements the velocity estimate spans
   max_speed: 5              # m/s: hrc_serve refuses two streamed measurements that imply a
                             # faster human (beyond 6 noise_std of their difference)
-distributed:                # hrc_train across processes / machines (torchrun; README)
+distributed:                # hrc_train across processes / machines (torchrun; docs/distributed.md)
   timeout_s: 60             # s: the rendezvous, and every collective: a rank silent this long
                             # ends every rank's run with a message naming it
   check_every: 10           # PPO updates between checks that all ranks hold equal parameters

@@ -80,7 +80,7 @@ inline Outcome ExpectFailure(const std::string& args, int code,
   return o;
 }
 
-// Exit codes of the apps (README "Exit codes").
+// Exit codes of the apps (docs/apps.md, "Exit codes").
 constexpr int kExitRegression = 1, kExitBadInput = 2, kExitIoFault = 3, kExitBusy = 4;
 
 }  // namespace hrc_test

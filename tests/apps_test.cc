@@ -1,4 +1,4 @@
-// The apps' handling of bad input (README "Apps"): one clear message and a non-zero exit.
+// The apps' handling of bad input (docs/apps.md): one clear message and a non-zero exit.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>

@@ -37,12 +37,6 @@ std::string FromBytes(const std::string& path, const std::string& what, torch::T
   return std::string(reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), t.numel());
 }
 
-// The network a trainer or a checkpoint describes: `depth` hidden layers of `hidden` units per
-
-}  // namespace
-
-namespace {
-
 // data-parallel checkpoints: what each rank adds, its environments' part in global order
 struct EnvPart {
   std::vector<int64_t> rng_words, starts;
@@ -262,10 +256,6 @@ void CheckFinite(const std::string& path, const learner::ActorCritic& net) {
     }
   }
 }
-
-}  // namespace
-
-namespace {
 
 OpenedCheckpoint OpenCheckpoint(const std::string& path) {
   return OpenCheckpoint(path, ReadCheckpointFile(path));

@@ -20,8 +20,6 @@ namespace hrc {
 
 struct RolloutRows;
 
-struct RolloutRows;
-
 struct PpoTrainer::Impl {
   LearnerConfig cfg;
   int obs_dim, n_actions;
