@@ -1,5 +1,5 @@
-// Hostile and careless input to the apps (docs/apps.md, "Exit codes"): every case is refused with one
-// clear line naming the file, key or value and the rule, a documented exit code, and no partial
+// Hostile and careless input to the apps (docs/apps.md, "Exit codes"): every case is refused with
+// one clear line naming the file, key or value and the rule, a documented exit code, and no partial
 // output left behind; runs are never mixed up or lost.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -812,8 +812,8 @@ TEST(HostileTest, SlowClientsDoNotDelayTheController) {
     ASSERT_EQ(r->status, 200) << r->body;
   }
   std::sort(ms.begin(), ms.end());
-  // the 5 ms target is measured by hrc_bench --serve-load --serve-slow 64 (docs/serving.md); here, with
-  // other tests on the same cores and possibly under a sanitizer, below the seconds a dribbler
+  // the 5 ms target is measured by hrc_bench --serve-load --serve-slow 64 (docs/serving.md); here,
+  // with other tests on the same cores and possibly under a sanitizer, below the seconds a dribbler
   // used to cost
   EXPECT_LT(ms[ms.size() * 99 / 100], 1500) << "p99 " << ms[ms.size() * 99 / 100] << " ms";
   std::this_thread::sleep_for(std::chrono::milliseconds(3200));

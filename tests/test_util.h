@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "hrc/twin/cell_model.h"
 #include "hrc/base/config.h"
+#include "hrc/twin/cell_model.h"
 #include "hrc/twin/motion.h"
 
 namespace hrc_test {
