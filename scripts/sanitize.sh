@@ -4,8 +4,11 @@
 #
 #   scripts/sanitize.sh [asan|tsan|all]     (default: all)
 #
-#   asan: AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer) into build-asan/
-#   tsan: ThreadSanitizer into build-tsan/
+#   asan: AddressSanitizer + UndefinedBehaviorSanitizer (+ LeakSanitizer) into build-asan/,
+#         every unit test (label `unit` or `unit-threads`)
+#   tsan: ThreadSanitizer into build-tsan/, the tests that run threads (label `unit-threads`,
+#         listed in tests/CMakeLists.txt): data races need threads, and the refusals of bad
+#         input that make up most of the rest are checked for memory errors by the asan run
 #
 # The two builds run one after the other, never at once (each is a full build: libtorch headers
 # cost ~40 s per translation unit). The apps tests run the built binaries, so the apps are
@@ -145,7 +148,10 @@ run_sanitizer() {  # run_sanitizer NAME FLAGS
   rm -f "$logs"/* "$build/Testing/Temporary/LastTest.log"
   t="$(now)"
   status=ok
-  if ! ctest --test-dir "$build" -L unit -LE 'slow|regression' --output-on-failure -j"$jobs"; then
+  local labels=unit
+  if [ "$name" = tsan ]; then labels=unit-threads; fi
+  if ! ctest --test-dir "$build" -L "$labels" -LE 'slow|regression' --output-on-failure \
+      -j"$jobs"; then
     status="FAILED (tests)"
   fi
   if ! check_logs "$logs" "$build/Testing/Temporary/LastTest.log"; then

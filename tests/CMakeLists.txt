@@ -13,6 +13,18 @@ set(HRC_TESTS config process ssm human rng cell_model motion twin observation en
     vec_env gae ppo ppo_math ppo_grad network sweep regression timeline plot renderer video episode_video scene apps
     thread_pool file_io byte_io registry subprocess hostile rollout frontier tracker intent human_trace distributed
     cell_state track_session server remote_policy text)
+# the tests that run threads (worker pools, trainers, ranks, servers) carry the label
+# `unit-threads` instead of `unit` (`ctest -L unit` selects both: -L is a regular expression):
+# ThreadSanitizer runs those (scripts/sanitize.sh); AddressSanitizer runs all of them.
+# Whole files, and the cases of two files that mostly check refusals of bad input:
+set(HRC_THREADED_TESTS thread_pool vec_env env twin ppo eval rollout frontier distributed
+    cell_state track_session server remote_policy)
+set(HRC_THREADED_CASES_hostile "HostileTest.NanWeightsAreRefusedAtLoadWithManyThreads:\
+HostileTest.KilledAndResumed*:HostileTest.Rendezvous*:HostileTest.RankStartedAlone*:\
+HostileTest.SlowClients*:HostileTest.ARequestThatArrivesTooSlowly*:\
+HostileTest.ConnectionsBeyondTheLimit*:HostileTest.ReloadOfAFifo*")
+set(HRC_THREADED_CASES_apps "AppsTest.EvalWritesJsonAndTable:AppsTest.TrainWritesRunFolder*:\
+AppsTest.TrainImitates*:AppsTest.ServeStopsPromptly*")
 foreach(name ${HRC_TESTS})
   add_executable(${name}_test ${name}_test.cc)
   target_link_libraries(${name}_test PRIVATE hrc_learner hrc_renderer hrc_test_util
@@ -20,10 +32,22 @@ foreach(name ${HRC_TESTS})
   target_compile_options(${name}_test PRIVATE ${HRC_WARNINGS})
   target_compile_definitions(${name}_test PRIVATE
     HRC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HRC_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  if(NOT name STREQUAL "regression")
+  if(name STREQUAL "regression")
+    continue()
+  endif()
+  set(props TIMEOUT 900 ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
+  if(DEFINED HRC_THREADED_CASES_${name})
+    # discovered twice, with complementary filters
+    gtest_discover_tests(${name}_test TEST_FILTER "${HRC_THREADED_CASES_${name}}"
+                         DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS unit-threads ${props})
+    gtest_discover_tests(${name}_test TEST_FILTER "-${HRC_THREADED_CASES_${name}}"
+                         DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit ${props})
+  elseif(name IN_LIST HRC_THREADED_TESTS)
     gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS unit TIMEOUT 900
-                         ENVIRONMENT TEST_TMPDIR=${HRC_TEST_TMPDIR})
+                         PROPERTIES LABELS unit-threads ${props})
+  else()
+    gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit ${props})
   endif()
 endforeach()
 # the committed baseline (tests/regression/baseline.yaml) runs under the label `regression`
