@@ -81,6 +81,8 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   hidden: 64                # units per hidden layer in actor and critic
   depth: 2                  # hidden layers per head, 1..8
   activation: tanh          # of the hidden layers: tanh | relu
+  critic_input: observation # observation | oracle: the critic also reads the oracle fields (an
+                            # asymmetric actor-critic; needs perception.mode: tracked)
   total_steps: 3000000      # PPO environment steps over all environments (~7 min on 2 cores
                             # with the imitation rounds)
   checkpoint_every: 5       # updates between checkpoints

@@ -78,6 +78,21 @@ TEST(ConfigTest, BadPerceptionValuesAreNamed) {
       << m;
 }
 
+TEST(ConfigTest, OracleCriticNeedsAnObservationWithoutTheOracleFields) {
+  auto error = [](std::vector<std::string> overrides) {
+    return Message([&] { LoadConfig("", overrides); });
+  };
+  std::string m = error({"learner.critic_input=oracle"});
+  EXPECT_NE(m.find("'learner.critic_input' is oracle but perception.mode is oracle"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(error({"learner.critic_input=oracle", "perception.mode=tracked"}), "");
+  m = error({"learner.critic_input=privileged"});
+  EXPECT_NE(m.find("'learner.critic_input' expects observation | oracle, got 'privileged'"),
+            std::string::npos)
+      << m;
+}
+
 TEST(ConfigTest, MalformedYamlGivesLine) {
   Config c;
   std::string m = Message([&] { ApplyYaml("ssm:\n  v_human: [1,\n", "bad.yaml", &c); });

@@ -406,6 +406,52 @@ TEST(PpoTest, EveryForwardPathGivesTheSameActionAndValue) {
       << m;
 }
 
+TEST(PpoTest, AsymmetricCriticTrainsOnOracleFieldsAndDeploysTheActorAlone) {
+  Config c = ShortTraining();
+  c.perception.mode = PerceptionMode::kTracked;
+  c.learner.critic_input = CriticInput::kOracle;
+  const int tracked = ObsDim(PerceptionMode::kTracked);
+  // the rows: the tracked observation, then the oracle layout's fields of the same state
+  VecEnv env(c, 2, 1, 5);
+  env.SetOracleFields(true);
+  ASSERT_EQ(env.obs_dim(), tracked + kOracleDim);
+  env.Reset();
+  Env same(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  const Observation first = same.Reset(5).obs;  // environment 0's first seed
+  std::vector<float> oracle(kOracleDim);
+  same.ObserveOracle(oracle.data());
+  const float* row = env.obs();
+  EXPECT_EQ(std::vector<float>(row, row + tracked), std::vector<float>(first.begin(), first.end()));
+  EXPECT_EQ(std::vector<float>(row + tracked, row + tracked + kOracleDim), oracle);
+
+  const std::string path = testing::TempDir() + "/asymmetric.pt";
+  PpoTrainer trainer(c.learner, tracked, kNumActions, 5, "tracked");
+  const UpdateMetrics m = trainer.Iterate(&env);
+  EXPECT_TRUE(std::isfinite(m.value_loss));
+  trainer.Save(path, &env);
+  // the deployed actor reads the tracked observation alone and has no value
+  auto policy = TrainedPolicyFactory(path, false, PerceptionMode::kTracked)();
+  const ActionMask mask = same.action_mask();
+  uint8_t bytes[kNumActions];
+  for (int a = 0; a < kNumActions; ++a) bytes[a] = mask[a];
+  int predicted = -1;
+  trainer.Predict(first.data(), bytes, 1, &predicted);
+  std::optional<PolicyOutput> out = policy->Evaluate(first, mask);
+  ASSERT_TRUE(out);
+  EXPECT_EQ(out->action, predicted);
+  EXPECT_FALSE(out->value.has_value());
+  EXPECT_FALSE(policy->Value(first).has_value());
+  // a trainer whose critic reads the observation refuses it, naming the key
+  LearnerConfig symmetric = c.learner;
+  symmetric.critic_input = CriticInput::kObservation;
+  PpoTrainer other(symmetric, tracked, kNumActions, 5, "tracked");
+  VecEnv plain(c, 2, 1, 5);
+  const std::string msg = CheckpointError([&] { other.Load(path, &plain); });
+  EXPECT_NE(msg.find("critic reads 'oracle'; expected 'observation' (learner.critic_input)"),
+            std::string::npos)
+      << msg;
+}
+
 TEST(PpoTest, SampledPolicyFollowsTheMaskedDistribution) {
   // an untrained actor is near-uniform over the valid actions: a sampled policy visits several
   // of them from one state, never an invalid one, and the argmax policy always the same one

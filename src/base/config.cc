@@ -20,6 +20,31 @@ namespace {
 // the names of learner.activation
 constexpr std::array<std::pair<const char*, Activation>, 2> kActivationNames = {
     {{"tanh", Activation::kTanh}, {"relu", Activation::kRelu}}};
+// the names of learner.critic_input
+constexpr std::array<std::pair<const char*, CriticInput>, 2> kCriticInputNames = {
+    {{"observation", CriticInput::kObservation}, {"oracle", CriticInput::kOracle}}};
+
+// the name of `value` in `names` ("?" if it has none)
+template <typename E, size_t N>
+const char* NameOf(const std::array<std::pair<const char*, E>, N>& names, E value) {
+  for (const auto& [name, v] : names) {
+    if (v == value) return name;
+  }
+  return "?";
+}
+
+// sets `out` to the value named `name` in `names`; false if there is none
+template <typename E, size_t N>
+bool ValueOf(const std::array<std::pair<const char*, E>, N>& names, const std::string& name,
+             E* out) {
+  for (const auto& [n, v] : names) {
+    if (name == n) {
+      *out = v;
+      return true;
+    }
+  }
+  return false;
+}
 
 // one schema entry: a leaf key bound to a field of Config
 struct Param {
@@ -271,6 +296,9 @@ const std::vector<Param>& Schema() {
     p.push_back(Enum<Activation>("learner.activation", HRC_FIELD(learner.activation),
                                  std::vector<std::pair<std::string, Activation>>(
                                      kActivationNames.begin(), kActivationNames.end())));
+    p.push_back(Enum<CriticInput>("learner.critic_input", HRC_FIELD(learner.critic_input),
+                                  std::vector<std::pair<std::string, CriticInput>>(
+                                      kCriticInputNames.begin(), kCriticInputNames.end())));
     p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
     p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
     p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
@@ -450,21 +478,16 @@ const char* PhysicsName(Physics physics) {
   return physics == Physics::kDynamic ? "dynamic" : "kinematic";
 }
 
-const char* ActivationName(Activation a) {
-  for (const auto& [name, value] : kActivationNames) {
-    if (value == a) return name;
-  }
-  return "?";
-}
+const char* ActivationName(Activation a) { return NameOf(kActivationNames, a); }
 
 bool ActivationFromName(const std::string& name, Activation* out) {
-  for (const auto& [n, value] : kActivationNames) {
-    if (name == n) {
-      *out = value;
-      return true;
-    }
-  }
-  return false;
+  return ValueOf(kActivationNames, name, out);
+}
+
+const char* CriticInputName(CriticInput c) { return NameOf(kCriticInputNames, c); }
+
+bool CriticInputFromName(const std::string& name, CriticInput* out) {
+  return ValueOf(kCriticInputNames, name, out);
 }
 
 const char* PerceptionModeName(PerceptionMode mode) {
@@ -580,6 +603,13 @@ void Validate(const Config& c) {
   }
   if (c.human_source.source == HumanSource::kTrace && c.human_source.trace.empty()) {
     throw ConfigError("config: key 'human.trace' must name a CSV file when human.source is trace");
+  }
+  if (c.learner.critic_input == CriticInput::kOracle &&
+      c.perception.mode == PerceptionMode::kOracle) {
+    throw ConfigError(
+        "config: key 'learner.critic_input' is oracle but perception.mode is oracle, whose "
+        "observation already holds the oracle fields; set perception.mode=tracked for an "
+        "asymmetric actor-critic, or learner.critic_input=observation");
   }
   // the tracker measures at control ticks and holds the measurements still in flight
   const PerceptionConfig& pc = c.perception;

@@ -211,6 +211,8 @@ void Env::Observe(float* out, double* raw_out) const {
   BuildObservation(context, out, raw_out);
 }
 
+void Env::ObserveOracle(float* out) const { BuildObservation(obs_context(), out, nullptr); }
+
 void Env::Perceive() {
   if (config_.perception.mode != PerceptionMode::kTracked) return;
   const double t = twin_.time();

@@ -26,7 +26,7 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed, i
   episode_.assign(num_envs, 0);
   finished_.assign(num_envs, {});
   fault_count_.assign(num_envs, 0);
-  obs_dim_ = envs_[0]->obs_dim();
+  policy_obs_dim_ = obs_dim_ = envs_[0]->obs_dim();
   obs_.assign(num_envs * obs_dim_, 0);
   final_obs_.assign(num_envs * obs_dim_, 0);
   reward_.assign(num_envs, 0);
@@ -37,11 +37,24 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed, i
 
 VecEnv::~VecEnv() = default;
 
+void VecEnv::SetOracleFields(bool on) {
+  oracle_fields_ = on;
+  obs_dim_ = policy_obs_dim_ + (on ? ObsDim(PerceptionMode::kOracle) : 0);
+  obs_.assign(num_envs() * obs_dim_, 0);
+  final_obs_.assign(num_envs() * obs_dim_, 0);
+}
+
+void VecEnv::WriteRow(int i, const Observation& obs, std::vector<float>* rows) const {
+  float* row = rows->data() + size_t(i) * obs_dim_;
+  std::copy(obs.begin(), obs.end(), row);
+  if (oracle_fields_) envs_[i]->ObserveOracle(row + policy_obs_dim_);
+}
+
 void VecEnv::ResetOne(int i) {
   const uint64_t seed = seed_ + (first_env_ + i) + uint64_t(total_envs_) * episode_[i];
   ResetResult r = envs_[i]->Reset(seed);
   if (!teachers_.empty()) teachers_[i]->Reset(seed);
-  std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * obs_dim_);
+  WriteRow(i, r.obs, &obs_);
   std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
 }
 
@@ -51,13 +64,13 @@ void VecEnv::StepOne(int i, int action) {
   terminated_[i] = r.terminated;
   truncated_[i] = r.truncated;
   if (r.terminated || r.truncated) {
-    std::copy(r.obs.begin(), r.obs.end(), final_obs_.begin() + i * obs_dim_);
+    WriteRow(i, r.obs, &final_obs_);
     finished_[i].push_back(envs_[i]->stats());
     fault_count_[i] += r.info.physics_fault;
     ++episode_[i];
     ResetOne(i);
   } else {
-    std::copy(r.obs.begin(), r.obs.end(), obs_.begin() + i * obs_dim_);
+    WriteRow(i, r.obs, &obs_);
     std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
   }
 }
@@ -150,9 +163,8 @@ void VecEnv::LoadState(const std::vector<std::string>& state) {
       throw std::invalid_argument("environment state " + std::to_string(i) +
                                   " holds an ended episode");
     }
-    const Observation obs = envs_[i]->Observe();
     const ActionMask mask = envs_[i]->action_mask();
-    std::copy(obs.begin(), obs.end(), obs_.begin() + i * obs_dim_);
+    WriteRow(i, envs_[i]->Observe(), &obs_);
     std::copy(mask.begin(), mask.end(), mask_.begin() + i * kNumActions);
   }
   std::fill(reward_.begin(), reward_.end(), 0.f);

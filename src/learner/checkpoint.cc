@@ -87,11 +87,12 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
     for (const std::string& p : parts) Append(p, &part);
   }
   torch::serialize::OutputArchive a;
-  a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.obs_dim), int64_t(m.n_actions),
-                                 int64_t(m.cfg.hidden)}));
+  a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.spec.input_dim),
+                                 int64_t(m.n_actions), int64_t(m.cfg.hidden)}));
   a.write("obs_layout", Bytes(m.obs_layout));
   a.write("net_depth", torch::tensor({int64_t(m.cfg.depth)}));
   a.write("net_activation", Bytes(ActivationName(m.cfg.activation)));
+  a.write("critic_input", Bytes(CriticInputName(m.cfg.critic_input)));
   torch::serialize::OutputArchive model;
   m.net->save(model);
   a.write("model", model);
@@ -189,11 +190,10 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path, std::string file) {
 }
 
 // checks the metadata and the observation layout, and, with `want`, the network's shape; returns
-// the network's shape the checkpoint was trained with (before depth and activation were
-// recorded, every network had 2 tanh layers)
+// the network's shape the checkpoint was trained with (before depth, activation and critic input
+// were recorded, every network had 2 tanh layers and a critic reading the observation)
 NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
                         int n_actions, const NetworkShape* want, const std::string& obs_layout) {
-  const int hidden = want ? want->hidden : 0;
   torch::Tensor meta;
   if (!a.try_read("meta", meta) || meta.scalar_type() != torch::kLong || meta.dim() != 1) {
     throw CheckpointError(path + ": not a HRC Twin checkpoint (no metadata)");
@@ -213,19 +213,12 @@ NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive&
                           std::to_string(obs_dim) + " floats); set perception.mode=" + layout +
                           " to run it");
   }
-  if (v[1] != obs_dim || v[2] != n_actions || (hidden > 0 && v[3] != hidden)) {
-    throw CheckpointError(path + ": checkpoint has obs_dim " + std::to_string(v[1]) +
-                          ", n_actions " + std::to_string(v[2]) + ", hidden " +
-                          std::to_string(v[3]) + "; expected obs_dim " + std::to_string(obs_dim) +
-                          ", n_actions " + std::to_string(n_actions) +
-                          (hidden > 0 ? ", hidden " + std::to_string(hidden) : ""));
-  }
   if (v[3] < 1 || v[3] > 65536) {
     throw CheckpointError(path + ": checkpoint has hidden width " + std::to_string(v[3]));
   }
   NetworkShape shape;
   shape.hidden = static_cast<int>(v[3]);
-  torch::Tensor depth, activation;
+  torch::Tensor depth, activation, critic;
   if (a.try_read("net_depth", depth)) {
     if (depth.numel() != 1 || depth.scalar_type() != torch::kLong || depth.item<int64_t>() < 1 ||
         depth.item<int64_t>() > 64) {
@@ -239,10 +232,29 @@ NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive&
       throw CheckpointError(path + ": checkpoint has an unknown activation '" + name + "'");
     }
   }
+  if (a.try_read("critic_input", critic)) {
+    const std::string name = FromBytes(path, "critic input", critic);
+    if (!CriticInputFromName(name, &shape.critic_input)) {
+      throw CheckpointError(path + ": checkpoint has an unknown critic input '" + name + "'");
+    }
+  }
+  const int input_dim = learner::InputDim(obs_dim, shape);
+  if (v[1] != input_dim || v[2] != n_actions || (want && v[3] != want->hidden)) {
+    throw CheckpointError(path + ": checkpoint has obs_dim " + std::to_string(v[1]) +
+                          ", n_actions " + std::to_string(v[2]) + ", hidden " +
+                          std::to_string(v[3]) + "; expected obs_dim " + std::to_string(input_dim) +
+                          ", n_actions " + std::to_string(n_actions) +
+                          (want ? ", hidden " + std::to_string(want->hidden) : ""));
+  }
   if (want && (shape.depth != want->depth || shape.activation != want->activation)) {
     throw CheckpointError(path + ": checkpoint has " + std::to_string(shape.depth) + " " +
                           ActivationName(shape.activation) + " layers per head; expected " +
                           std::to_string(want->depth) + " " + ActivationName(want->activation));
+  }
+  if (want && shape.critic_input != want->critic_input) {
+    throw CheckpointError(path + ": checkpoint's critic reads '" +
+                          CriticInputName(shape.critic_input) + "'; expected '" +
+                          CriticInputName(want->critic_input) + "' (learner.critic_input)");
   }
   return shape;
 }

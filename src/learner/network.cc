@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hrc/env/observation.h"
+
 namespace hrc::learner {
 namespace {
 
@@ -87,12 +89,20 @@ std::string NetworkSpec::Describe() const {
   return s.str();
 }
 
+int InputDim(int obs_dim, const NetworkShape& shape) {
+  return obs_dim + (shape.critic_input == CriticInput::kOracle ? ObsDim(PerceptionMode::kOracle) : 0);
+}
+
 NetworkSpec SpecFor(int obs_dim, int num_actions, const NetworkShape& shape) {
   NetworkOptions o;
-  o.input_dim = obs_dim;
+  o.input_dim = InputDim(obs_dim, shape);
   o.num_actions = num_actions;
   o.actor_hidden = o.critic_hidden = std::vector<int>(shape.depth, shape.hidden);
   o.activation = shape.activation;
+  if (o.input_dim > obs_dim) {
+    // asymmetric: the actor reads the observation only, the critic the whole row
+    for (int c = 0; c < obs_dim; ++c) o.actor_columns.push_back(c);
+  }
   return MakeNetworkSpec(o);
 }
 

@@ -118,17 +118,27 @@ class HeadPass {
 };
 
 // The network a trainer or a checkpoint describes: `depth` hidden layers of `hidden` units per
-// head, both heads reading the whole observation (learner.hidden, learner.depth,
-// learner.activation).
+// head (learner.hidden, learner.depth, learner.activation). The actor reads the observation; the
+// critic reads it too, or, with CriticInput::kOracle, the input row holds the observation
+// followed by the oracle layout's fields and the critic reads the whole row
+// (learner.critic_input).
 struct NetworkShape {
   int hidden = 64, depth = 2;
   Activation activation = Activation::kTanh;
+  CriticInput critic_input = CriticInput::kObservation;
 };
 
 // Returns the shape learner.* keys ask for.
-inline NetworkShape ShapeOf(const LearnerConfig& c) { return {c.hidden, c.depth, c.activation}; }
+inline NetworkShape ShapeOf(const LearnerConfig& c) {
+  return {c.hidden, c.depth, c.activation, c.critic_input};
+}
 
-// Returns the description of a network of `shape` on observations of obs_dim floats.
+// Returns the floats of the input row of a network of `shape` on observations of obs_dim floats:
+// obs_dim, plus the oracle layout's fields for CriticInput::kOracle.
+int InputDim(int obs_dim, const NetworkShape& shape);
+
+// Returns the description of a network of `shape` on observations of obs_dim floats (its input
+// rows are InputDim(obs_dim, shape) wide; the actor reads their first obs_dim columns).
 NetworkSpec SpecFor(int obs_dim, int num_actions, const NetworkShape& shape);
 
 // A trained network: its description and its flat parameters (the spec's layout).

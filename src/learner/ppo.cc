@@ -208,7 +208,7 @@ void PpoTrainer::EndImitation() {
 UpdateMetrics PpoTrainer::Iterate(BatchEnv* env) {
   Impl& m = *impl_;
   const LearnerConfig& c = m.cfg;
-  const int N = env->num_envs(), T = c.n_steps, D = m.obs_dim;
+  const int N = env->num_envs(), T = c.n_steps, D = m.spec.input_dim;
   m.Prepare(env);
   UpdateMetrics out;
 

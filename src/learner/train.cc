@@ -387,7 +387,9 @@ TrainResult Train(const TrainOptions& options) {
   // data-parallel: this rank's slice of the pool of all ranks' environments
   VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed, rank * o.envs,
              world * o.envs);
-  PpoTrainer trainer(lc, env.obs_dim(), env.num_actions(), o.seed,
+  // an asymmetric critic reads the oracle fields after the observation
+  env.SetOracleFields(lc.critic_input == CriticInput::kOracle);
+  PpoTrainer trainer(lc, ObsDim(config.perception.mode), env.num_actions(), o.seed,
                      ObservationLayoutName(config.perception.mode), group, rank * o.envs);
   int update = 0;
   const long per_update = long(lc.n_steps) * o.envs * world;

@@ -38,11 +38,12 @@ class TrainedPolicy : public Policy {
     PolicyOutput out;
     out.action = dist.Mode();
     for (int a = 0; a < kNumActions; ++a) out.probabilities[a] = mask[a] ? dist.probs[a] : 0;
-    out.value = *Value(obs);
+    out.value = Value(obs);
     return out;
   }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
   std::optional<double> Value(const Observation& obs) override {
+    if (spec_->critic_reads_more()) return std::nullopt;  // the critic needs the oracle fields
     float v;
     learner::ForwardRow(*spec_, spec_->critic, params_->data(), obs.data(), &v);
     return v;

@@ -22,7 +22,7 @@ struct RolloutRows;
 
 struct PpoTrainer::Impl {
   LearnerConfig cfg;
-  int obs_dim, n_actions;
+  int obs_dim, n_actions;  // obs_dim: the actor's observation; rows are spec.input_dim wide
   std::string obs_layout;  // the observation layout's name, recorded in checkpoints
   uint64_t seed;
   // the network, described once: the torch module (checkpoints) and the Eigen passes
@@ -99,8 +99,10 @@ struct PpoTrainer::Impl {
   // checks `env` against the network and sizes the per-environment state for it
   void Prepare(const BatchEnv* env) {
     const size_t n = env->num_envs();
-    if (env->obs_dim() != obs_dim || env->num_actions() != n_actions) {
-      throw std::invalid_argument("PpoTrainer: environment shape does not match the network");
+    if (env->obs_dim() != spec.input_dim || env->num_actions() != n_actions) {
+      throw std::invalid_argument("PpoTrainer: environment rows of " +
+                                  std::to_string(env->obs_dim()) + " floats, the network reads " +
+                                  std::to_string(spec.input_dim));
     }
     if (last_episode_starts.size() != n) last_episode_starts.assign(n, 1);
     if (env_rngs.size() != n) SeedEnvRngs(static_cast<int>(n));

@@ -242,7 +242,8 @@ struct PolicyServer::Impl {
     return Json({{"action", out->action},
                  {"action_name", ActionName(out->action)},
                  {"probabilities", probs},
-                 {"value", out->value},
+                 // null for an actor whose critic read the oracle fields (not deployed)
+                 {"value", out->value ? nlohmann::json(*out->value) : nlohmann::json(nullptr)},
                  {"policy", served->id},
                  {"server_time_ms", (MonotonicSeconds() - t0) * 1e3}});
   }

@@ -125,6 +125,12 @@ struct RewardConfig {
 // The activation of the networks' hidden layers (learner.activation).
 enum class Activation { kTanh, kRelu };
 
+// What the critic reads (learner.critic_input): the policy's observation, or that observation
+// followed by the oracle layout's fields (an asymmetric actor-critic: the critic sees the human
+// FSM's internals in training, the actor only what perception.mode gives; only the actor is
+// deployed).
+enum class CriticInput { kObservation, kOracle };
+
 struct LearnerConfig {
   int n_steps = 2048;  // rollout steps per environment per update
   int batch_size = 64;
@@ -144,6 +150,7 @@ struct LearnerConfig {
   int hidden = 64;
   int depth = 2;
   Activation activation = Activation::kTanh;
+  CriticInput critic_input = CriticInput::kObservation;
   long total_steps = 3000000;
   int checkpoint_every = 5;  // updates between checkpoints
   // imitation before PPO (DAgger): round 0 the teacher acts, later rounds the student's most
@@ -317,6 +324,12 @@ const char* ActivationName(Activation a);
 
 // Sets `out` to the activation named `name`; returns false if there is none by that name.
 bool ActivationFromName(const std::string& name, Activation* out);
+
+// Returns the name of `c` as learner.critic_input spells it ("observation", "oracle").
+const char* CriticInputName(CriticInput c);
+
+// Sets `out` to the critic input named `name`; returns false if there is none by that name.
+bool CriticInputFromName(const std::string& name, CriticInput* out);
 
 }  // namespace hrc
 

@@ -195,6 +195,9 @@ class Env {
   // normalization and clipping) into `raw_out`.
   void Observe(float* out, double* raw_out = nullptr) const;
   int obs_dim() const { return ObsDim(config_.perception.mode); }
+  // Writes the oracle layout's observation (ObsDim(PerceptionMode::kOracle) floats) whatever
+  // perception.mode is: the privileged fields an asymmetric critic reads in training.
+  void ObserveOracle(float* out) const;
 
   // Returns what the tracker reports and the goal-inference estimate now (tracked mode; in
   // oracle mode the tracker and filter do not run and these hold their reset values).

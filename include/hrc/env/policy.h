@@ -18,7 +18,9 @@ namespace hrc {
 struct PolicyOutput {
   int action = -1;                                  // the most likely valid action
   std::array<double, kNumActions> probabilities{};  // masked: 0 for invalid actions
-  double value = 0;                                 // the critic's estimate
+  // the critic's estimate; nothing for an actor trained with a critic that read more than the
+  // observation (learner.critic_input: oracle), whose critic is not deployed
+  std::optional<double> value;
 };
 
 // A scheduling policy. One instance serves one environment at a time (not thread-safe).

@@ -27,6 +27,12 @@ class VecEnv : public BatchEnv {
          int total_envs = 0);
   ~VecEnv() override;
 
+  // Makes each row the observation followed by the oracle layout's fields (ObsDim(kOracle) more
+  // floats in obs() and final_obs()): the input of an asymmetric critic in training
+  // (learner.critic_input: oracle); the actor reads the first ObsDim(perception.mode). Call
+  // before Reset.
+  void SetOracleFields(bool on);
+
   int num_envs() const override { return static_cast<int>(envs_.size()); }
   int obs_dim() const override { return obs_dim_; }
   int num_actions() const override { return kNumActions; }
@@ -60,11 +66,14 @@ class VecEnv : public BatchEnv {
  private:
   void ResetOne(int i);
   void StepOne(int i, int action);
+  // writes environment i's row of `rows`: `obs`, then the oracle fields if they are on
+  void WriteRow(int i, const Observation& obs, std::vector<float>* rows) const;
   // warns once about physics faults counted since the last report
   void ReportFaults();
 
   Config config_;
-  int obs_dim_ = 0;
+  int obs_dim_ = 0, policy_obs_dim_ = 0;  // a row; the policy's observation at its start
+  bool oracle_fields_ = false;
   uint64_t seed_;
   int first_env_ = 0, total_envs_ = 0;  // this slice's place in the pool of all ranks' envs
   std::vector<std::unique_ptr<Env>> envs_;

@@ -61,6 +61,8 @@ class Collective;
 // splits), and reads, sending the file to the others.
 class PpoTrainer {
  public:
+  // `obs_dim` is the actor's observation; the environments' rows are obs_dim floats, plus
+  // ObsDim(kOracle) for config.critic_input oracle (VecEnv::SetOracleFields).
   // `obs_layout` names the observation layout (ObservationLayoutName) for checkpoints, which
   // refuse to load under another one. Throws std::invalid_argument if config.batch_size is not
   // a multiple of the world size.
