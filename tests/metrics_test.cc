@@ -83,7 +83,7 @@ TEST(MetricsTest, EvalColumnsComeFromTheTableInItsOrder) {
   EXPECT_EQ(written, json_keys);
   EXPECT_EQ(FirstLine(SweepCsv({}, {})), sweep + ",pareto");
 
-  // the formats as published (README, docs/runs, renders): a change to the table that moves a
+  // the formats as published (docs/, docs/runs, renders): a change to the table that moves a
   // column shows here
   EXPECT_EQ(csv,
             "policy,physics,seed,cycle_time_min,halts,halted_s,slowed_s,min_separation_m,waits,"

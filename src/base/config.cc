@@ -194,184 +194,234 @@ void AddRange(std::vector<Param>* out, const std::string& key, Member member, do
 #define HRC_FIELD(path) \
   [](Config & c) -> auto& { return c.path; }
 
-// the schema: every key a user may set, its type and accepted range
+// the schema, one function per section of Config (in the order of config.h): every key a
+// user may set, its type and accepted range
+void AddEnvKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Enum<Physics>("env.physics", HRC_FIELD(env.physics),
+                            {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
+  p.push_back({"env.mjcf", "a path to an MJCF file, or empty for the embedded cell",
+               [](Config* c, const std::string& t) {
+                 c->env.mjcf = t;
+                 return true;
+               },
+               [](const Config& c) { return c.env.mjcf; }});
+  p.push_back(Real("env.control_dt", HRC_FIELD(env.control_dt), 0.004, 0.1));
+  p.push_back(Real("env.time_limit_min", HRC_FIELD(env.time_limit_min), 1, 600));
+  p.push_back(Real("env.max_wait_s", HRC_FIELD(env.max_wait_s), 0.5, 300));
+  p.push_back(Bool("env.terminate_on_halt", HRC_FIELD(env.terminate_on_halt)));
+  p.push_back(Bool("env.skip_free_ticks", HRC_FIELD(env.skip_free_ticks)));
+}
+
+void AddProcessKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Int("process.box_capacity", HRC_FIELD(process.box_capacity), 1, 6));
+  p.push_back(Int("process.crate_capacity", HRC_FIELD(process.crate_capacity), 1, 4));
+  p.push_back(Int("process.feeder_capacity", HRC_FIELD(process.feeder_capacity), 1, 12));
+  p.push_back(Int("process.feeder_initial", HRC_FIELD(process.feeder_initial), 0, 12));
+  p.push_back(Int("process.order_crates_a", HRC_FIELD(process.order_crates_a), 0, 20));
+  p.push_back(Int("process.order_crates_b", HRC_FIELD(process.order_crates_b), 0, 20));
+}
+
+void AddRobotKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Real("robot.rail_vmax", HRC_FIELD(robot.rail_vmax), 0.05, 3));
+  p.push_back(Real("robot.rail_amax", HRC_FIELD(robot.rail_amax), 0.05, 10));
+  p.push_back(Real("robot.joint_vmax", HRC_FIELD(robot.joint_vmax), 0.05, 3.2));
+  p.push_back(Real("robot.joint_amax", HRC_FIELD(robot.joint_amax), 0.05, 20));
+  p.push_back(Real("robot.approach_height", HRC_FIELD(robot.approach_height), 0.05, 0.4));
+  p.push_back(Real("robot.grasp_s", HRC_FIELD(robot.grasp_s), 0, 10));
+  p.push_back(Real("robot.release_s", HRC_FIELD(robot.release_s), 0, 10));
+  p.push_back(Real("robot.tool_lock_s", HRC_FIELD(robot.tool_lock_s), 0, 10));
+}
+
+void AddHumanKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  AddRange(&p, "human.walk_speed", HRC_FIELD(human.walk_speed), 0.1, 3);
+  AddRange(&p, "human.pick_s", HRC_FIELD(human.pick_s), 0, 600);
+  AddRange(&p, "human.load_s", HRC_FIELD(human.load_s), 0, 600);
+  AddRange(&p, "human.close_lid_s", HRC_FIELD(human.close_lid_s), 0, 600);
+  AddRange(&p, "human.place_box_s", HRC_FIELD(human.place_box_s), 0, 600);
+  AddRange(&p, "human.desk_s", HRC_FIELD(human.desk_s), 0.1, 3600);
+  AddRange(&p, "human.weight_restock", HRC_FIELD(human.weight_restock), 0, 100);
+  AddRange(&p, "human.weight_close_lid", HRC_FIELD(human.weight_close_lid), 0, 100);
+  AddRange(&p, "human.weight_bring_box", HRC_FIELD(human.weight_bring_box), 0, 100);
+  AddRange(&p, "human.weight_desk", HRC_FIELD(human.weight_desk), 0.001, 100);
+  p.push_back(Enum<HumanSource>("human.source", HRC_FIELD(human_source.source),
+                                {{"fsm", HumanSource::kFsm}, {"trace", HumanSource::kTrace}}));
+  p.push_back({"human.trace",
+               "a CSV file of the human's trajectory (columns t, x, y and optionally task), or "
+               "empty",
+               [](Config* c, const std::string& t) {
+                 c->human_source.trace = t;
+                 return true;
+               },
+               [](const Config& c) { return c.human_source.trace; }});
+  p.push_back(Int("human.low_feeder_level", HRC_FIELD(human.low_feeder_level), 0, 12));
+  p.push_back(Real("human.low_feeder_boost", HRC_FIELD(human.low_feeder_boost), 1, 100));
+}
+
+void AddSsmKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Enum<SsmModel>("ssm.model", HRC_FIELD(ssm.model),
+                             {{"iso15066", SsmModel::kIso15066}, {"zones", SsmModel::kZones}}));
+  p.push_back(Real("ssm.v_human", HRC_FIELD(ssm.v_human), 0, 5));
+  p.push_back(Real("ssm.v_robot", HRC_FIELD(ssm.v_robot), 0, 5));
+  p.push_back(Real("ssm.t_reaction", HRC_FIELD(ssm.t_reaction), 0, 2));
+  p.push_back(Real("ssm.t_stop", HRC_FIELD(ssm.t_stop), 0.02, 2));
+  p.push_back(Real("ssm.c_intrusion", HRC_FIELD(ssm.c_intrusion), 0, 1.5));
+  p.push_back(Real("ssm.z_human", HRC_FIELD(ssm.z_human), 0, 0.5));
+  p.push_back(Real("ssm.z_robot", HRC_FIELD(ssm.z_robot), 0, 0.5));
+  p.push_back(Real("ssm.slow_margin", HRC_FIELD(ssm.slow_margin), 0.01, 3));
+  p.push_back(Real("ssm.zone_slow_override", HRC_FIELD(ssm.zone_slow_override), 0.05, 1));
+  p.push_back(Real("ssm.ramp_up", HRC_FIELD(ssm.ramp_up), 0.1, 100));
+}
+
+void AddRewardKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Real("reward.w_time", HRC_FIELD(reward.w_time), -10, 0));
+  p.push_back(Real("reward.piece", HRC_FIELD(reward.piece), 0, 100));
+  p.push_back(Real("reward.box", HRC_FIELD(reward.box), 0, 100));
+  p.push_back(Real("reward.crate", HRC_FIELD(reward.crate), 0, 100));
+  p.push_back(Real("reward.order", HRC_FIELD(reward.order), 0, 1000));
+  p.push_back(Real("reward.lambda", HRC_FIELD(reward.lambda), 0, 1000));
+  p.push_back(Real("reward.halt_penalty", HRC_FIELD(reward.halt_penalty), 0, 1000));
+  p.push_back(Real("reward.terminal_penalty", HRC_FIELD(reward.terminal_penalty), 0, 1000));
+  p.push_back(
+      Real("reward.redundant_tool_change", HRC_FIELD(reward.redundant_tool_change), 0, 100));
+  p.push_back(Real("reward.needless_wait", HRC_FIELD(reward.needless_wait), 0, 100));
+}
+
+void AddLearnerKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Int("learner.n_steps", HRC_FIELD(learner.n_steps), 8, 1 << 20));
+  p.push_back(Int("learner.batch_size", HRC_FIELD(learner.batch_size), 2, 1 << 20));
+  p.push_back(Int("learner.n_epochs", HRC_FIELD(learner.n_epochs), 1, 100));
+  p.push_back(Real("learner.learning_rate", HRC_FIELD(learner.learning_rate), 1e-7, 1));
+  p.push_back(Bool("learner.anneal_lr", HRC_FIELD(learner.anneal_lr)));
+  p.push_back(Real("learner.gamma", HRC_FIELD(learner.gamma), 0, 1));
+  p.push_back(Real("learner.gae_lambda", HRC_FIELD(learner.gae_lambda), 0, 1));
+  p.push_back(Real("learner.clip_range", HRC_FIELD(learner.clip_range), 0.001, 10));
+  p.push_back(Real("learner.clip_range_vf", HRC_FIELD(learner.clip_range_vf), 0, 1000));
+  p.push_back(Real("learner.ent_coef", HRC_FIELD(learner.ent_coef), 0, 10));
+  p.push_back(Real("learner.vf_coef", HRC_FIELD(learner.vf_coef), 0, 100));
+  p.push_back(Real("learner.max_grad_norm", HRC_FIELD(learner.max_grad_norm), 0.001, 1000));
+  p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
+  p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
+  p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
+  p.push_back(Int("learner.depth", HRC_FIELD(learner.depth), 1, 8));
+  p.push_back(Enum<Activation>("learner.activation", HRC_FIELD(learner.activation),
+                               std::vector<std::pair<std::string, Activation>>(
+                                   kActivationNames.begin(), kActivationNames.end())));
+  p.push_back(Enum<CriticInput>("learner.critic_input", HRC_FIELD(learner.critic_input),
+                                std::vector<std::pair<std::string, CriticInput>>(
+                                    kCriticInputNames.begin(), kCriticInputNames.end())));
+  p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
+  p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
+  p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
+  p.push_back(Int("learner.imitation_steps", HRC_FIELD(learner.imitation_steps), 1, 1 << 20));
+  p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
+  p.push_back(Real("learner.imitation_lr", HRC_FIELD(learner.imitation_lr), 1e-7, 1));
+  p.push_back({"learner.imitation_teacher",
+               "a policy name (greedy, proactive-rule, rollout, clairvoyant, belief, ...) or a "
+               "checkpoint file or run folder",
+               [](Config* c, const std::string& t) {
+                 if (t.empty()) return false;
+                 c->learner.imitation_teacher = t;
+                 return true;
+               },
+               [](const Config& c) { return c.learner.imitation_teacher; }});
+}
+
+void AddEvalKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
+  p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
+  p.push_back(Bool("eval.sample_actions", HRC_FIELD(eval.sample_actions)));
+}
+
+void AddPlannerKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Int("planner.copies", HRC_FIELD(planner.copies), 1, 256));
+  p.push_back(Real("planner.horizon_s", HRC_FIELD(planner.horizon_s), 1, 3600));
+  p.push_back(Real("planner.safety_window_s", HRC_FIELD(planner.safety_window_s), 0, 3600));
+  p.push_back(Bool("planner.charge_next_motion", HRC_FIELD(planner.charge_next_motion)));
+  p.push_back(Real("planner.work_piece_s", HRC_FIELD(planner.work_piece_s), 0, 600));
+  p.push_back(Real("planner.work_box_s", HRC_FIELD(planner.work_box_s), 0, 600));
+  p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600));
+  // a name of the policy registry that acts alone (resolving a planner refuses a planner
+  // here, naming this key), or a checkpoint file or run folder
+  p.push_back({"planner.base", "greedy | proactive-rule | random | a checkpoint file or run folder",
+               [](Config* c, const std::string& t) {
+                 if (t.empty()) return false;
+                 c->planner.base = t;
+                 return true;
+               },
+               [](const Config& c) { return c.planner.base; }});
+  p.push_back(Int("planner.threads", HRC_FIELD(planner.threads), 0, 1024));
+}
+
+void AddDistributedKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Real("distributed.timeout_s", HRC_FIELD(distributed.timeout_s), 1, 86400));
+  p.push_back(Int("distributed.check_every", HRC_FIELD(distributed.check_every), 1, 1000000));
+}
+
+void AddPerceptionKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(Enum<PerceptionMode>(
+      "perception.mode", HRC_FIELD(perception.mode),
+      {{"oracle", PerceptionMode::kOracle}, {"tracked", PerceptionMode::kTracked}}));
+  p.push_back(Real("perception.noise_std", HRC_FIELD(perception.noise_std), 0, 1));
+  p.push_back(Real("perception.latency_s", HRC_FIELD(perception.latency_s), 0, 2));
+  p.push_back(Real("perception.rate_hz", HRC_FIELD(perception.rate_hz), 0.5, 250));
+  p.push_back(Real("perception.dropout_prob", HRC_FIELD(perception.dropout_prob), 0, 0.5));
+  p.push_back(Real("perception.dropout_mean_s", HRC_FIELD(perception.dropout_mean_s), 0, 60));
+  p.push_back(Real("perception.intent_kappa", HRC_FIELD(perception.intent_kappa), 0, 100));
+  p.push_back(
+      Real("perception.intent_stop_speed", HRC_FIELD(perception.intent_stop_speed), 0.01, 2));
+  p.push_back(
+      Real("perception.intent_zone_radius", HRC_FIELD(perception.intent_zone_radius), 0.05, 2));
+  p.push_back(
+      Real("perception.intent_switch_rate", HRC_FIELD(perception.intent_switch_rate), 0, 10));
+  p.push_back(Real("perception.intent_speed_window_s", HRC_FIELD(perception.intent_speed_window_s),
+                   0.05, 5));
+  p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
+}
+
+void AddRenderKeys(std::vector<Param>* out) {
+  std::vector<Param>& p = *out;
+  p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
+  p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
+  p.push_back({"render.camera", "a camera name of the cell model (overview, top, side)",
+               [](Config* c, const std::string& t) {
+                 if (t.empty()) return false;
+                 c->render.camera = t;
+                 return true;
+               },
+               [](const Config& c) { return c.render.camera; }});
+  p.push_back(Real("render.fps", HRC_FIELD(render.fps), 1, 120));
+  p.push_back(Real("render.speed", HRC_FIELD(render.speed), 0.1, 1000));
+  p.push_back(Real("render.max_seconds", HRC_FIELD(render.max_seconds), 0, 36000));
+  p.push_back(Real("render.timeline_dt", HRC_FIELD(render.timeline_dt), 0.02, 60));
+}
+
+// the schema: every key a user may set, section by section
 const std::vector<Param>& Schema() {
   static const std::vector<Param> schema = [] {
     std::vector<Param> p;
-    p.push_back(
-        Enum<Physics>("env.physics", HRC_FIELD(env.physics),
-                      {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
-    p.push_back({"env.mjcf", "a path to an MJCF file, or empty for the embedded cell",
-                 [](Config* c, const std::string& t) {
-                   c->env.mjcf = t;
-                   return true;
-                 },
-                 [](const Config& c) { return c.env.mjcf; }});
-    p.push_back(Real("env.control_dt", HRC_FIELD(env.control_dt), 0.004, 0.1));
-    p.push_back(Real("env.time_limit_min", HRC_FIELD(env.time_limit_min), 1, 600));
-    p.push_back(Real("env.max_wait_s", HRC_FIELD(env.max_wait_s), 0.5, 300));
-    p.push_back(Bool("env.terminate_on_halt", HRC_FIELD(env.terminate_on_halt)));
-    p.push_back(Bool("env.skip_free_ticks", HRC_FIELD(env.skip_free_ticks)));
-
-    p.push_back(Int("process.box_capacity", HRC_FIELD(process.box_capacity), 1, 6));
-    p.push_back(Int("process.crate_capacity", HRC_FIELD(process.crate_capacity), 1, 4));
-    p.push_back(Int("process.feeder_capacity", HRC_FIELD(process.feeder_capacity), 1, 12));
-    p.push_back(Int("process.feeder_initial", HRC_FIELD(process.feeder_initial), 0, 12));
-    p.push_back(Int("process.order_crates_a", HRC_FIELD(process.order_crates_a), 0, 20));
-    p.push_back(Int("process.order_crates_b", HRC_FIELD(process.order_crates_b), 0, 20));
-
-    p.push_back(Real("robot.rail_vmax", HRC_FIELD(robot.rail_vmax), 0.05, 3));
-    p.push_back(Real("robot.rail_amax", HRC_FIELD(robot.rail_amax), 0.05, 10));
-    p.push_back(Real("robot.joint_vmax", HRC_FIELD(robot.joint_vmax), 0.05, 3.2));
-    p.push_back(Real("robot.joint_amax", HRC_FIELD(robot.joint_amax), 0.05, 20));
-    p.push_back(Real("robot.approach_height", HRC_FIELD(robot.approach_height), 0.05, 0.4));
-    p.push_back(Real("robot.grasp_s", HRC_FIELD(robot.grasp_s), 0, 10));
-    p.push_back(Real("robot.release_s", HRC_FIELD(robot.release_s), 0, 10));
-    p.push_back(Real("robot.tool_lock_s", HRC_FIELD(robot.tool_lock_s), 0, 10));
-
-    AddRange(&p, "human.walk_speed", HRC_FIELD(human.walk_speed), 0.1, 3);
-    AddRange(&p, "human.pick_s", HRC_FIELD(human.pick_s), 0, 600);
-    AddRange(&p, "human.load_s", HRC_FIELD(human.load_s), 0, 600);
-    AddRange(&p, "human.close_lid_s", HRC_FIELD(human.close_lid_s), 0, 600);
-    AddRange(&p, "human.place_box_s", HRC_FIELD(human.place_box_s), 0, 600);
-    AddRange(&p, "human.desk_s", HRC_FIELD(human.desk_s), 0.1, 3600);
-    AddRange(&p, "human.weight_restock", HRC_FIELD(human.weight_restock), 0, 100);
-    AddRange(&p, "human.weight_close_lid", HRC_FIELD(human.weight_close_lid), 0, 100);
-    AddRange(&p, "human.weight_bring_box", HRC_FIELD(human.weight_bring_box), 0, 100);
-    AddRange(&p, "human.weight_desk", HRC_FIELD(human.weight_desk), 0.001, 100);
-    p.push_back(Enum<HumanSource>("human.source", HRC_FIELD(human_source.source),
-                                  {{"fsm", HumanSource::kFsm}, {"trace", HumanSource::kTrace}}));
-    p.push_back({"human.trace",
-                 "a CSV file of the human's trajectory (columns t, x, y and optionally task), or "
-                 "empty",
-                 [](Config* c, const std::string& t) {
-                   c->human_source.trace = t;
-                   return true;
-                 },
-                 [](const Config& c) { return c.human_source.trace; }});
-    p.push_back(Int("human.low_feeder_level", HRC_FIELD(human.low_feeder_level), 0, 12));
-    p.push_back(Real("human.low_feeder_boost", HRC_FIELD(human.low_feeder_boost), 1, 100));
-
-    p.push_back(Enum<SsmModel>("ssm.model", HRC_FIELD(ssm.model),
-                               {{"iso15066", SsmModel::kIso15066}, {"zones", SsmModel::kZones}}));
-    p.push_back(Real("ssm.v_human", HRC_FIELD(ssm.v_human), 0, 5));
-    p.push_back(Real("ssm.v_robot", HRC_FIELD(ssm.v_robot), 0, 5));
-    p.push_back(Real("ssm.t_reaction", HRC_FIELD(ssm.t_reaction), 0, 2));
-    p.push_back(Real("ssm.t_stop", HRC_FIELD(ssm.t_stop), 0.02, 2));
-    p.push_back(Real("ssm.c_intrusion", HRC_FIELD(ssm.c_intrusion), 0, 1.5));
-    p.push_back(Real("ssm.z_human", HRC_FIELD(ssm.z_human), 0, 0.5));
-    p.push_back(Real("ssm.z_robot", HRC_FIELD(ssm.z_robot), 0, 0.5));
-    p.push_back(Real("ssm.slow_margin", HRC_FIELD(ssm.slow_margin), 0.01, 3));
-    p.push_back(Real("ssm.zone_slow_override", HRC_FIELD(ssm.zone_slow_override), 0.05, 1));
-    p.push_back(Real("ssm.ramp_up", HRC_FIELD(ssm.ramp_up), 0.1, 100));
-
-    p.push_back(Real("reward.w_time", HRC_FIELD(reward.w_time), -10, 0));
-    p.push_back(Real("reward.piece", HRC_FIELD(reward.piece), 0, 100));
-    p.push_back(Real("reward.box", HRC_FIELD(reward.box), 0, 100));
-    p.push_back(Real("reward.crate", HRC_FIELD(reward.crate), 0, 100));
-    p.push_back(Real("reward.order", HRC_FIELD(reward.order), 0, 1000));
-    p.push_back(Real("reward.lambda", HRC_FIELD(reward.lambda), 0, 1000));
-    p.push_back(Real("reward.halt_penalty", HRC_FIELD(reward.halt_penalty), 0, 1000));
-    p.push_back(Real("reward.terminal_penalty", HRC_FIELD(reward.terminal_penalty), 0, 1000));
-    p.push_back(
-        Real("reward.redundant_tool_change", HRC_FIELD(reward.redundant_tool_change), 0, 100));
-    p.push_back(Real("reward.needless_wait", HRC_FIELD(reward.needless_wait), 0, 100));
-
-    p.push_back(Int("learner.n_steps", HRC_FIELD(learner.n_steps), 8, 1 << 20));
-    p.push_back(Int("learner.batch_size", HRC_FIELD(learner.batch_size), 2, 1 << 20));
-    p.push_back(Int("learner.n_epochs", HRC_FIELD(learner.n_epochs), 1, 100));
-    p.push_back(Real("learner.learning_rate", HRC_FIELD(learner.learning_rate), 1e-7, 1));
-    p.push_back(Bool("learner.anneal_lr", HRC_FIELD(learner.anneal_lr)));
-    p.push_back(Real("learner.gamma", HRC_FIELD(learner.gamma), 0, 1));
-    p.push_back(Real("learner.gae_lambda", HRC_FIELD(learner.gae_lambda), 0, 1));
-    p.push_back(Real("learner.clip_range", HRC_FIELD(learner.clip_range), 0.001, 10));
-    p.push_back(Real("learner.clip_range_vf", HRC_FIELD(learner.clip_range_vf), 0, 1000));
-    p.push_back(Real("learner.ent_coef", HRC_FIELD(learner.ent_coef), 0, 10));
-    p.push_back(Real("learner.vf_coef", HRC_FIELD(learner.vf_coef), 0, 100));
-    p.push_back(Real("learner.max_grad_norm", HRC_FIELD(learner.max_grad_norm), 0.001, 1000));
-    p.push_back(Real("learner.target_kl", HRC_FIELD(learner.target_kl), 0, 10));
-    p.push_back(Bool("learner.normalize_advantage", HRC_FIELD(learner.normalize_advantage)));
-    p.push_back(Int("learner.hidden", HRC_FIELD(learner.hidden), 4, 4096));
-    p.push_back(Int("learner.depth", HRC_FIELD(learner.depth), 1, 8));
-    p.push_back(Enum<Activation>("learner.activation", HRC_FIELD(learner.activation),
-                                 std::vector<std::pair<std::string, Activation>>(
-                                     kActivationNames.begin(), kActivationNames.end())));
-    p.push_back(Enum<CriticInput>("learner.critic_input", HRC_FIELD(learner.critic_input),
-                                  std::vector<std::pair<std::string, CriticInput>>(
-                                      kCriticInputNames.begin(), kCriticInputNames.end())));
-    p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
-    p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
-    p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
-    p.push_back(Int("learner.imitation_steps", HRC_FIELD(learner.imitation_steps), 1, 1 << 20));
-    p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
-    p.push_back(Real("learner.imitation_lr", HRC_FIELD(learner.imitation_lr), 1e-7, 1));
-    p.push_back({"learner.imitation_teacher",
-                 "a policy name (greedy, proactive-rule, rollout, clairvoyant, belief, ...) or a "
-                 "checkpoint file or run folder",
-                 [](Config* c, const std::string& t) {
-                   if (t.empty()) return false;
-                   c->learner.imitation_teacher = t;
-                   return true;
-                 },
-                 [](const Config& c) { return c.learner.imitation_teacher; }});
-
-    p.push_back(Int("eval.episodes", HRC_FIELD(eval.episodes), 1, 100000));
-    p.push_back(Long("eval.seed", HRC_FIELD(eval.seed), 0, 1LL << 62));
-    p.push_back(Bool("eval.sample_actions", HRC_FIELD(eval.sample_actions)));
-
-    p.push_back(Int("planner.copies", HRC_FIELD(planner.copies), 1, 256));
-    p.push_back(Real("planner.horizon_s", HRC_FIELD(planner.horizon_s), 1, 3600));
-    p.push_back(Real("planner.safety_window_s", HRC_FIELD(planner.safety_window_s), 0, 3600));
-    p.push_back(Bool("planner.charge_next_motion", HRC_FIELD(planner.charge_next_motion)));
-    p.push_back(Real("planner.work_piece_s", HRC_FIELD(planner.work_piece_s), 0, 600));
-    p.push_back(Real("planner.work_box_s", HRC_FIELD(planner.work_box_s), 0, 600));
-    p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600));
-    // a name of the policy registry that acts alone (resolving a planner refuses a planner
-    // here, naming this key), or a checkpoint file or run folder
-    p.push_back({"planner.base",
-                 "greedy | proactive-rule | random | a checkpoint file or run folder",
-                 [](Config* c, const std::string& t) {
-                   if (t.empty()) return false;
-                   c->planner.base = t;
-                   return true;
-                 },
-                 [](const Config& c) { return c.planner.base; }});
-    p.push_back(Int("planner.threads", HRC_FIELD(planner.threads), 0, 1024));
-    p.push_back(Real("distributed.timeout_s", HRC_FIELD(distributed.timeout_s), 1, 86400));
-    p.push_back(Int("distributed.check_every", HRC_FIELD(distributed.check_every), 1, 1000000));
-
-    p.push_back(Enum<PerceptionMode>(
-        "perception.mode", HRC_FIELD(perception.mode),
-        {{"oracle", PerceptionMode::kOracle}, {"tracked", PerceptionMode::kTracked}}));
-    p.push_back(Real("perception.noise_std", HRC_FIELD(perception.noise_std), 0, 1));
-    p.push_back(Real("perception.latency_s", HRC_FIELD(perception.latency_s), 0, 2));
-    p.push_back(Real("perception.rate_hz", HRC_FIELD(perception.rate_hz), 0.5, 250));
-    p.push_back(Real("perception.dropout_prob", HRC_FIELD(perception.dropout_prob), 0, 0.5));
-    p.push_back(Real("perception.dropout_mean_s", HRC_FIELD(perception.dropout_mean_s), 0, 60));
-    p.push_back(Real("perception.intent_kappa", HRC_FIELD(perception.intent_kappa), 0, 100));
-    p.push_back(
-        Real("perception.intent_stop_speed", HRC_FIELD(perception.intent_stop_speed), 0.01, 2));
-    p.push_back(
-        Real("perception.intent_zone_radius", HRC_FIELD(perception.intent_zone_radius), 0.05, 2));
-    p.push_back(
-        Real("perception.intent_switch_rate", HRC_FIELD(perception.intent_switch_rate), 0, 10));
-    p.push_back(Real("perception.intent_speed_window_s",
-                     HRC_FIELD(perception.intent_speed_window_s), 0.05, 5));
-    p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
-
-    p.push_back(EvenInt("render.width", HRC_FIELD(render.width), 16, 4096));
-    p.push_back(EvenInt("render.height", HRC_FIELD(render.height), 16, 4096));
-    p.push_back({"render.camera", "a camera name of the cell model (overview, top, side)",
-                 [](Config* c, const std::string& t) {
-                   if (t.empty()) return false;
-                   c->render.camera = t;
-                   return true;
-                 },
-                 [](const Config& c) { return c.render.camera; }});
-    p.push_back(Real("render.fps", HRC_FIELD(render.fps), 1, 120));
-    p.push_back(Real("render.speed", HRC_FIELD(render.speed), 0.1, 1000));
-    p.push_back(Real("render.max_seconds", HRC_FIELD(render.max_seconds), 0, 36000));
-    p.push_back(Real("render.timeline_dt", HRC_FIELD(render.timeline_dt), 0.02, 60));
+    AddEnvKeys(&p);
+    AddProcessKeys(&p);
+    AddRobotKeys(&p);
+    AddHumanKeys(&p);
+    AddSsmKeys(&p);
+    AddRewardKeys(&p);
+    AddLearnerKeys(&p);
+    AddEvalKeys(&p);
+    AddPlannerKeys(&p);
+    AddDistributedKeys(&p);
+    AddPerceptionKeys(&p);
+    AddRenderKeys(&p);
     return p;
   }();
   return schema;

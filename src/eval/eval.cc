@@ -128,14 +128,9 @@ std::string MarkdownTable(const std::vector<EvalResult>& results, const std::str
   }
   const std::vector<const EpisodeMetric*> columns = MetricsIn(kEvalTableView);
   std::ostringstream s;
-  if (!labels.empty()) s << "| " << label_header << " ";
-  s << "| policy | physics | episodes |";
-  for (const EpisodeMetric* m : columns) s << " " << m->header << " |";
-  s << "\n";
-  if (!labels.empty()) s << "|---";
-  s << "|---|---|---|";
-  for (size_t c = 0; c < columns.size(); ++c) s << "---|";
-  s << "\n";
+  std::vector<std::string> leading = {"policy", "physics", "episodes"};
+  if (!labels.empty()) leading.insert(leading.begin(), label_header);
+  s << MetricTableHeader(leading, columns, {});
   for (size_t i = 0; i < results.size(); ++i) {
     const EvalResult& r = results[i];
     if (!labels.empty()) s << "| " << labels[i] << " ";

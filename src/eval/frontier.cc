@@ -117,11 +117,8 @@ void MarkFront(std::vector<FrontierRow>* rows) {
 std::string FrontierMarkdown(const std::vector<FrontierRow>& rows) {
   const std::vector<const EpisodeMetric*> columns = MetricsIn(kHeadlineView);
   std::ostringstream s;
-  s << "| policy | setting |";
-  for (const EpisodeMetric* m : columns) s << " " << m->header << " |";
-  s << " front | bound at <= halts (min) | gap to the bound |\n|---|---|";
-  for (size_t c = 0; c < columns.size(); ++c) s << "---|";
-  s << "---|---|---|\n";
+  s << MetricTableHeader({"policy", "setting"}, columns,
+                         {"front", "bound at <= halts (min)", "gap to the bound"});
   for (const FrontierRow& r : rows) {
     const EvalResult& e = r.result;
     s << "| " << r.label << " | " << (r.spec.settings.empty() ? "-" : r.spec.SettingLabel())

@@ -279,6 +279,20 @@ void SetMetricValue(const EpisodeMetric& metric, double value, Summary* summary)
   (metric.aggregate == Aggregate::kSum ? summary->sum : summary->mean) = value;
 }
 
+std::string MetricTableHeader(const std::vector<std::string>& leading,
+                              const std::vector<const EpisodeMetric*>& columns,
+                              const std::vector<std::string>& trailing) {
+  std::string names = "|", rule = "|";
+  auto add = [&](const std::string& name) {
+    names += " " + name + " |";
+    rule += "---|";
+  };
+  for (const std::string& name : leading) add(name);
+  for (const EpisodeMetric* m : columns) add(m->header);
+  for (const std::string& name : trailing) add(name);
+  return names + "\n" + rule + "\n";
+}
+
 std::string MetricCell(const EpisodeMetric& m, const Summary& s) {
   if (m.defined && s.n == 0) return "-";
   switch (m.aggregate) {

@@ -220,11 +220,7 @@ std::string SweepCsv(const std::vector<SweepRow>& rows, const std::vector<SweepA
 std::string SweepMarkdown(const std::vector<SweepRow>& rows) {
   const std::vector<const EpisodeMetric*> columns = MetricsIn(kHeadlineView);
   std::ostringstream s;
-  s << "| policy | setting |";
-  for (const EpisodeMetric* m : columns) s << " " << m->header << " |";
-  s << " Pareto |\n|---|---|";
-  for (size_t c = 0; c < columns.size(); ++c) s << "---|";
-  s << "---|\n";
+  s << MetricTableHeader({"policy", "setting"}, columns, {"Pareto"});
   for (const SweepRow& row : rows) {
     const EvalResult& r = row.result;
     s << "| " << row.policy << " | " << row.point.Label() << " |";

@@ -272,6 +272,206 @@ std::string Clock(double s) {
   return buf;
 }
 
+// where a run lives and who writes it: rank 0 (the leader) alone touches the folder
+struct RunFolder {
+  fs::path dir, ckpt;
+  int rank = 0, world = 1;
+  bool leader() const { return rank == 0; }
+};
+
+// on the leader: checks the run folder of a resumed run (its checkpoint, config and run file, the
+// world size) and locks it; returns the run as the checkpoint recorded it, with --steps applied
+RunState CheckResumedFolder(const RunFolder& f, long steps, TrainResult* result) {
+  // a resumed run keeps the config, environments and seed it was started with
+  if (KindOfPath(f.ckpt.string()) == PathKind::kMissing) {
+    throw CheckpointError(f.ckpt.string() + ": no checkpoint to resume from");
+  }
+  result->lock =
+      std::make_shared<FileLock>((f.dir / ".lock").string(), "run folder " + f.dir.string());
+  RunState run = RunStateFromBytes(f.ckpt.string(), ReadCheckpointRunState(f.ckpt.string()));
+  Config trained;
+  ApplyYaml(run.config_yaml, f.ckpt.string() + " (its config)", &trained);
+  const std::string config_file = (f.dir / "config.yaml").string();
+  CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
+  std::string run_yaml;
+  try {
+    run_yaml = ReadFile((f.dir / "run.yaml").string(), "run file");
+  } catch (const IoError& e) {
+    throw RunFolderError(e.what());  // a run folder without its run file is bad input
+  }
+  if (run_yaml != RunYaml(run.envs, run.seed, run.world)) {
+    throw RunFolderError((f.dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
+                         std::to_string(run.envs) + ", seed " + std::to_string(run.seed) +
+                         "; a run resumes as it started");
+  }
+  if (run.world != f.world) {
+    throw RunFolderError(f.ckpt.string() + ": the run was trained on " + std::to_string(run.world) +
+                         " rank(s) of " + std::to_string(run.envs) +
+                         " environments and resumes only on " + std::to_string(run.world) +
+                         " (this launch has " + std::to_string(f.world) +
+                         "); start it with WORLD_SIZE=" + std::to_string(run.world) +
+                         " (torchrun: --nnodes x --nproc_per_node)");
+  }
+  if (steps > 0) trained.learner.total_steps = steps;
+  CheckStepBudget(trained.learner.total_steps, trained.learner.n_steps, run.envs, run.world);
+  run.config_yaml = ToYaml(trained);
+  return run;
+}
+
+// on the leader: creates (or, with `force`, takes over) the folder of a new run and locks it;
+// returns the run `o` starts
+RunState PrepareNewFolder(const RunFolder& f, const TrainOptions& o, TrainResult* result) {
+  CheckStepBudget(o.config.learner.total_steps, o.config.learner.n_steps, o.envs, f.world);
+  std::error_code ec;
+  fs::create_directories(f.dir, ec);
+  if (ec || !fs::is_directory(f.dir)) {
+    throw IoError("--out " + f.dir.string() + ": cannot create the run folder (" +
+                  (ec ? ec.message() : "not a directory") + ")");
+  }
+  result->lock =
+      std::make_shared<FileLock>((f.dir / ".lock").string(), "run folder " + f.dir.string());
+  PrepareNewRunFolder(f.dir, o.force);
+  RunState run;
+  run.config_yaml = ToYaml(o.config);
+  run.envs = o.envs;
+  run.seed = o.seed;
+  run.world = f.world;
+  return run;
+}
+
+// data-parallel, a new run: every rank must run the leader's run (the same command line on every
+// machine); throws DistributedError naming the first difference
+void CheckSameRunAsLeader(const TrainOptions& o, const RunState& leaders, int rank) {
+  Config config;
+  ApplyYaml(leaders.config_yaml, "rank 0's config", &config);
+  std::string what;
+  if (auto d = DifferingKey(o.config, config, "")) {
+    what = "key '" + d->first.key + "' is " + d->first.value + " here but " + d->second.value +
+           " on rank 0";
+  } else if (leaders.envs != o.envs || leaders.seed != o.seed) {
+    what = "--envs/--seed " + std::to_string(o.envs) + "/" + std::to_string(o.seed) + " here but " +
+           std::to_string(leaders.envs) + "/" + std::to_string(leaders.seed) + " on rank 0";
+  }
+  if (!what.empty()) {
+    throw DistributedError("distributed: rank " + std::to_string(rank) + ": " + what +
+                           "; start every rank with the same options");
+  }
+}
+
+// the metrics a resumed run had written, upgraded to this build's columns
+std::string ResumedMetrics(const std::string& metrics) {
+  if (metrics.compare(0, MetricsHeader().size(), MetricsHeader()) == 0) return metrics;
+  // a run from before the comm_s column: the column added, 0 in its rows
+  std::istringstream in(metrics);
+  std::string line, upgraded = MetricsHeader();
+  std::getline(in, line);
+  while (std::getline(in, line)) upgraded += line + ",0\n";
+  return upgraded;
+}
+
+// resumes `trainer` and `env` from the checkpoint; returns the number of updates done. Refuses a
+// budget below the steps made and a complete run; notes a metrics.csv that disagreed
+int ResumeTrainer(const RunFolder& f, const TrainOptions& o, const std::string& metrics,
+                  int total_updates, long per_update, PpoTrainer* trainer, VecEnv* env) {
+  trainer->Load(f.ckpt.string(), env);
+  const int update = static_cast<int>(trainer->timesteps() / per_update);
+  if (long(total_updates) * per_update < trainer->timesteps()) {
+    throw RunFolderError("--steps " + std::to_string(o.config.learner.total_steps) +
+                         ": below the " + std::to_string(trainer->timesteps()) +
+                         " steps the run in " + f.dir.string() + " has made");
+  }
+  if (f.leader() && update == total_updates && fs::exists(f.dir / "eval.md")) {
+    throw RunFolderError(f.dir.string() + ": the run is complete (" +
+                         std::to_string(trainer->timesteps()) +
+                         " steps); extend it with --resume " + f.dir.string() + " --steps S, S > " +
+                         std::to_string(trainer->timesteps()));
+  }
+  // metrics.csv is rewritten from the checkpoint's copy; say so if the file disagreed
+  std::string on_disk;
+  if (f.leader() && fs::exists(f.dir / "metrics.csv")) {
+    on_disk = ReadFile((f.dir / "metrics.csv").string());
+  }
+  if (f.leader() && on_disk.compare(0, metrics.size(), metrics) != 0) {
+    std::fprintf(stderr,
+                 "note: %s/metrics.csv differs from the checkpoint's record of it; rewritten "
+                 "from the checkpoint\n",
+                 f.dir.c_str());
+  }
+  if (o.progress && f.leader()) {
+    std::fprintf(stderr, "resumed %s at %ld steps (update %d)\n", f.dir.c_str(),
+                 trainer->timesteps(), update);
+  }
+  return update;
+}
+
+// imitation (DAgger) before PPO: the teacher labels, the student learns, one row of
+// imitation.csv per round; returns the seconds it took
+double RunImitation(const RunFolder& f, const TrainOptions& o, Collective* group,
+                    PpoTrainer* trainer, VecEnv* env) {
+  const LearnerConfig& lc = o.config.learner;
+  if (!o.teacher)
+    throw std::invalid_argument("Train: learner.imitation_rounds > 0 needs a teacher");
+  const double t0 = MonotonicSeconds();
+  env->SetTeacher(o.teacher);
+  std::string csv = "round,samples,agreement,fitted_agreement,policy_loss,value_loss,episodes" +
+                    EpisodeColumnsHeader(kFirstOutcomeColumn) + ",collect_s,fit_s\n";
+  for (int round = 0; round < lc.imitation_rounds; ++round) {
+    ImitationMetrics im = trainer->Imitate(env);
+    const std::vector<EpisodeStats> ended = GatherEpisodes(group, env->TakeFinished());
+    const std::vector<double> means = EpisodeMeans(ended);
+    char head[160], tail[64];
+    std::snprintf(head, sizeof(head), "%d,%ld,%.4f,%.4f,%.5f,%.5f,%zu", im.round, im.samples,
+                  im.agreement, im.fitted_agreement, im.policy_loss, im.value_loss, ended.size());
+    std::snprintf(tail, sizeof(tail), ",%.2f,%.2f\n", im.collect_s, im.fit_s);
+    csv += head + EpisodeColumnsRow(means, kFirstOutcomeColumn) + tail;
+    if (f.leader()) WriteFileAtomic((f.dir / "imitation.csv").string(), csv);
+    if (o.progress && f.leader()) {
+      std::fprintf(stderr,
+                   "\rimitation round %d/%d: %ld labels, agreement %.3f (fitted %.3f), "
+                   "episodes %zu: halts %.2f cycle %.1f min   ",
+                   round + 1, lc.imitation_rounds, im.samples, im.agreement, im.fitted_agreement,
+                   ended.size(), MeanOf(means, kHaltsMetric), MeanOf(means, kCycleTimeMetric));
+    }
+  }
+  if (o.progress && f.leader()) std::fprintf(stderr, "\n");
+  env->SetTeacher({});
+  trainer->EndImitation();
+  return MonotonicSeconds() - t0;
+}
+
+// one row of metrics.csv: the update, the means over the recent episodes, the update's losses and
+// times; `comm` the seconds it spent in collectives
+std::string MetricsRow(const UpdateMetrics& m, const std::deque<EpisodeStats>& recent, double sps,
+                       double comm) {
+  const std::vector<double> means =
+      EpisodeMeans(std::vector<EpisodeStats>(recent.begin(), recent.end()));
+  char head[64], tail[384];
+  std::snprintf(head, sizeof(head), "%d,%ld", m.update, m.timesteps);
+  std::snprintf(
+      tail, sizeof(tail), ",%zu,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.3g,%d,%.3f,%.3f,%.1f,%.3f\n",
+      recent.size(), m.policy_loss, m.value_loss, m.entropy, m.approx_kl, m.clip_fraction,
+      m.explained_variance, m.learning_rate, m.epochs, m.collect_s, m.update_s, sps, comm);
+  return head + EpisodeColumnsRow(means, 0) + tail;
+}
+
+// the trained policy and the baselines on the same seeds, never used in training, written into
+// the run folder
+std::vector<EvalResult> EvaluateRun(const RunFolder& f, const Config& config) {
+  const int episodes = config.eval.episodes;
+  const uint64_t seed = config.eval.seed;
+  std::vector<EvalResult> out;
+  out.push_back(
+      Evaluate(config, "trained", ResolvePolicy(f.ckpt.string(), config), episodes, seed, 0));
+  for (std::string name : {"greedy", "proactive-rule"}) {
+    out.push_back(Evaluate(config, name, ResolvePolicy(name, config), episodes, seed, 0));
+  }
+  WriteFileAtomic((f.dir / "eval.md").string(), MarkdownTable(out));
+  for (const EvalResult& r : out) {
+    WriteFileAtomic((f.dir / ("eval." + r.policy + ".json")).string(), ToJson(r));
+  }
+  return out;
+}
+
 }  // namespace
 
 TrainResult Train(const TrainOptions& options) {
@@ -279,202 +479,73 @@ TrainResult Train(const TrainOptions& options) {
   TrainResult result;
   TrainOptions o = options;
   Collective* group = o.group;
-  const int rank = group ? group->rank() : 0, world = group ? group->world_size() : 1;
-  const bool leader = rank == 0;  // the rank that owns the run folder
-  result.rank = rank;
-  result.world_size = world;
-  fs::path dir = o.out_dir;
-  result.run_dir = dir.string();
-  fs::path ckpt = dir / "checkpoint.pt";
+  RunFolder f;
+  f.rank = group ? group->rank() : 0;
+  f.world = group ? group->world_size() : 1;
+  f.dir = o.out_dir;
+  f.ckpt = f.dir / "checkpoint.pt";
+  result.rank = f.rank;
+  result.world_size = f.world;
+  result.run_dir = f.dir.string();
+  if (o.steps > 0) o.config.learner.total_steps = o.steps;
+
+  // the run every rank runs: prepared (or checked, resumed) by the leader, sent to the others
+  auto prepare = [&] {
+    return ToBytes(o.resume ? CheckResumedFolder(f, o.steps, &result)
+                            : PrepareNewFolder(f, o, &result));
+  };
+  const RunState leaders =
+      RunStateFromBytes(f.ckpt.string(), group ? FromRankZero(*group, prepare) : prepare());
+  if (!o.resume && !f.leader()) CheckSameRunAsLeader(o, leaders, f.rank);
   std::string metrics = MetricsHeader();
   std::deque<EpisodeStats> recent;  // the last 100 episodes, for the metrics
-  if (o.steps > 0) o.config.learner.total_steps = o.steps;
-  // the run folder, on the leader: a new one prepared, or a resumed one checked; returns the run
-  // every rank runs (config, envs, seed, world size and, resumed, the metrics so far)
-  auto prepare = [&]() -> std::string {
-    RunState run;
-    if (o.resume) {
-      // a resumed run keeps the config, environments and seed it was started with
-      if (KindOfPath(ckpt.string()) == PathKind::kMissing) {
-        throw CheckpointError(ckpt.string() + ": no checkpoint to resume from");
-      }
-      result.lock =
-          std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
-      run = RunStateFromBytes(ckpt.string(), ReadCheckpointRunState(ckpt.string()));
-      Config trained;
-      ApplyYaml(run.config_yaml, ckpt.string() + " (its config)", &trained);
-      const std::string config_file = (dir / "config.yaml").string();
-      CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
-      std::string run_yaml;
-      try {
-        run_yaml = ReadFile((dir / "run.yaml").string(), "run file");
-      } catch (const IoError& e) {
-        throw RunFolderError(e.what());  // a run folder without its run file is bad input
-      }
-      if (run_yaml != RunYaml(run.envs, run.seed, run.world)) {
-        throw RunFolderError((dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
-                             std::to_string(run.envs) + ", seed " + std::to_string(run.seed) +
-                             "; a run resumes as it started");
-      }
-      if (run.world != world) {
-        throw RunFolderError(ckpt.string() + ": the run was trained on " +
-                             std::to_string(run.world) + " rank(s) of " + std::to_string(run.envs) +
-                             " environments and resumes only on " + std::to_string(run.world) +
-                             " (this launch has " + std::to_string(world) +
-                             "); start it with WORLD_SIZE=" + std::to_string(run.world) +
-                             " (torchrun: --nnodes x --nproc_per_node)");
-      }
-      if (o.steps > 0) trained.learner.total_steps = o.steps;
-      CheckStepBudget(trained.learner.total_steps, trained.learner.n_steps, run.envs, run.world);
-      run.config_yaml = ToYaml(trained);
-    } else {
-      CheckStepBudget(o.config.learner.total_steps, o.config.learner.n_steps, o.envs, world);
-      std::error_code ec;
-      fs::create_directories(dir, ec);
-      if (ec || !fs::is_directory(dir)) {
-        throw IoError("--out " + dir.string() + ": cannot create the run folder (" +
-                      (ec ? ec.message() : "not a directory") + ")");
-      }
-      result.lock =
-          std::make_shared<FileLock>((dir / ".lock").string(), "run folder " + dir.string());
-      PrepareNewRunFolder(dir, o.force);
-      run.config_yaml = ToYaml(o.config);
-      run.envs = o.envs;
-      run.seed = o.seed;
-      run.world = world;
-    }
-    return ToBytes(run);
-  };
-  const std::string run_bytes = group ? FromRankZero(*group, prepare) : prepare();
-  RunState resumed = RunStateFromBytes(ckpt.string(), run_bytes);
-  if (!o.resume && !leader) {
-    // every rank must run the leader's run: the same command line on every machine
-    Config leaders;
-    ApplyYaml(resumed.config_yaml, "rank 0's config", &leaders);
-    std::string what;
-    if (auto d = DifferingKey(o.config, leaders, "")) {
-      what = "key '" + d->first.key + "' is " + d->first.value + " here but " + d->second.value +
-             " on rank 0";
-    } else if (resumed.envs != o.envs || resumed.seed != o.seed) {
-      what = "--envs/--seed " + std::to_string(o.envs) + "/" + std::to_string(o.seed) +
-             " here but " + std::to_string(resumed.envs) + "/" + std::to_string(resumed.seed) +
-             " on rank 0";
-    }
-    if (!what.empty()) {
-      throw DistributedError("distributed: rank " + std::to_string(rank) + ": " + what +
-                             "; start every rank with the same options");
-    }
-  }
   if (o.resume) {
     Config trained;
-    ApplyYaml(resumed.config_yaml, ckpt.string() + " (its config)", &trained);
+    ApplyYaml(leaders.config_yaml, f.ckpt.string() + " (its config)", &trained);
     o.config = trained;
-    o.envs = resumed.envs;
-    o.seed = resumed.seed;
-    metrics = resumed.metrics;
-    if (metrics.compare(0, MetricsHeader().size(), MetricsHeader()) != 0) {
-      // a run from before the comm_s column: the column added, 0 in its rows
-      std::istringstream in(metrics);
-      std::string line, upgraded = MetricsHeader();
-      std::getline(in, line);
-      while (std::getline(in, line)) upgraded += line + ",0\n";
-      metrics = upgraded;
-    }
-    recent.assign(resumed.window.begin(), resumed.window.end());
+    o.envs = leaders.envs;
+    o.seed = leaders.seed;
+    metrics = ResumedMetrics(leaders.metrics);
+    recent.assign(leaders.window.begin(), leaders.window.end());
   }
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
+
   // data-parallel: this rank's slice of the pool of all ranks' environments
-  VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed, rank * o.envs,
-             world * o.envs);
+  VecEnv env(config, o.envs, o.threads > 0 ? o.threads : HardwareThreads(), o.seed, f.rank * o.envs,
+             f.world * o.envs);
   // an asymmetric critic reads the oracle fields after the observation
   env.SetOracleFields(lc.critic_input == CriticInput::kOracle);
   PpoTrainer trainer(lc, ObsDim(config.perception.mode), env.num_actions(), o.seed,
-                     ObservationLayoutName(config.perception.mode), group, rank * o.envs);
-  int update = 0;
-  const long per_update = long(lc.n_steps) * o.envs * world;
+                     ObservationLayoutName(config.perception.mode), group, f.rank * o.envs);
+  const long per_update = long(lc.n_steps) * o.envs * f.world;
   const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
+  int update = 0;
   if (o.resume) {
-    trainer.Load(ckpt.string(), &env);
-    update = static_cast<int>(trainer.timesteps() / per_update);
-    if (long(total_updates) * per_update < trainer.timesteps()) {
-      throw RunFolderError("--steps " + std::to_string(lc.total_steps) + ": below the " +
-                           std::to_string(trainer.timesteps()) + " steps the run in " +
-                           dir.string() + " has made");
-    }
-    if (leader && update == total_updates && fs::exists(dir / "eval.md")) {
-      throw RunFolderError(dir.string() + ": the run is complete (" +
-                           std::to_string(trainer.timesteps()) +
-                           " steps); extend it with "
-                           "--resume " +
-                           dir.string() + " --steps S, S > " + std::to_string(trainer.timesteps()));
-    }
-    // metrics.csv is rewritten from the checkpoint's copy; say so if the file disagreed
-    std::string on_disk;
-    if (leader && fs::exists(dir / "metrics.csv")) {
-      on_disk = ReadFile((dir / "metrics.csv").string());
-    }
-    if (leader && on_disk.compare(0, metrics.size(), metrics) != 0) {
-      std::fprintf(stderr,
-                   "note: %s/metrics.csv differs from the checkpoint's record of it; rewritten "
-                   "from the checkpoint\n",
-                   dir.c_str());
-    }
-    if (o.progress && leader) {
-      std::fprintf(stderr, "resumed %s at %ld steps (update %d)\n", dir.c_str(),
-                   trainer.timesteps(), update);
-    }
+    update = ResumeTrainer(f, o, metrics, total_updates, per_update, &trainer, &env);
   } else {
     env.Reset();
   }
   // the whole run configuration, including the step budget, as resume will use it
-  if (leader) {
-    WriteFileAtomic((dir / "config.yaml").string(), ToYaml(config));
-    WriteFileAtomic((dir / "run.yaml").string(), RunYaml(o.envs, o.seed, world));
-    WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+  if (f.leader()) {
+    WriteFileAtomic((f.dir / "config.yaml").string(), ToYaml(config));
+    WriteFileAtomic((f.dir / "run.yaml").string(), RunYaml(o.envs, o.seed, f.world));
+    WriteFileAtomic((f.dir / "metrics.csv").string(), metrics);
   }
   RunState run;
   run.envs = o.envs;
   run.seed = o.seed;
-  run.world = world;
+  run.world = f.world;
   run.config_yaml = ToYaml(config);
 
   if (!o.resume && lc.imitation_rounds > 0) {
-    // imitation (DAgger) before PPO: the teacher labels, the student learns; one row per round
-    if (!o.teacher) {
-      throw std::invalid_argument("Train: learner.imitation_rounds > 0 needs a teacher");
-    }
-    const double t0 = MonotonicSeconds();
-    env.SetTeacher(o.teacher);
-    std::string csv = "round,samples,agreement,fitted_agreement,policy_loss,value_loss,episodes" +
-                      EpisodeColumnsHeader(kFirstOutcomeColumn) + ",collect_s,fit_s\n";
-    for (int round = 0; round < lc.imitation_rounds; ++round) {
-      ImitationMetrics im = trainer.Imitate(&env);
-      const std::vector<EpisodeStats> ended = GatherEpisodes(group, env.TakeFinished());
-      const std::vector<double> means = EpisodeMeans(ended);
-      char head[160], tail[64];
-      std::snprintf(head, sizeof(head), "%d,%ld,%.4f,%.4f,%.5f,%.5f,%zu", im.round, im.samples,
-                    im.agreement, im.fitted_agreement, im.policy_loss, im.value_loss, ended.size());
-      std::snprintf(tail, sizeof(tail), ",%.2f,%.2f\n", im.collect_s, im.fit_s);
-      csv += head + EpisodeColumnsRow(means, kFirstOutcomeColumn) + tail;
-      if (leader) WriteFileAtomic((dir / "imitation.csv").string(), csv);
-      if (o.progress && leader) {
-        std::fprintf(stderr,
-                     "\rimitation round %d/%d: %ld labels, agreement %.3f (fitted %.3f), "
-                     "episodes %zu: halts %.2f cycle %.1f min   ",
-                     round + 1, lc.imitation_rounds, im.samples, im.agreement, im.fitted_agreement,
-                     ended.size(), MeanOf(means, kHaltsMetric), MeanOf(means, kCycleTimeMetric));
-      }
-    }
-    if (o.progress && leader) std::fprintf(stderr, "\n");
-    env.SetTeacher({});
-    trainer.EndImitation();
-    result.imitation_s = MonotonicSeconds() - t0;
+    result.imitation_s = RunImitation(f, o, group, &trainer, &env);
     // the imitated policy is a checkpoint of its own: a run may stop here (total_steps 0)
     run.metrics = metrics;
-    trainer.Save(ckpt.string(), &env, ToBytes(run));
+    trainer.Save(f.ckpt.string(), &env, ToBytes(run));
   }
 
+  // PPO, one metrics row per update
   const double loop_start = MonotonicSeconds();
   double comm_before = group ? group->comm_s() : 0;
   const long steps_at_start = trainer.timesteps();
@@ -487,29 +558,22 @@ TrainResult Train(const TrainOptions& options) {
       recent.push_back(e);
       if (recent.size() > 100) recent.pop_front();
     }
-    const std::vector<double> means =
-        EpisodeMeans(std::vector<EpisodeStats>(recent.begin(), recent.end()));
-    const double sps = per_update / (m.collect_s + m.update_s);
     // seconds this update spent in collectives (rank 0's; 0 for one process)
     const double comm = group ? group->comm_s() - comm_before : 0;
     comm_before += comm;
-    char head[64], tail[384];
-    std::snprintf(head, sizeof(head), "%d,%ld", update, m.timesteps);
-    std::snprintf(
-        tail, sizeof(tail), ",%zu,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.3g,%d,%.3f,%.3f,%.1f,%.3f\n",
-        recent.size(), m.policy_loss, m.value_loss, m.entropy, m.approx_kl, m.clip_fraction,
-        m.explained_variance, m.learning_rate, m.epochs, m.collect_s, m.update_s, sps, comm);
-    metrics += head + EpisodeColumnsRow(means, 0) + tail;
-    if (leader) WriteFileAtomic((dir / "metrics.csv").string(), metrics);
+    metrics += MetricsRow(m, recent, per_update / (m.collect_s + m.update_s), comm);
+    if (f.leader()) WriteFileAtomic((f.dir / "metrics.csv").string(), metrics);
     if (group && update % config.distributed.check_every == 0) {
       CheckParametersAgree(group, trainer.ParameterHash(), update);
     }
     if (update % lc.checkpoint_every == 0 || update == total_updates) {
       run.metrics = metrics;
       run.window.assign(recent.begin(), recent.end());
-      trainer.Save(ckpt.string(), &env, ToBytes(run));
+      trainer.Save(f.ckpt.string(), &env, ToBytes(run));
     }
-    if (o.progress && leader) {
+    if (o.progress && f.leader()) {
+      const std::vector<double> means =
+          EpisodeMeans(std::vector<EpisodeStats>(recent.begin(), recent.end()));
       double rate = (trainer.timesteps() - steps_at_start) / (MonotonicSeconds() - loop_start);
       double eta = (long(total_updates) * per_update - trainer.timesteps()) / std::max(rate, 1e-9);
       std::fprintf(stderr,
@@ -520,25 +584,11 @@ TrainResult Train(const TrainOptions& options) {
                    MeanOf(means, kHaltsMetric), MeanOf(means, kCycleTimeMetric));
     }
   }
-  if (o.progress && leader) std::fprintf(stderr, "\n");
+  if (o.progress && f.leader()) std::fprintf(stderr, "\n");
   result.timesteps = trainer.timesteps();
   if (group) result.comm_s = group->comm_s();
 
-  if (o.evaluate && leader) {
-    // the trained policy and the baselines on the same seeds, never used in training
-    const int episodes = config.eval.episodes;
-    const uint64_t seed = config.eval.seed;
-    result.evaluation.push_back(
-        Evaluate(config, "trained", ResolvePolicy(ckpt.string(), config), episodes, seed, 0));
-    for (std::string name : {"greedy", "proactive-rule"}) {
-      result.evaluation.push_back(
-          Evaluate(config, name, ResolvePolicy(name, config), episodes, seed, 0));
-    }
-    WriteFileAtomic((dir / "eval.md").string(), MarkdownTable(result.evaluation));
-    for (const EvalResult& r : result.evaluation) {
-      WriteFileAtomic((dir / ("eval." + r.policy + ".json")).string(), ToJson(r));
-    }
-  }
+  if (o.evaluate && f.leader()) result.evaluation = EvaluateRun(f, config);
   result.wall_s = MonotonicSeconds() - start;
   return result;
 }

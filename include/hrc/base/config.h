@@ -46,8 +46,8 @@ struct ProcessConfig {
 // Where the human's motion comes from.
 enum class HumanSource { kFsm, kTrace };
 
-// human.source and human.trace: the FSM, or a recorded trajectory replayed (README "Recorded
-// humans"). Not part of the randomizable operator conditions.
+// human.source and human.trace: the FSM, or a recorded trajectory replayed (docs/perception.md,
+// "Recorded humans"). Not part of the randomizable operator conditions.
 struct HumanSourceConfig {
   HumanSource source = HumanSource::kFsm;
   std::string trace;  // CSV with columns t, x, y and optionally task

@@ -65,7 +65,7 @@ std::string IntentAccuracyMarkdown(const EvalResult& result);
 // Returns the label of intent bin `bin` ("0.0-0.5 s", ..., "4.5+ s", "working").
 std::string IntentBinLabel(int bin);
 
-// Formats one result as JSON (schema in README; "metrics" holds the table's kJsonView
+// Formats one result as JSON ("metrics" holds the metric table's kJsonView
 // metrics) and as CSV (one row per episode; a column per metric of kEpisodeCsvView).
 std::string ToJson(const EvalResult& result);
 std::string ToCsv(const EvalResult& result);

@@ -96,6 +96,12 @@ void SetMetricValue(const EpisodeMetric& metric, double value, Summary* summary)
 // Formats `summary` as a Markdown cell of `metric`, e.g. "25.74 ± 1.20", "0.81", "100%" or "-".
 std::string MetricCell(const EpisodeMetric& metric, const Summary& summary);
 
+// Returns the two header lines of a Markdown table: the `leading` columns, a column per metric
+// of `columns` (its header), then the `trailing` columns.
+std::string MetricTableHeader(const std::vector<std::string>& leading,
+                              const std::vector<const EpisodeMetric*>& columns,
+                              const std::vector<std::string>& trailing);
+
 }  // namespace hrc
 
 #endif  // HRC_EVAL_METRICS_H_

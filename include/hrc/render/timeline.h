@@ -46,7 +46,7 @@ class TimelineRecorder {
 std::string TimelineCsv(const Timeline& timeline);
 
 // Formats the human's part of `timeline` as a trace for human.source: trace (columns t, x, y,
-// task; the README's "Recorded humans" format).
+// task; the format of docs/perception.md, "Recorded humans").
 std::string HumanTraceCsv(const Timeline& timeline);
 
 }  // namespace hrc

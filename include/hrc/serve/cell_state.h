@@ -1,5 +1,5 @@
 // The cell state by name: the observation table's fields in physical units as a JSON object,
-// the wire format between a cell controller and hrc_serve (README "Deploying to a cell"). The
+// the wire format between a cell controller and hrc_serve (docs/serving.md). The
 // server normalizes it with the same table the twin uses, so a remote decision sees exactly the
 // floats a local one does.
 #ifndef HRC_SERVE_CELL_STATE_H_

@@ -1,5 +1,5 @@
 // hrc_serve's engine: a trained scheduling policy behind HTTP/JSON (cpp-httplib), for a cell
-// controller that asks what to do next (README "Deploying to a cell"). Transport-free request
+// controller that asks what to do next (docs/serving.md). Transport-free request
 // handling (Handle) plus a listener.
 #ifndef HRC_SERVE_SERVER_H_
 #define HRC_SERVE_SERVER_H_

@@ -1,6 +1,6 @@
 // The cell sessions of hrc_serve in tracked mode: per cell controller a tracker that receives a
 // real tracker's measurements and the goal-inference filter, advanced by POST /v1/track and read
-// by POST /v1/act (README "Deploying to a cell"). The same tracker and filter code as the twin's
+// by POST /v1/act (docs/serving.md). The same tracker and filter code as the twin's
 // tracked perception, fed the same ticks, so a remote decision sees the floats a local one does.
 #ifndef HRC_SERVE_TRACK_SESSION_H_
 #define HRC_SERVE_TRACK_SESSION_H_

@@ -1,5 +1,6 @@
 // A recorded human trajectory (human.source: trace): positions over time with optional task
-// labels, replayed by the human in place of its FSM (README "Recorded humans"). Immutable.
+// labels, replayed by the human in place of its FSM (docs/perception.md, "Recorded humans").
+// Immutable.
 #ifndef HRC_TWIN_HUMAN_TRACE_H_
 #define HRC_TWIN_HUMAN_TRACE_H_
 
