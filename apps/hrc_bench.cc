@@ -190,15 +190,17 @@ struct PlannerNumbers {
   double median_s = 0, p95_s = 0, max_s = 0;
 };
 
-// times `decisions` decisions of `rollout` over an episode that the greedy policy drives (so
-// every decision is taken from the same states whatever the planner picks)
-PlannerNumbers MeasurePlanner(hrc::Config config, int threads, int decisions, uint64_t seed) {
+// times `decisions` decisions of the planner searching `depth` decisions deep (1: `rollout`,
+// planner.tree_depth: `tree`) over an episode that the greedy policy drives (so every decision
+// is taken from the same states whatever the planner picks)
+PlannerNumbers MeasurePlanner(hrc::Config config, int threads, int decisions, uint64_t seed,
+                              int depth) {
   config.planner.threads = threads;
   auto cell = hrc::CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
   hrc::Env env(cell, planner, config);
   hrc::RolloutPolicy rollout(config.planner, hrc::ResolvePolicy("greedy", config),
-                             hrc::RolloutFuture::kSampled);
+                             hrc::RolloutFuture::kSampled, depth);
   hrc::GreedyPolicy greedy;
   rollout.Reset(seed);
   hrc::ResetResult r = env.Reset(seed);
@@ -567,8 +569,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "planner: decision latency of rollout (K %d, H %g s), 1 and %d threads...\n",
                  config.planner.copies, config.planner.horizon_s, all);
-    PlannerNumbers plan1 = MeasurePlanner(kin, 1, planner_decisions, seed);
-    PlannerNumbers planN = MeasurePlanner(kin, all, planner_decisions, seed);
+    PlannerNumbers plan1 = MeasurePlanner(kin, 1, planner_decisions, seed, 1);
+    PlannerNumbers planN = MeasurePlanner(kin, all, planner_decisions, seed, 1);
+    const int depth = config.planner.tree_depth;
+    std::fprintf(stderr,
+                 "planner: decision latency of tree (depth %d, width %d), 1 and %d threads...\n",
+                 depth, config.planner.tree_width, all);
+    PlannerNumbers tree1 = MeasurePlanner(kin, 1, planner_decisions, seed, depth);
+    PlannerNumbers treeN = MeasurePlanner(kin, all, planner_decisions, seed, depth);
 
     std::fprintf(stderr, "state: snapshot + restore of an environment...\n");
     StateNumbers state_kin = MeasureState(kin, seed), state_dyn = MeasureState(dyn, seed);
@@ -606,6 +614,10 @@ int main(int argc, char** argv) {
                     {"base", "greedy"},
                     {"one_thread", Json(plan1)},
                     {"all_threads", Json(planN)}};
+    j["tree"] = {{"depth", depth},
+                 {"width", config.planner.tree_width},
+                 {"one_thread", Json(tree1)},
+                 {"all_threads", Json(treeN)}};
     j["state"] = {{"snapshot_restore_us_kinematic", state_kin.snapshot_restore_us},
                   {"snapshot_restore_us_dynamic", state_dyn.snapshot_restore_us},
                   {"snapshot_us", state_kin.snapshot_us},

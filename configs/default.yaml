@@ -109,6 +109,10 @@ planner:                    # policies rollout / clairvoyant / belief: model-pre
   work_box_s: 20.7          # the work left minus its nominal robot seconds per piece, box (its
   work_crate_s: 15.2        # move and the tool changes it implies) and crate (measured: greedy
                             # with SSM bypassed, 8 episodes); all 0: no value
+  tree_depth: 2             # tree search (tree, tree-clairvoyant): decisions searched per
+                            # branch, each under SSM (1..4)
+  tree_width: 3             # sequences of each level extended by every valid action (1..9)
+  tree_extend_all: false    # false: only sequences that have not run a productive motion yet
   base: greedy              # continues each branch: greedy, proactive-rule, random or a checkpoint
   threads: 1                # threads for one decision's branches (0: all cores)
 perception:                 # what the policy sees of the human (SSM always uses the true human)

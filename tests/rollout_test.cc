@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -169,6 +170,75 @@ TEST_F(RolloutTest, PlansUnderTheConfigOfTheEpisodeItServes) {
   EXPECT_EQ(Actions(b, &reused, 6), Actions(b, &fresh, 6));
 }
 
+TEST_F(RolloutTest, TreeOfDepthOneIsTheRolloutPlanner) {
+  Config c = Small({"planner.horizon_s=60"});
+  RolloutPolicy rollout(c.planner, Baseline("greedy"), RolloutFuture::kSampled);
+  RolloutPolicy tree(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 1);
+  EXPECT_EQ(Actions(c, &tree, 4), Actions(c, &rollout, 4));
+  EXPECT_THROW(RolloutPolicy(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 0),
+               std::invalid_argument);
+}
+
+TEST_F(RolloutTest, TreeSearchesTheMotionAfterAWaitAndScoresItsBestSequence) {
+  // at the first decision of an episode, with the tree three decisions deep: more branches than
+  // one level, the first actions' scores those of their best sequences, and the decision the
+  // best first action
+  Config c = Small({"planner.horizon_s=60", "planner.tree_width=9"});
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  ResetResult r = env.Reset(8);
+  RolloutPolicy one(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 1);
+  RolloutPolicy three(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 3);
+  one.Reset(8);
+  three.Reset(8);
+  one.Act(env, r.obs, r.action_mask);
+  const int a = three.Act(env, r.obs, r.action_mask);
+  const RolloutDecision& d1 = one.last_decision();
+  const RolloutDecision& d3 = three.last_decision();
+  EXPECT_GT(d3.branches, d1.branches);
+  int valid = 0, non_productive = 0;
+  for (int i = 0; i < kNumActions; ++i) {
+    if (!r.action_mask[i]) continue;
+    ++valid;
+    non_productive += !IsProductive(i);
+    EXPECT_FALSE(std::isnan(d3.score[i])) << i;
+    // a productive first action is not extended: its score is its one-level score, computed
+    // with SSM on until its motion has run (here, as in `one`, the action itself)
+    if (IsProductive(i)) {
+      EXPECT_DOUBLE_EQ(d3.score[i], d1.score[i]) << i;
+    }
+    EXPECT_LE(d3.score[i], d3.score[a]) << i;
+  }
+  ASSERT_GT(non_productive, 0);
+  EXPECT_EQ(d1.branches, valid * c.planner.copies);
+}
+
+TEST_F(RolloutTest, TreeIsDeterministicForASeedAndIndependentOfThreads) {
+  Config c = Small({"planner.horizon_s=45"});
+  PlannerConfig threaded = c.planner;
+  threaded.threads = 3;
+  RolloutPolicy a(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 2);
+  RolloutPolicy t(threaded, Baseline("greedy"), RolloutFuture::kSampled, 2);
+  std::vector<int> first = Actions(c, &a, 5);
+  EXPECT_GT(first.size(), 10u);
+  EXPECT_EQ(Actions(c, &t, 5), first);
+  EXPECT_EQ(Actions(c, &a, 5), first);  // the same instance again, after Reset
+}
+
+TEST_F(RolloutTest, TreeNeverStallsUnderAStrictSsm) {
+  // the whole order under configs/profiles/strict_ssm.yaml's SSM: the rollout planner waits to
+  // the time limit there (seed 1, 2 copies: 238 waits, no success in 60 min, measured); the
+  // tree charges a Wait for the motion it chooses after it, without being told to, and
+  // finishes (33.65 min, measured)
+  Config c =
+      hrc_test::MakeConfig({"ssm.v_human=2.0", "ssm.t_reaction=0.15", "ssm.t_stop=0.3",
+                            "ssm.c_intrusion=0.15", "ssm.slow_margin=0.5", "planner.copies=2"});
+  ASSERT_FALSE(c.planner.charge_next_motion);
+  RolloutPolicy planner(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 2);
+  EpisodeStats stats = RunEpisode(
+      std::make_unique<Env>(hrc_test::Cell(), hrc_test::DefaultPlanner(), c).get(), &planner, 1);
+  EXPECT_TRUE(stats.success) << stats.waits << " waits";
+}
+
 TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
   auto message = [](const std::string& o) {
     try {
@@ -190,6 +260,10 @@ TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
             "--set: key 'planner.safety_window_s' expects a number in [0, 3600], got '-1'");
   EXPECT_EQ(message("planner.work_box_s=nan"),
             "--set: key 'planner.work_box_s' expects a number in [0, 600], got 'nan'");
+  EXPECT_EQ(message("planner.tree_depth=5"),
+            "--set: key 'planner.tree_depth' expects an integer in [1, 4], got '5'");
+  EXPECT_EQ(message("planner.tree_width=0"),
+            "--set: key 'planner.tree_width' expects an integer in [1, 9], got '0'");
 }
 
 }  // namespace

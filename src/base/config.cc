@@ -349,6 +349,10 @@ void AddPlannerKeys(std::vector<Param>* out) {
   p.push_back(Real("planner.work_piece_s", HRC_FIELD(planner.work_piece_s), 0, 600));
   p.push_back(Real("planner.work_box_s", HRC_FIELD(planner.work_box_s), 0, 600));
   p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600));
+  p.push_back(Int("planner.tree_depth", HRC_FIELD(planner.tree_depth), 1, 4));
+  // at most every action (the action table has 9)
+  p.push_back(Int("planner.tree_width", HRC_FIELD(planner.tree_width), 1, 9));
+  p.push_back(Bool("planner.tree_extend_all", HRC_FIELD(planner.tree_extend_all)));
   // a name of the policy registry that acts alone (resolving a planner refuses a planner
   // here, naming this key), or a checkpoint file or run folder
   p.push_back({"planner.base", "greedy | proactive-rule | random | a checkpoint file or run folder",

@@ -33,6 +33,10 @@ const std::vector<RegisteredPolicy>& PolicyRegistry() {
        "the rollout planner on exact copies of the episode (an upper bound, not deployable)"},
       {"belief", PolicyKind::kPlanner, nullptr, RolloutFuture::kBelief,
        "the rollout planner on forks drawn from the goal filter's belief (tracked mode)"},
+      {"tree", PolicyKind::kPlanner, nullptr, RolloutFuture::kSampled,
+       "the tree search: planner.tree_depth decisions deep on sampled forks (deployable)", true},
+      {"tree-clairvoyant", PolicyKind::kPlanner, nullptr, RolloutFuture::kExact,
+       "the tree search on exact copies of the episode (the frontier bound, not deployable)", true},
   };
   return registry;
 }
@@ -67,8 +71,9 @@ PolicyFactory ResolvePolicy(const std::string& name, const Config& config,
     PlannerConfig planner = config.planner;
     const RolloutFuture future = p->future;
     if (future == RolloutFuture::kExact) planner.copies = 1;  // exact copies are all alike
-    return [planner, base_factory, future] {
-      return std::make_unique<RolloutPolicy>(planner, base_factory, future);
+    const int depth = p->tree ? planner.tree_depth : 1;
+    return [planner, base_factory, future, depth] {
+      return std::make_unique<RolloutPolicy>(planner, base_factory, future, depth);
     };
   }
   if (KindOfPath(name) != PathKind::kMissing) {

@@ -1,5 +1,6 @@
 #include "hrc/plan/rollout.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -35,8 +36,12 @@ double WorkValue(const Env& env, const PlannerConfig& planner) {
 
 }  // namespace
 
-RolloutPolicy::RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future)
-    : config_(config), make_base_(std::move(base)), future_(future) {
+RolloutPolicy::RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future,
+                             int depth)
+    : config_(config), make_base_(std::move(base)), future_(future), depth_(depth) {
+  if (depth < 1) throw std::invalid_argument("rollout: search depth below 1");
+  // the tree search charges a Wait or a tool change for the motion it chooses after it
+  if (depth > 1) config_.charge_next_motion = true;
   pool_ = std::make_unique<ThreadPool>(config_.threads);
   for (int w = 0; w < pool_->size(); ++w) base_.push_back(make_base_());
 }
@@ -49,10 +54,8 @@ void RolloutPolicy::Reset(uint64_t seed) {
   decision_ = 0;
 }
 
-double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint64_t human_seed,
-                             long* steps) {
+void RolloutPolicy::StartBranch(int worker, const EnvState& state, uint64_t human_seed) {
   Env& env = *scratch_[worker];
-  Policy& base = *base_[worker];
   if (future_ == RolloutFuture::kExact) {
     env.Restore(state);
   } else {
@@ -64,21 +67,17 @@ double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint
     env.intent_filter().SampleHuman(state.logic.perception.intent, env.twin().state(), &h);
     env.mutable_twin().SetHuman(h);
   }
-  // the base policy's own randomness (random base) follows the branch too
-  base.Reset(human_seed);
-  const double t0 = state.twin.logic.time;
-  const double end = t0 + config_.horizon_s;
-  const double window_end = t0 + config_.safety_window_s;
-  StepResult r = env.Step(action);
-  // with planner.charge_next_motion SSM stays on until the branch's first productive motion has
-  // run under it: a Wait or a tool change is charged for the motion it leads to, so waiting
-  // never dodges the risk
-  bool moved = IsProductive(action) || !config_.charge_next_motion;
-  double score = r.reward;
-  long n = 1;
+}
+
+double RolloutPolicy::Continue(int worker, StepResult r, double score, bool moved, long* steps) {
+  Env& env = *scratch_[worker];
+  Policy& base = *base_[worker];
+  const double end = root_time_ + config_.horizon_s;
+  const double window_end = root_time_ + config_.safety_window_s;
+  long n = 0;
   while (!r.terminated && !r.truncated && env.twin().time() < end) {
     // past the safety window the robot ignores the human: the branch's remaining length is
-    // what the action changed, without the noise of later halts in a sampled future
+    // what the searched actions changed, without the noise of later halts in a sampled future
     if (moved && !env.twin().ssm_bypassed() && env.twin().time() >= window_end) {
       env.mutable_twin().BypassSsm();
     }
@@ -95,8 +94,56 @@ double RolloutPolicy::Branch(int worker, const EnvState& state, int action, uint
       score += WorkValue(env, config_);
     }
   }
-  *steps = n;
+  *steps += n;
   return score;
+}
+
+void RolloutPolicy::Expand(int worker, const Node* parent, int action, int k, bool keep,
+                           Node* node) {
+  Env& env = *scratch_[worker];
+  Policy& base = *base_[worker];
+  const uint64_t seed = BranchSeed(episode_seed_, decision_, k);
+  Prefix& out = node->futures[k];
+  long steps = 0;
+  // the base policy's own randomness (random base) follows the branch too
+  base.Reset(seed);
+  if (!parent) {
+    StartBranch(worker, state_, seed);
+  } else {
+    const Prefix& from = parent->futures[k];
+    if (from.ended) {
+      // the episode ended inside the parent's actions: nothing more to search
+      out.reward = from.reward;
+      out.moved = from.moved;
+      out.ended = true;
+      node->scores[k] = from.reward;
+      node->steps[k] = 0;
+      return;
+    }
+    env.Restore(from.state);
+  }
+  // the searched action, or where it is not valid in this future, the base's
+  int a = action;
+  if (parent) {
+    const ActionMask mask = env.action_mask();
+    if (!mask[a]) a = base.Act(env, env.Observe(), mask);
+  }
+  StepResult r = env.Step(a);
+  ++steps;
+  const double reward = (parent ? parent->futures[k].reward : 0) + r.reward;
+  // with planner.charge_next_motion SSM stays on until the branch's first productive motion has
+  // run under it: a Wait or a tool change is charged for the motion it leads to, so waiting
+  // never dodges the risk
+  const bool moved = (parent && parent->futures[k].moved) || IsProductive(a);
+  out.reward = reward;
+  out.moved = moved;
+  out.ended = r.terminated || r.truncated;
+  if (keep && !out.ended) {
+    env.Snapshot(&out.state);
+    out.mask = r.action_mask;
+  }
+  node->scores[k] = Continue(worker, r, reward, moved || !config_.charge_next_motion, &steps);
+  node->steps[k] = steps;
 }
 
 int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask& mask) {
@@ -127,35 +174,85 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
         "perception.mode=tracked");
   }
   env.Snapshot(&state_);
+  root_time_ = state_.twin.logic.time;
   std::vector<int> actions;
   for (int a = 0; a < kNumActions; ++a) {
     if (mask[a]) actions.push_back(a);
   }
   if (actions.empty()) throw std::invalid_argument("rollout: no valid action at this decision");
   const int copies = config_.copies;
-  const int n = static_cast<int>(actions.size()) * copies;
-  std::vector<double> scores(n);
-  std::vector<long> steps(n);
-  pool_->ParallelFor(n, [&](int i, int worker) {
-    const int a = actions[i / copies], k = i % copies;
-    scores[i] = Branch(worker, state_, a, BranchSeed(episode_seed_, decision_, k), &steps[i]);
-  });
-  // the best mean score; ties: the lowest action index
+
+  // level by level: every valid first action, then the `width` best sequences of each level
+  // extended by every action valid after them in some future
   last_ = RolloutDecision{};
   last_.score.fill(std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::vector<Node>> levels(depth_);
+  std::vector<const Node*> parents = {nullptr};
+  for (int level = 0; level < depth_; ++level) {
+    std::vector<Node>& nodes = levels[level];
+    for (const Node* parent : parents) {
+      std::array<bool, kNumActions> next{};
+      if (!parent) {
+        for (int a : actions) next[a] = true;
+      } else {
+        for (const Prefix& f : parent->futures) {
+          if (f.ended) continue;
+          for (int a = 0; a < kNumActions; ++a) next[a] = next[a] || f.mask[a];
+        }
+      }
+      for (int a = 0; a < kNumActions; ++a) {
+        if (!next[a]) continue;
+        Node n;
+        n.parent = parent;
+        n.first = parent ? parent->first : a;
+        n.action = a;
+        n.level = level;
+        n.futures.resize(copies);
+        n.scores.resize(copies);
+        n.steps.resize(copies);
+        nodes.push_back(std::move(n));
+      }
+    }
+    const bool keep = level + 1 < depth_;
+    const int jobs = static_cast<int>(nodes.size()) * copies;
+    pool_->ParallelFor(jobs, [&](int i, int worker) {
+      Node& n = nodes[i / copies];
+      Expand(worker, n.parent, n.action, i % copies, keep, &n);
+    });
+    for (Node& n : nodes) {
+      double sum = 0;
+      for (int k = 0; k < copies; ++k) {
+        sum += n.scores[k];
+        last_.env_steps += n.steps[k];
+      }
+      n.mean = sum / copies;
+      last_.branches += copies;
+      // a first action scores the best sequence that starts with it
+      double& best = last_.score[n.first];
+      if (std::isnan(best) || n.mean > best) best = n.mean;
+    }
+    if (!keep) break;
+    // the next level extends the `width` best sequences of this one (ties: the earlier) that
+    // have not yet run a productive motion in some future
+    std::vector<const Node*> ranked;
+    for (const Node& n : nodes) {
+      bool open = false;
+      for (const Prefix& f : n.futures) open = open || (!f.ended && !f.moved);
+      if (open || config_.tree_extend_all) ranked.push_back(&n);
+    }
+    std::stable_sort(ranked.begin(), ranked.end(),
+                     [](const Node* x, const Node* y) { return x->mean > y->mean; });
+    if (static_cast<int>(ranked.size()) > config_.tree_width) ranked.resize(config_.tree_width);
+    parents = ranked;
+  }
+  // the best first action; ties: the lowest action index
   double best = -std::numeric_limits<double>::infinity();
-  for (size_t j = 0; j < actions.size(); ++j) {
-    double sum = 0;
-    for (int k = 0; k < copies; ++k) sum += scores[j * copies + k];
-    const double mean = sum / copies;
-    last_.score[actions[j]] = mean;
-    if (mean > best) {
-      best = mean;
-      last_.action = actions[j];
+  for (int a : actions) {
+    if (last_.score[a] > best) {
+      best = last_.score[a];
+      last_.action = a;
     }
   }
-  last_.branches = n;
-  for (long s : steps) last_.env_steps += s;
   ++decision_;
   return last_.action;
 }

@@ -198,8 +198,13 @@ struct PlannerConfig {
   double work_piece_s = 7.25;
   double work_box_s = 20.7;
   double work_crate_s = 15.2;
-  std::string base = "greedy";  // the policy that continues each branch: a baseline or checkpoint
-  int threads = 1;              // threads for the branches of one decision (0: all cores)
+  // the tree search (`tree`, `tree-clairvoyant`): branches search tree_depth decisions (each
+  // under SSM), extending at each level the tree_width best sequences by every valid action
+  int tree_depth = 2;
+  int tree_width = 3;
+  bool tree_extend_all = false;  // false: extend only sequences without a productive motion yet
+  std::string base = "greedy";   // the policy that continues each branch: a baseline or checkpoint
+  int threads = 1;               // threads for the branches of one decision (0: all cores)
 };
 
 // Data-parallel training (hrc_train started by torchrun, or with RANK, WORLD_SIZE, MASTER_ADDR

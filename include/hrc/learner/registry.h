@@ -34,6 +34,7 @@ struct RegisteredPolicy {
   PolicyFactory (*baseline)();  // baselines: their factory
   RolloutFuture future;         // planners: the future their branches see
   const char* doc;              // one line, for help texts
+  bool tree = false;            // planners: search planner.tree_depth decisions, not one
 };
 
 // Returns the registry, in the order help texts list it.

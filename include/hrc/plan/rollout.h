@@ -48,7 +48,10 @@ struct RolloutDecision {
 // `planner.threads` threads.
 class RolloutPolicy : public Policy {
  public:
-  RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future);
+  // `depth` decisions are searched per branch: 1 is the rollout planner, more the tree search
+  // (planner.tree_depth, planner.tree_width).
+  RolloutPolicy(const PlannerConfig& config, PolicyFactory base, RolloutFuture future,
+                int depth = 1);
   ~RolloutPolicy() override;
 
   void Reset(uint64_t seed) override;
@@ -58,12 +61,42 @@ class RolloutPolicy : public Policy {
   const RolloutDecision& last_decision() const { return last_; }
 
  private:
-  // one branch: `action` on a copy of `state`, then the base policy to the horizon
-  double Branch(int worker, const EnvState& state, int action, uint64_t human_seed, long* steps);
+  // a searched sequence of actions in one future: the state after it
+  struct Prefix {
+    EnvState state;      // kept only where a deeper level extends it
+    ActionMask mask{};   // the valid actions after it
+    double reward = 0;   // the sequence's reward
+    bool ended = false;  // the episode ended within it
+    bool moved = false;  // a productive motion ran in it
+  };
+  // a sequence of actions: its parent's, then `action`; per future its prefix and its score
+  // (the sequence, then the base policy to the horizon and the leaf value)
+  struct Node {
+    const Node* parent = nullptr;
+    int first = -1, action = -1;  // the sequence's first and last action
+    int level = 0;                // its length - 1
+    std::vector<Prefix> futures;
+    std::vector<double> scores;
+    std::vector<long> steps;
+    double mean = 0;
+  };
+  // puts worker's scratch environment into the decision's state `state` for the future of
+  // `human_seed` (a fork, an exact copy, or a fork with the human's intent drawn from the belief)
+  void StartBranch(int worker, const EnvState& state, uint64_t human_seed);
+  // future k of `node`: the parent's prefix (or the decision's state) then `action` under SSM
+  // (where `action` is not valid in that future, the base's action), kept in node->futures[k] if
+  // `keep`; then the base policy to the horizon: node->scores[k], node->steps[k]
+  void Expand(int worker, const Node* parent, int action, int k, bool keep, Node* node);
+  // continues worker's scratch environment from `r` with the base policy to the horizon; adds
+  // the rewards and the leaf value to `score` and the steps to `steps`. SSM is bypassed past the
+  // safety window once `moved`, or else once the base's first productive motion has run
+  double Continue(int worker, StepResult r, double score, bool moved, long* steps);
 
   PlannerConfig config_;
   PolicyFactory make_base_;
   RolloutFuture future_;
+  int depth_ = 1;         // searched decisions per branch (1: the rollout planner)
+  double root_time_ = 0;  // the decision's simulated time
   uint64_t episode_seed_ = 0;
   long decision_ = 0;
   std::unique_ptr<ThreadPool> pool_;
