@@ -843,19 +843,29 @@ TEST(HostileTest, ARequestThatArrivesTooSlowlyGets408) {
 
 TEST(HostileTest, ConnectionsBeyondTheLimitGet503) {
   Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--max-connections", "2"});
+  // asks for the health until the answer has `status` (the server counts a connection once its
+  // thread runs, and a closed one once that thread sees it close: no fixed wait is enough on a
+  // loaded machine); the deadline only guards against a hang
+  httplib::Client c = serve.Client();
+  auto health_until = [&](int status) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    httplib::Result r = c.Get("/v1/health");
+    while ((!r || r->status != status) && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      r = c.Get("/v1/health");
+    }
+    return r;
+  };
   // two idle connections hold the limit; a third client is answered at once and closed
   const int a = Connect(serve.port()), b = Connect(serve.port());
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  httplib::Client c = serve.Client();
-  auto r = c.Get("/v1/health");
+  auto r = health_until(503);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 503);
   EXPECT_NE(r->body.find("2 connections are open (--max-connections)"), std::string::npos)
       << r->body;
   close(a);
   close(b);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  r = c.Get("/v1/health");
+  r = health_until(200);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
 }
