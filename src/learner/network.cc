@@ -90,7 +90,8 @@ std::string NetworkSpec::Describe() const {
 }
 
 int InputDim(int obs_dim, const NetworkShape& shape) {
-  return obs_dim + (shape.critic_input == CriticInput::kOracle ? ObsDim(PerceptionMode::kOracle) : 0);
+  return obs_dim +
+         (shape.critic_input == CriticInput::kOracle ? ObsDim(PerceptionMode::kOracle) : 0);
 }
 
 NetworkSpec SpecFor(int obs_dim, int num_actions, const NetworkShape& shape) {
