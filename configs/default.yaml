@@ -97,7 +97,7 @@ eval:                       # the evaluation at the end of hrc_train
   seed: 1000000             # never used in training
   sample_actions: false     # trained policies in every app: false: most likely valid action;
                             # true: sampled from the masked distribution, seeded per episode
-planner:                    # policies rollout / clairvoyant / belief: model-predictive scheduling
+planner:                    # policies rollout / clairvoyant / belief / tree / tree-clairvoyant
   copies: 16                # K: sampled human futures per action (clairvoyant: exact copies)
   horizon_s: 30             # H: simulated seconds each branch runs past the decision
   safety_window_s: 0        # W: seconds from the decision a branch runs under SSM (its first

@@ -1,7 +1,8 @@
 // Model-predictive scheduling on the twin: the `rollout` policy simulates every valid action
 // forward on forks of the twin and picks the best; `clairvoyant` does the same on exact copies
 // (the true human future) and bounds what any scheduler of this action set could reach;
-// `belief` plans on forks whose human intent is drawn from the goal filter (tracked perception).
+// `belief` plans on forks whose human intent is drawn from the goal filter (tracked perception);
+// `tree` and `tree-clairvoyant` search several decisions deep.
 #ifndef HRC_PLAN_ROLLOUT_H_
 #define HRC_PLAN_ROLLOUT_H_
 
@@ -43,6 +44,14 @@ struct RolloutDecision {
 // per task, Human::KeyTaskStreams). Branch seeds depend only on the episode seed, the decision
 // index and the copy, so results do not depend on `planner.threads`. The evaluated environment is
 // only read (Env::Snapshot).
+//
+// With a search depth above 1 (the `tree` planners), each further level extends the
+// `planner.tree_width` best sequences of the level before that have not yet run a productive
+// motion in some future (all of them with `planner.tree_extend_all`) by every action valid after
+// them (open loop: the same action in every future; where it is not valid, the base's action),
+// and a first action scores its best sequence. SSM then stays on until a branch's first
+// productive motion has run (planner.charge_next_motion is implied), so a Wait is charged for
+// the motion the search chooses after it.
 //
 // Not thread-safe: one instance serves one environment; it runs its branches on its own pool of
 // `planner.threads` threads.
