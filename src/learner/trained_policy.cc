@@ -15,7 +15,10 @@ class TrainedPolicy : public Policy {
  public:
   TrainedPolicy(std::shared_ptr<const learner::NetworkSpec> spec,
                 std::shared_ptr<const std::vector<float>> params, bool sample)
-      : spec_(std::move(spec)), params_(std::move(params)), sample_(sample) {}
+      : spec_(std::move(spec)),
+        params_(std::move(params)),
+        sample_(sample),
+        has_value_(!spec_->critic_reads_more()) {}
   int Act(const Env& env, const Observation& obs, const ActionMask& mask) override {
     (void)env;
     const learner::RowDistribution dist = Distribution(obs, mask);
@@ -43,7 +46,7 @@ class TrainedPolicy : public Policy {
   }
   void Reset(uint64_t seed) override { rng_.Seed(seed ^ 0x5a3b1e5eedULL); }
   std::optional<double> Value(const Observation& obs) override {
-    if (spec_->critic_reads_more()) return std::nullopt;  // the critic needs the oracle fields
+    if (!has_value_) return std::nullopt;  // the critic needs the oracle fields
     float v;
     learner::ForwardRow(*spec_, spec_->critic, params_->data(), obs.data(), &v);
     return v;
@@ -62,6 +65,7 @@ class TrainedPolicy : public Policy {
   std::shared_ptr<const learner::NetworkSpec> spec_;
   std::shared_ptr<const std::vector<float>> params_;
   bool sample_;
+  bool has_value_;  // false: the critic read the oracle fields, which a deployed actor lacks
   Rng rng_;
 };
 

@@ -98,8 +98,8 @@ double RolloutPolicy::Continue(int worker, StepResult r, double score, bool move
   return score;
 }
 
-void RolloutPolicy::Expand(int worker, const Node* parent, int action, int k, bool keep,
-                           Node* node) {
+void RolloutPolicy::Expand(int worker, int k, bool keep, Node* node) {
+  const Node* parent = node->parent;
   Env& env = *scratch_[worker];
   Policy& base = *base_[worker];
   const uint64_t seed = BranchSeed(episode_seed_, decision_, k);
@@ -123,7 +123,7 @@ void RolloutPolicy::Expand(int worker, const Node* parent, int action, int k, bo
     env.Restore(from.state);
   }
   // the searched action, or where it is not valid in this future, the base's
-  int a = action;
+  int a = node->action;
   if (parent) {
     const ActionMask mask = env.action_mask();
     if (!mask[a]) a = base.Act(env, env.Observe(), mask);
@@ -206,7 +206,6 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
         n.parent = parent;
         n.first = parent ? parent->first : a;
         n.action = a;
-        n.level = level;
         n.futures.resize(copies);
         n.scores.resize(copies);
         n.steps.resize(copies);
@@ -215,10 +214,8 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
     }
     const bool keep = level + 1 < depth_;
     const int jobs = static_cast<int>(nodes.size()) * copies;
-    pool_->ParallelFor(jobs, [&](int i, int worker) {
-      Node& n = nodes[i / copies];
-      Expand(worker, n.parent, n.action, i % copies, keep, &n);
-    });
+    pool_->ParallelFor(
+        jobs, [&](int i, int worker) { Expand(worker, i % copies, keep, &nodes[i / copies]); });
     for (Node& n : nodes) {
       double sum = 0;
       for (int k = 0; k < copies; ++k) {

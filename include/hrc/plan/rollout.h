@@ -83,7 +83,6 @@ class RolloutPolicy : public Policy {
   struct Node {
     const Node* parent = nullptr;
     int first = -1, action = -1;  // the sequence's first and last action
-    int level = 0;                // its length - 1
     std::vector<Prefix> futures;
     std::vector<double> scores;
     std::vector<long> steps;
@@ -92,10 +91,10 @@ class RolloutPolicy : public Policy {
   // puts worker's scratch environment into the decision's state `state` for the future of
   // `human_seed` (a fork, an exact copy, or a fork with the human's intent drawn from the belief)
   void StartBranch(int worker, const EnvState& state, uint64_t human_seed);
-  // future k of `node`: the parent's prefix (or the decision's state) then `action` under SSM
-  // (where `action` is not valid in that future, the base's action), kept in node->futures[k] if
+  // future k of `node`: its parent's prefix (or the decision's state) then its action under SSM
+  // (where that action is not valid in this future, the base's), kept in node->futures[k] if
   // `keep`; then the base policy to the horizon: node->scores[k], node->steps[k]
-  void Expand(int worker, const Node* parent, int action, int k, bool keep, Node* node);
+  void Expand(int worker, int k, bool keep, Node* node);
   // continues worker's scratch environment from `r` with the base policy to the horizon; adds
   // the rewards and the leaf value to `score` and the steps to `steps`. SSM is bypassed past the
   // safety window once `moved`, or else once the base's first productive motion has run
