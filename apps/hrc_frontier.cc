@@ -1,6 +1,6 @@
 // hrc_frontier: evaluates scheduling policies (each with its own settings, e.g. the planner's
 // trade-off knob) on the same seeds and reports the Pareto front of cycle time against halts
-// and each policy's gap to a bound policy (the clairvoyant planner) at equal or fewer halts.
+// and each policy's gap to a bound policy (the clairvoyant tree search) at equal or fewer halts.
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -12,10 +12,10 @@
 int main(int argc, char** argv) {
   CLI::App app{
       "Evaluate policies on the same seeds: Pareto front of cycle time vs halts and every "
-      "policy's gap to the bound (the clairvoyant planner) at equal or fewer halts."};
+      "policy's gap to the bound (the clairvoyant tree search) at equal or fewer halts."};
   hrc_app::CommonOptions common;
   std::vector<std::string> points;
-  std::string bound = "clairvoyant", csv_path, png_path;
+  std::string bound = "tree-clairvoyant", csv_path, png_path;
   int episodes = 50, threads = 0;
   uint64_t seed = 1000000;
   app.add_option("--point", points,
@@ -23,8 +23,11 @@ int main(int argc, char** argv) {
                      "), checkpoint or run folder, with settings, e.g. "
                      "rollout@reward.lambda=0.01; repeat")
       ->take_all();
-  app.add_option("--bound", bound, "the policy whose points bound the others")
-      ->capture_default_str();
+  CLI::Option* bound_option =
+      app.add_option("--bound", bound,
+                     "the policy (or point name) whose points bound the others; with --replot, "
+                     "given: re-marks the bound rows, absent: keeps the CSV's")
+          ->capture_default_str();
   app.add_option("--episodes", episodes, "episodes per point")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
@@ -92,7 +95,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s %s: %d episodes in %.1f s wall\n", row.label.c_str(),
                    row.spec.SettingLabel().c_str(), episodes, row.result.wall_s);
     }
-    if (replot.empty()) {
+    if (replot.empty() || bound_option->count() > 0) {
       hrc::MarkFrontier(bound, &rows);
     } else {
       hrc::MarkFront(&rows);  // rows may have been gathered from several runs

@@ -255,6 +255,18 @@ TEST(AppsTest, FrontierTablesPlotsAndRefusesBadPoints) {
   while (std::getline(in, line)) ++rows;
   EXPECT_EQ(rows, 3);
   EXPECT_TRUE(std::ifstream(png).good());
+  // a replot keeps the CSV's bound rows; --bound re-marks them (greedy bounds itself: +0.00)
+  Outcome same = RunApp("hrc_frontier --replot " + csv);
+  ASSERT_EQ(same.status, 0) << same.output;
+  EXPECT_EQ(same.output, o.output.substr(o.output.find("| policy |")));
+  Outcome rebound = RunApp("hrc_frontier --replot " + csv + " --bound greedy");
+  ASSERT_EQ(rebound.status, 0) << rebound.output;
+  const size_t greedy_row = rebound.output.find("| greedy | - |");
+  ASSERT_NE(greedy_row, std::string::npos) << rebound.output;
+  const std::string row =
+      rebound.output.substr(greedy_row, rebound.output.find('\n', greedy_row) - greedy_row);
+  EXPECT_NE(row.find("+0.00 min (+0.0%)"), std::string::npos) << row;
+  EXPECT_NE(same.output, rebound.output);
   ExpectError("hrc_frontier --point rollout@planner.horizon_s=0",
               "--point: key 'planner.horizon_s' expects a number in [1, 3600], got '0'");
   ExpectError("hrc_frontier --point nosuch", "--policy 'nosuch': unknown policy");
