@@ -10,7 +10,7 @@ full="planner.horizon_s=3600@planner.safety_window_s=3600"
 $BIN/hrc_frontier --episodes 50 --seed 1000000 --threads 0 --set env.physics=dynamic \
   --point random --point greedy --point proactive-rule \
   --point docs/runs/greedy --point docs/runs/proactive --point docs/runs/robust \
-  --point docs/runs/tracked \
+  --point "PPO tracked|docs/runs/tracked@perception.mode=tracked" \
   --point rollout@reward.lambda=0.02 --point rollout@reward.lambda=0.01 \
   --point rollout@reward.lambda=0.0075 --point rollout@reward.lambda=0.005 \
   --point rollout@reward.lambda=0.002 \
