@@ -82,7 +82,7 @@ learner:                    # Masked PPO (sb3-contrib MaskablePPO defaults unles
   depth: 2                  # hidden layers per head, 1..8
   activation: tanh          # of the hidden layers: tanh | relu
   critic_input: observation # observation | oracle: the critic also reads the oracle fields (an
-                            # asymmetric actor-critic; needs perception.mode: tracked)
+                            # asymmetric actor-critic; needs perception.mode: tracked or seed)
   total_steps: 3000000      # PPO environment steps over all environments (~7 min on 2 cores
                             # with the imitation rounds)
   checkpoint_every: 5       # updates between checkpoints
@@ -117,7 +117,8 @@ planner:                    # policies rollout / clairvoyant / belief / tree / t
   threads: 1                # threads for one decision's branches (0: all cores)
 perception:                 # what the policy sees of the human (SSM always uses the true human)
   mode: oracle              # oracle: the human FSM's destination, task and time left;
-                            # tracked: only a tracker's measurements and goal inference
+                            # tracked: only a tracker's measurements and goal inference;
+                            # seed: the thesis's (true position, velocity, destination; no task)
   noise_std: 0.05           # m, Gaussian noise per measured position coordinate
   latency_s: 0.1            # s from the human being somewhere to its measurement arriving
   rate_hz: 10               # measurements per second (<= 1 / env.control_dt)

@@ -336,6 +336,25 @@ TEST(AppsTest, ServeRefusesBadInputs) {
   EXPECT_NE(o.output.find("\"arrived\""), std::string::npos) << o.output;
 }
 
+TEST(AppsTest, SeedModePrintsItsLayoutAndAnExampleRequest) {
+  // the thesis's observation: the human's position, velocity and target zone, no task
+  Outcome o = RunApp("hrc_eval --obs-table --set perception.mode=seed");
+  EXPECT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("Observation layout 'seed' (perception.mode), 55 floats"),
+            std::string::npos)
+      << o.output;
+  EXPECT_NE(o.output.find("`target_zone`"), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("`activity`"), std::string::npos) << o.output;
+  o = RunApp("hrc_serve --set perception.mode=seed --example-request");
+  EXPECT_EQ(o.status, 0) << o.output;
+  EXPECT_NE(o.output.find("\"target_zone\""), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("\"activity\""), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("\"task_time_left\""), std::string::npos) << o.output;
+  EXPECT_EQ(o.output.find("\"session\""), std::string::npos) << o.output;
+  ExpectError("hrc_serve --set perception.mode=seed --example-track",
+              "--example-track: only in tracked mode");
+}
+
 // the port hrc_serve announces on stderr in `log` (0 until it has)
 int AnnouncedPort(const std::string& log) {
   const std::string text = hrc_test::Slurp(log);

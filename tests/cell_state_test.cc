@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string>
 #include <vector>
 
 #include "hrc/env/env.h"
@@ -30,6 +32,40 @@ TEST_F(CellStateTest, NamedStateNormalizesToTheTwinsObservation) {
     StepResult s = env.Step(greedy.Act(env, obs, mask));
     obs = s.obs;
     mask = s.action_mask;
+  }
+}
+
+TEST_F(CellStateTest, SeedStatesCarryTheHumanWithoutItsTask) {
+  const PerceptionMode mode = PerceptionMode::kSeed;
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(),
+          hrc_test::MakeConfig({"perception.mode=seed"}));
+  GreedyPolicy greedy;
+  ResetResult r = env.Reset(11);
+  Observation obs = r.obs;
+  ActionMask mask = r.action_mask;
+  nlohmann::json state;
+  for (int d = 0; d < 20 && !env.done(); ++d) {
+    // the request a controller sends: every field of the layout, nothing perceived
+    state = nlohmann::json::parse(ActRequest(env, mask)["state"].dump());
+    EXPECT_EQ(state.size(), ObservationTable(mode).size());
+    EXPECT_EQ(ObservationFromCellState(mode, state), obs) << "decision " << d;
+    StepResult s = env.Step(greedy.Act(env, obs, mask));
+    obs = s.obs;
+    mask = s.action_mask;
+  }
+  EXPECT_TRUE(state.contains("position"));
+  EXPECT_TRUE(state.contains("target_zone"));
+  EXPECT_FALSE(state.contains("activity"));
+  EXPECT_FALSE(state.contains("task_time_left"));
+  state["activity"] = std::vector<double>(kNumHumanTasks, 0.0);
+  try {
+    ObservationFromCellState(mode, state);
+    ADD_FAILURE() << "accepted the task";
+  } catch (const RequestError& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_STREQ(e.what(),
+                 "field 'state.activity': unknown (GET /v1/schema lists the fields of layout "
+                 "'seed')");
   }
 }
 
@@ -68,7 +104,8 @@ TEST(CellStateMaskTest, MasksAreBooleansOrBitsWithOneValidAction) {
 }
 
 TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
-  for (PerceptionMode mode : {PerceptionMode::kOracle, PerceptionMode::kTracked}) {
+  for (PerceptionMode mode :
+       {PerceptionMode::kOracle, PerceptionMode::kTracked, PerceptionMode::kSeed}) {
     nlohmann::json s = CellStateSchema(mode);
     EXPECT_EQ(s["layout"], ObservationLayoutName(mode));
     int total = 0, perceived = 0;
@@ -80,7 +117,16 @@ TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
     EXPECT_EQ(total + perceived, ObsDim(mode));
     EXPECT_EQ(perceived > 0, mode == PerceptionMode::kTracked);
     EXPECT_EQ(s.contains("track"), mode == PerceptionMode::kTracked);
+    EXPECT_EQ(s["fields"].size() + s.value("perceived", nlohmann::json::array()).size(),
+              ObservationTable(mode).size());
   }
+  // seed: the oracle's human fields without the task and the time left
+  const nlohmann::json schema = CellStateSchema(PerceptionMode::kSeed);
+  std::set<std::string> seed;
+  for (const auto& f : schema["fields"]) seed.insert(f["name"].get<std::string>());
+  EXPECT_EQ(seed.count("target_zone"), 1u);
+  EXPECT_EQ(seed.count("activity"), 0u);
+  EXPECT_EQ(seed.count("task_time_left"), 0u);
 }
 
 TEST_F(CellStateTest, TrackedStatesLeaveThePerceivedFieldsToTheServer) {

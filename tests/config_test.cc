@@ -53,12 +53,26 @@ TEST(ConfigTest, OutOfRangeValueIsRejected) {
   EXPECT_NE(m.find("'ssm.t_stop' expects a number in [0.02, 2], got '-1'"), std::string::npos) << m;
 }
 
+TEST(ConfigTest, EveryPerceptionModeIsAcceptedAndNamed) {
+  for (const char* name : {"oracle", "tracked", "seed"}) {
+    const Config c = LoadConfig("", {std::string("perception.mode=") + name});
+    EXPECT_STREQ(PerceptionModeName(c.perception.mode), name);
+    // the key reads back as it was set
+    Config back;
+    ApplyYaml(ToYaml(c), "roundtrip", &back);
+    EXPECT_EQ(back.perception.mode, c.perception.mode) << name;
+  }
+  EXPECT_EQ(LoadConfig("", {"perception.mode=seed"}).perception.mode, PerceptionMode::kSeed);
+  EXPECT_STREQ(PerceptionModeName(PerceptionMode::kSeed), "seed");
+}
+
 TEST(ConfigTest, BadPerceptionValuesAreNamed) {
   auto error = [](std::vector<std::string> overrides) {
     return Message([&] { LoadConfig("", overrides); });
   };
   std::string m = error({"perception.mode=camera"});
-  EXPECT_NE(m.find("'perception.mode' expects oracle | tracked, got 'camera'"), std::string::npos)
+  EXPECT_NE(m.find("'perception.mode' expects oracle | tracked | seed, got 'camera'"),
+            std::string::npos)
       << m;
   m = error({"perception.noise_std=-0.1"});
   EXPECT_NE(m.find("'perception.noise_std' expects a number in [0, 1]"), std::string::npos) << m;
@@ -87,6 +101,8 @@ TEST(ConfigTest, OracleCriticNeedsAnObservationWithoutTheOracleFields) {
             std::string::npos)
       << m;
   EXPECT_EQ(error({"learner.critic_input=oracle", "perception.mode=tracked"}), "");
+  // the seed layout lacks the task and the time left: an asymmetric critic may read them
+  EXPECT_EQ(error({"learner.critic_input=oracle", "perception.mode=seed"}), "");
   m = error({"learner.critic_input=privileged"});
   EXPECT_NE(m.find("'learner.critic_input' expects observation | oracle, got 'privileged'"),
             std::string::npos)

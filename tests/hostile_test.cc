@@ -128,6 +128,13 @@ TEST(HostileTest, PerceptionAndTraceMismatchesExitWithTwo) {
                 "/docs/runs/proactive --set perception.mode=tracked --episodes 1",
                 kExitBadInput,
                 {"trained on observation layout 'oracle' (63 floats)", "perception.mode=oracle"});
+  // and under the seed layout (the thesis's observation)
+  ExpectFailure("hrc_eval --policy " HRC_SOURCE_DIR
+                "/docs/runs/proactive --set perception.mode=seed --episodes 1",
+                kExitBadInput,
+                {"trained on observation layout 'oracle' (63 floats), this run uses 'seed' (55 "
+                 "floats)",
+                 "perception.mode=oracle"});
   ExpectFailure("hrc_eval --intent-png x.png --policy greedy --episodes 1", kExitBadInput,
                 {"--intent-png", "perception.mode=tracked"});
   ExpectFailure(

@@ -3,15 +3,21 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <string>
+#include <vector>
 
 #include "hrc/env/env.h"
+#include "hrc/env/policy.h"
 #include "test_util.h"
 
 namespace hrc {
 namespace {
 
+constexpr PerceptionMode kAllModes[] = {PerceptionMode::kOracle, PerceptionMode::kTracked,
+                                        PerceptionMode::kSeed};
+
 TEST(ObservationTest, TablesAddUpAndNamesAreUnique) {
-  for (PerceptionMode mode : {PerceptionMode::kOracle, PerceptionMode::kTracked}) {
+  for (PerceptionMode mode : kAllModes) {
     int total = 0;
     std::set<std::string> names;
     for (const ObsField& f : ObservationTable(mode)) {
@@ -24,6 +30,72 @@ TEST(ObservationTest, TablesAddUpAndNamesAreUnique) {
   // the oracle layout is the one every checkpoint before perception modes was trained on
   EXPECT_EQ(ObsDim(PerceptionMode::kOracle), 63);
   EXPECT_EQ(ObsDim(PerceptionMode::kTracked), 65);
+  EXPECT_EQ(ObsDim(PerceptionMode::kSeed), 55);
+  EXPECT_EQ(ObservationLayoutName(PerceptionMode::kOracle), "oracle");
+  EXPECT_EQ(ObservationLayoutName(PerceptionMode::kTracked), "tracked");
+  EXPECT_EQ(ObservationLayoutName(PerceptionMode::kSeed), "seed");
+}
+
+TEST(ObservationTest, SeedLayoutIsTheOracleLayoutWithoutTheTask) {
+  // the oracle layout minus activity (one-hot over the 7 tasks) and task_time_left
+  EXPECT_EQ(ObsDim(PerceptionMode::kSeed), ObsDim(PerceptionMode::kOracle) - kNumHumanTasks - 1);
+  EXPECT_EQ(kNumHumanTasks, 7);
+  EXPECT_EQ(FieldOffset(PerceptionMode::kSeed, "activity"), -1);
+  EXPECT_EQ(FieldOffset(PerceptionMode::kSeed, "task_time_left"), -1);
+  for (const char* kept : {"position", "velocity", "target_zone", "walking", "separation",
+                           "dx_to_robot", "feeder_level", "slow_distance"}) {
+    EXPECT_GE(FieldOffset(PerceptionMode::kSeed, kept), 0) << kept;
+  }
+  // every seed field is the oracle field of that name, in the oracle's order
+  const std::vector<ObsField>& oracle = ObservationTable(PerceptionMode::kOracle);
+  size_t next = 0;
+  for (const ObsField& f : ObservationTable(PerceptionMode::kSeed)) {
+    while (next < oracle.size() && std::string(oracle[next].name) != f.name) ++next;
+    ASSERT_LT(next, oracle.size()) << f.name << " is not an oracle field, or out of order";
+    const ObsField& o = oracle[next];
+    EXPECT_STREQ(f.group, o.group) << f.name;
+    EXPECT_EQ(f.size, o.size) << f.name;
+    EXPECT_EQ(f.lo, o.lo) << f.name;
+    EXPECT_EQ(f.hi, o.hi) << f.name;
+    EXPECT_EQ(f.clipped, o.clipped) << f.name;
+    EXPECT_EQ(f.fill, o.fill) << f.name;
+  }
+}
+
+TEST(ObservationTest, SeedFieldsHoldTheOracleValuesOfTheSameState) {
+  // the perception mode does not change the episode: both environments run the same states
+  Env seed(hrc_test::Cell(), hrc_test::DefaultPlanner(),
+           hrc_test::MakeConfig({"perception.mode=seed"}));
+  Env oracle(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
+  ResetResult rs = seed.Reset(4);
+  ResetResult ro = oracle.Reset(4);
+  ASSERT_EQ(rs.obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kSeed)));
+  GreedyPolicy greedy;
+  const int seed_dim = ObsDim(PerceptionMode::kSeed);
+  const int oracle_dim = ObsDim(PerceptionMode::kOracle);
+  std::vector<float> s_obs(seed_dim), o_obs(oracle_dim), o_same(oracle_dim);
+  std::vector<double> s_raw(seed_dim), o_raw(oracle_dim);
+  bool walked = false;
+  for (int d = 0; d < 12 && !seed.done(); ++d) {
+    seed.Observe(s_obs.data(), s_raw.data());
+    oracle.Observe(o_obs.data(), o_raw.data());
+    seed.ObserveOracle(o_same.data());
+    EXPECT_EQ(o_same, o_obs) << "decision " << d;
+    walked = walked || o_raw[FieldOffset(PerceptionMode::kOracle, "walking")] == 1;
+    int k = 0;
+    for (const ObsField& f : ObservationTable(PerceptionMode::kSeed)) {
+      const int at = FieldOffset(PerceptionMode::kOracle, f.name);
+      ASSERT_GE(at, 0) << f.name;
+      for (int i = 0; i < f.size; ++i, ++k) {
+        EXPECT_EQ(s_raw[k], o_raw[at + i]) << f.name << "[" << i << "], decision " << d;
+        EXPECT_EQ(s_obs[k], o_obs[at + i]) << f.name << "[" << i << "], decision " << d;
+      }
+    }
+    const int action = greedy.Act(seed, rs.obs, seed.action_mask());
+    rs.obs = seed.Step(action).obs;
+    oracle.Step(action);
+  }
+  EXPECT_TRUE(walked) << "the human never walked at a decision: a weak test";
 }
 
 TEST(ObservationTest, TrackedLayoutHoldsNoFsmInternals) {
@@ -40,11 +112,18 @@ TEST(ObservationTest, TrackedLayoutHoldsNoFsmInternals) {
 }
 
 TEST(ObservationTest, MarkdownHasARowPerField) {
-  std::string md = ObservationTableMarkdown();
-  size_t rows = 0;
-  for (char c : md) rows += c == '\n';
-  EXPECT_EQ(rows, ObservationTable().size() + 2);
-  EXPECT_NE(md.find("`speed_override`"), std::string::npos);
+  for (PerceptionMode mode : kAllModes) {
+    std::string md = ObservationTableMarkdown(mode);
+    size_t rows = 0;
+    for (char c : md) rows += c == '\n';
+    EXPECT_EQ(rows, ObservationTable(mode).size() + 2) << ObservationLayoutName(mode);
+    EXPECT_NE(md.find("`speed_override`"), std::string::npos);
+  }
+  EXPECT_EQ(ObservationTableMarkdown(), ObservationTableMarkdown(PerceptionMode::kOracle));
+  const std::string seed = ObservationTableMarkdown(PerceptionMode::kSeed);
+  EXPECT_NE(seed.find("`target_zone`"), std::string::npos);
+  EXPECT_EQ(seed.find("`activity`"), std::string::npos);
+  EXPECT_EQ(seed.find("`task_time_left`"), std::string::npos);
 }
 
 TEST(ObservationTest, NormalizationMapsRangeOntoMinusOneOne) {
@@ -75,8 +154,8 @@ TEST(ObservationTest, NormalizationMapsRangeOntoMinusOneOne) {
 }
 
 TEST(ObservationTest, PerceivedFieldsAndGroupsFillWithoutATwin) {
-  // perceived: exactly tracked mode's human and intent fields
-  for (PerceptionMode mode : {PerceptionMode::kOracle, PerceptionMode::kTracked}) {
+  // perceived: exactly tracked mode's human and intent fields (oracle and seed read the twin)
+  for (PerceptionMode mode : kAllModes) {
     for (const ObsField& f : ObservationTable(mode)) {
       const std::string g = f.group;
       EXPECT_EQ(IsPerceived(mode, f),
@@ -87,6 +166,9 @@ TEST(ObservationTest, PerceivedFieldsAndGroupsFillWithoutATwin) {
   EXPECT_EQ(FieldOffset(PerceptionMode::kOracle, "tcp_position"), 0);
   EXPECT_EQ(FieldOffset(PerceptionMode::kOracle, "rail_position"), 3);
   EXPECT_EQ(FieldOffset(PerceptionMode::kTracked, "no_such_field"), -1);
+  for (const ObsField& f : ObservationTable(PerceptionMode::kSeed)) {
+    EXPECT_FALSE(IsPerceived(PerceptionMode::kSeed, f)) << f.name;
+  }
   // the line and perceived groups from a context without a twin, at their offsets
   const PerceptionMode mode = PerceptionMode::kTracked;
   ProcessConfig process;

@@ -325,6 +325,25 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   const std::string v1 = HRC_SOURCE_DIR "/tests/data/checkpoint_v1.pt";
   m = CheckpointError([&] { TrainedPolicyFactory(v1, false, PerceptionMode::kTracked); });
   EXPECT_NE(m.find("trained on observation layout 'oracle' (63 floats)"), std::string::npos) << m;
+  m = CheckpointError([&] { TrainedPolicyFactory(v1, false, PerceptionMode::kSeed); });
+  EXPECT_NE(m.find("trained on observation layout 'oracle' (63 floats), this run uses 'seed' (55 "
+                   "floats); set perception.mode=oracle"),
+            std::string::npos)
+      << m;
+  // a seed checkpoint runs in seed mode only
+  PpoTrainer seed(SmallConfig(), ObsDim(PerceptionMode::kSeed), kNumActions, 0, "seed");
+  const std::string seed_file = dir + "/seed.pt";
+  seed.Save(seed_file, nullptr);
+  EXPECT_NO_THROW(TrainedPolicyFactory(seed_file, false, PerceptionMode::kSeed));
+  m = CheckpointError([&] { TrainedPolicyFactory(seed_file); });
+  EXPECT_NE(m.find(seed_file + ": trained on observation layout 'seed' (55 floats), this run uses "
+                               "'oracle' (63 floats); set perception.mode=seed"),
+            std::string::npos)
+      << m;
+  m = CheckpointError([&] { TrainedPolicyFactory(seed_file, false, PerceptionMode::kTracked); });
+  EXPECT_NE(m.find("trained on observation layout 'seed' (55 floats), this run uses 'tracked'"),
+            std::string::npos)
+      << m;
 }
 
 TEST(PpoTest, CommittedVersionOneCheckpointStillEvaluates) {
@@ -406,31 +425,34 @@ TEST(PpoTest, EveryForwardPathGivesTheSameActionAndValue) {
       << m;
 }
 
-TEST(PpoTest, AsymmetricCriticTrainsOnOracleFieldsAndDeploysTheActorAlone) {
+// trains an asymmetric actor-critic on `mode`'s observation (a layout without some oracle field)
+// and checks the rows, the deployed actor and the refusal of a symmetric trainer
+void CheckAsymmetricCritic(PerceptionMode mode) {
   Config c = ShortTraining();
-  c.perception.mode = PerceptionMode::kTracked;
+  c.perception.mode = mode;
   c.learner.critic_input = CriticInput::kOracle;
-  const int tracked = ObsDim(PerceptionMode::kTracked);
-  // the rows: the tracked observation, then the oracle layout's fields of the same state
+  const int obs_dim = ObsDim(mode);
+  const std::string layout = ObservationLayoutName(mode);
+  // the rows: the mode's observation, then the oracle layout's fields of the same state
   VecEnv env(c, 2, 1, 5);
   env.SetOracleFields(true);
-  ASSERT_EQ(env.obs_dim(), tracked + kOracleDim);
+  ASSERT_EQ(env.obs_dim(), obs_dim + kOracleDim);
   env.Reset();
   Env same(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
   const Observation first = same.Reset(5).obs;  // environment 0's first seed
   std::vector<float> oracle(kOracleDim);
   same.ObserveOracle(oracle.data());
   const float* row = env.obs();
-  EXPECT_EQ(std::vector<float>(row, row + tracked), std::vector<float>(first.begin(), first.end()));
-  EXPECT_EQ(std::vector<float>(row + tracked, row + tracked + kOracleDim), oracle);
+  EXPECT_EQ(std::vector<float>(row, row + obs_dim), std::vector<float>(first.begin(), first.end()));
+  EXPECT_EQ(std::vector<float>(row + obs_dim, row + obs_dim + kOracleDim), oracle);
 
-  const std::string path = testing::TempDir() + "/asymmetric.pt";
-  PpoTrainer trainer(c.learner, tracked, kNumActions, 5, "tracked");
+  const std::string path = testing::TempDir() + "/asymmetric_" + layout + ".pt";
+  PpoTrainer trainer(c.learner, obs_dim, kNumActions, 5, layout);
   const UpdateMetrics m = trainer.Iterate(&env);
   EXPECT_TRUE(std::isfinite(m.value_loss));
   trainer.Save(path, &env);
-  // the deployed actor reads the tracked observation alone and has no value
-  auto policy = TrainedPolicyFactory(path, false, PerceptionMode::kTracked)();
+  // the deployed actor reads the mode's observation alone and has no value
+  auto policy = TrainedPolicyFactory(path, false, mode)();
   const ActionMask mask = same.action_mask();
   uint8_t bytes[kNumActions];
   for (int a = 0; a < kNumActions; ++a) bytes[a] = mask[a];
@@ -444,12 +466,21 @@ TEST(PpoTest, AsymmetricCriticTrainsOnOracleFieldsAndDeploysTheActorAlone) {
   // a trainer whose critic reads the observation refuses it, naming the key
   LearnerConfig symmetric = c.learner;
   symmetric.critic_input = CriticInput::kObservation;
-  PpoTrainer other(symmetric, tracked, kNumActions, 5, "tracked");
+  PpoTrainer other(symmetric, obs_dim, kNumActions, 5, layout);
   VecEnv plain(c, 2, 1, 5);
   const std::string msg = CheckpointError([&] { other.Load(path, &plain); });
   EXPECT_NE(msg.find("critic reads 'oracle'; expected 'observation' (learner.critic_input)"),
             std::string::npos)
       << msg;
+}
+
+TEST(PpoTest, AsymmetricCriticTrainsOnOracleFieldsAndDeploysTheActorAlone) {
+  CheckAsymmetricCritic(PerceptionMode::kTracked);
+}
+
+TEST(PpoTest, AsymmetricCriticWorksOnTheSeedLayout) {
+  // seed lacks the oracle's task and time left: its critic may read them as tracked's does
+  CheckAsymmetricCritic(PerceptionMode::kSeed);
 }
 
 TEST(PpoTest, SampledPolicyFollowsTheMaskedDistribution) {

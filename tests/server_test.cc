@@ -240,6 +240,44 @@ TEST_F(ServerTest, SchemaListsTheTableFieldsAndActions) {
   EXPECT_EQ(schema["actions"].size(), static_cast<size_t>(kNumActions));
 }
 
+TEST_F(ServerTest, SeedPolicyDecidesFromTheCellStateAlone) {
+  // an untrained checkpoint of the seed layout: the server answers as the local policy does
+  const Config config = hrc_test::MakeConfig({"perception.mode=seed"});
+  const std::string file = testing::TempDir() + "/server_test_seed.pt";
+  PpoTrainer(config.learner, ObsDim(PerceptionMode::kSeed), kNumActions, 3, "seed")
+      .Save(file, nullptr);
+  ServerOptions o;
+  o.policy = file;
+  Running s(o, config);
+  httplib::Client c = s.Client();
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  ResetResult r = env.Reset(6);
+  const nlohmann::json act = ActRequest(env, r.action_mask);
+  EXPECT_FALSE(act["state"].contains("activity"));
+  auto [ok, reply] = Post(c, act.dump());
+  ASSERT_EQ(ok, 200) << reply;
+  std::unique_ptr<Policy> local = TrainedPolicyFactory(file, false, PerceptionMode::kSeed)();
+  EXPECT_EQ(nlohmann::json::parse(reply)["action"].get<int>(),
+            local->Act(env, r.obs, r.action_mask));
+  // the schema and health name the layout; nothing is perceived, there are no sessions
+  nlohmann::json schema = nlohmann::json::parse(c.Get("/v1/schema")->body);
+  EXPECT_EQ(schema["layout"], "seed");
+  EXPECT_EQ(schema["fields"].size(), ObservationTable(PerceptionMode::kSeed).size());
+  EXPECT_FALSE(schema.contains("perceived"));
+  EXPECT_EQ(nlohmann::json::parse(c.Get("/v1/health")->body)["layout"], "seed");
+  auto [conflict, message] = Post(c, "{\"session\": \"cell-1\"}", "/v1/track");
+  EXPECT_EQ(conflict, 409);
+  EXPECT_NE(message.find("observes in seed mode"), std::string::npos) << message;
+  // an oracle request (with the task) is refused, naming the field
+  auto [refused, why] = Post(c, GoodRequest().dump());
+  EXPECT_EQ(refused, 422);
+  EXPECT_NE(why.find("field 'state.activity': unknown"), std::string::npos) << why;
+  // an oracle-layout server refuses the seed checkpoint
+  ServerOptions wrong;
+  wrong.policy = file;
+  EXPECT_THROW(PolicyServer(hrc_test::MakeConfig(), wrong), CheckpointError);
+}
+
 TEST_F(ServerTest, TrackedPolicyDecidesFromItsSessionsGoalFilter) {
   const Config config = hrc_test::MakeConfig({"perception.mode=tracked"});
   ServerOptions o;

@@ -23,6 +23,11 @@ constexpr std::array<std::pair<const char*, Activation>, 2> kActivationNames = {
 // the names of learner.critic_input
 constexpr std::array<std::pair<const char*, CriticInput>, 2> kCriticInputNames = {
     {{"observation", CriticInput::kObservation}, {"oracle", CriticInput::kOracle}}};
+// the names of perception.mode
+constexpr std::array<std::pair<const char*, PerceptionMode>, 3> kPerceptionModeNames = {
+    {{"oracle", PerceptionMode::kOracle},
+     {"tracked", PerceptionMode::kTracked},
+     {"seed", PerceptionMode::kSeed}}};
 
 // the name of `value` in `names` ("?" if it has none)
 template <typename E, size_t N>
@@ -373,9 +378,9 @@ void AddDistributedKeys(std::vector<Param>* out) {
 
 void AddPerceptionKeys(std::vector<Param>* out) {
   std::vector<Param>& p = *out;
-  p.push_back(Enum<PerceptionMode>(
-      "perception.mode", HRC_FIELD(perception.mode),
-      {{"oracle", PerceptionMode::kOracle}, {"tracked", PerceptionMode::kTracked}}));
+  p.push_back(Enum<PerceptionMode>("perception.mode", HRC_FIELD(perception.mode),
+                                   std::vector<std::pair<std::string, PerceptionMode>>(
+                                       kPerceptionModeNames.begin(), kPerceptionModeNames.end())));
   p.push_back(Real("perception.noise_std", HRC_FIELD(perception.noise_std), 0, 1));
   p.push_back(Real("perception.latency_s", HRC_FIELD(perception.latency_s), 0, 2));
   p.push_back(Real("perception.rate_hz", HRC_FIELD(perception.rate_hz), 0.5, 250));
@@ -544,9 +549,7 @@ bool CriticInputFromName(const std::string& name, CriticInput* out) {
   return ValueOf(kCriticInputNames, name, out);
 }
 
-const char* PerceptionModeName(PerceptionMode mode) {
-  return mode == PerceptionMode::kTracked ? "tracked" : "oracle";
-}
+const char* PerceptionModeName(PerceptionMode mode) { return NameOf(kPerceptionModeNames, mode); }
 
 void ApplyYaml(const std::string& text, const std::string& source, Config* config) {
   YAML::Node root;
@@ -662,8 +665,8 @@ void Validate(const Config& c) {
       c.perception.mode == PerceptionMode::kOracle) {
     throw ConfigError(
         "config: key 'learner.critic_input' is oracle but perception.mode is oracle, whose "
-        "observation already holds the oracle fields; set perception.mode=tracked for an "
-        "asymmetric actor-critic, or learner.critic_input=observation");
+        "observation already holds the oracle fields; set perception.mode=tracked (or seed) for "
+        "an asymmetric actor-critic, or learner.critic_input=observation");
   }
   // the tracker measures at control ticks and holds the measurements still in flight
   const PerceptionConfig& pc = c.perception;

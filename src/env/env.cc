@@ -198,12 +198,13 @@ Observation Env::Observe() const {
 
 void Env::Observe(float* out, double* raw_out) const {
   ObsContext context = obs_context();
+  context.mode = config_.perception.mode;
   TrackerView view;
   IntentEstimate intent;
+  // oracle and seed mode read the twin; tracked mode the tracker and the goal filter
   if (config_.perception.mode == PerceptionMode::kTracked) {
     view = tracker_view();
     intent = intent_.Estimate(s_.perception.intent, view, twin_.state());
-    context.mode = PerceptionMode::kTracked;
     context.tracker = &view;
     context.intent = &intent;
     context.rail_x = twin_.rail_x();

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 namespace hrc {
 namespace {
@@ -17,7 +18,7 @@ void OneHot(int index, int n, double* raw) {
   for (int i = 0; i < n; ++i) raw[i] = i == index ? 1 : 0;
 }
 
-// the fields both modes share before the human's: robot, line, process
+// the fields every mode shares before the human's: robot, line, process
 // (built on first use: other translation units may ask during their static initialization)
 const std::vector<ObsField>& CellFields() {
   static const std::vector<ObsField> fields = {
@@ -107,6 +108,32 @@ const std::vector<ObsField>& OracleHuman() {
   return fields;
 }
 
+// seed mode: the published reference's (the thesis's) view of the human: its true position,
+// velocity and target zone, without the task and the time left in it; walking, separation and
+// dx_to_robot stay, functions of what the thesis observed
+// (built on first use: other translation units may ask during their static initialization)
+const std::vector<ObsField>& SeedHuman() {
+  static const std::vector<ObsField> fields = [] {
+    std::vector<ObsField> out;
+    for (ObsField f : OracleHuman()) {
+      const std::string name = f.name;
+      if (name == "activity" || name == "task_time_left") continue;
+      if (name == "walking") {
+        f.doc = "the human is walking (else working; a function of its position and target)";
+      } else if (name == "separation") {
+        f.doc =
+            "SSM separation robot-human (m; a function of the human's position and the robot "
+            "pose)";
+      } else if (name == "dx_to_robot") {
+        f.doc = "human x minus rail x (m; a function of the human's position)";
+      }
+      out.push_back(f);
+    }
+    return out;
+  }();
+  return fields;
+}
+
 // tracked mode: what a tracker and goal inference give (no FSM internals)
 const TrackerView& T(const ObsContext& c) { return *c.tracker; }
 const IntentEstimate& I(const ObsContext& c) { return *c.intent; }
@@ -149,7 +176,7 @@ const std::vector<ObsField>& TrackedHuman() {
   return fields;
 }
 
-// the fields both modes share after the human's: time, SSM
+// the fields every mode shares after the human's: time, SSM
 // (built on first use: other translation units may ask during their static initialization)
 const std::vector<ObsField>& TailFields() {
   static const std::vector<ObsField> fields = {
@@ -195,13 +222,31 @@ const std::vector<ObsField>& ObservationTable(PerceptionMode mode) {
       Concat({&CellFields(), &OracleHuman(), &TailFields()});
   static const std::vector<ObsField> tracked =
       Concat({&CellFields(), &TrackedHuman(), &TailFields()});
-  return mode == PerceptionMode::kTracked ? tracked : oracle;
+  static const std::vector<ObsField> seed = Concat({&CellFields(), &SeedHuman(), &TailFields()});
+  switch (mode) {
+    case PerceptionMode::kOracle:
+      return oracle;
+    case PerceptionMode::kTracked:
+      return tracked;
+    case PerceptionMode::kSeed:
+      return seed;
+  }
+  throw std::logic_error("ObservationTable: unknown perception mode");
 }
 
 int ObsDim(PerceptionMode mode) {
   static const int oracle = SizeOf(ObservationTable(PerceptionMode::kOracle));
   static const int tracked = SizeOf(ObservationTable(PerceptionMode::kTracked));
-  return mode == PerceptionMode::kTracked ? tracked : oracle;
+  static const int seed = SizeOf(ObservationTable(PerceptionMode::kSeed));
+  switch (mode) {
+    case PerceptionMode::kOracle:
+      return oracle;
+    case PerceptionMode::kTracked:
+      return tracked;
+    case PerceptionMode::kSeed:
+      return seed;
+  }
+  throw std::logic_error("ObsDim: unknown perception mode");
 }
 
 bool IsPerceived(PerceptionMode mode, const ObsField& f) {

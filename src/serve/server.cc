@@ -190,8 +190,9 @@ struct PolicyServer::Impl {
   }
 
   // the observation of an act request's cell state; tracked mode adds what its session perceives
+  // (oracle and seed mode perceive nothing: the state holds every field)
   Observation ActObservation(const nlohmann::json& request) {
-    if (mode == PerceptionMode::kOracle) return ObservationFromCellState(mode, request["state"]);
+    if (mode != PerceptionMode::kTracked) return ObservationFromCellState(mode, request["state"]);
     const auto session = request.find("session");
     if (session == request.end()) {
       throw RequestError(422,
@@ -208,9 +209,10 @@ struct PolicyServer::Impl {
 
   HttpReply Track(const std::string& body) {
     if (!sessions) {
-      throw RequestError(409,
-                         "/v1/track: the served policy observes in oracle mode (no goal filter); "
-                         "serve a tracked-mode policy (perception.mode=tracked)");
+      throw RequestError(409, "/v1/track: the served policy observes in " +
+                                  ObservationLayoutName(mode) +
+                                  " mode (no goal filter); serve a tracked-mode policy "
+                                  "(perception.mode=tracked)");
     }
     return Json(
         sessions->Track(TrackRequestFromJson(Parse(body), config.process), MonotonicSeconds()));

@@ -217,13 +217,16 @@ struct DistributedConfig {
 // The most tracker measurements in flight at once (perception.latency_s x perception.rate_hz).
 inline constexpr int kMaxMeasurementsInFlight = 60;
 
-// What the policy sees of the human (the SSM always uses the true human volume).
-enum class PerceptionMode { kOracle, kTracked };
+// What the policy sees of the human (the SSM always uses the true human volume): the human
+// FSM's internals (oracle), a tracker and goal inference (tracked), or the published reference's
+// observation, the true position, velocity and target zone without the task (seed).
+enum class PerceptionMode { kOracle, kTracked, kSeed };
 
 // The human tracker and the goal-inference filter of `tracked` mode (docs/DESIGN.md#perception).
 struct PerceptionConfig {
   // oracle: the observation reads the human FSM (destination, task, time left); tracked: only
-  // the tracker's measurements and the goal-inference filter's estimates
+  // the tracker's measurements and the goal-inference filter's estimates; seed: the thesis's
+  // observation (the FSM's position, velocity and destination; no task, no time left)
   PerceptionMode mode = PerceptionMode::kOracle;
   double noise_std = 0.05;      // m, Gaussian noise per position coordinate
   double latency_s = 0.1;       // s from the human being somewhere to the measurement arriving
@@ -322,6 +325,7 @@ Config DrawRandomized(const Config& config, uint64_t seed);
 std::string ToYaml(const Config& config);
 
 const char* PhysicsName(Physics physics);
+// Returns the name of `mode` as perception.mode spells it ("oracle", "tracked", "seed").
 const char* PerceptionModeName(PerceptionMode mode);
 
 // Returns the name of `a` as learner.activation spells it ("tanh", "relu").

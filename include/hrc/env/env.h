@@ -200,7 +200,7 @@ class Env {
   void ObserveOracle(float* out) const;
 
   // Returns what the tracker reports and the goal-inference estimate now (tracked mode; in
-  // oracle mode the tracker and filter do not run and these hold their reset values).
+  // oracle and seed mode the tracker and filter do not run and these hold their reset values).
   TrackerView tracker_view() const;
   IntentEstimate intent_estimate() const;
   // Returns the goal-inference filter (tracked mode runs it every tick).

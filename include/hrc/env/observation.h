@@ -54,18 +54,21 @@ inline constexpr char kIntentGroup[] = "intent";
 // Returns whether field `f` of `mode`'s table is perceived: tracked mode's human and intent
 // fields, filled from the tracker's report, the goal-inference estimate and the rail position.
 // A cell controller does not send them to hrc_serve: the server fills them from its session's
-// tracker and goal filter.
+// tracker and goal filter. Oracle and seed mode read the twin and perceive nothing.
 bool IsPerceived(PerceptionMode mode, const ObsField& f);
 
-// Returns the observation table of `mode`, in layout order. Both modes share the robot, line,
+// Returns the observation table of `mode`, in layout order. Every mode shares the robot, line,
 // process, time and SSM fields; oracle mode reads the human FSM (destination, task, time left),
-// tracked mode only the tracker and the goal-inference filter.
+// tracked mode only the tracker and the goal-inference filter, seed mode the published
+// reference's (the thesis's) human fields: the oracle's without the task (`activity`) and the
+// time left in it (`task_time_left`), keeping position, velocity, target zone and walking,
+// separation and dx_to_robot (functions of the position and velocity the thesis observed).
 const std::vector<ObsField>& ObservationTable(PerceptionMode mode = PerceptionMode::kOracle);
 
 // Returns the number of floats in the observation of `mode` (the sum of its table's sizes).
 int ObsDim(PerceptionMode mode);
 
-// Returns the name of `mode`'s layout as checkpoints record it ("oracle", "tracked").
+// Returns the name of `mode`'s layout as checkpoints record it ("oracle", "tracked", "seed").
 std::string ObservationLayoutName(PerceptionMode mode);
 
 // Returns raw value `raw` of field `f` mapped onto [-1, 1] and clipped, as BuildObservation
