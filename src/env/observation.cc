@@ -215,39 +215,36 @@ int SizeOf(const std::vector<ObsField>& table) {
 // the largest observation of any mode
 constexpr int kMaxObsDim = 128;
 
+// one perception mode's layout: its table and the number of floats in it
+struct Layout {
+  PerceptionMode mode;
+  std::vector<ObsField> fields;
+  int dim;
+};
+
+// the layout of `mode` (built on first use, as the tables it joins)
+const Layout& LayoutOf(PerceptionMode mode) {
+  static const std::array<Layout, 3> layouts = [] {
+    auto make = [](PerceptionMode m, const std::vector<ObsField>& human) {
+      Layout l{m, Concat({&CellFields(), &human, &TailFields()}), 0};
+      l.dim = SizeOf(l.fields);
+      return l;
+    };
+    return std::array<Layout, 3>{make(PerceptionMode::kOracle, OracleHuman()),
+                                 make(PerceptionMode::kTracked, TrackedHuman()),
+                                 make(PerceptionMode::kSeed, SeedHuman())};
+  }();
+  for (const Layout& l : layouts) {
+    if (l.mode == mode) return l;
+  }
+  throw std::logic_error("observation: unknown perception mode");
+}
+
 }  // namespace
 
-const std::vector<ObsField>& ObservationTable(PerceptionMode mode) {
-  static const std::vector<ObsField> oracle =
-      Concat({&CellFields(), &OracleHuman(), &TailFields()});
-  static const std::vector<ObsField> tracked =
-      Concat({&CellFields(), &TrackedHuman(), &TailFields()});
-  static const std::vector<ObsField> seed = Concat({&CellFields(), &SeedHuman(), &TailFields()});
-  switch (mode) {
-    case PerceptionMode::kOracle:
-      return oracle;
-    case PerceptionMode::kTracked:
-      return tracked;
-    case PerceptionMode::kSeed:
-      return seed;
-  }
-  throw std::logic_error("ObservationTable: unknown perception mode");
-}
+const std::vector<ObsField>& ObservationTable(PerceptionMode mode) { return LayoutOf(mode).fields; }
 
-int ObsDim(PerceptionMode mode) {
-  static const int oracle = SizeOf(ObservationTable(PerceptionMode::kOracle));
-  static const int tracked = SizeOf(ObservationTable(PerceptionMode::kTracked));
-  static const int seed = SizeOf(ObservationTable(PerceptionMode::kSeed));
-  switch (mode) {
-    case PerceptionMode::kOracle:
-      return oracle;
-    case PerceptionMode::kTracked:
-      return tracked;
-    case PerceptionMode::kSeed:
-      return seed;
-  }
-  throw std::logic_error("ObsDim: unknown perception mode");
-}
+int ObsDim(PerceptionMode mode) { return LayoutOf(mode).dim; }
 
 bool IsPerceived(PerceptionMode mode, const ObsField& f) {
   return mode == PerceptionMode::kTracked &&
