@@ -1,6 +1,7 @@
 // hrc_frontier: evaluates scheduling policies (each with its own settings, e.g. the planner's
 // trade-off knob) on the same seeds and reports the Pareto front of cycle time against halts
 // and each policy's gap to a bound policy (the clairvoyant tree search) at equal or fewer halts.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -84,6 +85,14 @@ int main(int argc, char** argv) {
       factories.push_back(
           hrc_app::ResolvePolicy(row.spec.policy, hrc::ApplySpec(config, row.spec)));
       rows.push_back(std::move(row));
+    }
+    if (bound_option->count() > 0 &&
+        std::none_of(rows.begin(), rows.end(), [&](const hrc::FrontierRow& r) {
+          return r.spec.policy == bound || r.label == bound;
+        })) {
+      throw hrc_app::UsageError("--bound '" + bound +
+                                "': no point has that policy or name; give one of the points' "
+                                "policies or names");
     }
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);

@@ -247,6 +247,12 @@ TEST(AppsTest, FrontierTablesPlotsAndRefusesBadPoints) {
   EXPECT_NE(o.output.find("| greedy | - |"), std::string::npos) << o.output;
   EXPECT_NE(o.output.find("| rollout | copies=2 lambda=0.01 |"), std::string::npos) << o.output;
   EXPECT_NE(o.output.find("| short | horizon_s=20 |"), std::string::npos) << o.output;
+  // the bound is named by its point's name: the short point bounds itself
+  const size_t short_row = o.output.find("| short | horizon_s=20 |");
+  EXPECT_NE(o.output.substr(short_row, o.output.find('\n', short_row) - short_row)
+                .find("+0.00 min (+0.0%)"),
+            std::string::npos)
+      << o.output;
   std::ifstream in(csv);
   std::string header, line;
   std::getline(in, header);
@@ -270,6 +276,10 @@ TEST(AppsTest, FrontierTablesPlotsAndRefusesBadPoints) {
   ExpectError("hrc_frontier --point rollout@planner.horizon_s=0",
               "--point: key 'planner.horizon_s' expects a number in [1, 3600], got '0'");
   ExpectError("hrc_frontier --point nosuch", "--policy 'nosuch': unknown policy");
+  ExpectError("hrc_frontier --point greedy --bound nosuch",
+              "--bound 'nosuch': no point has that policy or name");
+  ExpectError("hrc_frontier --replot " + csv + " --bound nosuch",
+              "--bound 'nosuch': no point has that policy or name");
 }
 
 TEST(AppsTest, ProfilesGiveOneRowPerProfileAndPolicy) {

@@ -5,7 +5,6 @@
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
-#include <string>
 
 namespace hrc {
 namespace {
@@ -108,26 +107,17 @@ const std::vector<ObsField>& OracleHuman() {
   return fields;
 }
 
-// seed mode: the published reference's (the thesis's) view of the human: its true position,
-// velocity and target zone, without the task and the time left in it; walking, separation and
-// dx_to_robot stay, functions of what the thesis observed
+// seed mode: the published reference's (the thesis's) view of the human: the oracle's fields
+// without the task and the time left in it (walking, separation and dx_to_robot stay: functions
+// of the position, target and robot pose the thesis observed)
 // (built on first use: other translation units may ask during their static initialization)
 const std::vector<ObsField>& SeedHuman() {
   static const std::vector<ObsField> fields = [] {
     std::vector<ObsField> out;
-    for (ObsField f : OracleHuman()) {
-      const std::string name = f.name;
-      if (name == "activity" || name == "task_time_left") continue;
-      if (name == "walking") {
-        f.doc = "the human is walking (else working; a function of its position and target)";
-      } else if (name == "separation") {
-        f.doc =
-            "SSM separation robot-human (m; a function of the human's position and the robot "
-            "pose)";
-      } else if (name == "dx_to_robot") {
-        f.doc = "human x minus rail x (m; a function of the human's position)";
+    for (const ObsField& f : OracleHuman()) {
+      if (std::strcmp(f.name, "activity") != 0 && std::strcmp(f.name, "task_time_left") != 0) {
+        out.push_back(f);
       }
-      out.push_back(f);
     }
     return out;
   }();

@@ -73,8 +73,8 @@ Config ApplySpec(const Config& base, const FrontierSpec& spec) {
   return c;
 }
 
-void MarkFrontier(const std::string& bound_policy, std::vector<FrontierRow>* rows) {
-  for (FrontierRow& a : *rows) a.bound = a.spec.policy == bound_policy;
+void MarkFrontier(const std::string& bound, std::vector<FrontierRow>* rows) {
+  for (FrontierRow& a : *rows) a.bound = a.spec.policy == bound || a.label == bound;
   MarkFront(rows);
 }
 

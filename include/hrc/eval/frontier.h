@@ -46,9 +46,9 @@ struct FrontierRow {
 
 // Marks the rows on the Pareto front of (mean cycle time, mean halts), both minimized, among
 // the rows with the best success rate (a point that leaves orders unfinished is no operating
-// point), and for each row the bound: the lowest mean cycle time of a row whose policy is
-// `bound_policy` with mean halts at most the row's (and success at least the row's).
-void MarkFrontier(const std::string& bound_policy, std::vector<FrontierRow>* rows);
+// point), and for each row the bound: the lowest mean cycle time of a row whose policy or label
+// is `bound` with mean halts at most the row's (and success at least the row's).
+void MarkFrontier(const std::string& bound, std::vector<FrontierRow>* rows);
 
 // The same with the rows' `bound` flags as they are (e.g. read back from a CSV).
 void MarkFront(std::vector<FrontierRow>* rows);
