@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1000;
   std::string json_path, csv_path;
   bool obs_table = false;
-  std::string intent_png, remote, token_file;
+  std::string intent_png, calibration_png, remote, token_file;
   const std::string names = hrc_app::PolicyNameList();
   app.add_option("--policy", policies,
                  "baseline (" + names + "), checkpoint file or run folder; repeat to compare")
@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
   app.add_option("--intent-png", intent_png,
                  "perception.mode=tracked: draw the goal-inference accuracy against seconds "
                  "before arrival (one curve per policy) into this PNG");
+  app.add_option("--calibration-png", calibration_png,
+                 "perception.mode=tracked: draw the goal filter's calibration (zone posterior "
+                 "reliability, predicted against observed seconds to arrival and to leaving; one "
+                 "curve per policy) into this PNG");
   app.add_option("--remote", remote,
                  "also evaluate the policy a running hrc_serve serves at this URL "
                  "(http://HOST:PORT), asked at every decision; reported as 'remote'");
@@ -156,15 +160,18 @@ int main(int argc, char** argv) {
     }
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
-    if (!intent_png.empty()) {
+    for (const auto& [option, png] :
+         {std::pair{"--intent-png", intent_png}, std::pair{"--calibration-png", calibration_png}}) {
+      if (png.empty()) continue;
       if (!tracked) {
-        throw hrc_app::UsageError(
-            "--intent-png: goal inference runs only with --set perception.mode=tracked");
+        throw hrc_app::UsageError(std::string(option) +
+                                  ": goal inference runs only with --set perception.mode=tracked");
       }
       if (!hrc::GnuplotAvailable()) {
-        throw std::runtime_error("--intent-png needs gnuplot (apt-get install -y gnuplot-nox)");
+        throw std::runtime_error(std::string(option) +
+                                 " needs gnuplot (apt-get install -y gnuplot-nox)");
       }
-      hrc::PrepareOutputFile("--intent-png", intent_png);
+      hrc::PrepareOutputFile(option, png);
     }
     std::vector<hrc::EvalResult> results;
     std::string csv;
@@ -199,6 +206,25 @@ int main(int argc, char** argv) {
       }
       if (!intent_png.empty()) {
         hrc::PlotIntentAccuracy(curves, intent_png, "Goal inference of the tracked human");
+      }
+      std::vector<hrc::CalibrationCurve> calibration;
+      for (const hrc::EvalResult& r : results) {
+        std::cout << "\nGoal-filter calibration, " << r.policy << " (every control tick):\n\n"
+                  << hrc::CalibrationMarkdown(r);
+        hrc::CalibrationCurve c{r.policy, {}, {}, {}};
+        for (const hrc::ProbabilityBin& x : r.calibration.zone) {
+          if (x.count) c.reliability.push_back({x.predicted / x.count, double(x.hits) / x.count});
+        }
+        for (const hrc::TimeBin& x : r.calibration.arrival) {
+          if (x.count) c.arrival.push_back({x.predicted / x.count, x.observed / x.count});
+        }
+        for (const hrc::TimeBin& x : r.calibration.departure) {
+          if (x.count) c.departure.push_back({x.predicted / x.count, x.observed / x.count});
+        }
+        calibration.push_back(std::move(c));
+      }
+      if (!calibration_png.empty()) {
+        hrc::PlotCalibration(calibration, calibration_png, "Calibration of the goal filter");
       }
     }
     return 0;

@@ -129,6 +129,9 @@ perception:                 # what the policy sees of the human (SSM always uses
   intent_zone_radius: 0.3   # m: standing this close to a zone's point is working there
   intent_switch_rate: 0.02  # 1/s: hazard that a walking human's goal changes
   intent_speed_window_s: 0.5 # s of measurements the velocity estimate spans
+  intent_leave_model: mean  # expected time to leaving a zone: the nominal mean work time minus
+                            # the time spent (mean), or given the time spent under the nominal
+                            # ranges, with the next task there (conditional; calibrated)
   max_speed: 5              # m/s: hrc_serve refuses two streamed measurements that imply a
                             # faster human (beyond 6 noise_std of their difference)
 distributed:                # hrc_train across processes / machines (torchrun; docs/distributed.md)

@@ -242,6 +242,73 @@ TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
   EXPECT_LT(worst, 4 * 0.05 * std::sqrt(2.0));
 }
 
+TEST_F(EnvTest, FilterCalibrationBinsEveryEndedWalkAndStayByItsPrediction) {
+  // the same bins computed by hand from every tick's estimate and the true human
+  Env env = MakeEnv({"perception.mode=tracked", "perception.intent_leave_model=conditional"});
+  struct Tick {
+    double t, predicted;
+    bool walking;
+  };
+  std::vector<Tick> ticks;
+  std::array<ProbabilityBin, kReliabilityBins> zone{};
+  env.on_tick = [&](const Twin& twin) {
+    const IntentEstimate e = env.intent_estimate();
+    const bool walking = twin.human().walking;
+    ticks.push_back({twin.time(), walking ? e.arrive_s : e.leave_s, walking});
+    if (!walking) return;
+    for (int z = 0; z < kNumHumanZones; ++z) {
+      ProbabilityBin& b = zone[std::min(kReliabilityBins - 1, int(e.belief[z] * kReliabilityBins))];
+      ++b.count;
+      b.predicted += e.belief[z];
+      b.hits += z == twin.human().target_zone();
+    }
+  };
+  GreedyPolicy policy;
+  ResetResult rr = env.Reset(5);
+  Observation obs = rr.obs;
+  ActionMask mask = rr.action_mask;
+  for (int d = 0; d < 150 && !env.done(); ++d) {
+    StepResult r = env.Step(policy.Act(env, obs, mask));
+    obs = r.obs;
+    mask = r.action_mask;
+  }
+  std::array<TimeBin, kTimeBins> arrival{}, departure{};
+  size_t start = 0;
+  int walks = 0, stays = 0;
+  for (size_t i = 1; i <= ticks.size(); ++i) {
+    if (i < ticks.size() && ticks[i].walking == ticks[start].walking) continue;
+    if (i == ticks.size()) break;  // the walk or stay still going on is censored
+    // ticks[start, i) is one walk or stay; it ended at tick i
+    const bool walking = ticks[start].walking;
+    walks += walking, stays += !walking;
+    for (size_t k = start; k < i; ++k) {
+      const double width = walking ? kArrivalBinS : kDepartureBinS;
+      const int bin = std::min(kTimeBins - 1, static_cast<int>(ticks[k].predicted / width));
+      TimeBin& b = walking ? arrival[bin] : departure[bin];
+      ++b.count;
+      b.predicted += ticks[k].predicted;
+      b.observed += ticks[i].t - ticks[k].t;
+    }
+    start = i;
+  }
+  ASSERT_GT(walks, 5);
+  ASSERT_GT(stays, 5);
+  const FilterCalibration& c = env.stats().calibration;
+  for (int b = 0; b < kTimeBins; ++b) {
+    EXPECT_EQ(c.arrival[b].count, arrival[b].count) << b;
+    EXPECT_NEAR(c.arrival[b].predicted, arrival[b].predicted, 1e-6) << b;
+    EXPECT_NEAR(c.arrival[b].observed, arrival[b].observed, 1e-6) << b;
+    EXPECT_EQ(c.departure[b].count, departure[b].count) << b;
+    EXPECT_NEAR(c.departure[b].predicted, departure[b].predicted, 1e-6) << b;
+    EXPECT_NEAR(c.departure[b].observed, departure[b].observed, 1e-6) << b;
+  }
+  for (int b = 0; b < kReliabilityBins; ++b) {
+    EXPECT_EQ(c.zone[b].count, zone[b].count) << b;
+    EXPECT_EQ(c.zone[b].hits, zone[b].hits) << b;
+    EXPECT_NEAR(c.zone[b].predicted, zone[b].predicted, 1e-6) << b;
+  }
+}
+
 TEST_F(EnvTest, PerceptionLogHoldsTheLastStepsTicks) {
   Env env = MakeEnv({"perception.mode=tracked"});
   GreedyPolicy policy;

@@ -96,5 +96,41 @@ TEST(EvalTest, JsonHasTheDocumentedKeys) {
   EXPECT_NE(table.find("| random | kinematic | 2 |"), std::string::npos) << table;
 }
 
+TEST(EvalTest, FilterCalibrationSumsTheEpisodesAndIsReported) {
+  Config c = hrc_test::MakeConfig({"env.time_limit_min=4", "perception.mode=tracked"});
+  EvalResult r = Evaluate(c, "greedy", ResolvePolicy("greedy", c), 2, 7, 2);
+  long arrival = 0, departure = 0, zone = 0;
+  for (const EpisodeStats& e : r.episodes) {
+    for (int b = 0; b < kTimeBins; ++b) {
+      arrival += e.calibration.arrival[b].count;
+      departure += e.calibration.departure[b].count;
+    }
+    for (const ProbabilityBin& x : e.calibration.zone) zone += x.count;
+  }
+  long r_arrival = 0, r_departure = 0, r_zone = 0;
+  for (int b = 0; b < kTimeBins; ++b) {
+    r_arrival += r.calibration.arrival[b].count;
+    r_departure += r.calibration.departure[b].count;
+  }
+  for (const ProbabilityBin& x : r.calibration.zone) r_zone += x.count;
+  ASSERT_GT(arrival, 0);
+  ASSERT_GT(departure, 0);
+  EXPECT_EQ(r_arrival, arrival);
+  EXPECT_EQ(r_departure, departure);
+  EXPECT_EQ(r_zone, zone);
+  // every walking tick states a probability for each zone
+  EXPECT_EQ(zone % kNumHumanZones, 0);
+  const std::string md = CalibrationMarkdown(r);
+  for (const char* head :
+       {"| stated probability of a zone (walking) |", "| predicted seconds to arrival (walking) |",
+        "| predicted seconds to leaving (working) |", "| 45.0+ s |"}) {
+    EXPECT_NE(md.find(head), std::string::npos) << head << "\n" << md;
+  }
+  const std::string json = ToJson(r);
+  for (const char* key : {"\"calibration\"", "\"zone_reliability\"", "\"mean_observed_s\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  }
+}
+
 }  // namespace
 }  // namespace hrc

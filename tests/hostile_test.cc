@@ -137,6 +137,8 @@ TEST(HostileTest, PerceptionAndTraceMismatchesExitWithTwo) {
                  "perception.mode=oracle"});
   ExpectFailure("hrc_eval --intent-png x.png --policy greedy --episodes 1", kExitBadInput,
                 {"--intent-png", "perception.mode=tracked"});
+  ExpectFailure("hrc_eval --calibration-png x.png --policy greedy --episodes 1", kExitBadInput,
+                {"--calibration-png", "perception.mode=tracked"});
   ExpectFailure(
       "hrc_eval --policy greedy --set human.source=trace --set "
       "human.trace=/no/such/trace.csv --episodes 1",

@@ -146,6 +146,35 @@ TEST(IntentTest, StandingAtAZoneIsWorkingThereAndLeaveTimeCountsDown) {
   EXPECT_LT(s.belief[kZoneDesk], 1e-3);
 }
 
+TEST(IntentTest, ConditionalLeaveTimeIsTheRemainingWorkGivenTheTimeSpent) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  // at the shelf only a restock's first leg works (pick_s 3..6 s), then it walks on
+  EXPECT_NEAR(f.filter.ExpectedStay(kZoneShelf, kZoneDesk, 1, line), (3 + 6) / 2.0 - 1, 1e-12);
+  EXPECT_NEAR(f.filter.ExpectedStay(kZoneShelf, kZoneDesk, 4, line), (4 + 6) / 2.0 - 4, 1e-12);
+  EXPECT_EQ(f.filter.ExpectedStay(kZoneShelf, kZoneDesk, 7, line), 0);
+  // at the desk (desk_s 15..45 s) with a full line only desk work has weight: the next task is
+  // desk work too (30 s on average), counted once
+  EXPECT_NEAR(f.filter.ExpectedStay(kZoneDesk, kZoneShelf, 5, line), (15 + 45) / 2.0 - 5 + 30,
+              1e-12);
+  // a 50 s stay is a second desk task begun ~30 s ago: 20 s spent of 15..45
+  EXPECT_NEAR(f.filter.ExpectedStay(kZoneDesk, kZoneShelf, 50, line), (20 + 45) / 2.0 - 20 + 30,
+              1e-12);
+  // the estimate uses it in the conditional model only
+  PerceptionConfig conditional;
+  conditional.intent_leave_model = LeaveModel::kConditional;
+  IntentFilter filter(conditional, HumanConfig{}, f.process, Layout());
+  IntentState s;
+  filter.Reset(0, line, &s);
+  s.standing_zone = kZoneShelf;
+  s.left_zone = kZoneDesk;
+  s.standing_s = 4;
+  const Point2 shelf = Layout().zone[kZoneShelf];
+  EXPECT_NEAR(filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s, 1, 1e-12);
+  EXPECT_NEAR(f.filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s,
+              f.filter.MeanWork(kZoneShelf) - 4, 1e-12);
+}
+
 TEST(IntentTest, SampledHumanWorksWhereTheFilterSeesItWithTheTimeStillAllowed) {
   Fixture f;
   ProcessState line = f.process.Initial();

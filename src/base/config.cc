@@ -28,6 +28,9 @@ constexpr std::array<std::pair<const char*, PerceptionMode>, 3> kPerceptionModeN
     {{"oracle", PerceptionMode::kOracle},
      {"tracked", PerceptionMode::kTracked},
      {"seed", PerceptionMode::kSeed}}};
+// the names of perception.intent_leave_model
+constexpr std::array<std::pair<const char*, LeaveModel>, 2> kLeaveModelNames = {
+    {{"mean", LeaveModel::kMean}, {"conditional", LeaveModel::kConditional}}};
 
 // the name of `value` in `names` ("?" if it has none)
 template <typename E, size_t N>
@@ -395,6 +398,10 @@ void AddPerceptionKeys(std::vector<Param>* out) {
       Real("perception.intent_switch_rate", HRC_FIELD(perception.intent_switch_rate), 0, 10));
   p.push_back(Real("perception.intent_speed_window_s", HRC_FIELD(perception.intent_speed_window_s),
                    0.05, 5));
+  p.push_back(Enum<LeaveModel>("perception.intent_leave_model",
+                               HRC_FIELD(perception.intent_leave_model),
+                               std::vector<std::pair<std::string, LeaveModel>>(
+                                   kLeaveModelNames.begin(), kLeaveModelNames.end())));
   p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
 }
 

@@ -225,8 +225,9 @@ void Env::Perceive() {
   tick.num_arrived = static_cast<int>(log_.arrived.size()) - tick.first_arrived;
   tick.line = twin_.state();
   log_.ticks.push_back(tick);
-  intent_.Update(t, twin_.state(), tracker_.View(s_.perception.tracker, t, s_.perception.fresh),
-                 &s_.perception.intent);
+  const TrackerView view = tracker_.View(s_.perception.tracker, t, s_.perception.fresh);
+  intent_.Update(t, twin_.state(), view, &s_.perception.intent);
+  Calibrate(intent_.Estimate(s_.perception.intent, view, twin_.state()));
   // how well the filter knows the true target, by the seconds until the human reaches it
   const int target = h.target_zone();
   int bin = kIntentWorkingBin;
@@ -241,6 +242,41 @@ void Env::Perceive() {
   ++out.ticks;
   out.top1 += std::max_element(b.begin(), b.end()) - b.begin() == target;
   out.posterior += b[target];
+}
+
+void Env::Calibrate(const IntentEstimate& estimate) {
+  const double t = twin_.time();
+  const HumanState& h = twin_.human();
+  FilterCalibration& c = s_.stats.calibration;
+  // a walk or a stay ended: its ticks' observed times are known now
+  if (h.walking != c.walking) {
+    std::array<TimeBin, kTimeBins>& into = c.walking ? c.arrival : c.departure;
+    for (int b = 0; b < kTimeBins; ++b) {
+      TimeBin& p = c.pending[b];
+      into[b].count += p.count;
+      into[b].predicted += p.predicted;
+      into[b].observed += p.count * t - p.tick_t;
+      p = TimeBin{};
+    }
+    c.walking = h.walking;
+  }
+  const double predicted = h.walking ? estimate.arrive_s : estimate.leave_s;
+  const double bin_s = h.walking ? kArrivalBinS : kDepartureBinS;
+  TimeBin& p = c.pending[std::min(kTimeBins - 1, static_cast<int>(predicted / bin_s))];
+  ++p.count;
+  p.predicted += predicted;
+  p.tick_t += t;
+  if (!h.walking) return;
+  // reliability of the zone posterior while the human walks
+  const int target = h.target_zone();
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    const double q = estimate.belief[z];
+    ProbabilityBin& r =
+        c.zone[std::min(kReliabilityBins - 1, static_cast<int>(q * kReliabilityBins))];
+    ++r.count;
+    r.predicted += q;
+    r.hits += z == target;
+  }
 }
 
 void Env::RunTicksWhile(const std::function<bool()>& keep_going) {

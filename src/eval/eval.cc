@@ -61,11 +61,26 @@ double EvalResult::Value(std::string_view key) const {
 
 void Summarize(EvalResult* r) {
   r->intent = {};
+  r->calibration = {};
   for (const EpisodeStats& e : r->episodes) {
     for (int b = 0; b < kIntentBins; ++b) {
       r->intent[b].ticks += e.intent[b].ticks;
       r->intent[b].top1 += e.intent[b].top1;
       r->intent[b].posterior += e.intent[b].posterior;
+    }
+    FilterCalibration& c = r->calibration;
+    for (int b = 0; b < kReliabilityBins; ++b) {
+      c.zone[b].count += e.calibration.zone[b].count;
+      c.zone[b].predicted += e.calibration.zone[b].predicted;
+      c.zone[b].hits += e.calibration.zone[b].hits;
+    }
+    for (int b = 0; b < kTimeBins; ++b) {
+      for (auto [into, from] : {std::pair{&c.arrival[b], &e.calibration.arrival[b]},
+                                std::pair{&c.departure[b], &e.calibration.departure[b]}}) {
+        into->count += from->count;
+        into->predicted += from->predicted;
+        into->observed += from->observed;
+      }
     }
   }
   r->metrics.clear();
@@ -160,6 +175,47 @@ std::string IntentAccuracyMarkdown(const EvalResult& r) {
   return s.str();
 }
 
+namespace {
+
+std::string Mean(double sum, long count, int digits) {
+  return count ? FormatFixed(sum / count, digits) : "-";
+}
+
+std::string TimeBinLabel(int bin, double width) {
+  if (bin == kTimeBins - 1) return FormatFixed(bin * width, 1) + "+ s";
+  return FormatFixed(bin * width, 1) + "-" + FormatFixed((bin + 1) * width, 1) + " s";
+}
+
+void TimeTable(const char* what, const std::array<TimeBin, kTimeBins>& bins, double width,
+               std::ostringstream* s) {
+  *s << "| predicted seconds " << what << " | ticks | mean predicted (s) | mean observed (s) |\n"
+     << "|---|---|---|---|\n";
+  for (int b = 0; b < kTimeBins; ++b) {
+    const TimeBin& x = bins[b];
+    *s << "| " << TimeBinLabel(b, width) << " | " << x.count << " | "
+       << Mean(x.predicted, x.count, 2) << " | " << Mean(x.observed, x.count, 2) << " |\n";
+  }
+}
+
+}  // namespace
+
+std::string CalibrationMarkdown(const EvalResult& r) {
+  std::ostringstream s;
+  s << "| stated probability of a zone (walking) | ticks × zones | mean stated | observed "
+       "frequency |\n|---|---|---|---|\n";
+  for (int b = 0; b < kReliabilityBins; ++b) {
+    const ProbabilityBin& x = r.calibration.zone[b];
+    s << "| " << FormatFixed(double(b) / kReliabilityBins, 1) << "-"
+      << FormatFixed(double(b + 1) / kReliabilityBins, 1) << " | " << x.count << " | "
+      << Mean(x.predicted, x.count, 3) << " | " << Mean(x.hits, x.count, 3) << " |\n";
+  }
+  s << "\n";
+  TimeTable("to arrival (walking)", r.calibration.arrival, kArrivalBinS, &s);
+  s << "\n";
+  TimeTable("to leaving (working)", r.calibration.departure, kDepartureBinS, &s);
+  return s.str();
+}
+
 std::string ToJson(const EvalResult& r) {
   // nlohmann/json escapes names and writes non-finite numbers as null: always valid JSON
   nlohmann::ordered_json j;
@@ -184,6 +240,24 @@ std::string ToJson(const EvalResult& r) {
                       {"mean_posterior", x.mean_posterior()}});
     }
     j["intent_accuracy"] = bins;
+    nlohmann::ordered_json zone = nlohmann::ordered_json::array();
+    for (const ProbabilityBin& x : r.calibration.zone) {
+      zone.push_back({{"count", x.count},
+                      {"mean_stated", x.count ? x.predicted / x.count : 0.0},
+                      {"observed", x.count ? double(x.hits) / x.count : 0.0}});
+    }
+    auto times = [](const std::array<TimeBin, kTimeBins>& bins) {
+      nlohmann::ordered_json out = nlohmann::ordered_json::array();
+      for (const TimeBin& x : bins) {
+        out.push_back({{"count", x.count},
+                       {"mean_predicted_s", x.count ? x.predicted / x.count : 0.0},
+                       {"mean_observed_s", x.count ? x.observed / x.count : 0.0}});
+      }
+      return out;
+    };
+    j["calibration"] = {{"zone_reliability", zone},
+                        {"arrival", times(r.calibration.arrival)},
+                        {"departure", times(r.calibration.departure)}};
   }
   j["wall_s"] = r.wall_s;
   return j.dump(2) + "\n";

@@ -157,25 +157,19 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
   Normalize(&s->belief);
 }
 
-void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
-                               HumanState* h) const {
-  const bool standing = s.standing_zone != kZoneNone;
-  const int zone = standing ? s.standing_zone : h->rng.Categorical(s.belief.data(), kNumHumanZones);
-  // the legs that work at `zone`: a continuation of a task that visited left_zone first,
-  // else a task's first leg, else any (the filter may have missed a stop)
+std::vector<IntentFilter::Candidate> IntentFilter::Candidates(int zone, int left_zone,
+                                                              const ProcessState& line) const {
+  // a continuation of a task that visited left_zone first, else a task's first leg, else any
+  // (the filter may have missed a stop)
   double w[kNumHumanTasks];
   nominal_.TaskWeights(line, weight_, w);
   const auto& table = HumanTaskTable();
-  struct Candidate {
-    int task, leg;
-    double weight;
-  };
   std::vector<Candidate> found;
   for (int pass = 0; pass < 3 && found.empty(); ++pass) {
     for (int t = 0; t < kNumHumanTasks; ++t) {
       for (int k = 0; k < table[t].num_legs; ++k) {
         if (table[t].legs[k].zone != zone) continue;
-        const bool continues = k > 0 && table[t].legs[k - 1].zone == s.left_zone;
+        const bool continues = k > 0 && table[t].legs[k - 1].zone == left_zone;
         if ((pass == 0 && continues) || (pass == 1 && k == 0) || pass == 2) {
           found.push_back({t, k, w[t] > 0 ? w[t] : weight_[t]});
         }
@@ -183,6 +177,60 @@ void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
     }
   }
   if (found.empty()) found.push_back({kDeskWork, 0, 1.0});  // a zone no task works at
+  return found;
+}
+
+double IntentFilter::ExpectedStay(int zone, int left_zone, double spent,
+                                  const ProcessState& line) const {
+  const auto& table = HumanTaskTable();
+  // after the task's last leg at `zone`, the next task may start there too (desk work after
+  // desk work): the expected extra stay is that task's work there, weighted by its chance
+  // (one_leg: a task that may go on there, walk_on: one that then walks on). It counts that one
+  // task only, as the line changes meanwhile: a chain of desk tasks under today's line state
+  // overstated long stays threefold (docs/experiments.md, issue 27)
+  double w[kNumHumanTasks];
+  nominal_.TaskWeights(line, weight_, w);
+  double total = 0, one_leg = 0, walk_on = 0;
+  for (int t = 0; t < kNumHumanTasks; ++t) total += w[t];
+  for (int t = 0; t < kNumHumanTasks && total > 0; ++t) {
+    if (table[t].legs[0].zone != zone || w[t] == 0) continue;
+    const double m = w[t] / total * Mid(human_.*table[t].legs[0].work);
+    (table[t].num_legs == 1 ? one_leg : walk_on) += m;
+  }
+  const double extra = one_leg + walk_on;
+  // each candidate leg weighed by the chance that its work lasts longer than `spent`
+  double sum = 0, weight = 0, prior_sum = 0, prior_weight = 0;
+  for (const Candidate& c : Candidates(zone, left_zone, line)) {
+    const HumanTaskDef& def = table[c.task];
+    const Range& r = human_.*def.legs[c.leg].work;
+    const bool last = c.leg + 1 == def.num_legs;
+    // a stay longer than a one-leg task allows is several: the current one began later
+    double s = spent;
+    if (def.num_legs == 1 && last && one_leg > 0) {
+      const double mid = std::max(Mid(r), 1e-3);
+      for (int guard = 0; s > r.max && guard < 1000; ++guard) s -= mid;
+      s = std::max(0.0, s);
+    }
+    const double survive =
+        r.max > r.min ? std::clamp((r.max - s) / (r.max - r.min), 0.0, 1.0) : (s < r.max ? 1 : 0);
+    const double residual = std::max(0.0, 0.5 * (std::max(r.min, s) + r.max) - s);
+    const double stay = residual + (last ? extra : 0.0);
+    sum += c.weight * survive * stay;
+    weight += c.weight * survive;
+    prior_sum += c.weight * (last ? extra : 0.0);
+    prior_weight += c.weight;
+  }
+  // no candidate lasts this long: the work is over, only further tasks may keep the human
+  if (weight > 0) return sum / weight;
+  return prior_weight > 0 ? prior_sum / prior_weight : 0.0;
+}
+
+void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
+                               HumanState* h) const {
+  const bool standing = s.standing_zone != kZoneNone;
+  const int zone = standing ? s.standing_zone : h->rng.Categorical(s.belief.data(), kNumHumanZones);
+  const auto& table = HumanTaskTable();
+  const std::vector<Candidate> found = Candidates(zone, s.left_zone, line);
   std::vector<double> weights;
   for (const Candidate& c : found) weights.push_back(c.weight);
   const Candidate& c = found[h->rng.Categorical(weights.data(), static_cast<int>(weights.size()))];
@@ -224,16 +272,20 @@ IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& v
     for (int k = 0; k < kNumHumanZones; ++k) e.next[k] += s.belief[z] * after[k];
   }
   Normalize(&e.next);
+  const bool conditional = config_.intent_leave_model == LeaveModel::kConditional;
   if (s.standing_zone != kZoneNone) {
     e.arrive_s = 0;
-    e.leave_s = std::max(0.0, mean_work_[s.standing_zone] - s.standing_s);
+    e.leave_s = conditional ? ExpectedStay(s.standing_zone, s.left_zone, s.standing_s, line)
+                            : std::max(0.0, mean_work_[s.standing_zone] - s.standing_s);
     return e;
   }
   const double speed = std::max(walk_speed_, std::hypot(view.velocity[0], view.velocity[1]));
   for (int z = 0; z < kNumHumanZones; ++z) {
     const double arrive = Distance(view.position, layout_.zone[z]) / speed;
     e.arrive_s += s.belief[z] * arrive;
-    e.leave_s += s.belief[z] * (arrive + mean_work_[z]);
+    if (conditional && s.belief[z] < 1e-3) continue;
+    e.leave_s += s.belief[z] *
+                 (arrive + (conditional ? ExpectedStay(z, s.left_zone, 0, line) : mean_work_[z]));
   }
   return e;
 }

@@ -311,4 +311,44 @@ void PlotIntentAccuracy(const std::vector<IntentCurve>& curves, const std::strin
   RunGnuplot(s.str(), png);
 }
 
+void PlotCalibration(const std::vector<CalibrationCurve>& curves, const std::string& png,
+                     const std::string& title) {
+  if (curves.empty()) throw PlotError("plot " + png + ": no curves to plot");
+  std::ostringstream s;
+  s << Header(png, 1500, 520);
+  using Pairs = std::vector<std::array<double, 2>>;
+  const Pairs CalibrationCurve::*panels[] = {
+      &CalibrationCurve::reliability, &CalibrationCurve::arrival, &CalibrationCurve::departure};
+  for (size_t k = 0; k < curves.size(); ++k) {
+    for (int p = 0; p < 3; ++p) {
+      s << "$c" << k << "p" << p << " << EOD\n";
+      for (const auto& xy : curves[k].*panels[p])
+        s << Number(xy[0]) << " " << Number(xy[1]) << "\n";
+      s << "-1 -1\nEOD\n";  // keeps the block non-empty; off the plotted range
+    }
+  }
+  const char* titles[] = {"zone posterior while walking", "seconds to arrival (walking)",
+                          "seconds to leaving (working)"};
+  const char* xlabels[] = {"stated probability", "predicted (s)", "predicted (s)"};
+  const char* ylabels[] = {"observed frequency", "observed (s)", "observed (s)"};
+  s << "set multiplot layout 1,3 title " << Quote(title) << "\nset key top left opaque box\n";
+  for (int p = 0; p < 3; ++p) {
+    s << "set title " << Quote(titles[p]) << "\nset xlabel " << Quote(xlabels[p]) << "\nset ylabel "
+      << Quote(ylabels[p]) << "\n";
+    if (p == 0) {
+      s << "set xrange [0:1]\nset yrange [0:1]\n";
+    } else {
+      s << "set xrange [0:*]\nset yrange [0:*]\n";
+    }
+    s << "plot x with lines lc rgb '#909090' dt 2 title 'calibrated'";
+    for (size_t k = 0; k < curves.size(); ++k) {
+      s << ", $c" << k << "p" << p << " using 1:2 with linespoints lt " << k % 8 + 1
+        << " pt 7 title " << Quote(curves[k].label);
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  RunGnuplot(s.str(), png);
+}
+
 }  // namespace hrc

@@ -222,6 +222,11 @@ inline constexpr int kMaxMeasurementsInFlight = 60;
 // observation, the true position, velocity and target zone without the task (seed).
 enum class PerceptionMode { kOracle, kTracked, kSeed };
 
+// How the goal filter expects a working human to leave its zone: the nominal mean work time
+// there minus the time already spent (mean), or the expectation given the time already spent
+// under the nominal work-time ranges, counting further tasks at the same zone (conditional).
+enum class LeaveModel { kMean, kConditional };
+
 // The human tracker and the goal-inference filter of `tracked` mode (docs/DESIGN.md#perception).
 struct PerceptionConfig {
   // oracle: the observation reads the human FSM (destination, task, time left); tracked: only
@@ -239,6 +244,7 @@ struct PerceptionConfig {
   double intent_zone_radius = 0.3;     // m: standing this close to a zone's point is working there
   double intent_switch_rate = 0.02;    // 1/s: hazard that the goal changes while walking
   double intent_speed_window_s = 0.5;  // s of measurements the velocity estimate spans
+  LeaveModel intent_leave_model = LeaveModel::kMean;  // the expected time to leaving
   // hrc_serve: the fastest a human may seem to move between two streamed measurements (plus
   // their noise); a faster pair is refused as a bad tick
   double max_speed = 5;  // m/s

@@ -63,6 +63,50 @@ void Fields(V& v, IntentBin& s) {
   v(s.ticks, s.top1, s.posterior);
 }
 
+// Goal-filter calibration (tracked mode): the filter's stated probabilities and times against
+// what happened. Reliability: at every control tick while the human walks, each zone's
+// posterior (binned by its value, kReliabilityBins wide bins of [0, 1]) and whether that zone
+// was the true target. Arrival (while the human walks) and departure (while it works at its
+// zone): the filter's expected seconds until the human reaches its target / leaves its zone,
+// binned by that prediction, against the seconds it then took. A tick's observed time is known
+// only when the walk or the stay ends; the ticks of one that has not ended yet wait in `pending`
+// (as a count and a sum of tick times per bin) and those still pending at the episode's end
+// are left out (censored).
+inline constexpr int kReliabilityBins = 10;
+inline constexpr int kTimeBins = 10;
+inline constexpr double kArrivalBinS = 0.5;  // predicted arrival [0, 0.5) ... [4.5, inf) s
+inline constexpr double kDepartureBinS = 5;  // predicted departure [0, 5) ... [45, inf) s
+struct ProbabilityBin {
+  long count = 0;
+  double predicted = 0;  // sum of the predicted probabilities
+  long hits = 0;         // of which the zone was the true target
+};
+struct TimeBin {
+  long count = 0;
+  double predicted = 0;  // sum of the predicted seconds
+  double observed = 0;   // sum of the seconds it took
+  double tick_t = 0;     // pending: sum of the ticks' times
+};
+struct FilterCalibration {
+  std::array<ProbabilityBin, kReliabilityBins> zone{};
+  std::array<TimeBin, kTimeBins> arrival{}, departure{};
+  std::array<TimeBin, kTimeBins> pending{};  // of the walk or stay now in progress
+  bool walking = false;                      // the human walked at the last tick
+};
+
+template <typename V>
+void Fields(V& v, ProbabilityBin& s) {
+  v(s.count, s.predicted, s.hits);
+}
+template <typename V>
+void Fields(V& v, TimeBin& s) {
+  v(s.count, s.predicted, s.observed, s.tick_t);
+}
+template <typename V>
+void Fields(V& v, FilterCalibration& s) {
+  v(s.zone, s.arrival, s.departure, s.pending, s.walking);
+}
+
 // Per-episode statistics (docs/DESIGN.md#evaluation-metrics).
 struct EpisodeStats {
   double sim_s = 0;
@@ -83,6 +127,7 @@ struct EpisodeStats {
   int bench_actions = 0;
   int opposite_side_actions = 0;
   std::array<IntentBin, kIntentBins> intent{};  // tracked mode only
+  FilterCalibration calibration;                // tracked mode only
   double episode_return = 0;
   bool success = false;
   bool physics_fault = false;
@@ -94,7 +139,7 @@ template <typename V>
 void Fields(V& v, EpisodeStats& s) {
   v(s.sim_s, s.halts, s.halted_s, s.slowed_s, s.min_separation_m, s.waits, s.wait_s, s.tool_changes,
     s.redundant_tool_changes, s.needless_waits, s.decisions, s.productive_actions, s.bench_actions,
-    s.opposite_side_actions, s.intent, s.episode_return, s.success, s.physics_fault,
+    s.opposite_side_actions, s.intent, s.calibration, s.episode_return, s.success, s.physics_fault,
     s.physics_steps, s.ticks);
 }
 
@@ -231,6 +276,8 @@ class Env {
   void RunTicksWhile(const std::function<bool()>& keep_going);
   // tracked mode: the tracker and the goal-inference filter follow the tick just run
   void Perceive();
+  // tracked mode: adds the tick to the filter calibration (EpisodeStats::calibration)
+  void Calibrate(const IntentEstimate& estimate);
   void ClearPlans() const { planned_.fill(false), measured_.fill(false); }
 
   Config config_;

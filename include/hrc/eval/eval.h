@@ -29,6 +29,7 @@ struct EvalResult {
   // the aggregate of every metric of the metric table over the episodes, in table order
   std::vector<Summary> metrics = std::vector<Summary>(MetricTable().size());
   std::array<IntentBin, kIntentBins> intent{};  // goal inference over all episodes (tracked)
+  FilterCalibration calibration;                // the goal filter's, over all episodes (tracked)
   double wall_s = 0;                            // running the episodes (model loading excluded)
 
   // Returns the aggregate of metric `key`. Throws std::out_of_range naming an unknown key.
@@ -46,8 +47,8 @@ EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed);
 EvalResult Evaluate(const Config& config, const std::string& policy_name,
                     const PolicyFactory& make_policy, int episodes, uint64_t seed, int threads);
 
-// Fills the metrics (every row of the metric table) and the goal-inference bins of `result`
-// from its episodes.
+// Fills the metrics (every row of the metric table), the goal-inference bins and the filter
+// calibration of `result` from its episodes.
 void Summarize(EvalResult* result);
 
 // Formats results as a Markdown table (one row per result; a column per metric of the table's
@@ -64,6 +65,13 @@ std::string IntentAccuracyMarkdown(const EvalResult& result);
 
 // Returns the label of intent bin `bin` ("0.0-0.5 s", ..., "4.5+ s", "working").
 std::string IntentBinLabel(int bin);
+
+// Formats the goal filter's calibration of a tracked-mode result (EpisodeStats::calibration)
+// as three Markdown tables: the reliability of the zone posterior while the human walks (per
+// bin of the stated probability: ticks × zones, mean stated probability, observed frequency of
+// the zone being the target), and the expected seconds to arrival and to leaving against the
+// seconds it took (per bin of the prediction: ticks, mean predicted, mean observed).
+std::string CalibrationMarkdown(const EvalResult& result);
 
 // Formats one result as JSON ("metrics" holds the metric table's kJsonView
 // metrics) and as CSV (one row per episode; a column per metric of kEpisodeCsvView).

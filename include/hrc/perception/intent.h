@@ -8,6 +8,7 @@
 #define HRC_PERCEPTION_INTENT_H_
 
 #include <array>
+#include <vector>
 
 #include "hrc/base/config.h"
 #include "hrc/perception/tracker.h"
@@ -88,8 +89,23 @@ class IntentFilter {
 
   // Returns the nominal mean work time at `zone` (s).
   double MeanWork(int zone) const { return mean_work_[zone]; }
+  // Returns the expected seconds until a human who has worked `spent` s at `zone` (having come
+  // from `left_zone`) leaves it, in line state `line`, under the nominal work-time ranges
+  // (perception.intent_leave_model: conditional): per leg that may work there (as SampleHuman
+  // chooses them), the mean remaining work of a uniform range given `spent`, weighted by the
+  // chance that the leg lasts that long, plus, after a task's last leg, the next task if it
+  // starts at the same zone (desk work after desk work; a stay longer than a one-leg task
+  // allows is counted as several).
+  double ExpectedStay(int zone, int left_zone, double spent, const ProcessState& line) const;
 
  private:
+  // a task leg that may work at a zone, with its weight under the line's rule
+  struct Candidate {
+    int task, leg;
+    double weight;
+  };
+  // the legs that may work at `zone` for a human who came from `left_zone`
+  std::vector<Candidate> Candidates(int zone, int left_zone, const ProcessState& line) const;
   PerceptionConfig config_;
   HumanConfig human_;  // the nominal parameters (work time ranges)
   Human nominal_;      // the task table's line-state rule with the nominal parameters

@@ -2,6 +2,7 @@
 #ifndef HRC_RENDER_PLOT_H_
 #define HRC_RENDER_PLOT_H_
 
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -65,6 +66,20 @@ struct IntentCurve {
 // before arrival, one colour per curve, into `png`.
 void PlotIntentAccuracy(const std::vector<IntentCurve>& curves, const std::string& png,
                         const std::string& title);
+
+// One goal filter's calibration: (stated, observed) pairs per non-empty bin of the zone
+// posterior's reliability, and (mean predicted, mean observed) seconds per bin of the
+// predictions of arrival and of leaving.
+struct CalibrationCurve {
+  std::string label;
+  std::vector<std::array<double, 2>> reliability, arrival, departure;
+};
+
+// Draws three panels into `png`: the reliability diagram (observed frequency against stated
+// probability) and the predicted against observed seconds to arrival and to leaving, each with
+// the diagonal of a calibrated filter; one colour per curve.
+void PlotCalibration(const std::vector<CalibrationCurve>& curves, const std::string& png,
+                     const std::string& title);
 
 }  // namespace hrc
 
