@@ -105,5 +105,33 @@ TEST_F(EpisodeVideoTest, OverlayAndZonesFollowTheTwin) {
   EXPECT_GT(d.geoms[0].rgba[1], d.geoms[0].rgba[0]);
 }
 
+TEST_F(EpisodeVideoTest, TrackedFramesShowTheFiltersBeliefNextToTheTrueTarget) {
+  Config config = hrc_test::MakeConfig({"perception.mode=tracked"});
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
+  env.Reset(7);
+  const FrameDecor plain = DecorateFrame(env.twin(), "greedy");
+  IntentEstimate e;
+  e.belief.fill(0.0);
+  e.belief[kZoneSlotL] = 0.7;
+  e.belief[kZoneFeederA] = 0.2;
+  e.belief[kZoneDesk] = 0.1;
+  e.leave_s = 12.34;
+  const FrameDecor d = DecorateFrame(env.twin(), "greedy", &e);
+  std::map<std::string, std::string> overlay;
+  for (const OverlayLine& l : d.overlay) overlay[l.label] = l.value;
+  EXPECT_EQ(overlay["belief (filter)"], "slot L 0.70, feeder A 0.20");
+  EXPECT_EQ(overlay["true target"], HumanZoneTable()[env.twin().human().target_zone()].name);
+  EXPECT_EQ(overlay["expected to leave in"], "12.3 s");
+  // a bar per zone as tall as its posterior, and a ring at the true target
+  ASSERT_EQ(d.geoms.size(), plain.geoms.size() + kNumHumanZones + 1);
+  const CellLayout& layout = env.twin().cell().layout();
+  size_t g = plain.geoms.size();
+  for (int z = 0; z < kNumHumanZones; ++z, ++g) {
+    EXPECT_NEAR(d.geoms[g].pos[0], layout.zone[z][0], 1e-6);
+    EXPECT_NEAR(d.geoms[g].size[2] * 2, 0.02 + 0.8 * e.belief[z], 1e-6) << z;
+    if (z == env.twin().human().target_zone()) ++g;  // the ring
+  }
+}
+
 }  // namespace
 }  // namespace hrc

@@ -35,6 +35,8 @@ const std::vector<RegisteredPolicy>& PolicyRegistry() {
        "the rollout planner on forks drawn from the goal filter's belief (tracked mode)"},
       {"tree", PolicyKind::kPlanner, nullptr, RolloutFuture::kSampled,
        "the tree search: planner.tree_depth decisions deep on sampled forks (deployable)", true},
+      {"tree-belief", PolicyKind::kPlanner, nullptr, RolloutFuture::kBelief,
+       "the tree search on forks drawn from the goal filter's belief (tracked mode)", true},
       {"tree-clairvoyant", PolicyKind::kPlanner, nullptr, RolloutFuture::kExact,
        "the tree search on exact copies of the episode (the frontier bound, not deployable)", true},
   };

@@ -1,5 +1,6 @@
 #include "hrc/render/episode_video.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -51,9 +52,49 @@ const char* ZoneName(SsmZone zone) {
   return zone == SsmZone::kStop ? "stop" : zone == SsmZone::kSlow ? "slow" : "free";
 }
 
+// the goal filter's belief next to the truth: the two most likely zones and the true target
+// as text, and a bar at every zone as tall as its posterior (the true target's outlined)
+void AddBelief(const Twin& twin, const IntentEstimate& belief, FrameDecor* decor) {
+  const auto& zones = HumanZoneTable();
+  std::array<int, kNumHumanZones> order;
+  for (int z = 0; z < kNumHumanZones; ++z) order[z] = z;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return belief.belief[a] > belief.belief[b]; });
+  char text[128];
+  std::snprintf(text, sizeof text, "%s %.2f, %s %.2f", zones[order[0]].name,
+                belief.belief[order[0]], zones[order[1]].name, belief.belief[order[1]]);
+  decor->overlay.push_back({"belief (filter)", text});
+  const int target = twin.human().target_zone();
+  decor->overlay.push_back({"true target", zones[target].name});
+  std::snprintf(text, sizeof text, "%.1f s", belief.leave_s);
+  decor->overlay.push_back({"expected to leave in", text});
+  const CellLayout& layout = twin.cell().layout();
+  static const float kBar[4] = {0.15f, 0.35f, 0.95f, 0.85f};
+  static const float kTarget[4] = {1.0f, 1.0f, 1.0f, 1.0f};
+  for (int z = 0; z < kNumHumanZones; ++z) {
+    const Point2& p = layout.zone[z];
+    const double height = 0.02 + 0.8 * belief.belief[z];
+    mjvGeom g;
+    const mjtNum size[3] = {0.06, height / 2, 0};  // a cylinder: radius, half-length
+    const mjtNum pos[3] = {p[0], p[1], height / 2};
+    mjv_initGeom(&g, mjGEOM_CYLINDER, size, pos, nullptr, kBar);
+    g.category = mjCAT_DECOR;
+    decor->geoms.push_back(g);
+    if (z == target) {
+      const mjtNum ring[3] = {0.09, 0.005, 0};
+      const mjtNum at[3] = {p[0], p[1], 0.005};
+      mjv_initGeom(&g, mjGEOM_CYLINDER, ring, at, nullptr, kTarget);
+      g.category = mjCAT_DECOR;
+      g.emission = 0.8f;
+      decor->geoms.push_back(g);
+    }
+  }
+}
+
 }  // namespace
 
-FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name) {
+FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name,
+                         const IntentEstimate* belief) {
   FrameDecor decor;
   const Ssm& ssm = twin.ssm();
   SsmZone zone = ssm.Zone(twin.separation());
@@ -85,6 +126,7 @@ FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name) {
   const Point3& half = twin.cell().layout().human_half;
   AddOutline(human.position, half, ssm.ProtectiveDistance(), 0.022, colour, &decor.geoms);
   AddOutline(human.position, half, ssm.SlowDistance(), 0.014, faint, &decor.geoms);
+  if (belief) AddBelief(twin, *belief, &decor);
   return decor;
 }
 
@@ -116,8 +158,11 @@ EpisodeVideoResult RenderEpisode(const Config& config, const std::string& policy
     if (twin.time() + 1e-9 < next_frame) return;
     auto t0 = Clock::now();
     scene.Update(twin);
-    const auto& rgb =
-        renderer->Render(scene.model(), scene.data(), DecorateFrame(twin, policy_name));
+    // tracked mode: the goal filter's belief next to the truth
+    std::optional<IntentEstimate> belief;
+    if (config.perception.mode == PerceptionMode::kTracked) belief = env.intent_estimate();
+    const auto& rgb = renderer->Render(
+        scene.model(), scene.data(), DecorateFrame(twin, policy_name, belief ? &*belief : nullptr));
     result.render_s += Seconds(t0);
     // a tick may cover several frames at slow speeds: repeat the frame
     while (next_frame <= twin.time() + 1e-9 && next_frame < until - 1e-9) {

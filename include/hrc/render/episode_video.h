@@ -15,8 +15,12 @@ namespace hrc {
 
 // Returns the overlay (time, action, override, separation and zone, halts, human task) and the
 // SSM zone outlines around the human (S_p and the slowing distance, horizontal projection,
-// coloured by the zone the robot is in) for the current state of `twin`.
-FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name);
+// coloured by the zone the robot is in) for the current state of `twin`. With `belief` (tracked
+// mode: the goal filter's estimate now), also the filter's two most likely zones, the true
+// target and the expected time to leaving as text, and a bar at every human zone as tall as its
+// posterior, with a ring at the true target.
+FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name,
+                         const IntentEstimate* belief = nullptr);
 
 // What an episode video should be.
 struct EpisodeVideoOptions {
