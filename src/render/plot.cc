@@ -324,7 +324,7 @@ void PlotCalibration(const std::vector<CalibrationCurve>& curves, const std::str
       s << "$c" << k << "p" << p << " << EOD\n";
       for (const auto& xy : curves[k].*panels[p])
         s << Number(xy[0]) << " " << Number(xy[1]) << "\n";
-      s << "-1 -1\nEOD\n";  // keeps the block non-empty; off the plotted range
+      s << "\n-1 -1\nEOD\n";  // keeps the block non-empty; off the range, not joined
     }
   }
   const char* titles[] = {"zone posterior while walking", "seconds to arrival (walking)",
@@ -335,11 +335,13 @@ void PlotCalibration(const std::vector<CalibrationCurve>& curves, const std::str
   for (int p = 0; p < 3; ++p) {
     s << "set title " << Quote(titles[p]) << "\nset xlabel " << Quote(xlabels[p]) << "\nset ylabel "
       << Quote(ylabels[p]) << "\n";
-    if (p == 0) {
-      s << "set xrange [0:1]\nset yrange [0:1]\n";
-    } else {
-      s << "set xrange [0:*]\nset yrange [0:*]\n";
+    // both axes alike, so that the diagonal is the diagonal
+    double top = 1;
+    for (const CalibrationCurve& c : curves) {
+      for (const auto& xy : c.*panels[p]) top = std::max({top, xy[0], xy[1]});
     }
+    if (p > 0) top *= 1.05;
+    s << "set xrange [0:" << Number(top) << "]\nset yrange [0:" << Number(top) << "]\n";
     s << "plot x with lines lc rgb '#909090' dt 2 title 'calibrated'";
     for (size_t k = 0; k < curves.size(); ++k) {
       s << ", $c" << k << "p" << p << " using 1:2 with linespoints lt " << k % 8 + 1
