@@ -10,6 +10,11 @@ mkdir -p renders
 $b/hrc_render --policy docs/runs/proactive --seed 1000000 --speed 4 --max-seconds 240 \
   --out renders/proactive_episode.mp4 --timeline renders/proactive_timeline.png
 ffmpeg -v error -y -ss 40 -i renders/proactive_episode.mp4 -frames:v 1 renders/proactive_frame.png
+# the deployable policy (tracked perception) on the same seed: the overlay shows the goal
+# filter's belief (bars at the zones, the two likeliest as text) next to the true target (ring)
+$b/hrc_render --policy docs/runs/deployable --set perception.mode=tracked --seed 1000000 \
+  --speed 4 --max-seconds 240 --out renders/deployable_episode.mp4
+ffmpeg -v error -y -ss 40 -i renders/deployable_episode.mp4 -frames:v 1 renders/deployable_frame.png
 # the same seed under the greedy heuristic, for comparison
 $b/hrc_render --policy greedy --seed 1000000 --timeline renders/greedy_timeline.png
 
@@ -29,6 +34,9 @@ $b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactiv
 # goal inference of the tracked policy on Table 1's seeds, and how it degrades with the tracker
 $b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \
   --seed 1000000 --intent-png renders/intent_accuracy.png > renders/intent_accuracy.md
+# the goal filter's calibration (reliability, arrival and leaving against what happened)
+$b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \
+  --seed 1000000 --calibration-png renders/calibration_mean.png > /dev/null
 $b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
   --sweep perception.noise_std=0:0.2:0.05 --episodes 20 --seed 1000000 \
   --csv renders/sweep_tracker_noise.csv > renders/sweep_tracker_noise.md

@@ -318,6 +318,28 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
                           "'oracle' (63 floats); set perception.mode=tracked"),
             std::string::npos)
       << m;
+  // the goal filter's leave model changes what the leave_s input means: it is part of the layout
+  const std::string conditional =
+      ObservationLayoutName(PerceptionMode::kTracked, LeaveModel::kConditional);
+  EXPECT_EQ(conditional, "tracked+conditional-leave");
+  PpoTrainer tracked_conditional(SmallConfig(), tracked_dim, kNumActions, 0, conditional);
+  const std::string conditional_file = dir + "/tracked_conditional.pt";
+  tracked_conditional.Save(conditional_file, nullptr);
+  EXPECT_NO_THROW(TrainedPolicyFactory(conditional_file, false, PerceptionMode::kTracked,
+                                       LeaveModel::kConditional));
+  m = CheckpointError(
+      [&] { TrainedPolicyFactory(conditional_file, false, PerceptionMode::kTracked); });
+  EXPECT_NE(m.find("trained on observation layout 'tracked+conditional-leave' (65 floats), this "
+                   "run uses 'tracked' (65 floats); set perception.mode=tracked "
+                   "perception.intent_leave_model=conditional to run it"),
+            std::string::npos)
+      << m;
+  m = CheckpointError([&] {
+    TrainedPolicyFactory(file, false, PerceptionMode::kTracked, LeaveModel::kConditional);
+  });
+  EXPECT_NE(m.find("set perception.mode=tracked to run it"), std::string::npos) << m;
+  // the leave model is a tracked-mode setting: the other layouts ignore it
+  EXPECT_EQ(ObservationLayoutName(PerceptionMode::kSeed, LeaveModel::kConditional), "seed");
   PpoTrainer oracle(SmallConfig(), tracked_dim, kNumActions, 0, "oracle");
   m = CheckpointError([&] { oracle.Load(file, nullptr); });
   EXPECT_NE(m.find("trained on observation layout 'tracked'"), std::string::npos) << m;

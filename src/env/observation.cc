@@ -267,7 +267,26 @@ Observation NormalizeObservation(PerceptionMode mode, const double* raw) {
   return obs;
 }
 
-std::string ObservationLayoutName(PerceptionMode mode) { return PerceptionModeName(mode); }
+namespace {
+constexpr const char* kConditionalLeave = "+conditional-leave";
+}  // namespace
+
+std::string ObservationLayoutName(PerceptionMode mode, LeaveModel leave) {
+  std::string name = PerceptionModeName(mode);
+  if (mode == PerceptionMode::kTracked && leave == LeaveModel::kConditional) {
+    name += kConditionalLeave;
+  }
+  return name;
+}
+
+std::string ObservationLayoutSettings(const std::string& name) {
+  const size_t plus = name.find('+');
+  std::string out = "perception.mode=" + name.substr(0, plus);
+  if (plus != std::string::npos && name.substr(plus) == kConditionalLeave) {
+    out += " perception.intent_leave_model=conditional";
+  }
+  return out;
+}
 
 float NormalizeObsValue(const ObsField& f, double raw) {
   const double v = 2 * (raw - f.lo) / (f.hi - f.lo) - 1;

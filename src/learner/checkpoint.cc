@@ -210,8 +210,8 @@ NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive&
   if (layout != obs_layout) {
     throw CheckpointError(path + ": trained on observation layout '" + layout + "' (" +
                           std::to_string(v[1]) + " floats), this run uses '" + obs_layout + "' (" +
-                          std::to_string(obs_dim) + " floats); set perception.mode=" + layout +
-                          " to run it");
+                          std::to_string(obs_dim) + " floats); set " +
+                          ObservationLayoutSettings(layout) + " to run it");
   }
   if (v[3] < 1 || v[3] > 65536) {
     throw CheckpointError(path + ": checkpoint has hidden width " + std::to_string(v[3]));
@@ -406,11 +406,11 @@ std::string CheckpointPath(const std::string& path) {
 
 namespace learner {
 
-TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode) {
+TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode, LeaveModel leave) {
   OpenedCheckpoint opened = OpenCheckpoint(file);
   const int obs_dim = ObsDim(mode);
-  const NetworkShape shape =
-      CheckShape(file, opened.archive, obs_dim, kNumActions, nullptr, ObservationLayoutName(mode));
+  const NetworkShape shape = CheckShape(file, opened.archive, obs_dim, kNumActions, nullptr,
+                                        ObservationLayoutName(mode, leave));
   TrainedNetwork out{SpecFor(obs_dim, kNumActions, shape), {}};
   try {
     torch::set_num_threads(1);

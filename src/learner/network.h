@@ -147,10 +147,11 @@ struct TrainedNetwork {
   std::vector<float> params;
 };
 
-// Reads the network of the checkpoint file `file` for observations of `mode`, checking its
-// checksum, shapes, observation layout and finite parameters. Throws CheckpointError naming the
-// file. Defined with the checkpoint format (checkpoint.cc).
-TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode);
+// Reads the network of the checkpoint file `file` for observations of `mode` (with the goal
+// filter's `leave` model), checking its checksum, shapes, observation layout and finite
+// parameters. Throws CheckpointError naming the file. Defined with the checkpoint format
+// (checkpoint.cc).
+TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode, LeaveModel leave);
 
 }  // namespace hrc::learner
 

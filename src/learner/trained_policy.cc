@@ -73,8 +73,9 @@ class TrainedPolicy : public Policy {
 
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
                                                               bool sample_actions,
-                                                              PerceptionMode mode) {
-  learner::TrainedNetwork net = learner::ReadTrainedNetwork(CheckpointPath(path), mode);
+                                                              PerceptionMode mode,
+                                                              LeaveModel leave) {
+  learner::TrainedNetwork net = learner::ReadTrainedNetwork(CheckpointPath(path), mode, leave);
   auto spec = std::make_shared<const learner::NetworkSpec>(std::move(net.spec));
   auto params = std::make_shared<const std::vector<float>>(std::move(net.params));
   return [spec, params, sample_actions] {

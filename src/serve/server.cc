@@ -143,7 +143,7 @@ struct PolicyServer::Impl {
     auto loaded = std::make_shared<Loaded>();
     loaded->path = path;
     const std::string file = CheckpointPath(path);
-    loaded->make = TrainedPolicyFactory(path, false, mode);
+    loaded->make = TrainedPolicyFactory(path, false, mode, config.perception.intent_leave_model);
     // the id: the run's name and a prefix of the checkpoint's checksum
     std::filesystem::path p = std::filesystem::path(file).lexically_normal();
     std::string name = p.parent_path().filename().string();

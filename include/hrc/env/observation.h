@@ -68,8 +68,15 @@ const std::vector<ObsField>& ObservationTable(PerceptionMode mode = PerceptionMo
 // Returns the number of floats in the observation of `mode` (the sum of its table's sizes).
 int ObsDim(PerceptionMode mode);
 
-// Returns the name of `mode`'s layout as checkpoints record it ("oracle", "tracked", "seed").
-std::string ObservationLayoutName(PerceptionMode mode);
+// Returns the name of the layout a policy observes in `mode` as checkpoints record it ("oracle",
+// "tracked", "seed"); in tracked mode with the conditional leave model
+// (perception.intent_leave_model), whose `leave_s` field is the expected stay given the time
+// spent, "tracked+conditional-leave".
+std::string ObservationLayoutName(PerceptionMode mode, LeaveModel leave = LeaveModel::kMean);
+
+// Returns the settings that select layout `name`, as a user gives them ("perception.mode=tracked
+// perception.intent_leave_model=conditional").
+std::string ObservationLayoutSettings(const std::string& name);
 
 // Returns raw value `raw` of field `f` mapped onto [-1, 1] and clipped, as BuildObservation
 // normalizes it.

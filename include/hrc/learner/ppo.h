@@ -136,11 +136,11 @@ UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num
 // checkpoint file or a run folder holding checkpoint.pt): the most likely valid action, or, with
 // `sample_actions`, an action drawn from the masked distribution with a random stream seeded by
 // the episode's seed (so results stay reproducible). Checks the checkpoint once (checksum,
-// shapes, the observation layout of `mode`, finite parameters); throws CheckpointError naming
-// the file (and both layouts if they differ).
+// shapes, the observation layout of `mode` and the goal filter's `leave` model, finite
+// parameters); throws CheckpointError naming the file (and both layouts if they differ).
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(
     const std::string& path, bool sample_actions = false,
-    PerceptionMode mode = PerceptionMode::kOracle);
+    PerceptionMode mode = PerceptionMode::kOracle, LeaveModel leave = LeaveModel::kMean);
 
 // Returns the run state Save stored in the checkpoint at `path`, after checking its checksum.
 // Throws CheckpointError.
