@@ -122,14 +122,14 @@ TEST_F(EpisodeVideoTest, TrackedFramesShowTheFiltersBeliefNextToTheTrueTarget) {
   EXPECT_EQ(overlay["belief (filter)"], "slot L 0.70, feeder A 0.20");
   EXPECT_EQ(overlay["true target"], HumanZoneTable()[env.twin().human().target_zone()].name);
   EXPECT_EQ(overlay["expected to leave in"], "12.3 s");
-  // a bar per zone as tall as its posterior, and a ring at the true target
+  // a bar per zone as tall as its posterior, and a disc under the true target's
   ASSERT_EQ(d.geoms.size(), plain.geoms.size() + kNumHumanZones + 1);
   const CellLayout& layout = env.twin().cell().layout();
   size_t g = plain.geoms.size();
   for (int z = 0; z < kNumHumanZones; ++z, ++g) {
     EXPECT_NEAR(d.geoms[g].pos[0], layout.zone[z][0], 1e-6);
     EXPECT_NEAR(d.geoms[g].size[2] * 2, 0.02 + 0.8 * e.belief[z], 1e-6) << z;
-    if (z == env.twin().human().target_zone()) ++g;  // the ring
+    if (z == env.twin().human().target_zone()) ++g;  // the disc
   }
 }
 

@@ -53,7 +53,8 @@ const char* ZoneName(SsmZone zone) {
 }
 
 // the goal filter's belief next to the truth: the two most likely zones and the true target
-// as text, and a bar at every zone as tall as its posterior (the true target's outlined)
+// as text, and a bar in front of every zone as tall as its posterior (the true target's on a
+// white disc)
 void AddBelief(const Twin& twin, const IntentEstimate& belief, FrameDecor* decor) {
   const auto& zones = HumanZoneTable();
   std::array<int, kNumHumanZones> order;
@@ -75,14 +76,15 @@ void AddBelief(const Twin& twin, const IntentEstimate& belief, FrameDecor* decor
     const Point2& p = layout.zone[z];
     const double height = 0.02 + 0.8 * belief.belief[z];
     mjvGeom g;
-    const mjtNum size[3] = {0.06, height / 2, 0};  // a cylinder: radius, half-length
-    const mjtNum pos[3] = {p[0], p[1], height / 2};
+    const mjtNum size[3] = {0.07, height / 2, 0};  // a cylinder: radius, half-length
+    // in front of the zone (towards the overview camera), where the human does not hide it
+    const mjtNum pos[3] = {p[0], p[1] - 0.45, height / 2};
     mjv_initGeom(&g, mjGEOM_CYLINDER, size, pos, nullptr, kBar);
     g.category = mjCAT_DECOR;
     decor->geoms.push_back(g);
     if (z == target) {
-      const mjtNum ring[3] = {0.09, 0.005, 0};
-      const mjtNum at[3] = {p[0], p[1], 0.005};
+      const mjtNum ring[3] = {0.12, 0.005, 0};
+      const mjtNum at[3] = {p[0], p[1] - 0.45, 0.005};
       mjv_initGeom(&g, mjGEOM_CYLINDER, ring, at, nullptr, kTarget);
       g.category = mjCAT_DECOR;
       g.emission = 0.8f;

@@ -17,8 +17,8 @@ namespace hrc {
 // SSM zone outlines around the human (S_p and the slowing distance, horizontal projection,
 // coloured by the zone the robot is in) for the current state of `twin`. With `belief` (tracked
 // mode: the goal filter's estimate now), also the filter's two most likely zones, the true
-// target and the expected time to leaving as text, and a bar at every human zone as tall as its
-// posterior, with a ring at the true target.
+// target and the expected time to leaving as text, and a bar in front of every human zone as
+// tall as its posterior, the true target's standing on a white disc.
 FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name,
                          const IntentEstimate* belief = nullptr);
 
