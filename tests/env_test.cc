@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 
+#include "hrc/base/byte_io.h"
 #include "hrc/env/policy.h"
 #include "hrc/learner/registry.h"
 #include "test_util.h"
@@ -293,7 +295,7 @@ TEST_F(EnvTest, FilterCalibrationBinsEveryEndedWalkAndStayByItsPrediction) {
   }
   ASSERT_GT(walks, 5);
   ASSERT_GT(stays, 5);
-  const FilterCalibration& c = env.stats().calibration;
+  const FilterCalibration& c = env.calibration();
   for (int b = 0; b < kTimeBins; ++b) {
     EXPECT_EQ(c.arrival[b].count, arrival[b].count) << b;
     EXPECT_NEAR(c.arrival[b].predicted, arrival[b].predicted, 1e-6) << b;
@@ -389,6 +391,38 @@ TEST_F(EnvTest, TrackedStateIsAValue) {
   const std::vector<Observation> a = run(saved);
   EXPECT_EQ(run(saved), a);
   EXPECT_EQ(run(from_bytes), a);
+}
+
+constexpr uint32_t kTwo = 2;
+
+TEST_F(EnvTest, StateBytesOfFieldFormatOneLoadWithAnEmptyCalibration) {
+  // the builds before the goal filter's calibration wrote field format 1: this build's bytes
+  // with the version set to 1 and without the calibration, which is the last field written
+  Env env = MakeEnv({"perception.mode=tracked"});
+  GreedyPolicy policy;
+  ResetResult r = env.Reset(5);
+  ActionMask mask = r.action_mask;
+  for (int i = 0; i < 15; ++i) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
+  const EnvState saved = env.Snapshot();
+  ASSERT_GT(saved.logic.calibration.departure[0].count + saved.logic.calibration.pending[0].count +
+                saved.logic.calibration.zone[0].count,
+            0);
+  std::string bytes = EnvStateToBytes(saved);
+  ByteWriter calibration;
+  FieldWriter fields(&calibration, 2);
+  fields(saved.logic.calibration);
+  ASSERT_LT(calibration.bytes().size(), bytes.size());
+  bytes.resize(bytes.size() - calibration.bytes().size());
+  const uint32_t v1 = 1;
+  std::memcpy(&bytes[sizeof(uint64_t)], &v1, sizeof v1);  // after the format tag
+  const EnvState old = EnvStateFromBytes(env.twin().model(), bytes);
+  EXPECT_EQ(old.logic.calibration.zone[0].count, 0);
+  EXPECT_EQ(old.logic.calibration.departure[0].count, 0);
+  EXPECT_EQ(old.logic.stats.ticks, saved.logic.stats.ticks);
+  EXPECT_EQ(old.logic.perception.intent.standing_s, saved.logic.perception.intent.standing_s);
+  // and a version-2 reader refuses the truncated bytes rather than misreading them
+  std::memcpy(&bytes[sizeof(uint64_t)], &kTwo, sizeof kTwo);
+  EXPECT_THROW(EnvStateFromBytes(env.twin().model(), bytes), std::exception);
 }
 
 }  // namespace

@@ -100,12 +100,13 @@ TEST(EvalTest, FilterCalibrationSumsTheEpisodesAndIsReported) {
   Config c = hrc_test::MakeConfig({"env.time_limit_min=4", "perception.mode=tracked"});
   EvalResult r = Evaluate(c, "greedy", ResolvePolicy("greedy", c), 2, 7, 2);
   long arrival = 0, departure = 0, zone = 0;
-  for (const EpisodeStats& e : r.episodes) {
+  ASSERT_EQ(r.calibrations.size(), 2u);
+  for (const FilterCalibration& e : r.calibrations) {
     for (int b = 0; b < kTimeBins; ++b) {
-      arrival += e.calibration.arrival[b].count;
-      departure += e.calibration.departure[b].count;
+      arrival += e.arrival[b].count;
+      departure += e.departure[b].count;
     }
-    for (const ProbabilityBin& x : e.calibration.zone) zone += x.count;
+    for (const ProbabilityBin& x : e.zone) zone += x.count;
   }
   long r_arrival = 0, r_departure = 0, r_zone = 0;
   for (int b = 0; b < kTimeBins; ++b) {

@@ -65,7 +65,7 @@ namespace {
 // layout only); v3 writes them field by field (byte_io.h)
 constexpr uint64_t kEnvStateTagV2 = 0x4852434556530002ULL;      // "HRCEVS" v2 (with perception)
 constexpr uint64_t kEnvStateTagFields = 0x4852434556530003ULL;  // "HRCEVS" v3
-constexpr uint32_t kEnvFieldsVersion = 1;                       // of the field lists (byte_io.h)
+constexpr uint32_t kEnvFieldsVersion = 2;  // of the field lists (byte_io.h); 2: calibration
 
 }  // namespace
 
@@ -247,7 +247,7 @@ void Env::Perceive() {
 void Env::Calibrate(const IntentEstimate& estimate) {
   const double t = twin_.time();
   const HumanState& h = twin_.human();
-  FilterCalibration& c = s_.stats.calibration;
+  FilterCalibration& c = s_.calibration;
   // a walk or a stay ended: its ticks' observed times are known now
   if (h.walking != c.walking) {
     std::array<TimeBin, kTimeBins>& into = c.walking ? c.arrival : c.departure;

@@ -68,15 +68,17 @@ void Summarize(EvalResult* r) {
       r->intent[b].top1 += e.intent[b].top1;
       r->intent[b].posterior += e.intent[b].posterior;
     }
+  }
+  for (const FilterCalibration& e : r->calibrations) {
     FilterCalibration& c = r->calibration;
     for (int b = 0; b < kReliabilityBins; ++b) {
-      c.zone[b].count += e.calibration.zone[b].count;
-      c.zone[b].predicted += e.calibration.zone[b].predicted;
-      c.zone[b].hits += e.calibration.zone[b].hits;
+      c.zone[b].count += e.zone[b].count;
+      c.zone[b].predicted += e.zone[b].predicted;
+      c.zone[b].hits += e.zone[b].hits;
     }
     for (int b = 0; b < kTimeBins; ++b) {
-      for (auto [into, from] : {std::pair{&c.arrival[b], &e.calibration.arrival[b]},
-                                std::pair{&c.departure[b], &e.calibration.departure[b]}}) {
+      for (auto [into, from] :
+           {std::pair{&c.arrival[b], &e.arrival[b]}, std::pair{&c.departure[b], &e.departure[b]}}) {
         into->count += from->count;
         into->predicted += from->predicted;
         into->observed += from->observed;
@@ -110,6 +112,7 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
   result.obs_dim = ObsDim(config.perception.mode);
   result.seed = seed;
   result.episodes.resize(episodes);
+  result.calibrations.resize(episodes);
   auto cell = CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
   auto start = std::chrono::steady_clock::now();
@@ -130,6 +133,7 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
     }
     result.episodes[i] =
         RunEpisode(mine.env.get(), mine.policy.get(), seed + static_cast<uint64_t>(i));
+    result.calibrations[i] = mine.env->calibration();
   });
   Summarize(&result);
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

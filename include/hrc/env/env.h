@@ -127,7 +127,6 @@ struct EpisodeStats {
   int bench_actions = 0;
   int opposite_side_actions = 0;
   std::array<IntentBin, kIntentBins> intent{};  // tracked mode only
-  FilterCalibration calibration;                // tracked mode only
   double episode_return = 0;
   bool success = false;
   bool physics_fault = false;
@@ -139,7 +138,7 @@ template <typename V>
 void Fields(V& v, EpisodeStats& s) {
   v(s.sim_s, s.halts, s.halted_s, s.slowed_s, s.min_separation_m, s.waits, s.wait_s, s.tool_changes,
     s.redundant_tool_changes, s.needless_waits, s.decisions, s.productive_actions, s.bench_actions,
-    s.opposite_side_actions, s.intent, s.calibration, s.episode_return, s.success, s.physics_fault,
+    s.opposite_side_actions, s.intent, s.episode_return, s.success, s.physics_fault,
     s.physics_steps, s.ticks);
 }
 
@@ -183,11 +182,13 @@ struct EnvLogic {
   double last_duration = 0;
   double idle_since = 0;
   bool done = false;
+  FilterCalibration calibration;  // tracked mode: the goal filter's record of the episode
 };
 
 template <typename V>
 void Fields(V& v, EnvLogic& s) {
   v(s.perception, s.stats, s.last_action, s.last_duration, s.idle_since, s.done);
+  if (v.version() >= 2) v(s.calibration);  // field format 2 on
 }
 
 // An environment's complete state: the twin's and its own.
@@ -261,6 +262,9 @@ class Env {
   ObsContext obs_context() const;
 
   const EpisodeStats& stats() const { return s_.stats; }
+  // Returns the goal filter's calibration record of the episode so far (tracked mode; empty
+  // otherwise).
+  const FilterCalibration& calibration() const { return s_.calibration; }
   const Twin& twin() const { return twin_; }
   // For tests and what-if scenarios; the decision's cached plans are dropped.
   Twin& mutable_twin() {
@@ -276,7 +280,7 @@ class Env {
   void RunTicksWhile(const std::function<bool()>& keep_going);
   // tracked mode: the tracker and the goal-inference filter follow the tick just run
   void Perceive();
-  // tracked mode: adds the tick to the filter calibration (EpisodeStats::calibration)
+  // tracked mode: adds the tick to the filter calibration (EnvLogic::calibration)
   void Calibrate(const IntentEstimate& estimate);
   void ClearPlans() const { planned_.fill(false), measured_.fill(false); }
 

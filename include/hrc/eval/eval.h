@@ -29,7 +29,8 @@ struct EvalResult {
   // the aggregate of every metric of the metric table over the episodes, in table order
   std::vector<Summary> metrics = std::vector<Summary>(MetricTable().size());
   std::array<IntentBin, kIntentBins> intent{};  // goal inference over all episodes (tracked)
-  FilterCalibration calibration;                // the goal filter's, over all episodes (tracked)
+  std::vector<FilterCalibration> calibrations;  // the goal filter's, per episode (tracked)
+  FilterCalibration calibration;                // and summed over the episodes
   double wall_s = 0;                            // running the episodes (model loading excluded)
 
   // Returns the aggregate of metric `key`. Throws std::out_of_range naming an unknown key.
@@ -66,7 +67,7 @@ std::string IntentAccuracyMarkdown(const EvalResult& result);
 // Returns the label of intent bin `bin` ("0.0-0.5 s", ..., "4.5+ s", "working").
 std::string IntentBinLabel(int bin);
 
-// Formats the goal filter's calibration of a tracked-mode result (EpisodeStats::calibration)
+// Formats the goal filter's calibration of a tracked-mode result (Env::calibration)
 // as three Markdown tables: the reliability of the zone posterior while the human walks (per
 // bin of the stated probability: ticks × zones, mean stated probability, observed frequency of
 // the zone being the target), and the expected seconds to arrival and to leaving against the
