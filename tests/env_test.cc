@@ -20,6 +20,14 @@ class EnvTest : public hrc_test::MujocoTest {
   Env MakeEnv(const std::vector<std::string>& overrides = {}) {
     return Env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig(overrides));
   }
+  // runs `decisions` greedy decisions of the episode seeded 5 on `env`; returns its reset
+  ResetResult StepGreedy(Env* env, int decisions) {
+    GreedyPolicy policy;
+    ResetResult r = env->Reset(5);
+    ActionMask mask = r.action_mask;
+    for (int i = 0; i < decisions; ++i) mask = env->Step(policy.Act(*env, r.obs, mask)).action_mask;
+    return r;
+  }
 };
 
 TEST_F(EnvTest, ResetGivesObservationAndMask) {
@@ -372,9 +380,7 @@ TEST_F(EnvTest, PerceptionDoesNotChangeTheEpisode) {
 TEST_F(EnvTest, TrackedStateIsAValue) {
   Env env = MakeEnv({"perception.mode=tracked"});
   GreedyPolicy policy;
-  ResetResult r = env.Reset(5);
-  ActionMask mask = r.action_mask;
-  for (int i = 0; i < 15; ++i) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
+  const ResetResult r = StepGreedy(&env, 15);
   const EnvState saved = env.Snapshot();
   const EnvState from_bytes = EnvStateFromBytes(env.twin().model(), EnvStateToBytes(saved));
   auto run = [&](const EnvState& state) {
@@ -399,10 +405,7 @@ TEST_F(EnvTest, StateBytesOfFieldFormatOneLoadWithAnEmptyCalibration) {
   // the builds before the goal filter's calibration wrote field format 1: this build's bytes
   // with the version set to 1 and without the calibration, which is the last field written
   Env env = MakeEnv({"perception.mode=tracked"});
-  GreedyPolicy policy;
-  ResetResult r = env.Reset(5);
-  ActionMask mask = r.action_mask;
-  for (int i = 0; i < 15; ++i) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
+  StepGreedy(&env, 15);
   const EnvState saved = env.Snapshot();
   ASSERT_GT(saved.logic.calibration.departure[0].count + saved.logic.calibration.pending[0].count +
                 saved.logic.calibration.zone[0].count,
