@@ -262,7 +262,8 @@ void Env::Calibrate(const IntentEstimate& estimate) {
   }
   const double predicted = h.walking ? estimate.arrive_s : estimate.leave_s;
   const double bin_s = h.walking ? kArrivalBinS : kDepartureBinS;
-  TimeBin& p = c.pending[std::min(kTimeBins - 1, static_cast<int>(predicted / bin_s))];
+  // clamped before the cast: a float beyond int's range would be undefined behaviour
+  TimeBin& p = c.pending[static_cast<int>(std::clamp(predicted / bin_s, 0.0, kTimeBins - 1.0))];
   ++p.count;
   p.predicted += predicted;
   p.tick_t += t;
