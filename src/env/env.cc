@@ -227,7 +227,7 @@ void Env::Perceive() {
   log_.ticks.push_back(tick);
   const TrackerView view = tracker_.View(s_.perception.tracker, t, s_.perception.fresh);
   intent_.Update(t, twin_.state(), view, &s_.perception.intent);
-  Calibrate(intent_.Estimate(s_.perception.intent, view, twin_.state()));
+  Calibrate(intent_.Times(s_.perception.intent, view, twin_.state()));
   // how well the filter knows the true target, by the seconds until the human reaches it
   const int target = h.target_zone();
   int bin = kIntentWorkingBin;
@@ -244,7 +244,7 @@ void Env::Perceive() {
   out.posterior += b[target];
 }
 
-void Env::Calibrate(const IntentEstimate& estimate) {
+void Env::Calibrate(const IntentTimes& times) {
   const double t = twin_.time();
   const HumanState& h = twin_.human();
   FilterCalibration& c = s_.calibration;
@@ -260,7 +260,7 @@ void Env::Calibrate(const IntentEstimate& estimate) {
     }
     c.walking = h.walking;
   }
-  const double predicted = h.walking ? estimate.arrive_s : estimate.leave_s;
+  const double predicted = h.walking ? times.arrive_s : times.leave_s;
   const double bin_s = h.walking ? kArrivalBinS : kDepartureBinS;
   // clamped before the cast: a float beyond int's range would be undefined behaviour
   TimeBin& p = c.pending[static_cast<int>(std::clamp(predicted / bin_s, 0.0, kTimeBins - 1.0))];
@@ -271,7 +271,7 @@ void Env::Calibrate(const IntentEstimate& estimate) {
   // reliability of the zone posterior while the human walks
   const int target = h.target_zone();
   for (int z = 0; z < kNumHumanZones; ++z) {
-    const double q = estimate.belief[z];
+    const double q = s_.perception.intent.belief[z];
     ProbabilityBin& r =
         c.zone[std::min(kReliabilityBins - 1, static_cast<int>(q * kReliabilityBins))];
     ++r.count;

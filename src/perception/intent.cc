@@ -272,22 +272,30 @@ IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& v
     for (int k = 0; k < kNumHumanZones; ++k) e.next[k] += s.belief[z] * after[k];
   }
   Normalize(&e.next);
+  const IntentTimes times = Times(s, view, line);
+  e.arrive_s = times.arrive_s;
+  e.leave_s = times.leave_s;
+  return e;
+}
+
+IntentTimes IntentFilter::Times(const IntentState& s, const TrackerView& view,
+                                const ProcessState& line) const {
+  IntentTimes t;
   const bool conditional = config_.intent_leave_model == LeaveModel::kConditional;
   if (s.standing_zone != kZoneNone) {
-    e.arrive_s = 0;
-    e.leave_s = conditional ? ExpectedStay(s.standing_zone, s.left_zone, s.standing_s, line)
+    t.leave_s = conditional ? ExpectedStay(s.standing_zone, s.left_zone, s.standing_s, line)
                             : std::max(0.0, mean_work_[s.standing_zone] - s.standing_s);
-    return e;
+    return t;
   }
   const double speed = std::max(walk_speed_, std::hypot(view.velocity[0], view.velocity[1]));
   for (int z = 0; z < kNumHumanZones; ++z) {
     const double arrive = Distance(view.position, layout_.zone[z]) / speed;
-    e.arrive_s += s.belief[z] * arrive;
+    t.arrive_s += s.belief[z] * arrive;
     if (conditional && s.belief[z] < 1e-3) continue;
-    e.leave_s += s.belief[z] *
+    t.leave_s += s.belief[z] *
                  (arrive + (conditional ? ExpectedStay(z, s.left_zone, 0, line) : mean_work_[z]));
   }
-  return e;
+  return t;
 }
 
 }  // namespace hrc

@@ -281,7 +281,7 @@ class Env {
   // tracked mode: the tracker and the goal-inference filter follow the tick just run
   void Perceive();
   // tracked mode: adds the tick to the filter calibration (EnvLogic::calibration)
-  void Calibrate(const IntentEstimate& estimate);
+  void Calibrate(const IntentTimes& times);
   void ClearPlans() const { planned_.fill(false), measured_.fill(false); }
 
   Config config_;

@@ -44,6 +44,12 @@ struct IntentEstimate {
   double standing_s = 0;  // s the human has worked at standing_zone (0 while walking)
 };
 
+// The filter's expected times (IntentEstimate's arrive_s and leave_s).
+struct IntentTimes {
+  double arrive_s = 0;  // expected s until the human reaches its target zone (0 when there)
+  double leave_s = 0;   // expected s until the human leaves its target zone
+};
+
 // The goal-inference filter. Immutable; safe to share between threads.
 class IntentFilter {
  public:
@@ -65,7 +71,7 @@ class IntentFilter {
   void Update(double t, const ProcessState& line, const TrackerView& view, IntentState* s) const;
 
   // Returns the estimate of state `s` with the human as `view` reports it, in line state `line`
-  // (the prior of what follows the target).
+  // (the prior of what follows the target). Its arrive_s and leave_s are Times(s, view, line).
   IntentEstimate Estimate(const IntentState& s, const TrackerView& view,
                           const ProcessState& line) const;
 
@@ -87,6 +93,10 @@ class IntentFilter {
   // plan on what a tracker can know instead of the human's true draws.
   void SampleHuman(const IntentState& s, const ProcessState& line, HumanState* h) const;
 
+  // Returns the expected seconds until the human reaches its target zone (0 when there) and
+  // until it leaves it, as Estimate does, without the rest of the estimate (what the filter's
+  // calibration reads every control tick).
+  IntentTimes Times(const IntentState& s, const TrackerView& view, const ProcessState& line) const;
   // Returns the nominal mean work time at `zone` (s).
   double MeanWork(int zone) const { return mean_work_[zone]; }
   // Returns the expected seconds until a human who has worked `spent` s at `zone` (having come
