@@ -401,30 +401,49 @@ TEST_F(EnvTest, TrackedStateIsAValue) {
 
 constexpr uint32_t kTwo = 2;
 
-TEST_F(EnvTest, StateBytesOfFieldFormatOneLoadWithAnEmptyCalibration) {
-  // the builds before the goal filter's calibration wrote field format 1: this build's bytes
-  // with the version set to 1 and without the calibration, which is the last field written
+// the bytes of `state` in field format `version`, as the builds that wrote it did: the format
+// tag, the version, the twin and the environment's field lists as of that version
+std::string BytesOfFieldFormat(const EnvState& state, uint32_t version) {
+  ByteWriter w;
+  w.Put(uint64_t{0x4852434556530003ULL});  // "HRCEVS" v3, the field-by-field tag
+  w.Put(version);
+  PutTwinState(state.twin, &w);
+  EnvLogic logic = state.logic;
+  FieldWriter(&w, version)(logic);
+  return w.bytes();
+}
+
+TEST_F(EnvTest, StateBytesOfOlderFieldFormatsLoadWithTheNewerFieldsEmpty) {
+  // format 1: before the goal filter's calibration; 2: before its remembered stays
   Env env = MakeEnv({"perception.mode=tracked"});
   StepGreedy(&env, 15);
   const EnvState saved = env.Snapshot();
+  const IntentState& intent = saved.logic.perception.intent;
   ASSERT_GT(saved.logic.calibration.departure[0].count + saved.logic.calibration.pending[0].count +
                 saved.logic.calibration.zone[0].count,
             0);
-  std::string bytes = EnvStateToBytes(saved);
-  ByteWriter calibration;
-  FieldWriter fields(&calibration, 2);
-  fields(saved.logic.calibration);
-  ASSERT_LT(calibration.bytes().size(), bytes.size());
-  bytes.resize(bytes.size() - calibration.bytes().size());
-  const uint32_t v1 = 1;
-  std::memcpy(&bytes[sizeof(uint64_t)], &v1, sizeof v1);  // after the format tag
-  const EnvState old = EnvStateFromBytes(env.twin().model(), bytes);
-  EXPECT_EQ(old.logic.calibration.zone[0].count, 0);
-  EXPECT_EQ(old.logic.calibration.departure[0].count, 0);
-  EXPECT_EQ(old.logic.stats.ticks, saved.logic.stats.ticks);
-  EXPECT_EQ(old.logic.perception.intent.standing_s, saved.logic.perception.intent.standing_s);
-  // and a version-2 reader refuses the truncated bytes rather than misreading them
-  std::memcpy(&bytes[sizeof(uint64_t)], &kTwo, sizeof kTwo);
+  int stays = 0;
+  for (int n : intent.seen.count) stays += n;
+  ASSERT_GT(stays, 0);
+  ASSERT_EQ(BytesOfFieldFormat(saved, 3), EnvStateToBytes(saved));  // this build's format
+  const EnvState v1 = EnvStateFromBytes(env.twin().model(), BytesOfFieldFormat(saved, 1));
+  EXPECT_EQ(v1.logic.calibration.zone[0].count, 0);
+  EXPECT_EQ(v1.logic.calibration.departure[0].count, 0);
+  const EnvState v2 = EnvStateFromBytes(env.twin().model(), BytesOfFieldFormat(saved, 2));
+  EXPECT_EQ(v2.logic.calibration.zone[0].count, saved.logic.calibration.zone[0].count);
+  for (const EnvState* old : {&v1, &v2}) {
+    EXPECT_EQ(old->logic.stats.ticks, saved.logic.stats.ticks);
+    EXPECT_EQ(old->logic.perception.intent.standing_s, intent.standing_s);
+    EXPECT_EQ(old->logic.perception.intent.belief, intent.belief);
+    EXPECT_EQ(old->logic.perception.intent.seen.count, (std::array<int, kNumHumanZones>{}));
+  }
+  // a newer version number on older bytes is refused rather than misread
+  std::string bytes = BytesOfFieldFormat(saved, 1);
+  std::memcpy(&bytes[sizeof(uint64_t)], &kTwo, sizeof kTwo);  // after the format tag
+  EXPECT_THROW(EnvStateFromBytes(env.twin().model(), bytes), std::exception);
+  bytes = BytesOfFieldFormat(saved, 2);
+  const uint32_t three = 3;
+  std::memcpy(&bytes[sizeof(uint64_t)], &three, sizeof three);
   EXPECT_THROW(EnvStateFromBytes(env.twin().model(), bytes), std::exception);
 }
 

@@ -175,6 +175,72 @@ TEST(IntentTest, ConditionalLeaveTimeIsTheRemainingWorkGivenTheTimeSpent) {
               f.filter.MeanWork(kZoneShelf) - 4, 1e-12);
 }
 
+TEST(IntentTest, AdaptiveStayPoolsTheOperatorsStaysWithTheNominalModel) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  // a slow operator: two stays at the shelf of 10 and 12 s (nominal pick_s 3..6 s, then it
+  // walks on; the nominal model counts as intent_adapt_weight = 2 stays)
+  StayRecord seen;
+  seen.stays[kZoneShelf][0] = 10;
+  seen.stays[kZoneShelf][1] = 12;
+  seen.count[kZoneShelf] = 2;
+  ASSERT_EQ(f.config.intent_adapt_weight, 2);
+  // 1 s spent: the nominal stay surely lasts longer (3.5 s left); (2 * 3.5 + 9 + 11) / (2 + 2)
+  EXPECT_NEAR(f.filter.AdaptiveStay(kZoneShelf, kZoneDesk, 1, line, seen), 27.0 / 4, 1e-12);
+  // 4 s spent: nominal P(W > 4) = 2/3, E[W - 4 | W > 4] = 1; (4/3 * 1 + 6 + 8) / (4/3 + 2)
+  EXPECT_NEAR(f.filter.AdaptiveStay(kZoneShelf, kZoneDesk, 4, line, seen),
+              (4.0 / 3 + 14) / (4.0 / 3 + 2), 1e-12);
+  // 7 s spent: the nominal work is over, the operator's stays say (3 + 5) / 2 more
+  EXPECT_NEAR(f.filter.AdaptiveStay(kZoneShelf, kZoneDesk, 7, line, seen), 4, 1e-12);
+  // longer than any remembered stay: the nominal model's answer (over)
+  EXPECT_EQ(f.filter.AdaptiveStay(kZoneShelf, kZoneDesk, 13, line, seen), 0);
+  // no stays seen at the zone: the conditional model
+  EXPECT_EQ(f.filter.AdaptiveStay(kZoneDesk, kZoneShelf, 5, line, seen),
+            f.filter.ExpectedStay(kZoneDesk, kZoneShelf, 5, line));
+  // only the latest kStayMemory stays count: the ring keeps the last eight
+  StayRecord many;
+  for (int k = 0; k < kStayMemory + 2; ++k) {
+    many.stays[kZoneShelf][k % kStayMemory] = k < 2 ? 100 : 10;
+    ++many.count[kZoneShelf];
+  }
+  EXPECT_NEAR(f.filter.AdaptiveStay(kZoneShelf, kZoneDesk, 7, line, many), 3, 1e-12);
+  // the estimate uses it in the adaptive model only
+  PerceptionConfig adaptive;
+  adaptive.intent_leave_model = LeaveModel::kAdaptive;
+  IntentFilter filter(adaptive, HumanConfig{}, f.process, Layout());
+  IntentState s;
+  filter.Reset(0, line, &s);
+  s.standing_zone = kZoneShelf;
+  s.left_zone = kZoneDesk;
+  s.standing_s = 7;
+  s.seen = seen;
+  const Point2 shelf = Layout().zone[kZoneShelf];
+  EXPECT_NEAR(filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s, 4, 1e-12);
+  EXPECT_EQ(f.filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s, 0);
+}
+
+TEST(IntentTest, EveryEndedStayIsRemembered) {
+  Fixture f;
+  ProcessState line = f.process.Initial();
+  line.feeder[kTypeA] = 3;
+  IntentState s;
+  f.filter.Reset(0, line, &s);
+  // walk from the desk to the shelf, work there 5 s, walk on to feeder A
+  WalkTo(f, line, kZoneDesk, kZoneShelf, &s);
+  const Point2 shelf = Layout().zone[kZoneShelf];
+  for (int i = 0; i < 250; ++i) f.filter.Update(s.t + kDt, line, Report(shelf, {0, 0}), &s);
+  ASSERT_EQ(s.standing_zone, kZoneShelf);
+  EXPECT_EQ(s.seen.count[kZoneShelf], 0);  // still working: not ended
+  const double stay = s.standing_s;
+  EXPECT_NEAR(stay, 5, 2 * kDt);
+  WalkTo(f, line, kZoneShelf, kZoneFeederA, &s);
+  EXPECT_EQ(s.seen.count[kZoneShelf], 1);
+  EXPECT_NEAR(s.seen.stays[kZoneShelf][0], stay, kDt);
+  // a new episode forgets them
+  f.filter.Reset(s.t, line, &s);
+  EXPECT_EQ(s.seen.count[kZoneShelf], 0);
+}
+
 TEST(IntentTest, SampledHumanWorksWhereTheFilterSeesItWithTheTimeStillAllowed) {
   Fixture f;
   ProcessState line = f.process.Initial();

@@ -338,6 +338,19 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
     TrainedPolicyFactory(file, false, PerceptionMode::kTracked, LeaveModel::kConditional);
   });
   EXPECT_NE(m.find("set perception.mode=tracked to run it"), std::string::npos) << m;
+  // so is the adaptive one, which learns the operator's stays
+  const std::string adaptive =
+      ObservationLayoutName(PerceptionMode::kTracked, LeaveModel::kAdaptive);
+  EXPECT_EQ(adaptive, "tracked+adaptive-leave");
+  EXPECT_EQ(ObservationLayoutSettings(adaptive),
+            "perception.mode=tracked perception.intent_leave_model=adaptive");
+  m = CheckpointError([&] {
+    TrainedPolicyFactory(conditional_file, false, PerceptionMode::kTracked, LeaveModel::kAdaptive);
+  });
+  EXPECT_NE(m.find("this run uses 'tracked+adaptive-leave' (65 floats); set perception.mode=tracked "
+                   "perception.intent_leave_model=conditional to run it"),
+            std::string::npos)
+      << m;
   // the leave model is a tracked-mode setting: the other layouts ignore it
   EXPECT_EQ(ObservationLayoutName(PerceptionMode::kSeed, LeaveModel::kConditional), "seed");
   PpoTrainer oracle(SmallConfig(), tracked_dim, kNumActions, 0, "oracle");

@@ -29,8 +29,10 @@ constexpr std::array<std::pair<const char*, PerceptionMode>, 3> kPerceptionModeN
      {"tracked", PerceptionMode::kTracked},
      {"seed", PerceptionMode::kSeed}}};
 // the names of perception.intent_leave_model
-constexpr std::array<std::pair<const char*, LeaveModel>, 2> kLeaveModelNames = {
-    {{"mean", LeaveModel::kMean}, {"conditional", LeaveModel::kConditional}}};
+constexpr std::array<std::pair<const char*, LeaveModel>, 3> kLeaveModelNames = {
+    {{"mean", LeaveModel::kMean},
+     {"conditional", LeaveModel::kConditional},
+     {"adaptive", LeaveModel::kAdaptive}}};
 
 // the name of `value` in `names` ("?" if it has none)
 template <typename E, size_t N>
@@ -402,6 +404,8 @@ void AddPerceptionKeys(std::vector<Param>* out) {
                                HRC_FIELD(perception.intent_leave_model),
                                std::vector<std::pair<std::string, LeaveModel>>(
                                    kLeaveModelNames.begin(), kLeaveModelNames.end())));
+  p.push_back(Real("perception.intent_adapt_weight", HRC_FIELD(perception.intent_adapt_weight), 0,
+                   1000));
   p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
 }
 
@@ -557,6 +561,8 @@ bool CriticInputFromName(const std::string& name, CriticInput* out) {
 }
 
 const char* PerceptionModeName(PerceptionMode mode) { return NameOf(kPerceptionModeNames, mode); }
+
+const char* LeaveModelName(LeaveModel leave) { return NameOf(kLeaveModelNames, leave); }
 
 void ApplyYaml(const std::string& text, const std::string& source, Config* config) {
   YAML::Node root;

@@ -65,7 +65,19 @@ namespace {
 // layout only); v3 writes them field by field (byte_io.h)
 constexpr uint64_t kEnvStateTagV2 = 0x4852434556530002ULL;      // "HRCEVS" v2 (with perception)
 constexpr uint64_t kEnvStateTagFields = 0x4852434556530003ULL;  // "HRCEVS" v3
-constexpr uint32_t kEnvFieldsVersion = 2;  // of the field lists (byte_io.h); 2: calibration
+// of the field lists (byte_io.h); 2: calibration, 3: the goal filter's remembered stays
+constexpr uint32_t kEnvFieldsVersion = 3;
+
+// the memory layout of PerceptionState in the builds that wrote v2 (before IntentState::seen)
+struct PerceptionStateV2 {
+  TrackerState tracker;
+  struct {
+    ZoneBelief belief;
+    int standing_zone, left_zone;
+    double standing_s, t;
+  } intent;
+  bool fresh;
+};
 
 }  // namespace
 
@@ -92,7 +104,14 @@ EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes) {
   } else if (tag == kEnvStateTagV2) {
     state.twin = GetTwinState(m, &r);
     EnvLogic& s = state.logic;
-    s.perception = r.Get<PerceptionState>();
+    const auto p = r.Get<PerceptionStateV2>();
+    s.perception.tracker = p.tracker;
+    s.perception.intent.belief = p.intent.belief;
+    s.perception.intent.standing_zone = p.intent.standing_zone;
+    s.perception.intent.left_zone = p.intent.left_zone;
+    s.perception.intent.standing_s = p.intent.standing_s;
+    s.perception.intent.t = p.intent.t;
+    s.perception.fresh = p.fresh;
     s.stats = r.Get<EpisodeStats>();
     s.last_action = r.Get<int>();
     s.last_duration = r.Get<double>();

@@ -268,13 +268,14 @@ Observation NormalizeObservation(PerceptionMode mode, const double* raw) {
 }
 
 namespace {
-constexpr const char* kConditionalLeave = "+conditional-leave";
+// a tracked layout's suffix for a leave model other than mean: "+NAME-leave"
+constexpr const char* kLeaveSuffix = "-leave";
 }  // namespace
 
 std::string ObservationLayoutName(PerceptionMode mode, LeaveModel leave) {
   std::string name = PerceptionModeName(mode);
-  if (mode == PerceptionMode::kTracked && leave == LeaveModel::kConditional) {
-    name += kConditionalLeave;
+  if (mode == PerceptionMode::kTracked && leave != LeaveModel::kMean) {
+    name += std::string("+") + LeaveModelName(leave) + kLeaveSuffix;
   }
   return name;
 }
@@ -282,8 +283,11 @@ std::string ObservationLayoutName(PerceptionMode mode, LeaveModel leave) {
 std::string ObservationLayoutSettings(const std::string& name) {
   const size_t plus = name.find('+');
   std::string out = "perception.mode=" + name.substr(0, plus);
-  if (plus != std::string::npos && name.substr(plus) == kConditionalLeave) {
-    out += " perception.intent_leave_model=conditional";
+  const std::string suffix = kLeaveSuffix;
+  if (plus != std::string::npos && name.size() > plus + 1 + suffix.size() &&
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    out += " perception.intent_leave_model=" +
+           name.substr(plus + 1, name.size() - plus - 1 - suffix.size());
   }
   return out;
 }

@@ -86,7 +86,7 @@ ZoneBelief IntentFilter::Prior(const ProcessState& line, int left_zone) const {
 }
 
 void IntentFilter::Reset(double t, const ProcessState& line, IntentState* s) const {
-  *s = IntentState();
+  *s = IntentState();  // forgets the stays of the previous episode (the operator may change)
   s->t = t;
   s->left_zone = kZoneDesk;
   s->belief = Prior(line, kZoneDesk);
@@ -133,6 +133,11 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
   const ZoneBelief prior =
       Prior(line, s->standing_zone != kZoneNone ? s->standing_zone : s->left_zone);
   if (s->standing_zone != kZoneNone) {
+    // a stay has ended: remember it
+    StayRecord& seen = s->seen;
+    const int z = s->standing_zone;
+    seen.stays[z][seen.count[z] % kStayMemory] = s->standing_s;
+    ++seen.count[z];
     s->left_zone = s->standing_zone;
     s->standing_zone = kZoneNone;
     s->standing_s = 0;
@@ -180,8 +185,8 @@ std::vector<IntentFilter::Candidate> IntentFilter::Candidates(int zone, int left
   return found;
 }
 
-double IntentFilter::ExpectedStay(int zone, int left_zone, double spent,
-                                  const ProcessState& line) const {
+IntentFilter::Stay IntentFilter::NominalStay(int zone, int left_zone, double spent,
+                                             const ProcessState& line) const {
   const auto& table = HumanTaskTable();
   // after the task's last leg at `zone`, the next task may start there too (desk work after
   // desk work): the expected extra stay is that task's work there, weighted by its chance
@@ -221,9 +226,49 @@ double IntentFilter::ExpectedStay(int zone, int left_zone, double spent,
     prior_weight += c.weight;
   }
   // no candidate lasts this long: the work is over, only further tasks may keep the human
-  if (weight > 0) return sum / weight;
-  return prior_weight > 0 ? prior_sum / prior_weight : 0.0;
+  Stay out;
+  out.survive = prior_weight > 0 ? weight / prior_weight : 0.0;
+  if (weight > 0) {
+    out.expected = sum / weight;
+  } else {
+    out.expected = prior_weight > 0 ? prior_sum / prior_weight : 0.0;
+  }
+  return out;
 }
+
+double IntentFilter::ExpectedStay(int zone, int left_zone, double spent,
+                                  const ProcessState& line) const {
+  return NominalStay(zone, left_zone, spent, line).expected;
+}
+
+double IntentFilter::AdaptiveStay(int zone, int left_zone, double spent, const ProcessState& line,
+                                  const StayRecord& seen) const {
+  const Stay nominal = NominalStay(zone, left_zone, spent, line);
+  // the remembered stays that lasted longer than `spent`
+  const int n = std::min(seen.count[zone], kStayMemory);
+  double longer = 0, rest = 0;
+  for (int k = 0; k < n; ++k) {
+    const double d = seen.stays[zone][k];
+    if (d > spent) longer += 1, rest += d - spent;
+  }
+  const double w = config_.intent_adapt_weight * nominal.survive;
+  if (longer + w <= 0) return nominal.expected;
+  return (w * nominal.expected + rest) / (w + longer);
+}
+
+double IntentFilter::Leave(const IntentState& s, int zone, double spent,
+                           const ProcessState& line) const {
+  switch (config_.intent_leave_model) {
+    case LeaveModel::kMean:
+      return std::max(0.0, mean_work_[zone] - spent);
+    case LeaveModel::kConditional:
+      return ExpectedStay(zone, s.left_zone, spent, line);
+    case LeaveModel::kAdaptive:
+      return AdaptiveStay(zone, s.left_zone, spent, line, s.seen);
+  }
+  return 0;
+}
+
 
 void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
                                HumanState* h) const {
@@ -281,19 +326,19 @@ IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& v
 IntentTimes IntentFilter::Times(const IntentState& s, const TrackerView& view,
                                 const ProcessState& line) const {
   IntentTimes t;
-  const bool conditional = config_.intent_leave_model == LeaveModel::kConditional;
   if (s.standing_zone != kZoneNone) {
-    t.leave_s = conditional ? ExpectedStay(s.standing_zone, s.left_zone, s.standing_s, line)
-                            : std::max(0.0, mean_work_[s.standing_zone] - s.standing_s);
+    t.leave_s = Leave(s, s.standing_zone, s.standing_s, line);
     return t;
   }
+  // walking: the arrival at each likely target, then the whole stay there (the mean model
+  // counts every zone)
+  const bool skip_unlikely = config_.intent_leave_model != LeaveModel::kMean;
   const double speed = std::max(walk_speed_, std::hypot(view.velocity[0], view.velocity[1]));
   for (int z = 0; z < kNumHumanZones; ++z) {
     const double arrive = Distance(view.position, layout_.zone[z]) / speed;
     t.arrive_s += s.belief[z] * arrive;
-    if (conditional && s.belief[z] < 1e-3) continue;
-    t.leave_s += s.belief[z] *
-                 (arrive + (conditional ? ExpectedStay(z, s.left_zone, 0, line) : mean_work_[z]));
+    if (skip_unlikely && s.belief[z] < 1e-3) continue;
+    t.leave_s += s.belief[z] * (arrive + Leave(s, z, 0, line));
   }
   return t;
 }

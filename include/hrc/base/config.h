@@ -224,8 +224,10 @@ enum class PerceptionMode { kOracle, kTracked, kSeed };
 
 // How the goal filter expects a working human to leave its zone: the nominal mean work time
 // there minus the time already spent (mean), or the expectation given the time already spent
-// under the nominal work-time ranges, counting further tasks at the same zone (conditional).
-enum class LeaveModel { kMean, kConditional };
+// under the nominal work-time ranges, counting further tasks at the same zone (conditional), or
+// that expectation learned from the operator's own stays at the zone seen this episode, pooled
+// with the nominal model (adaptive, weighted by intent_adapt_weight).
+enum class LeaveModel { kMean, kConditional, kAdaptive };
 
 // The human tracker and the goal-inference filter of `tracked` mode (docs/DESIGN.md#perception).
 struct PerceptionConfig {
@@ -245,6 +247,7 @@ struct PerceptionConfig {
   double intent_switch_rate = 0.02;    // 1/s: hazard that the goal changes while walking
   double intent_speed_window_s = 0.5;  // s of measurements the velocity estimate spans
   LeaveModel intent_leave_model = LeaveModel::kMean;  // the expected time to leaving
+  double intent_adapt_weight = 2;  // adaptive leave model: the nominal model counts as this many stays
   // hrc_serve: the fastest a human may seem to move between two streamed measurements (plus
   // their noise); a faster pair is refused as a bad tick
   double max_speed = 5;  // m/s
@@ -333,6 +336,9 @@ std::string ToYaml(const Config& config);
 const char* PhysicsName(Physics physics);
 // Returns the name of `mode` as perception.mode spells it ("oracle", "tracked", "seed").
 const char* PerceptionModeName(PerceptionMode mode);
+// Returns the name of `leave` as perception.intent_leave_model spells it ("mean",
+// "conditional", "adaptive").
+const char* LeaveModelName(LeaveModel leave);
 
 // Returns the name of `a` as learner.activation spells it ("tanh", "relu").
 const char* ActivationName(Activation a);

@@ -20,6 +20,23 @@ namespace hrc {
 
 using ZoneBelief = std::array<double, kNumHumanZones>;
 
+// The number of completed stays per zone the filter remembers (the latest ones).
+inline constexpr int kStayMemory = 8;
+
+// The stays the filter has seen end this episode: per zone the latest kStayMemory durations
+// (a ring: the k-th stay at zone z is stays[z][k % kStayMemory]) and how many ended in all.
+// The adaptive leave model (perception.intent_leave_model: adaptive) learns the operator from
+// them; the filter records them whatever the model.
+struct StayRecord {
+  std::array<std::array<double, kStayMemory>, kNumHumanZones> stays{};
+  std::array<int, kNumHumanZones> count{};
+};
+
+template <typename V>
+void Fields(V& v, StayRecord& s) {
+  v(s.stays, s.count);
+}
+
 // The filter's state.
 struct IntentState {
   ZoneBelief belief{};            // posterior over the target zone, sums to 1
@@ -27,11 +44,13 @@ struct IntentState {
   int left_zone = kZoneDesk;      // the zone the human last left
   double standing_s = 0;          // s the human has stood at standing_zone
   double t = 0;                   // time of the last update
+  StayRecord seen;                // the stays that have ended this episode
 };
 
 template <typename V>
 void Fields(V& v, IntentState& s) {
   v(s.belief, s.standing_zone, s.left_zone, s.standing_s, s.t);
+  if (v.version() >= 3) v(s.seen);  // the environment's field format 3 on
 }
 
 // What the filter estimates now.
@@ -108,6 +127,17 @@ class IntentFilter {
   // allows is counted as several).
   double ExpectedStay(int zone, int left_zone, double spent, const ProcessState& line) const;
 
+  // Returns the expected seconds until the human leaves `zone` as ExpectedStay does, learned
+  // from the operator's own stays there in `seen` (perception.intent_leave_model: adaptive): the
+  // nominal model and the remembered stays are pooled as one distribution of stays, the nominal
+  // one counting as perception.intent_adapt_weight stays, and the expectation is taken given
+  // `spent`: (w P(W > s) E[W - s | W > s] + sum over remembered d > s of (d - s)) /
+  // (w P(W > s) + #{d > s}), with P and E under the nominal model. Without remembered stays, or
+  // when none lasted longer than `spent` and the nominal model says the work is over, it is
+  // ExpectedStay.
+  double AdaptiveStay(int zone, int left_zone, double spent, const ProcessState& line,
+                      const StayRecord& seen) const;
+
  private:
   // a task leg that may work at a zone, with its weight under the line's rule
   struct Candidate {
@@ -116,6 +146,14 @@ class IntentFilter {
   };
   // the legs that may work at `zone` for a human who came from `left_zone`
   std::vector<Candidate> Candidates(int zone, int left_zone, const ProcessState& line) const;
+  // the nominal model's expected stay given `spent` and its chance of lasting beyond `spent`
+  struct Stay {
+    double expected = 0;  // s
+    double survive = 0;   // P(W > spent) over the candidate legs
+  };
+  Stay NominalStay(int zone, int left_zone, double spent, const ProcessState& line) const;
+  // the leave time of a human who has worked `spent` s at `zone`, under the configured model
+  double Leave(const IntentState& s, int zone, double spent, const ProcessState& line) const;
   PerceptionConfig config_;
   HumanConfig human_;  // the nominal parameters (work time ranges)
   Human nominal_;      // the task table's line-state rule with the nominal parameters
