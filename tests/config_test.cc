@@ -109,6 +109,24 @@ TEST(ConfigTest, OracleCriticNeedsAnObservationWithoutTheOracleFields) {
       << m;
 }
 
+TEST(ConfigTest, IntentCurriculumNeedsTrackedPerception) {
+  auto error = [](std::vector<std::string> overrides) {
+    return Message([&] { LoadConfig("", overrides); });
+  };
+  for (const char* mode : {"oracle", "seed"}) {
+    const std::string m = error(
+        {"learner.intent_curriculum_steps=1000", std::string("perception.mode=") + mode});
+    EXPECT_NE(m.find("'learner.intent_curriculum_steps' is a curriculum from oracle to tracked "
+                     "fields and needs perception.mode=tracked (this config: " +
+                     std::string(mode) + ")"),
+              std::string::npos)
+        << m;
+  }
+  EXPECT_EQ(error({"learner.intent_curriculum_steps=1000", "perception.mode=tracked"}), "");
+  EXPECT_NE(error({"learner.intent_curriculum_steps=-1"}).find("expects an integer in [0, "),
+            std::string::npos);
+}
+
 TEST(ConfigTest, MalformedYamlGivesLine) {
   Config c;
   std::string m = Message([&] { ApplyYaml("ssm:\n  v_human: [1,\n", "bad.yaml", &c); });

@@ -401,6 +401,72 @@ TEST_F(EnvTest, TrackedStateIsAValue) {
 
 constexpr uint32_t kTwo = 2;
 
+TEST_F(EnvTest, CurriculumEpisodesObserveTheHumanFsmsTruthInTheTrackedLayout) {
+  Env env = MakeEnv({"perception.mode=tracked"});
+  const PerceptionMode mode = PerceptionMode::kTracked;
+  std::vector<float> obs(env.obs_dim());
+  std::vector<double> raw(env.obs_dim());
+  auto at = [&](const char* name) { return raw[FieldOffset(mode, name)]; };
+  // share 1: every episode holds the truth, at every decision
+  env.set_truth_share(1);
+  StepGreedy(&env, 0);
+  ASSERT_TRUE(env.truth_fields());
+  int walking = 0, working = 0;
+  GreedyPolicy policy;
+  ActionMask mask = env.action_mask();
+  for (int i = 0; i < 40; ++i) {
+    env.Observe(obs.data(), raw.data());
+    const HumanState& h = env.twin().human();
+    const int target = h.target_zone();
+    for (int z = 0; z < kNumHumanZones; ++z) {
+      EXPECT_EQ(raw[FieldOffset(mode, "zone_posterior") + z], z == target ? 1 : 0);
+    }
+    EXPECT_EQ(at("measured_position"), h.position[0]);
+    EXPECT_EQ(at("measurement_age"), 0);
+    EXPECT_EQ(at("standing"), h.walking ? 0 : 1);
+    if (h.walking) {
+      const Point2& p = env.twin().human_fsm().ZonePoint(target);
+      const double arrive = std::hypot(p[0] - h.position[0], p[1] - h.position[1]) / h.speed;
+      EXPECT_NEAR(at("arrive_s"), arrive, 1e-9);
+      EXPECT_NEAR(at("leave_s"), arrive + h.legs[h.leg].work_s, 1e-9);
+      ++walking;
+    } else {
+      EXPECT_EQ(at("arrive_s"), 0);
+      EXPECT_NEAR(at("leave_s"), h.work_left, 1e-9);
+      EXPECT_NEAR(at("standing_s"), h.legs[h.leg].work_s - h.work_left, 1e-9);
+      ++working;
+    }
+    if (h.leg + 1 < h.num_legs) {
+      EXPECT_EQ(raw[FieldOffset(mode, "next_zone_posterior") + h.legs[h.leg + 1].zone], 1);
+    }
+    mask = env.Step(policy.Act(env, obs, mask)).action_mask;
+  }
+  EXPECT_GT(working, 0);
+  EXPECT_GT(walking, 0);
+  // the choice is part of the state
+  EXPECT_TRUE(EnvStateFromBytes(env.twin().model(), EnvStateToBytes(env.Snapshot()))
+                  .logic.truth_fields);
+  // share 0 (the default): the filter's estimate
+  env.set_truth_share(0);
+  StepGreedy(&env, 5);
+  ASSERT_FALSE(env.truth_fields());
+  env.Observe(obs.data(), raw.data());
+  const IntentEstimate e = env.intent_estimate();
+  EXPECT_EQ(at("leave_s"), e.leave_s);
+  EXPECT_EQ(raw[FieldOffset(mode, "zone_posterior")], e.belief[0]);
+  // share 1/2: about half the seeds, the same ones every time
+  env.set_truth_share(0.5);
+  int truth = 0;
+  for (uint64_t seed = 0; seed < 200; ++seed) {
+    env.Reset(seed);
+    const bool first = env.truth_fields();
+    env.Reset(seed);
+    EXPECT_EQ(env.truth_fields(), first);
+    truth += first;
+  }
+  EXPECT_NEAR(truth, 100, 25);
+}
+
 // the bytes of `state` in field format `version`, as the builds that wrote it did: the format
 // tag, the version, the twin and the environment's field lists as of that version
 std::string BytesOfFieldFormat(const EnvState& state, uint32_t version) {

@@ -328,6 +328,8 @@ void AddLearnerKeys(std::vector<Param>* out) {
                                     kCriticInputNames.begin(), kCriticInputNames.end())));
   p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
   p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
+  p.push_back(Long("learner.intent_curriculum_steps", HRC_FIELD(learner.intent_curriculum_steps),
+                   0, 10000000000LL));
   p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
   p.push_back(Int("learner.imitation_steps", HRC_FIELD(learner.imitation_steps), 1, 1 << 20));
   p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
@@ -680,6 +682,12 @@ void Validate(const Config& c) {
         "config: key 'learner.critic_input' is oracle but perception.mode is oracle, whose "
         "observation already holds the oracle fields; set perception.mode=tracked (or seed) for "
         "an asymmetric actor-critic, or learner.critic_input=observation");
+  }
+  if (c.learner.intent_curriculum_steps > 0 && c.perception.mode != PerceptionMode::kTracked) {
+    throw ConfigError(
+        "config: key 'learner.intent_curriculum_steps' is a curriculum from oracle to tracked "
+        "fields and needs perception.mode=tracked (this config: " +
+        std::string(PerceptionModeName(c.perception.mode)) + "); set it to 0 or track the human");
   }
   // the tracker measures at control ticks and holds the measurements still in flight
   const PerceptionConfig& pc = c.perception;

@@ -145,6 +145,8 @@ ResetResult Env::Reset(uint64_t seed) {
   if (config_.perception.mode == PerceptionMode::kTracked) {
     tracker_.Reset(seed, twin_.time(), twin_.human().position, &s_.perception.tracker);
     intent_.Reset(twin_.time(), twin_.state(), &s_.perception.intent);
+    // the curriculum's draw: a stream of its own from the episode's seed
+    if (truth_share_ > 0) s_.truth_fields = Rng(seed ^ 0x74727574685f6669ULL).Uniform() < truth_share_;
   }
   s_.stats.min_separation_m = twin_.separation();
   ClearPlans();
@@ -221,7 +223,17 @@ void Env::Observe(float* out, double* raw_out) const {
   TrackerView view;
   IntentEstimate intent;
   // oracle and seed mode read the twin; tracked mode the tracker and the goal filter
-  if (config_.perception.mode == PerceptionMode::kTracked) {
+  if (config_.perception.mode == PerceptionMode::kTracked && s_.truth_fields) {
+    const HumanState& h = twin_.human();
+    view.position = h.position;
+    view.velocity = h.velocity;
+    view.measured_t = twin_.time();
+    view.fresh = true;
+    intent = TrueIntent();
+    context.tracker = &view;
+    context.intent = &intent;
+    context.rail_x = twin_.rail_x();
+  } else if (config_.perception.mode == PerceptionMode::kTracked) {
     view = tracker_view();
     intent = intent_.Estimate(s_.perception.intent, view, twin_.state());
     context.tracker = &view;
@@ -229,6 +241,29 @@ void Env::Observe(float* out, double* raw_out) const {
     context.rail_x = twin_.rail_x();
   }
   BuildObservation(context, out, raw_out);
+}
+
+IntentEstimate Env::TrueIntent() const {
+  const HumanState& h = twin_.human();
+  IntentEstimate e;
+  const int target = h.target_zone();
+  e.belief[target] = 1;
+  const HumanLeg& leg = h.legs[h.leg];
+  if (h.walking) {
+    const Point2& p = twin_.human_fsm().ZonePoint(target);
+    e.arrive_s = std::hypot(p[0] - h.position[0], p[1] - h.position[1]) / std::max(h.speed, 0.1);
+    e.leave_s = e.arrive_s + leg.work_s;
+  } else {
+    e.standing_zone = target;
+    e.leave_s = h.work_left;
+    e.standing_s = std::max(0.0, leg.work_s - h.work_left);
+  }
+  if (h.leg + 1 < h.num_legs) {
+    e.next[h.legs[h.leg + 1].zone] = 1;
+  } else {
+    e.next = intent_.Prior(twin_.state(), target);
+  }
+  return e;
 }
 
 void Env::ObserveOracle(float* out) const { BuildObservation(obs_context(), out, nullptr); }

@@ -37,6 +37,10 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed, i
 
 VecEnv::~VecEnv() = default;
 
+void VecEnv::SetTruthShare(double share) {
+  for (auto& env : envs_) env->set_truth_share(share);
+}
+
 void VecEnv::SetOracleFields(bool on) {
   oracle_fields_ = on;
   obs_dim_ = policy_obs_dim_ + (on ? ObsDim(PerceptionMode::kOracle) : 0);

@@ -1,5 +1,6 @@
 #include "hrc/learner/train.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -540,7 +541,13 @@ TrainResult Train(const TrainOptions& options) {
   run.world = f.world;
   run.config_yaml = ToYaml(config);
 
+  // the curriculum from oracle to tracked fields: the share of truth episodes at `steps` PPO steps
+  auto truth_share = [&](long steps) {
+    if (lc.intent_curriculum_steps <= 0) return 0.0;
+    return std::max(0.0, 1.0 - double(steps) / double(lc.intent_curriculum_steps));
+  };
   if (!o.resume && lc.imitation_rounds > 0) {
+    env.SetTruthShare(truth_share(0));
     result.imitation_s = RunImitation(f, o, group, &trainer, &env);
     // the imitated policy is a checkpoint of its own: a run may stop here (total_steps 0)
     run.metrics = metrics;
@@ -552,6 +559,7 @@ TrainResult Train(const TrainOptions& options) {
   double comm_before = group ? group->comm_s() : 0;
   const long steps_at_start = trainer.timesteps();
   while (update < total_updates) {
+    env.SetTruthShare(truth_share(trainer.timesteps()));
     UpdateMetrics m = trainer.Iterate(&env);
     update = m.update;
     result.collect_s += m.collect_s;

@@ -161,6 +161,10 @@ struct LearnerConfig {
   int imitation_epochs = 10;  // passes over all labelled data per round
   double imitation_lr = 1e-3;
   std::string imitation_teacher = "rollout";  // a policy name or checkpoint, as --policy
+  // tracked mode, a curriculum from oracle to tracked fields: over the imitation and the first
+  // `intent_curriculum_steps` PPO steps, the share of episodes whose perceived human fields hold
+  // the truth (the human FSM's position, target, next zone and times) falls linearly from 1 to 0
+  long intent_curriculum_steps = 0;  // 0: none
 };
 
 // What hrc_train evaluates at the end of a run.

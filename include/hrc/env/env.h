@@ -183,12 +183,16 @@ struct EnvLogic {
   double idle_since = 0;
   bool done = false;
   FilterCalibration calibration;  // tracked mode: the goal filter's record of the episode
+  // tracked mode, curriculum (learner.intent_curriculum_steps): the episode's perceived human
+  // fields hold the truth instead of the tracker's report and the filter's estimate
+  bool truth_fields = false;
 };
 
 template <typename V>
 void Fields(V& v, EnvLogic& s) {
   v(s.perception, s.stats, s.last_action, s.last_duration, s.idle_since, s.done);
-  if (v.version() >= 2) v(s.calibration);  // field format 2 on
+  if (v.version() >= 2) v(s.calibration);   // field format 2 on
+  if (v.version() >= 3) v(s.truth_fields);  // 3 on
 }
 
 // An environment's complete state: the twin's and its own.
@@ -214,6 +218,19 @@ class Env {
 
   // Runs `action` to its decision event. `action` must be valid (throws std::invalid_argument).
   StepResult Step(int action);
+
+  // Tracked mode, a curriculum from oracle to tracked fields: each later episode's perceived
+  // human fields hold the truth (TrueIntent) with probability `share` in [0, 1] (drawn from the
+  // episode's seed, so the same seeds make the same choice), else the tracker's and the filter's.
+  // Default 0. Not part of the state: the trainer sets it before each rollout.
+  void set_truth_share(double share) { truth_share_ = share; }
+  // Returns whether this episode's perceived fields hold the truth.
+  bool truth_fields() const { return s_.truth_fields; }
+  // Returns the goal-inference estimate the human FSM's truth makes (what a perfect filter would
+  // say): the true target surely, the true next zone if the task goes on (else the filter's
+  // prior after the target), the seconds to arrival at the walk's speed, the work left, and the
+  // seconds worked at the zone.
+  IntentEstimate TrueIntent() const;
 
   // Returns the current validity mask.
   ActionMask action_mask() const { return twin_.process().Mask(twin_.state()); }
@@ -290,6 +307,7 @@ class Env {
   IntentFilter intent_;
   EnvLogic s_;  // with the twin's state, everything that determines the future
   PerceptionLog log_;
+  double truth_share_ = 0;  // set_truth_share
 
   // derived from the state at the current decision, computed on first use
   mutable std::array<MotionPlan, kNumActions> plans_;

@@ -33,6 +33,11 @@ class VecEnv : public BatchEnv {
   // before Reset.
   void SetOracleFields(bool on);
 
+  // Sets every environment's share of episodes with truth fields (Env::set_truth_share; the
+  // curriculum of learner.intent_curriculum_steps) for the episodes that start from now on.
+  // Called only from the learner thread, between rollouts.
+  void SetTruthShare(double share);
+
   int num_envs() const override { return static_cast<int>(envs_.size()); }
   int obs_dim() const override { return obs_dim_; }
   int num_actions() const override { return kNumActions; }
