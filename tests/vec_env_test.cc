@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hrc/env/observation.h"
 #include "hrc/env/policy.h"
 #include "test_util.h"
 
@@ -75,6 +76,32 @@ TEST_F(VecEnvTest, SaveAndLoadStateReplaysExactly) {
   b.Step(act.data());
   EXPECT_EQ(a.reward()[0], b.reward()[0]);
   EXPECT_EQ(a.reward()[1], b.reward()[1]);
+}
+
+TEST_F(VecEnvTest, TruthShareReachesEveryEnvironmentsNextEpisodes) {
+  // the curriculum's share: 1 makes every row's zone posterior the true target (one-hot), 0 the
+  // goal filter's prior at the desk (spread over the zones a task may start at)
+  const Config c = hrc_test::MakeConfig({"perception.mode=tracked"});
+  const int offset = FieldOffset(PerceptionMode::kTracked, "zone_posterior");
+  auto one_hot_rows = [&](VecEnv& vec) {
+    int n = 0;
+    for (int i = 0; i < vec.num_envs(); ++i) {
+      const float* p = vec.obs() + i * vec.obs_dim() + offset;
+      int ones = 0, minus_ones = 0;
+      for (int z = 0; z < kNumHumanZones; ++z) ones += p[z] == 1, minus_ones += p[z] == -1;
+      n += ones == 1 && minus_ones == kNumHumanZones - 1;
+    }
+    return n;
+  };
+  VecEnv vec(c, 4, 2, 7);
+  vec.Reset();
+  EXPECT_EQ(one_hot_rows(vec), 0);
+  vec.SetTruthShare(1);
+  vec.Reset();
+  EXPECT_EQ(one_hot_rows(vec), 4);
+  vec.SetTruthShare(0);
+  vec.Reset();
+  EXPECT_EQ(one_hot_rows(vec), 0);
 }
 
 TEST_F(VecEnvTest, InvalidActionSurfacesAsException) {
