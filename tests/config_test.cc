@@ -114,8 +114,8 @@ TEST(ConfigTest, IntentCurriculumNeedsTrackedPerception) {
     return Message([&] { LoadConfig("", overrides); });
   };
   for (const char* mode : {"oracle", "seed"}) {
-    const std::string m = error(
-        {"learner.intent_curriculum_steps=1000", std::string("perception.mode=") + mode});
+    const std::string m =
+        error({"learner.intent_curriculum_steps=1000", std::string("perception.mode=") + mode});
     EXPECT_NE(m.find("'learner.intent_curriculum_steps' is a curriculum from oracle to tracked "
                      "fields and needs perception.mode=tracked (this config: " +
                      std::string(mode) + ")"),

@@ -444,8 +444,8 @@ TEST_F(EnvTest, CurriculumEpisodesObserveTheHumanFsmsTruthInTheTrackedLayout) {
   EXPECT_GT(working, 0);
   EXPECT_GT(walking, 0);
   // the choice is part of the state
-  EXPECT_TRUE(EnvStateFromBytes(env.twin().model(), EnvStateToBytes(env.Snapshot()))
-                  .logic.truth_fields);
+  EXPECT_TRUE(
+      EnvStateFromBytes(env.twin().model(), EnvStateToBytes(env.Snapshot())).logic.truth_fields);
   // share 0 (the default): the filter's estimate
   env.set_truth_share(0);
   StepGreedy(&env, 5);

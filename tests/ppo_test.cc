@@ -347,9 +347,10 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   m = CheckpointError([&] {
     TrainedPolicyFactory(conditional_file, false, PerceptionMode::kTracked, LeaveModel::kAdaptive);
   });
-  EXPECT_NE(m.find("this run uses 'tracked+adaptive-leave' (65 floats); set perception.mode=tracked "
-                   "perception.intent_leave_model=conditional to run it"),
-            std::string::npos)
+  EXPECT_NE(
+      m.find("this run uses 'tracked+adaptive-leave' (65 floats); set perception.mode=tracked "
+             "perception.intent_leave_model=conditional to run it"),
+      std::string::npos)
       << m;
   // the leave model is a tracked-mode setting: the other layouts ignore it
   EXPECT_EQ(ObservationLayoutName(PerceptionMode::kSeed, LeaveModel::kConditional), "seed");

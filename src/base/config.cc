@@ -328,8 +328,8 @@ void AddLearnerKeys(std::vector<Param>* out) {
                                     kCriticInputNames.begin(), kCriticInputNames.end())));
   p.push_back(Long("learner.total_steps", HRC_FIELD(learner.total_steps), 0, 10000000000LL));
   p.push_back(Int("learner.checkpoint_every", HRC_FIELD(learner.checkpoint_every), 1, 100000));
-  p.push_back(Long("learner.intent_curriculum_steps", HRC_FIELD(learner.intent_curriculum_steps),
-                   0, 10000000000LL));
+  p.push_back(Long("learner.intent_curriculum_steps", HRC_FIELD(learner.intent_curriculum_steps), 0,
+                   10000000000LL));
   p.push_back(Int("learner.imitation_rounds", HRC_FIELD(learner.imitation_rounds), 0, 1000));
   p.push_back(Int("learner.imitation_steps", HRC_FIELD(learner.imitation_steps), 1, 1 << 20));
   p.push_back(Int("learner.imitation_epochs", HRC_FIELD(learner.imitation_epochs), 1, 1000));
@@ -406,8 +406,8 @@ void AddPerceptionKeys(std::vector<Param>* out) {
                                HRC_FIELD(perception.intent_leave_model),
                                std::vector<std::pair<std::string, LeaveModel>>(
                                    kLeaveModelNames.begin(), kLeaveModelNames.end())));
-  p.push_back(Real("perception.intent_adapt_weight", HRC_FIELD(perception.intent_adapt_weight), 0,
-                   1000));
+  p.push_back(
+      Real("perception.intent_adapt_weight", HRC_FIELD(perception.intent_adapt_weight), 0, 1000));
   p.push_back(Real("perception.max_speed", HRC_FIELD(perception.max_speed), 1, 100));
 }
 

@@ -146,7 +146,9 @@ ResetResult Env::Reset(uint64_t seed) {
     tracker_.Reset(seed, twin_.time(), twin_.human().position, &s_.perception.tracker);
     intent_.Reset(twin_.time(), twin_.state(), &s_.perception.intent);
     // the curriculum's draw: a stream of its own from the episode's seed
-    if (truth_share_ > 0) s_.truth_fields = Rng(seed ^ 0x74727574685f6669ULL).Uniform() < truth_share_;
+    if (truth_share_ > 0) {
+      s_.truth_fields = Rng(seed ^ 0x74727574685f6669ULL).Uniform() < truth_share_;
+    }
   }
   s_.stats.min_separation_m = twin_.separation();
   ClearPlans();

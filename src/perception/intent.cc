@@ -269,7 +269,6 @@ double IntentFilter::Leave(const IntentState& s, int zone, double spent,
   return 0;
 }
 
-
 void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
                                HumanState* h) const {
   const bool standing = s.standing_zone != kZoneNone;

@@ -251,7 +251,8 @@ struct PerceptionConfig {
   double intent_switch_rate = 0.02;    // 1/s: hazard that the goal changes while walking
   double intent_speed_window_s = 0.5;  // s of measurements the velocity estimate spans
   LeaveModel intent_leave_model = LeaveModel::kMean;  // the expected time to leaving
-  double intent_adapt_weight = 2;  // adaptive leave model: the nominal model counts as this many stays
+  // adaptive leave model: the nominal model counts as this many of the operator's stays
+  double intent_adapt_weight = 2;
   // hrc_serve: the fastest a human may seem to move between two streamed measurements (plus
   // their noise); a faster pair is refused as a bad tick
   double max_speed = 5;  // m/s
