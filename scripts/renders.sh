@@ -43,4 +43,8 @@ $b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
 $b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
   --sweep perception.latency_s=0:0.5:0.1 --episodes 20 --seed 1000000 \
   --csv renders/sweep_tracker_latency.csv > renders/sweep_tracker_latency.md
+# the deployable recipe's runs on Table 1 against the oracle policies and the bound (the rows
+# are the notebook's measured figures, docs/experiments.md; the runs are not committed)
+$b/hrc_frontier --replot renders/deployable_frontier.csv --png renders/deployable_frontier.png \
+  --bound tree-clairvoyant > renders/deployable_frontier.md
 ls -la renders
