@@ -22,10 +22,10 @@ TEST(RegistryTest, ListsBaselinesAndPlannersOnceEach) {
     EXPECT_EQ(p.baseline != nullptr, p.kind == PolicyKind::kBaseline) << p.name;
   }
   EXPECT_EQ(baselines, 3);
-  EXPECT_EQ(planners, 6);
+  EXPECT_EQ(planners, 7);
   EXPECT_EQ(RegisteredPolicyNames(),
             "random, greedy, proactive-rule, rollout, clairvoyant, belief, tree, tree-belief, "
-            "tree-clairvoyant");
+            "tree-untimed, tree-clairvoyant");
   EXPECT_EQ(FindRegisteredPolicy("no-such-policy"), nullptr);
 }
 
@@ -62,8 +62,8 @@ TEST(RegistryTest, UnknownNamesAndPlannersAsBaseAreRefusedNamingTheirSource) {
   } catch (const PolicyNameError& e) {
     EXPECT_EQ(std::string(e.what()),
               "--policy 'nope': unknown policy (known: random, greedy, proactive-rule, rollout, "
-              "clairvoyant, belief, tree, tree-belief, tree-clairvoyant) and no such checkpoint or "
-              "run folder");
+              "clairvoyant, belief, tree, tree-belief, tree-untimed, tree-clairvoyant) and no such "
+              "checkpoint or run folder");
   }
   // a planner's base acts alone
   Config nested = hrc_test::MakeConfig({"planner.base=rollout"});

@@ -70,6 +70,24 @@ TEST_F(RolloutTest, BeliefPlannerRunsOnTheFilterAndOnlyWithIt) {
   EXPECT_EQ(Actions(tracked, &b, 7), first);  // a function of the seed alone
 }
 
+TEST_F(RolloutTest, UntimedPlannerIsASeedsFunctionThatPlansWithoutTheWorkLeft) {
+  // the forks redraw the current task's work times: the same seed makes the same decisions, and
+  // some decision differs from the sampled planner's, which keeps the human's true work left
+  Config c = Small({"planner.horizon_s=60"});
+  RolloutPolicy a(c.planner, Baseline("greedy"), RolloutFuture::kUntimed);
+  RolloutPolicy b(c.planner, Baseline("greedy"), RolloutFuture::kUntimed);
+  const std::vector<int> first = Actions(c, &a, 7);
+  EXPECT_GT(first.size(), 10u);
+  EXPECT_EQ(Actions(c, &b, 7), first);
+  bool differs = false;
+  for (uint64_t seed : {7, 11, 13}) {
+    RolloutPolicy untimed(c.planner, Baseline("greedy"), RolloutFuture::kUntimed);
+    RolloutPolicy sampled(c.planner, Baseline("greedy"), RolloutFuture::kSampled);
+    differs = differs || Actions(c, &untimed, seed) != Actions(c, &sampled, seed);
+  }
+  EXPECT_TRUE(differs);
+}
+
 TEST_F(RolloutTest, ExactCopiesEqualClairvoyant) {
   Config c = Small({"planner.horizon_s=90"});
   PlannerConfig one = c.planner, three = c.planner;

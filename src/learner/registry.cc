@@ -37,6 +37,10 @@ const std::vector<RegisteredPolicy>& PolicyRegistry() {
        "the tree search: planner.tree_depth decisions deep on sampled forks (deployable)", true},
       {"tree-belief", PolicyKind::kPlanner, nullptr, RolloutFuture::kBelief,
        "the tree search on forks drawn from the goal filter's belief (tracked mode)", true},
+      {"tree-untimed", PolicyKind::kPlanner, nullptr, RolloutFuture::kUntimed,
+       "the tree search on sampled forks that also redraw the current task's work times (the "
+       "present state without the remaining work: what a perfect tracker could know)",
+       true},
       {"tree-clairvoyant", PolicyKind::kPlanner, nullptr, RolloutFuture::kExact,
        "the tree search on exact copies of the episode (the frontier bound, not deployable)", true},
   };

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "hrc/base/rng.h"
+#include "hrc/twin/human_task.h"
 
 namespace hrc {
 namespace {
@@ -65,6 +66,25 @@ void RolloutPolicy::StartBranch(int worker, const EnvState& state, uint64_t huma
     // the human's hidden intent: a draw from what the decision's filter state knows
     HumanState h = env.twin().human();
     env.intent_filter().SampleHuman(state.logic.perception.intent, env.twin().state(), &h);
+    env.mutable_twin().SetHuman(h);
+  }
+  if (future_ == RolloutFuture::kUntimed) {
+    // the current task's work times: fresh draws from the config's ranges, the current leg's
+    // given what has been worked already (the fork's own human stream)
+    HumanState h = env.twin().human();
+    const HumanConfig& ranges = env.twin().config().human;
+    const HumanTaskDef& def = HumanTaskTable()[h.task];
+    for (int k = h.leg; k < h.num_legs; ++k) {
+      const Range& r = ranges.*def.legs[k].work;
+      if (k == h.leg && !h.walking) {
+        const double spent = std::max(0.0, h.legs[k].work_s - h.work_left);
+        h.legs[k].work_s = h.rng.Uniform(Range{std::max(r.min, spent), std::max(r.max, spent)});
+        h.work_left = h.legs[k].work_s - spent;
+      } else {
+        h.legs[k].work_s = h.rng.Uniform(r);
+        if (k == h.leg) h.work_left = h.legs[k].work_s;
+      }
+    }
     env.mutable_twin().SetHuman(h);
   }
 }

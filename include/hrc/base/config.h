@@ -181,6 +181,9 @@ enum class RolloutFuture {
              // copy suffices, more give the same scores)
   kBelief,   // `belief`: forks whose human's hidden intent (task, route, work time left) is drawn
              // from the goal filter's state (perception.mode=tracked): what a tracker can know
+  kUntimed,  // `tree-untimed`: sampled forks whose human's work times in its current task are
+             // redrawn from their human.* ranges given the time already worked: the present
+             // state without the remaining work time, what a perfect position tracker could know
 };
 
 // The rollout planner (policies `rollout`, `clairvoyant` and `belief`): at each decision every
