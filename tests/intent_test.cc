@@ -57,6 +57,22 @@ std::vector<double> WalkTo(const Fixture& f, const ProcessState& line, int from,
   return out;
 }
 
+// the estimate's leave_s, under leave model `model`, for a human who came from the desk and has
+// worked `spent` s at the shelf, with the stays `seen` remembered (line: the initial state)
+double LeaveAtShelf(const Fixture& f, LeaveModel model, double spent, const StayRecord& seen) {
+  PerceptionConfig config;
+  config.intent_leave_model = model;
+  const IntentFilter filter(config, HumanConfig{}, f.process, Layout());
+  const ProcessState line = f.process.Initial();
+  IntentState s;
+  filter.Reset(0, line, &s);
+  s.standing_zone = kZoneShelf;
+  s.left_zone = kZoneDesk;
+  s.standing_s = spent;
+  s.seen = seen;
+  return filter.Estimate(s, Report(Layout().zone[kZoneShelf], {0, 0}), line).leave_s;
+}
+
 TEST(IntentTest, PriorFollowsTheLineState) {
   Fixture f;
   ProcessState line = f.process.Initial();
@@ -161,18 +177,8 @@ TEST(IntentTest, ConditionalLeaveTimeIsTheRemainingWorkGivenTheTimeSpent) {
   EXPECT_NEAR(f.filter.ExpectedStay(kZoneDesk, kZoneShelf, 50, line), (20 + 45) / 2.0 - 20 + 30,
               1e-12);
   // the estimate uses it in the conditional model only
-  PerceptionConfig conditional;
-  conditional.intent_leave_model = LeaveModel::kConditional;
-  IntentFilter filter(conditional, HumanConfig{}, f.process, Layout());
-  IntentState s;
-  filter.Reset(0, line, &s);
-  s.standing_zone = kZoneShelf;
-  s.left_zone = kZoneDesk;
-  s.standing_s = 4;
-  const Point2 shelf = Layout().zone[kZoneShelf];
-  EXPECT_NEAR(filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s, 1, 1e-12);
-  EXPECT_NEAR(f.filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s,
-              f.filter.MeanWork(kZoneShelf) - 4, 1e-12);
+  EXPECT_NEAR(LeaveAtShelf(f, LeaveModel::kConditional, 4, {}), 1, 1e-12);
+  EXPECT_NEAR(LeaveAtShelf(f, LeaveModel::kMean, 4, {}), f.filter.MeanWork(kZoneShelf) - 4, 1e-12);
 }
 
 TEST(IntentTest, AdaptiveStayPoolsTheOperatorsStaysWithTheNominalModel) {
@@ -205,18 +211,8 @@ TEST(IntentTest, AdaptiveStayPoolsTheOperatorsStaysWithTheNominalModel) {
   }
   EXPECT_NEAR(f.filter.AdaptiveStay(kZoneShelf, kZoneDesk, 7, line, many), 3, 1e-12);
   // the estimate uses it in the adaptive model only
-  PerceptionConfig adaptive;
-  adaptive.intent_leave_model = LeaveModel::kAdaptive;
-  IntentFilter filter(adaptive, HumanConfig{}, f.process, Layout());
-  IntentState s;
-  filter.Reset(0, line, &s);
-  s.standing_zone = kZoneShelf;
-  s.left_zone = kZoneDesk;
-  s.standing_s = 7;
-  s.seen = seen;
-  const Point2 shelf = Layout().zone[kZoneShelf];
-  EXPECT_NEAR(filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s, 4, 1e-12);
-  EXPECT_EQ(f.filter.Estimate(s, Report(shelf, {0, 0}), line).leave_s, 0);
+  EXPECT_NEAR(LeaveAtShelf(f, LeaveModel::kAdaptive, 7, seen), 4, 1e-12);
+  EXPECT_EQ(LeaveAtShelf(f, LeaveModel::kMean, 7, seen), 0);
 }
 
 TEST(IntentTest, EveryEndedStayIsRemembered) {
