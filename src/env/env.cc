@@ -65,7 +65,8 @@ namespace {
 // layout only); v3 writes them field by field (byte_io.h)
 constexpr uint64_t kEnvStateTagV2 = 0x4852434556530002ULL;      // "HRCEVS" v2 (with perception)
 constexpr uint64_t kEnvStateTagFields = 0x4852434556530003ULL;  // "HRCEVS" v3
-// of the field lists (byte_io.h); 2: calibration, 3: the goal filter's remembered stays
+// of the field lists (byte_io.h); 2: calibration, 3: the goal filter's remembered stays and
+// the curriculum's truth flag
 constexpr uint32_t kEnvFieldsVersion = 3;
 
 // the memory layout of PerceptionState in the builds that wrote v2 (before IntentState::seen)
@@ -225,19 +226,19 @@ void Env::Observe(float* out, double* raw_out) const {
   TrackerView view;
   IntentEstimate intent;
   // oracle and seed mode read the twin; tracked mode the tracker and the goal filter
-  if (config_.perception.mode == PerceptionMode::kTracked && s_.truth_fields) {
-    const HumanState& h = twin_.human();
-    view.position = h.position;
-    view.velocity = h.velocity;
-    view.measured_t = twin_.time();
-    view.fresh = true;
-    intent = TrueIntent();
-    context.tracker = &view;
-    context.intent = &intent;
-    context.rail_x = twin_.rail_x();
-  } else if (config_.perception.mode == PerceptionMode::kTracked) {
-    view = tracker_view();
-    intent = intent_.Estimate(s_.perception.intent, view, twin_.state());
+  // (or, in a curriculum's truth episode, the human FSM's truth in their place)
+  if (config_.perception.mode == PerceptionMode::kTracked) {
+    if (s_.truth_fields) {
+      const HumanState& h = twin_.human();
+      view.position = h.position;
+      view.velocity = h.velocity;
+      view.measured_t = twin_.time();
+      view.fresh = true;
+      intent = TrueIntent();
+    } else {
+      view = tracker_view();
+      intent = intent_.Estimate(s_.perception.intent, view, twin_.state());
+    }
     context.tracker = &view;
     context.intent = &intent;
     context.rail_x = twin_.rail_x();
