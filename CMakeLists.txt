@@ -34,15 +34,15 @@ hrc_embed(${CMAKE_SOURCE_DIR}/mjcf/cell.xml default_cell_xml.h kDefaultCellXml)
 # the twin: physics, human, SSM, process (MuJoCo only, no torch, no rendering)
 add_library(hrc_twin
   src/base/config.cc src/base/rng.cc src/twin/actions.cc src/twin/process.cc src/twin/ssm.cc src/twin/human_task.cc src/twin/human.cc src/twin/human_trace.cc src/twin/cell_model.cc
-  src/twin/motion.cc src/twin/twin.cc src/base/thread_pool.cc src/base/file_io.cc src/base/text.cc
+  src/twin/stopping.cc src/twin/motion.cc src/twin/twin.cc src/base/thread_pool.cc src/base/file_io.cc src/base/text.cc
   ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h)
 target_include_directories(hrc_twin PUBLIC include PRIVATE ${HRC_GEN})
-target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads)
+target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads Eigen3::Eigen)
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
 add_library(hrc_env src/perception/tracker.cc src/perception/intent.cc src/env/observation.cc src/env/env.cc src/env/policy.cc src/eval/eval.cc src/env/vec_env.cc
-  src/eval/sweep.cc src/eval/frontier.cc src/eval/regression.cc src/eval/metrics.cc src/plan/rollout.cc)
+  src/eval/sweep.cc src/eval/commission.cc src/eval/frontier.cc src/eval/regression.cc src/eval/metrics.cc src/plan/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)
 target_compile_options(hrc_env PRIVATE ${HRC_WARNINGS})
@@ -85,7 +85,7 @@ target_link_libraries(hrc_service PUBLIC hrc_learner nlohmann_json::nlohmann_jso
 target_compile_options(hrc_service PRIVATE ${HRC_WARNINGS})
 
 # thin apps
-foreach(app hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
+foreach(app hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve hrc_commission)
   add_executable(${app} apps/${app}.cc)
   target_link_libraries(${app} PRIVATE hrc_learner CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
@@ -94,6 +94,7 @@ target_link_libraries(hrc_serve PRIVATE hrc_service PkgConfig::HTTPLIB)
 target_link_libraries(hrc_train PRIVATE hrc_plot)
 target_link_libraries(hrc_eval PRIVATE hrc_plot hrc_service)
 target_link_libraries(hrc_sweep PRIVATE hrc_plot)
+target_link_libraries(hrc_commission PRIVATE hrc_plot)
 target_link_libraries(hrc_frontier PRIVATE hrc_plot)
 target_link_libraries(hrc_render PRIVATE hrc_renderer)
 target_link_libraries(hrc_bench PRIVATE hrc_renderer hrc_service PkgConfig::HTTPLIB

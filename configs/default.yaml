@@ -16,6 +16,9 @@ process:
   feeder_initial: 12
   order_crates_a: 2
   order_crates_b: 2
+  piece_mass: 0             # kg carried with a piece, box, crate; simulated in dynamic mode
+  box_mass: 0               # (0: massless; configs/commission.yaml has commissioned masses)
+  crate_mass: 0
 robot:
   rail_vmax: 1.0            # m/s
   rail_amax: 1.5            # m/s^2
@@ -41,7 +44,9 @@ human:
   source: fsm                              # fsm | trace: replay human.trace instead of the FSM
   trace: ""                                # CSV: t, x, y[, task] (docs/perception.md)
 ssm:
-  model: iso15066           # iso15066 (continuous) | zones (staircase)
+  model: iso15066           # iso15066 (continuous) | zones (staircase): constant S_p at v_robot;
+                            # iso15066_speed: S_p from the robot's speed towards the human
+                            # and its stopping table (docs/ssm.md)
   v_human: 1.6              # m/s, ISO 13855 walking speed
   v_robot: 0.5              # m/s, robot speed towards the human used in S_p
   t_reaction: 0.1           # s, T_r
@@ -52,6 +57,8 @@ ssm:
   slow_margin: 0.35         # m, extra distance over S_p where slowing starts
   zone_slow_override: 0.3   # override in the slow zone of the zones model
   ramp_up: 2.0              # 1/s, fastest override increase
+  stopping_table: ""        # iso15066_speed: stopping table CSV (hrc_commission --csv);
+                            # empty: the ramp's own stop (T_s = t_stop, S_s = v t_stop / 2)
 reward:
   w_time: -0.01             # per simulated second (living penalty)
   piece: 0.05

@@ -12,7 +12,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval metrics
     vec_env gae ppo ppo_math ppo_grad network sweep regression timeline plot renderer video episode_video scene apps
     thread_pool file_io byte_io registry subprocess hostile rollout frontier tracker intent human_trace distributed
-    cell_state track_session server remote_policy text)
+    cell_state track_session server remote_policy text stopping commission)
 # the tests that run threads (worker pools, trainers, ranks, servers) carry the label
 # `unit-threads` instead of `unit` (`ctest -L unit` selects both: -L is a regular expression):
 # ThreadSanitizer runs those (scripts/sanitize.sh); AddressSanitizer runs all of them.

@@ -298,6 +298,127 @@ TEST_F(TwinTest, RestoreRefusesAStateOfAnotherModel) {
   EXPECT_THROW(a.Restore(TwinState()), std::invalid_argument);
 }
 
+// The speed-dependent SSM's promise (ISO/TS 15066): while the robot approaches the human inside
+// its own S_p it brakes at the full rate, and it never approaches closer than C + Z_d + Z_r (the
+// separation S_p keeps beyond the human's and the robot's travel during the stop). Random valid
+// actions keep the robot moving near the human; both fidelity modes, many episodes.
+class SpeedSsmTest : public TwinTest, public ::testing::WithParamInterface<Physics> {};
+
+TEST_P(SpeedSsmTest, TheRobotNeverApproachesInsideItsProtectiveDistance) {
+  const bool dynamic = GetParam() == Physics::kDynamic;
+  // dynamic mode: the commissioned masses and the stopping table measured with them
+  Config c = dynamic ? LoadConfig(HRC_SOURCE_DIR "/configs/commission.yaml",
+                                  {"ssm.stopping_table=" HRC_SOURCE_DIR
+                                   "/configs/stopping/default.csv"})
+                     : hrc_test::MakeConfig({"ssm.model=iso15066_speed"});
+  c.env.physics = GetParam();
+  Twin twin(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  const double dt = c.env.control_dt;
+  const double keep = c.ssm.c_intrusion + c.ssm.z_human + c.ssm.z_robot;
+  const int episodes = dynamic ? 6 : 40, ticks = 9000;  // 3 simulated minutes each
+  long approaching = 0, inside = 0, halts = 0;
+  double closest = 1e9;
+  for (int e = 0; e < episodes; ++e) {
+    twin.Reset(500 + e);
+    Rng rng(e);
+    for (int i = 0; i < ticks; ++i) {
+      if (!twin.busy()) {
+        ActionMask mask = twin.process().Mask(twin.state());
+        std::vector<int> valid;
+        for (int a = 0; a < kNumActions; ++a) {
+          if (mask[a] && a != kWait) valid.push_back(a);
+        }
+        twin.StartAction(valid[rng.Next() % valid.size()]);
+      }
+      const double before = twin.speed_override();
+      const long skipped = twin.skipped_ticks();
+      twin.Tick();
+      // a skipped tick proved the robot free of the slowing distance at any speed it can have
+      if (twin.skipped_ticks() != skipped) continue;
+      const double v = twin.approach_speed(), d = twin.separation();
+      if (v <= 0) continue;
+      if (v > 0.01) ++approaching;  // (not the servos' ringing at rest)
+      closest = std::min(closest, d);
+      if (d < twin.protective_distance()) {
+        ++inside;
+        ASSERT_EQ(twin.speed_override(), std::max(0.0, before - dt / c.ssm.t_stop))
+            << "episode " << e << " tick " << i << ": inside S_p " << twin.protective_distance()
+            << " at " << d << " m, approaching at " << v << " m/s, not braking";
+      }
+    }
+    halts += twin.counters().halts;
+  }
+  // the test has teeth: the robot approached the human often and was stopped inside S_p
+  EXPECT_GT(approaching, 1000);
+  EXPECT_GT(inside, 0);
+  EXPECT_GT(halts, 0);
+  EXPECT_GE(closest, keep) << "the robot approached the human to " << closest << " m";
+  std::printf("%s: %ld approaching ticks, %ld inside S_p, %ld halts, closest approach %.3f m\n",
+              PhysicsName(GetParam()), approaching, inside, halts, closest);
+}
+
+INSTANTIATE_TEST_SUITE_P(BothModes, SpeedSsmTest,
+                         ::testing::Values(Physics::kKinematic, Physics::kDynamic),
+                         [](const auto& info) { return std::string(PhysicsName(info.param)); });
+
+TEST_F(TwinTest, ApproachSpeedIsTheRateTheSeparationShrinks) {
+  // with the human standing still, the separation shrinks at the approach speed the SSM read
+  Config c = hrc_test::MakeConfig({"ssm.model=iso15066_speed", "env.skip_free_ticks=false"});
+  Twin twin(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+  twin.Reset(1);
+  twin.HoldHuman(kZoneFeederA, 600);
+  const double dt = c.env.control_dt;
+  int compared = 0;
+  double worst = 0, sum = 0;
+  for (int action : {kPieceAToBoxL, kPieceAToBoxL, kPieceBToBoxR, kPieceAToBoxL}) {
+    twin.StartAction(action);
+    double last_d = twin.separation(), last_v = 0;
+    for (int i = 0; i < 100000 && twin.busy(); ++i) {
+      twin.Tick();
+      const double d = twin.separation(), v = twin.approach_speed();
+      // over one tick at a steady speed: the separation fell by the speed times the tick
+      if (last_v > 0.2 && v > 0.2 && std::abs(v - last_v) < 0.02 * last_v) {
+        const double error = std::abs((last_d - d) / dt - last_v) / last_v;
+        worst = std::max(worst, error);
+        sum += error;
+        ++compared;
+      }
+      last_d = d;
+      last_v = v;
+    }
+  }
+  // to first order: the closest points slide along the geometry as the robot moves
+  EXPECT_GT(compared, 20);
+  EXPECT_LT(sum / compared, 0.02);
+  EXPECT_LT(worst, 0.1);
+}
+
+TEST_F(TwinTest, PayloadMassIsSimulatedInDynamicModeOnly) {
+  // carrying a crate of 8 kg, the stretched arm sags under its servos' lag; without mass the
+  // poses agree; kinematic mode ignores mass
+  auto run = [](Physics physics, double mass) {
+    Config c = hrc_test::MakeConfig({"process.crate_mass=" + std::to_string(mass)});
+    c.env.physics = physics;
+    Twin twin(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
+    twin.Reset(1);
+    TwinState s = twin.Snapshot();
+    s.logic.payload = Payload::kCrate;
+    twin.Restore(s);
+    twin.StartAction(kPieceAToBoxL);
+    double error = 0;
+    for (int i = 0; i < 100; ++i) {
+      twin.Tick();
+      for (int j = 1; j < kRobotDof; ++j) {
+        const double q = twin.data()->qpos[hrc_test::Cell()->qpos_adr[j]];
+        error = std::max(error, std::abs(q - twin.q_ref()[j]));
+      }
+    }
+    return error;
+  };
+  EXPECT_GT(run(Physics::kDynamic, 8), 1.5 * run(Physics::kDynamic, 0));
+  EXPECT_EQ(run(Physics::kKinematic, 8), run(Physics::kKinematic, 0));
+}
+
 TEST(TwinFaultTest, PhysicsBlowUpIsDetected) {
   // a servo far too stiff for the time step: the twin reports a fault instead of crashing
   std::string xml = DefaultCellXml();

@@ -231,6 +231,9 @@ void AddProcessKeys(std::vector<Param>* out) {
   p.push_back(Int("process.feeder_initial", HRC_FIELD(process.feeder_initial), 0, 12));
   p.push_back(Int("process.order_crates_a", HRC_FIELD(process.order_crates_a), 0, 20));
   p.push_back(Int("process.order_crates_b", HRC_FIELD(process.order_crates_b), 0, 20));
+  p.push_back(Real("process.piece_mass", HRC_FIELD(process.piece_mass), 0, 20));
+  p.push_back(Real("process.box_mass", HRC_FIELD(process.box_mass), 0, 50));
+  p.push_back(Real("process.crate_mass", HRC_FIELD(process.crate_mass), 0, 100));
 }
 
 void AddRobotKeys(std::vector<Param>* out) {
@@ -274,7 +277,9 @@ void AddHumanKeys(std::vector<Param>* out) {
 void AddSsmKeys(std::vector<Param>* out) {
   std::vector<Param>& p = *out;
   p.push_back(Enum<SsmModel>("ssm.model", HRC_FIELD(ssm.model),
-                             {{"iso15066", SsmModel::kIso15066}, {"zones", SsmModel::kZones}}));
+                             {{"iso15066", SsmModel::kIso15066},
+                              {"zones", SsmModel::kZones},
+                              {"iso15066_speed", SsmModel::kIso15066Speed}}));
   p.push_back(Real("ssm.v_human", HRC_FIELD(ssm.v_human), 0, 5));
   p.push_back(Real("ssm.v_robot", HRC_FIELD(ssm.v_robot), 0, 5));
   p.push_back(Real("ssm.t_reaction", HRC_FIELD(ssm.t_reaction), 0, 2));
@@ -285,6 +290,13 @@ void AddSsmKeys(std::vector<Param>* out) {
   p.push_back(Real("ssm.slow_margin", HRC_FIELD(ssm.slow_margin), 0.01, 3));
   p.push_back(Real("ssm.zone_slow_override", HRC_FIELD(ssm.zone_slow_override), 0.05, 1));
   p.push_back(Real("ssm.ramp_up", HRC_FIELD(ssm.ramp_up), 0.1, 100));
+  p.push_back({"ssm.stopping_table",
+               "a path to a stopping table CSV (hrc_commission --csv), or empty for the ramp's stop",
+               [](Config* c, const std::string& t) {
+                 c->ssm_stopping.table = t;
+                 return true;
+               },
+               [](const Config& c) { return c.ssm_stopping.table; }});
 }
 
 void AddRewardKeys(std::vector<Param>* out) {
@@ -672,6 +684,11 @@ void Validate(const Config& c) {
     throw ConfigError("config: key 'human.trace' is set ('" + c.human_source.trace +
                       "') but human.source is fsm, which would ignore it; set human.source=trace "
                       "to replay it, or drop human.trace");
+  }
+  if (!c.ssm_stopping.table.empty() && c.ssm.model != SsmModel::kIso15066Speed) {
+    throw ConfigError("config: key 'ssm.stopping_table' is set ('" + c.ssm_stopping.table +
+                      "') but ssm.model is not iso15066_speed, which alone reads it; set "
+                      "ssm.model=iso15066_speed, or drop ssm.stopping_table");
   }
   if (c.human_source.source == HumanSource::kTrace && c.human_source.trace.empty()) {
     throw ConfigError("config: key 'human.trace' must name a CSV file when human.source is trace");

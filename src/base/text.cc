@@ -1,6 +1,7 @@
 #include "hrc/base/text.h"
 
 #include <cstdio>
+#include <sstream>
 
 namespace hrc {
 namespace {
@@ -64,6 +65,22 @@ std::string PrintableLine(std::string_view text, size_t max_bytes) {
   const size_t head_end = boundary(head), tail_start = boundary(out.size() - tail);
   return out.substr(0, head_end) + " ... [" + std::to_string(tail_start - head_end) +
          " bytes cut] ... " + out.substr(tail_start);
+}
+
+std::string TrimBlanks(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t\r");
+  if (a == std::string::npos) return "";
+  const size_t b = s.find_last_not_of(" \t\r");
+  return s.substr(a, b - a + 1);
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(TrimBlanks(cell));
+  if (!line.empty() && line.back() == ',') out.push_back("");
+  return out;
 }
 
 }  // namespace hrc

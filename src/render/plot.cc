@@ -353,4 +353,43 @@ void PlotCalibration(const std::vector<CalibrationCurve>& curves, const std::str
   RunGnuplot(s.str(), png);
 }
 
+void PlotStopping(const std::vector<StopMeasurement>& rows, const std::string& png,
+                  const std::string& title) {
+  if (rows.empty()) throw PlotError("plot " + png + ": no stops to plot");
+  std::ostringstream s;
+  s << Header(png, 1100, 500);
+  std::vector<Payload> payloads;
+  for (Payload p : kPayloads) {
+    // per speed share, the largest distance and time over axes and extensions
+    std::map<double, std::pair<double, double>> worst;
+    for (const StopMeasurement& r : rows) {
+      if (r.payload != p) continue;
+      auto& w = worst[r.speed_share];
+      w.first = std::max(w.first, r.worst_distance);
+      w.second = std::max(w.second, r.stop_time_s);
+    }
+    if (worst.empty()) continue;
+    s << "$p" << payloads.size() << " << EOD\n";
+    for (const auto& [share, w] : worst) {
+      s << Number(100 * share) << " " << Number(w.first) << " " << Number(w.second) << "\n";
+    }
+    s << "EOD\n";
+    payloads.push_back(p);
+  }
+  s << "set multiplot layout 1,2 title " << Quote(title) << "\n"
+    << "set xlabel 'speed (% of the axis limit)'\nset key top left\nset xrange [0:*]\n"
+    << "set yrange [0:*]\n";
+  for (int panel = 0; panel < 2; ++panel) {
+    s << "set ylabel " << (panel == 0 ? "'worst point stopping distance (m)'" : "'stopping time (s)'")
+      << "\nplot ";
+    for (size_t k = 0; k < payloads.size(); ++k) {
+      s << (k ? ", " : "") << "$p" << k << " using 1:" << (panel + 2) << " with linespoints lt "
+        << k + 1 << " pt 7 title " << Quote(PayloadName(payloads[k]));
+    }
+    s << "\n";
+  }
+  s << "unset multiplot\n";
+  RunGnuplot(s.str(), png);
+}
+
 }  // namespace hrc

@@ -9,6 +9,8 @@
 #include <mutex>
 #include <vector>
 
+#include <Eigen/Dense>
+
 #include "default_cell_xml.h"
 #include "hrc/base/file_io.h"
 
@@ -334,6 +336,58 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
 }
 
 CellModel::~CellModel() { mj_deleteModel(model_); }
+
+mjModel* CellModel::CopyWithPayload(int slot, double mass) const {
+  using Eigen::Matrix3d;
+  using Eigen::Vector3d;
+  mjModel* m = mj_copyModel(nullptr, model_);
+  const int g = geom_payload[slot];
+  const int b = m->geom_bodyid[g];
+  const mjtNum* size = m->geom_size + 3 * g;
+  // the payload's inertia about its centre, in its own frame: a solid box or cylinder (axis z)
+  Vector3d own;
+  if (m->geom_type[g] == mjGEOM_BOX) {
+    const double x2 = 4 * size[0] * size[0], y2 = 4 * size[1] * size[1], z2 = 4 * size[2] * size[2];
+    own = Vector3d(y2 + z2, x2 + z2, x2 + y2) * mass / 12;
+  } else {
+    const double r2 = size[0] * size[0], h2 = 4 * size[1] * size[1];
+    own = Vector3d((3 * r2 + h2) / 12, (3 * r2 + h2) / 12, r2 / 2) * mass;
+  }
+  auto rotation = [](const mjtNum* quat) {
+    mjtNum mat[9];
+    mju_quat2Mat(mat, quat);
+    return Matrix3d(Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>>(mat));
+  };
+  const Matrix3d rb = rotation(m->body_iquat + 4 * b), rg = rotation(m->geom_quat + 4 * g);
+  const Vector3d cb(m->body_ipos + 3 * b), cg(m->geom_pos + 3 * g);
+  const double mb = m->body_mass[b], total = mb + mass;
+  const Vector3d c = (mb * cb + mass * cg) / total;
+  // both inertias about the common centre (parallel axes), in the body frame
+  auto shift = [](double mass, const Vector3d& r) {
+    return Matrix3d(mass * (r.squaredNorm() * Matrix3d::Identity() - r * r.transpose()));
+  };
+  const Matrix3d inertia =
+      rb * Vector3d(m->body_inertia + 3 * b).asDiagonal() * rb.transpose() + shift(mb, cb - c) +
+      rg * own.asDiagonal() * rg.transpose() + shift(mass, cg - c);
+  // its principal axes: a right-handed frame
+  Eigen::SelfAdjointEigenSolver<Matrix3d> eig(inertia);
+  Matrix3d axes = eig.eigenvectors();
+  if (axes.determinant() < 0) axes.col(2) = -axes.col(2);
+  const Eigen::Quaterniond q(axes);
+  m->body_mass[b] = total;
+  for (int i = 0; i < 3; ++i) {
+    m->body_ipos[3 * b + i] = c[i];
+    m->body_inertia[3 * b + i] = eig.eigenvalues()[i];
+  }
+  m->body_iquat[4 * b] = q.w();
+  m->body_iquat[4 * b + 1] = q.x();
+  m->body_iquat[4 * b + 2] = q.y();
+  m->body_iquat[4 * b + 3] = q.z();
+  mjData* d = mj_makeData(m);
+  mj_setConst(m, d);
+  mj_deleteData(d);
+  return m;
+}
 
 void CellModel::RobotKinematics(mjData* d) const {
   const mjModel* m = model_;

@@ -6,26 +6,11 @@
 
 #include "hrc/base/config.h"
 #include "hrc/base/file_io.h"
+#include "hrc/base/text.h"
 #include "hrc/twin/human_task.h"
 
 namespace hrc {
 namespace {
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) out.push_back(Trim(cell));
-  if (!line.empty() && line.back() == ',') out.push_back("");
-  return out;
-}
 
 int NearestZone(const CellLayout& layout, const Point2& p, double* distance) {
   int best = 0;
@@ -59,9 +44,9 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
   };
   while (std::getline(in, line)) {
     ++line_no;
-    const std::string trimmed = Trim(line);
+    const std::string trimmed = TrimBlanks(line);
     if (trimmed.empty() || trimmed[0] == '#') continue;
-    const std::vector<std::string> cells = SplitCsv(trimmed);
+    const std::vector<std::string> cells = SplitCsvLine(trimmed);
     if (columns == 0) {
       // the header
       for (size_t i = 0; i < cells.size(); ++i) {

@@ -14,7 +14,11 @@ double PointAabbDistance(const double p[3], const Aabb& box) {
   return std::sqrt(s);
 }
 
-double CapsuleAabbDistance(const Capsule& c, const Aabb& box) {
+namespace {
+
+// the squared distance between the segment of `c` and `box`, and the segment parameter `t_best`
+// of a closest point
+double SegmentAabbSquared(const Capsule& c, const Aabb& box, double* t_best) {
   // the squared point-box distance along the segment p(t) = p0 + t d is convex and piecewise
   // quadratic in t; between breakpoints (where p(t) crosses a face plane) it is minimized exactly
   double d[3], breaks[8];
@@ -56,15 +60,57 @@ double CapsuleAabbDistance(const Capsule& c, const Aabb& box) {
       double e = c.p0[i] + t * d[i] - bound[i];
       s += e * e;
     }
-    best = std::min(best, s);
+    if (s < best) best = s, *t_best = t;
   }
-  return std::max(0.0, std::sqrt(best) - c.radius);
+  return best;
 }
 
-Ssm::Ssm(const SsmConfig& c) : config_(c) {
-  double stopping = c.v_robot * c.t_stop / 2;
+}  // namespace
+
+double CapsuleAabbDistance(const Capsule& c, const Aabb& box) {
+  double t;
+  return std::max(0.0, std::sqrt(SegmentAabbSquared(c, box, &t)) - c.radius);
+}
+
+double CapsuleAabbClosest(const Capsule& c, const Aabb& box, double robot[3], double human[3]) {
+  double t = 0;
+  const double axis = std::sqrt(SegmentAabbSquared(c, box, &t));
+  for (int i = 0; i < 3; ++i) {
+    const double p = c.p0[i] + t * (c.p1[i] - c.p0[i]);
+    human[i] = std::clamp(p, box.center[i] - box.half[i], box.center[i] + box.half[i]);
+    // the capsule's surface point towards the box (the box point itself where they overlap)
+    robot[i] = axis > c.radius ? p + (human[i] - p) * c.radius / axis : human[i];
+  }
+  return std::max(0.0, axis - c.radius);
+}
+
+Ssm::Ssm(const SsmConfig& c) : Ssm(c, RampStopping(c.t_stop)) {}
+
+Ssm::Ssm(const SsmConfig& c, const StoppingModel& stopping) : config_(c), stopping_(stopping) {
+  if (speed_dependent()) {
+    protective_distance_ = ProtectiveDistance(c.v_robot, Payload::kNone);
+    return;
+  }
+  double stopping_distance = c.v_robot * c.t_stop / 2;
   protective_distance_ = c.v_human * (c.t_reaction + c.t_stop) + c.v_robot * c.t_reaction +
-                         stopping + c.c_intrusion + c.z_human + c.z_robot;
+                         stopping_distance + c.c_intrusion + c.z_human + c.z_robot;
+}
+
+double Ssm::StandstillDistance(Payload payload) const {
+  const SsmConfig& c = config_;
+  return c.v_human * (c.t_reaction + stopping_.time_s[PayloadIndex(payload)]) + c.c_intrusion +
+         c.z_human + c.z_robot;
+}
+
+double Ssm::ProtectiveDistance(double speed, Payload payload) const {
+  if (!speed_dependent()) return protective_distance_;
+  return StandstillDistance(payload) +
+         speed * (config_.t_reaction + stopping_.distance_per_speed_s[PayloadIndex(payload)]);
+}
+
+double Ssm::SlowDistance(const SsmMotion& motion) const {
+  if (!speed_dependent()) return SlowDistance();
+  return ProtectiveDistance(motion.unit_speed, motion.payload) + config_.slow_margin;
 }
 
 SsmZone Ssm::Zone(double d) const {
@@ -73,7 +119,15 @@ SsmZone Ssm::Zone(double d) const {
   return SsmZone::kFree;
 }
 
-double Ssm::TargetOverride(double d) const {
+double Ssm::TargetOverride(double d, const SsmMotion& motion) const {
+  if (speed_dependent()) {
+    // a protective stop below S_p at the measured speed; else the share of the full speed whose
+    // S_p (plus its share of the margin) fits in d
+    if (d < ProtectiveDistance(motion.speed, motion.payload)) return 0;
+    if (motion.unit_speed <= 0) return 1;
+    const double s0 = StandstillDistance(motion.payload);
+    return std::clamp((d - s0) / (SlowDistance(motion) - s0), 0.0, 1.0);
+  }
   switch (Zone(d)) {
     case SsmZone::kStop:
       return 0;
@@ -86,7 +140,12 @@ double Ssm::TargetOverride(double d) const {
   return (d - protective_distance_) / config_.slow_margin;
 }
 
-double Ssm::Proximity(double d) const {
+double Ssm::Proximity(double d, const SsmMotion& motion) const {
+  if (speed_dependent()) {
+    if (motion.unit_speed <= 0) return d < StandstillDistance(motion.payload) ? 1 : 0;
+    const double s0 = StandstillDistance(motion.payload);
+    return std::clamp((SlowDistance(motion) - d) / (SlowDistance(motion) - s0), 0.0, 1.0);
+  }
   return std::clamp((SlowDistance() - d) / config_.slow_margin, 0.0, 1.0);
 }
 

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "hrc/base/byte_io.h"
+#include "hrc/twin/stopping.h"
 
 namespace hrc {
 namespace {
@@ -16,7 +17,8 @@ namespace {
 // mjData's info header: the scalars before its buffer pointers (sizes, warnings, time, ...)
 constexpr size_t kInfoHeader = offsetof(mjData, buffer);
 
-// the bounding capsule of a geom at its current pose
+}  // namespace
+
 Capsule GeomCapsule(const mjModel* m, const mjData* d, int g) {
   const mjtNum* p = d->geom_xpos + 3 * g;
   const mjtNum* r = d->geom_xmat + 9 * g;
@@ -50,7 +52,6 @@ Capsule GeomCapsule(const mjModel* m, const mjData* d, int g) {
   return c;
 }
 
-}  // namespace
 
 PhysicsState::PhysicsState(const PhysicsState& other) { *this = other; }
 
@@ -135,8 +136,23 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
       ssm_(config.ssm),
       human_(config.human, process_, cell_->layout(), trace_),
       built_{config.human, config.ssm} {
-  s_.conditions = built_;
   const mjModel* m = cell_->model();
+  LoadStopping();
+  s_.conditions = built_;
+  if (stopping_) ssm_ = MakeSsm(built_.ssm);
+  // the payloads' masses, simulated in dynamic mode only
+  if (config_.env.physics == Physics::kDynamic) {
+    const double mass[3] = {config_.process.piece_mass, config_.process.box_mass,
+                            config_.process.crate_mass};
+    for (int slot = 0; slot < 3; ++slot) {
+      if (mass[slot] > 0) {
+        payload_model_[PayloadIndex(kPayloads[slot + 1])].reset(
+            cell_->CopyWithPayload(slot, mass[slot]));
+      }
+    }
+  }
+  robot_joint_.assign(m->njnt, -1);
+  for (int i = 0; i < kRobotDof; ++i) robot_joint_[m->dof_jntid[cell_->dof_adr[i]]] = i;
   data_ = mj_makeData(m);
   // a control tick is a whole number of physics steps
   const double steps = config_.env.control_dt / m->opt.timestep;
@@ -184,10 +200,50 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
 
 Twin::~Twin() { mj_deleteData(data_); }
 
+void Twin::LoadStopping() {
+  const std::string& path = config_.ssm_stopping.table;
+  if (config_.ssm.model != SsmModel::kIso15066Speed || path.empty()) return;
+  const std::vector<StopMeasurement> rows = ReadStoppingTable(path);
+  // the table holds for the stop ramp and the masses it was measured with
+  const double mass[kNumPayloads] = {0, config_.process.piece_mass, config_.process.box_mass,
+                                     config_.process.crate_mass};
+  const char* key[kNumPayloads] = {"", "process.piece_mass", "process.box_mass",
+                                   "process.crate_mass"};
+  stopping_t_stop_ = rows.front().t_stop_s;
+  for (const StopMeasurement& r : rows) {
+    char buf[400];
+    if (std::abs(r.t_stop_s - rows.front().t_stop_s) > 1e-9) {
+      std::snprintf(buf, sizeof(buf), ": rows measured with t_stop_s %g and %g (one stop ramp "
+                    "per table)", rows.front().t_stop_s, r.t_stop_s);
+      throw ConfigError(path + buf);
+    }
+    const int i = PayloadIndex(r.payload);
+    if (i > 0 && std::abs(r.mass_kg - mass[i]) > 1e-5 * std::max(1.0, mass[i])) {
+      std::snprintf(buf, sizeof(buf), ": payload %s was measured at %g kg, but %s is %g; "
+                    "re-measure (hrc_commission) or set %s=%g", PayloadName(r.payload),
+                    r.mass_kg, key[i], mass[i], key[i], r.mass_kg);
+      throw ConfigError(path + buf);
+    }
+  }
+  stopping_ = std::make_shared<const StoppingModel>(FitStopping(rows, path));
+}
+
+Ssm Twin::MakeSsm(const SsmConfig& ssm) const {
+  if (!stopping_) return Ssm(ssm);
+  if (std::abs(ssm.t_stop - stopping_t_stop_) > 1e-9) {
+    char buf[300];
+    std::snprintf(buf, sizeof(buf), ": measured with ssm.t_stop=%g, but the episode's ssm.t_stop is "
+                  "%g; re-measure (hrc_commission) or keep ssm.t_stop at %g", stopping_t_stop_,
+                  ssm.t_stop, stopping_t_stop_);
+    throw ConfigError(config_.ssm_stopping.table + buf);
+  }
+  return Ssm(ssm, *stopping_);
+}
+
 void Twin::UseConditions(const TwinConditions& conditions) {
   s_.conditions = conditions;
   if (conditions == built_) return;
-  ssm_ = Ssm(conditions.ssm);
+  ssm_ = MakeSsm(conditions.ssm);
   human_ = Human(conditions.human, process_, cell_->layout(), trace_);
   built_ = conditions;
 }
@@ -348,8 +404,13 @@ void Twin::SetPose(const JointVector& q) {
   cell_->RobotKinematics(data_);  // the rest of the cell does not move with the robot
 }
 
+const mjModel* Twin::PhysicsModel() const {
+  const mjModel* m = payload_model_[PayloadIndex(s_.payload)].get();
+  return m ? m : model();
+}
+
 void Twin::StepPhysics(double dt) {
-  const mjModel* m = model();
+  const mjModel* m = PhysicsModel();
   const double h = dt / substeps_;
   for (int k = 0; k < substeps_; ++k) {
     if (s_.busy) Advance(h * s_.override);
@@ -386,13 +447,25 @@ void Twin::Tick() {
     return;
   }
 
-  // SSM: separation at the current pose sets the override, with ramp limits
+  // SSM: separation at the current pose (and for iso15066_speed the robot's speed towards the
+  // human) sets the override, with ramp limits
   SettlePose();
-  s_.separation = SeparationAtPose();
+  SsmMotion motion;
+  if (ssm_.speed_dependent()) {
+    Closest closest;
+    s_.separation = SeparationAtPose(&closest);
+    motion = Approach(closest, s_.separation);
+    s_.approach_speed = motion.speed;
+    s_.protective_distance = ssm_.ProtectiveDistance(motion.speed, motion.payload);
+  } else {
+    s_.separation = SeparationAtPose();
+    s_.protective_distance = ssm_.ProtectiveDistance();
+  }
   separation_stale_ = false;
   certificate_ = {true, s_.separation, s_.q_ref, s_.human.position};
   const double before = s_.override;
-  s_.override = ssm_.Ramp(s_.override, ssm_.TargetOverride(s_.separation), dt);
+  const double target = s_.stop_requested ? 0 : ssm_.TargetOverride(s_.separation, motion);
+  s_.override = ssm_.Ramp(s_.override, target, dt);
   c.min_separation = std::min(c.min_separation, s_.separation);
   if (s_.busy) {
     if (s_.override <= 0 && before > 0) ++c.halts;
@@ -401,7 +474,7 @@ void Twin::Tick() {
     } else if (s_.override < 1) {
       c.slowed_s += dt;
     }
-    c.proximity_s += ssm_.Proximity(s_.separation) * dt;
+    c.proximity_s += ssm_.Proximity(s_.separation, motion) * dt;
   }
 
   // robot: exact tracking (kinematic) or servos under mj_step (dynamic)
@@ -434,7 +507,7 @@ Aabb Twin::HumanBox() const {
 
 bool Twin::CanSkipSsm() const {
   if (!config_.env.skip_free_ticks || config_.env.physics != Physics::kKinematic ||
-      !certificate_.valid || s_.override != 1.0) {
+      !certificate_.valid || s_.override != 1.0 || s_.stop_requested) {
     return false;
   }
   // how far the robot's geometry and the human box may have moved since the certificate
@@ -444,6 +517,13 @@ bool Twin::CanSkipSsm() const {
     moved += reach_[i] * std::abs(s_.q_ref[i] - certificate_.q[i]);
   // a margin far above rounding keeps the bound conservative
   const double bound = certificate_.separation - moved - 1e-9;
+  if (ssm_.speed_dependent()) {
+    // at override 1 no point of the robot moves faster than the joints' reach allows
+    const JointVector qd = UnitVelocity();
+    double speed = 0;
+    for (int i = 0; i < kRobotDof; ++i) speed += reach_[i] * std::abs(qd[i]);
+    if (bound < ssm_.SlowDistance({speed, speed, s_.payload})) return false;
+  }
   return bound >= ssm_.SlowDistance() && bound >= s_.counters.min_separation;
 }
 
@@ -473,7 +553,7 @@ double Twin::ComputeSeparation() const {
   return SeparationAtPose();
 }
 
-double Twin::SeparationAtPose() const {
+double Twin::SeparationAtPose(Closest* closest) const {
   const mjModel* m = model();
   const Aabb box = HumanBox();
   double best = 1e9;
@@ -486,7 +566,18 @@ double Twin::SeparationAtPose() const {
       half2 += 0.25 * (c.p1[i] - c.p0[i]) * (c.p1[i] - c.p0[i]);
     }
     if (PointAabbDistance(mid, box) - std::sqrt(half2) - c.radius >= best) return;
-    best = std::min(best, CapsuleAabbDistance(c, box));
+    if (!closest) {
+      best = std::min(best, CapsuleAabbDistance(c, box));
+      return;
+    }
+    double robot[3], human[3];
+    const double d = CapsuleAabbClosest(c, box, robot, human);
+    if (d < best || closest->geom < 0) {
+      best = std::min(best, d);
+      closest->geom = g;
+      mju_copy3(closest->robot, robot);
+      mju_copy3(closest->human, human);
+    }
   };
   for (int g : cell_->robot_geoms) consider(g);
   if (s_.mounted_tool != kNoTool) consider(cell_->geom_tool[s_.mounted_tool]);
@@ -506,6 +597,65 @@ double Twin::SeparationAtPose() const {
   return best;
 }
 
+JointVector Twin::UnitVelocity() const {
+  JointVector qd{};
+  if (!s_.busy) return qd;
+  const Segment& seg = s_.plan.segments[s_.seg];
+  double s, sdot;
+  seg.Profile(s_.seg_t, &s, &sdot);
+  for (int i = 0; i < kRobotDof; ++i) qd[i] = sdot * (seg.q1[i] - seg.q0[i]);
+  return qd;
+}
+
+void Twin::PointVelocity(int body, const double x[3], const JointVector& qd, double v[3]) const {
+  const mjModel* m = model();
+  mju_zero3(v);
+  for (int b = body; b > 0; b = m->body_parentid[b]) {
+    for (int j = m->body_jntadr[b]; j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+      const int i = robot_joint_[j];
+      if (i < 0) continue;
+      const mjtNum* axis = data_->xaxis + 3 * j;
+      if (m->jnt_type[j] == mjJNT_SLIDE) {
+        mju_addToScl3(v, axis, qd[i]);
+        continue;
+      }
+      // a hinge: axis x (x - anchor)
+      double r[3], w[3];
+      mju_sub3(r, x, data_->xanchor + 3 * j);
+      mju_cross(w, axis, r);
+      mju_addToScl3(v, w, qd[i]);
+    }
+  }
+}
+
+SsmMotion Twin::Approach(const Closest& closest, double separation) const {
+  SsmMotion motion;
+  motion.payload = s_.payload;
+  if (closest.geom < 0 || !s_.busy) return motion;
+  // the joint velocity at override 1, and the measured one: the reference's (kinematic: exact
+  // tracking) or the joints' (dynamic)
+  const JointVector unit = UnitVelocity();
+  JointVector now{};
+  for (int i = 0; i < kRobotDof; ++i) {
+    now[i] = config_.env.physics == Physics::kDynamic ? data_->qvel[cell_->dof_adr[i]]
+                                                      : s_.override * unit[i];
+  }
+  // the speed of the closest robot point along the direction to the human; moving away counts
+  // as 0, and where the robot touches the human every direction counts (the full speed)
+  double n[3];
+  mju_sub3(n, closest.human, closest.robot);
+  const double length = mju_normalize3(n);
+  const int body = model()->geom_bodyid[closest.geom];
+  auto towards = [&](const JointVector& qd) {
+    double v[3];
+    PointVelocity(body, closest.robot, qd, v);
+    return separation > 0 && length > 0 ? std::max(0.0, mju_dot3(v, n)) : mju_norm3(v);
+  };
+  motion.unit_speed = towards(unit);
+  motion.speed = towards(now);
+  return motion;
+}
+
 void Twin::TcpPosition(double tcp[3]) const {
   SettlePose();
   mju_copy3(tcp, data_->site_xpos + 3 * cell_->tcp_site);
@@ -517,7 +667,8 @@ namespace {
 // same layout only, checked by its size); v2 writes them field by field (byte_io.h)
 constexpr uint64_t kTwinStateTagV1 = 0x48524354574e0001ULL;      // "HRCTWN" v1
 constexpr uint64_t kTwinStateTagFields = 0x48524354574e0002ULL;  // "HRCTWN" v2
-constexpr uint32_t kTwinFieldsVersion = 1;                       // of the field lists (byte_io.h)
+// of the field lists (byte_io.h): 2 adds TwinLogic's stop request, approach speed and S_p
+constexpr uint32_t kTwinFieldsVersion = 2;
 
 // reads version 1 bytes: the members as this build lays them out in memory
 TwinLogic GetLogicV1(ByteReader* r) {

@@ -20,7 +20,9 @@ class ConfigError : public std::runtime_error {
 };
 
 enum class Physics { kDynamic, kKinematic };
-enum class SsmModel { kIso15066, kZones };
+// ssm.model: a constant S_p for a configured robot speed (continuous or staircase override), or
+// S_p from the robot's current speed towards the human and its stopping model.
+enum class SsmModel { kIso15066, kZones, kIso15066Speed };
 
 struct EnvConfig {
   Physics physics = Physics::kKinematic;
@@ -41,6 +43,10 @@ struct ProcessConfig {
   int feeder_initial = 12;
   int order_crates_a = 2;
   int order_crates_b = 2;
+  // the payloads' masses, kg, simulated in dynamic mode (0: massless, the MJCF's placeholders)
+  double piece_mass = 0;
+  double box_mass = 0;
+  double crate_mass = 0;
 };
 
 // Where the human's motion comes from.
@@ -107,6 +113,12 @@ void Fields(V& v, SsmConfig& s) {
   v(s.model, s.v_human, s.v_robot, s.t_reaction, s.t_stop, s.c_intrusion, s.z_human, s.z_robot,
     s.slow_margin, s.zone_slow_override, s.ramp_up);
 }
+
+// ssm.stopping_table: the stopping table iso15066_speed reads (hrc_commission --csv; empty: the
+// ramp's own stop). Not part of the randomizable SSM conditions.
+struct SsmStoppingConfig {
+  std::string table;
+};
 
 struct RewardConfig {
   double w_time = -0.01;
@@ -286,6 +298,7 @@ struct Config {
   RobotConfig robot;
   HumanConfig human;
   HumanSourceConfig human_source;
+  SsmStoppingConfig ssm_stopping;
   SsmConfig ssm;
   RewardConfig reward;
   LearnerConfig learner;

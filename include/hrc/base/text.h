@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace hrc {
 
@@ -14,6 +15,13 @@ namespace hrc {
 // `max_bytes` keeps its start and its end (where a message states its rule) around
 // " ... [N bytes cut] ... ".
 std::string PrintableLine(std::string_view text, size_t max_bytes = 1000);
+
+// Returns `s` without leading and trailing blanks (spaces, tabs, carriage returns).
+std::string TrimBlanks(const std::string& s);
+
+// Returns the comma-separated cells of one CSV line, each trimmed (a trailing comma gives an
+// empty last cell). Cells are not quoted: the toolkit's CSV inputs hold names and numbers.
+std::vector<std::string> SplitCsvLine(const std::string& line);
 
 }  // namespace hrc
 

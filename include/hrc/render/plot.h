@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hrc/render/timeline.h"
+#include "hrc/twin/stopping.h"
 
 namespace hrc {
 
@@ -80,6 +81,12 @@ struct CalibrationCurve {
 // the diagonal of a calibrated filter; one colour per curve.
 void PlotCalibration(const std::vector<CalibrationCurve>& curves, const std::string& png,
                      const std::string& title);
+
+// Draws the stopping table `rows` into `png`: per payload, the worst point's stopping distance
+// and the stopping time against the speed share (the largest over axes and extensions), in two
+// panels.
+void PlotStopping(const std::vector<StopMeasurement>& rows, const std::string& png,
+                  const std::string& title);
 
 }  // namespace hrc
 

@@ -75,6 +75,13 @@ class CellModel {
   // world body's frame from `d` (set by any mj_forward or mj_kinematics, e.g. at reset).
   void RobotKinematics(mjData* d) const;
 
+  // Returns a copy of the model in which the flange carries `mass` kg as the payload geom
+  // geom_payload[`slot`] (0 piece, 1 box, 2 crate): a solid of that geom's shape added to the
+  // flange body's mass, centre of mass and inertia, with the model's constants recomputed
+  // (mj_setConst). The copy has the model's sizes, so any mjData of the model steps with it. The
+  // caller owns it (mj_deleteModel).
+  mjModel* CopyWithPayload(int slot, double mass) const;
+
   // Computes the TCP position for joint vector `q` into `tcp`.
   void Tcp(const JointVector& q, double tcp[3]) const;
 

@@ -20,9 +20,6 @@
 
 namespace hrc {
 
-// What the robot carries.
-enum class Payload : int { kNone = 0, kPiece, kBox, kCrate };
-
 // Safety and motion counters accumulated tick by tick.
 struct TwinCounters {
   int halts = 0;           // override drops to zero while an action is in progress
@@ -71,12 +68,19 @@ struct TwinLogic {
   int mounted_tool = kComponentGripper;  // kNoTool between detach and attach
   std::array<bool, 2> crate_away{};      // the crate of station A / B is on the robot
   TwinCounters counters;
+  // field format 2 on: a stop requested from outside the SSM (RequestStop), and the last SSM
+  // tick's robot speed towards the human and S_p at that speed (iso15066_speed; else 0 and the
+  // constant S_p)
+  bool stop_requested = false;
+  double approach_speed = 0;
+  double protective_distance = 0;
 };
 
 template <typename V>
 void Fields(V& v, TwinLogic& s) {
   v(s.conditions, s.process, s.human, s.time, s.override, s.separation, s.busy, s.fault, s.plan,
     s.seg, s.seg_t, s.q_ref, s.qd_ref, s.payload, s.mounted_tool, s.crate_away, s.counters);
+  if (v.version() >= 2) v(s.stop_requested, s.approach_speed, s.protective_distance);
 }
 
 // MuJoCo's part of the state: a full copy of the twin's mjData made with mj_copyData (a value:
@@ -117,6 +121,10 @@ struct TwinState {
 
 class ByteWriter;
 class ByteReader;
+
+// Returns the bounding capsule of geom `g` of model `m` at its pose in `d` (a box: along its
+// longest axis, with the radius covering its cross-section).
+Capsule GeomCapsule(const mjModel* m, const mjData* d, int g);
 
 // Writes `state` as bytes (for checkpoints) and reads it back. GetTwinState throws
 // std::invalid_argument for bytes of another format or build.
@@ -162,6 +170,11 @@ class Twin {
   // Advances one control tick (config env.control_dt): human, SSM, speed override, robot.
   void Tick();
 
+  // Requests a protective stop from outside the SSM (as a safety controller's stop input, e.g.
+  // for commissioning): while requested the override ramps to 0 as for a stop the SSM commands.
+  void RequestStop(bool requested) { s_.stop_requested = requested; }
+  bool stop_requested() const { return s_.stop_requested; }
+
   // Returns the motion plan `action` would follow from the current state.
   MotionPlan PlanFor(int action) const;
 
@@ -191,6 +204,10 @@ class Twin {
   bool busy() const { return s_.busy; }
   double time() const { return s_.time; }
   double speed_override() const { return s_.override; }
+  // The last SSM tick's robot speed towards the human (m/s, measured at the closest point;
+  // iso15066_speed only, else 0) and the protective separation distance S_p it implied.
+  double approach_speed() const { return s_.approach_speed; }
+  double protective_distance() const { return s_.protective_distance; }
   double separation() const {
     Settle();
     return s_.separation;
@@ -228,12 +245,29 @@ class Twin {
  private:
   // rebuilds the SSM and the human for `conditions` where they differ from the current ones
   void UseConditions(const TwinConditions& conditions);
+  // reads ssm.stopping_table (iso15066_speed), checked against the config's stop ramp and masses
+  void LoadStopping();
+  // the SSM of `ssm` with the twin's stopping model
+  Ssm MakeSsm(const SsmConfig& ssm) const;
 
   // lazy work of skipped ticks (kinematic mode): the pose and separation a read needs are
   // brought up to date first, so every read sees what ticking every step would have given
   void Settle() const;
   void SettlePose() const;
-  double SeparationAtPose() const;
+  // the separation at the current pose; with `closest`, also the closest robot geom and points
+  struct Closest {
+    int geom = -1;
+    double robot[3] = {}, human[3] = {};
+  };
+  double SeparationAtPose(Closest* closest = nullptr) const;
+  // the robot's motion towards the human at `closest` (speed-dependent SSM)
+  SsmMotion Approach(const Closest& closest, double separation) const;
+  // the reference joint velocity at override 1
+  JointVector UnitVelocity() const;
+  // the velocity of world point `x` of robot body `body` under joint velocity `qd`
+  void PointVelocity(int body, const double x[3], const JointVector& qd, double v[3]) const;
+  // the model mj_step runs with: the cell's, or its copy with the carried payload's mass
+  const mjModel* PhysicsModel() const;
   // whether a bound proves this tick's separation keeps the robot in the free zone and cannot
   // lower the episode's minimum separation
   bool CanSkipSsm() const;
@@ -259,6 +293,16 @@ class Twin {
   TwinConditions built_;
   int substeps_ = 1;
   double servo_lead_[kRobotDof] = {};
+  // iso15066_speed with ssm.stopping_table: the commissioned stopping model (else the ramp's)
+  std::shared_ptr<const StoppingModel> stopping_;
+  double stopping_t_stop_ = 0;  // the ssm.t_stop the table was measured with
+  // dynamic mode with payload masses: the cell model with each payload's mass (null: the cell's)
+  struct ModelDeleter {
+    void operator()(mjModel* m) const { mj_deleteModel(m); }
+  };
+  std::array<std::unique_ptr<mjModel, ModelDeleter>, kNumPayloads> payload_model_;
+  // per MuJoCo joint: its index in JointVector, or -1 for a joint that is not the robot's
+  std::vector<int> robot_joint_;
 
   // per robot joint: how far any point of the SSM geometry (links, tool, payload) can move per
   // unit of that joint's motion, m/rad or m/m (a pose-independent bound)

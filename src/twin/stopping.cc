@@ -1,0 +1,188 @@
+#include "hrc/twin/stopping.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+
+#include "hrc/base/config.h"
+#include "hrc/base/file_io.h"
+#include "hrc/base/text.h"
+
+namespace hrc {
+namespace {
+
+// the table's columns, in the order StoppingCsv writes them
+constexpr const char* kColumns[] = {
+    "payload",     "mass_kg",       "extension",    "axis",           "speed_share",
+    "t_stop_s",    "tcp_speed",     "worst_speed",  "stop_time_s",    "tcp_distance",
+    "worst_distance", "worst_point", "stop_ratio_s"};
+constexpr int kNumColumns = sizeof(kColumns) / sizeof(kColumns[0]);
+
+std::string Number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.6g", v);
+  return buf;
+}
+
+}  // namespace
+
+const char* PayloadName(Payload payload) {
+  switch (payload) {
+    case Payload::kNone:
+      return "none";
+    case Payload::kPiece:
+      return "piece";
+    case Payload::kBox:
+      return "box";
+    case Payload::kCrate:
+      return "crate";
+  }
+  return "?";
+}
+
+int PayloadIndex(Payload payload) {
+  for (int i = 0; i < kNumPayloads; ++i) {
+    if (kPayloads[i] == payload) return i;
+  }
+  return 0;
+}
+
+StoppingModel RampStopping(double t_stop) {
+  StoppingModel s;
+  s.time_s.fill(t_stop);
+  s.distance_per_speed_s.fill(t_stop / 2);
+  return s;
+}
+
+StoppingModel FitStopping(const std::vector<StopMeasurement>& rows, const std::string& source) {
+  StoppingModel s;
+  std::array<bool, kNumPayloads> seen{};
+  for (const StopMeasurement& r : rows) {
+    const int i = PayloadIndex(r.payload);
+    seen[i] = true;
+    s.time_s[i] = std::max(s.time_s[i], r.stop_time_s);
+    s.distance_per_speed_s[i] = std::max(s.distance_per_speed_s[i], r.stop_ratio_s);
+  }
+  for (Payload p : kPayloads) {
+    if (!seen[PayloadIndex(p)]) {
+      throw ConfigError(source + ": no stop measured with payload '" + PayloadName(p) +
+                        "' (the table needs every payload: none, piece, box, crate)");
+    }
+  }
+  return s;
+}
+
+std::string StoppingCsv(const std::vector<StopMeasurement>& rows) {
+  std::ostringstream out;
+  for (int c = 0; c < kNumColumns; ++c) out << (c ? "," : "") << kColumns[c];
+  out << "\n";
+  for (const StopMeasurement& r : rows) {
+    out << PayloadName(r.payload) << "," << Number(r.mass_kg) << "," << r.extension << ","
+        << r.axis << "," << Number(r.speed_share) << "," << Number(r.t_stop_s) << ","
+        << Number(r.tcp_speed) << "," << Number(r.worst_speed) << "," << Number(r.stop_time_s)
+        << "," << Number(r.tcp_distance) << "," << Number(r.worst_distance) << ","
+        << r.worst_point << "," << Number(r.stop_ratio_s) << "\n";
+  }
+  return out.str();
+}
+
+std::string StoppingMarkdown(const std::vector<StopMeasurement>& rows) {
+  std::ostringstream out;
+  out << "| payload | kg | extension | axis | speed | TCP m/s | stop s | TCP stop m | worst stop m "
+         "| worst point | m per m/s |\n"
+         "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const StopMeasurement& r : rows) {
+    char line[320];
+    std::snprintf(line, sizeof(line),
+                  "| %s | %.3g | %s | %s | %.0f%% | %.2f | %.3f | %.3f | %.3f | %s | %.3f |\n",
+                  PayloadName(r.payload), r.mass_kg, r.extension.c_str(), r.axis.c_str(),
+                  100 * r.speed_share, r.tcp_speed, r.stop_time_s, r.tcp_distance,
+                  r.worst_distance, r.worst_point.c_str(), r.stop_ratio_s);
+    out << line;
+  }
+  return out.str();
+}
+
+std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
+  std::string text;
+  try {
+    text = ReadFile(path, "stopping table");
+  } catch (const std::exception& e) {
+    throw ConfigError("ssm.stopping_table: " + std::string(e.what()));
+  }
+  std::vector<StopMeasurement> rows;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  std::array<int, kNumColumns> col;
+  col.fill(-1);
+  size_t columns = 0;
+  auto fail = [&](const std::string& what) {
+    throw ConfigError(path + ":" + std::to_string(line_no) + ": " + what);
+  };
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string trimmed = TrimBlanks(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    const std::vector<std::string> cells = SplitCsvLine(trimmed);
+    if (columns == 0) {
+      // the header: every column, any order
+      for (size_t i = 0; i < cells.size(); ++i) {
+        int k = 0;
+        while (k < kNumColumns && cells[i] != kColumns[k]) ++k;
+        if (k == kNumColumns) fail("unknown column '" + cells[i] + "'");
+        if (col[k] >= 0) fail("column '" + cells[i] + "' given twice");
+        col[k] = static_cast<int>(i);
+      }
+      for (int k = 0; k < kNumColumns; ++k) {
+        if (col[k] < 0) {
+          fail(std::string("missing column '") + kColumns[k] +
+               "' (hrc_commission --csv writes the table)");
+        }
+      }
+      columns = cells.size();
+      continue;
+    }
+    if (cells.size() != columns) {
+      fail(std::to_string(cells.size()) + " values, the header names " + std::to_string(columns));
+    }
+    auto text_of = [&](int k) -> const std::string& { return cells[col[k]]; };
+    auto number = [&](int k) {
+      const std::string& c = text_of(k);
+      try {
+        size_t used = 0;
+        const double v = std::stod(c, &used);
+        if (used == c.size() && std::isfinite(v) && v >= 0) return v;
+      } catch (...) {
+      }
+      fail(std::string(kColumns[k]) + " is not a number >= 0 ('" + c + "')");
+      return 0.0;
+    };
+    StopMeasurement r;
+    bool known = false;
+    for (Payload p : kPayloads) {
+      if (text_of(0) == PayloadName(p)) r.payload = p, known = true;
+    }
+    if (!known) fail("unknown payload '" + text_of(0) + "' (one of: none, piece, box, crate)");
+    r.mass_kg = number(1);
+    r.extension = text_of(2);
+    r.axis = text_of(3);
+    r.speed_share = number(4);
+    r.t_stop_s = number(5);
+    r.tcp_speed = number(6);
+    r.worst_speed = number(7);
+    r.stop_time_s = number(8);
+    r.tcp_distance = number(9);
+    r.worst_distance = number(10);
+    r.worst_point = text_of(11);
+    r.stop_ratio_s = number(12);
+    rows.push_back(r);
+  }
+  if (columns == 0) throw ConfigError(path + ": empty stopping table (no header)");
+  if (rows.empty()) throw ConfigError(path + ": no rows after the header");
+  return rows;
+}
+
+}  // namespace hrc
