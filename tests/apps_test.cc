@@ -70,7 +70,7 @@ TEST(AppsTest, UnknownPolicy) {
 }
 
 TEST(AppsTest, BenchRejectsBadConfigToo) {
-  ExpectError("hrc_bench --set ssm.model=fancy", "expects iso15066 | zones, got 'fancy'");
+  ExpectError("hrc_bench --set ssm.model=fancy", "expects iso15066 | zones | iso15066_speed, got 'fancy'");
 }
 
 TEST(AppsTest, EvalWritesJsonAndTable) {

@@ -670,6 +670,24 @@ constexpr uint64_t kTwinStateTagFields = 0x48524354574e0002ULL;  // "HRCTWN" v2
 // of the field lists (byte_io.h): 2 adds TwinLogic's stop request, approach speed and S_p
 constexpr uint32_t kTwinFieldsVersion = 2;
 
+// TwinLogic as format v1 knew it (before field format 2's members): its size tells a v1 writer
+// of this layout
+struct TwinLogicV1 {
+  TwinConditions conditions;
+  ProcessState process;
+  HumanState human;
+  double time, override, separation;
+  bool busy, fault;
+  MotionPlan plan;
+  int seg;
+  double seg_t;
+  JointVector q_ref, qd_ref;
+  Payload payload;
+  int mounted_tool;
+  std::array<bool, 2> crate_away;
+  TwinCounters counters;
+};
+
 // reads version 1 bytes: the members as this build lays them out in memory
 TwinLogic GetLogicV1(ByteReader* r) {
   TwinLogic s;
@@ -714,7 +732,7 @@ TwinState GetTwinState(const mjModel* m, ByteReader* r) {
     if (version < 1 || version > kTwinFieldsVersion) r->Fail();
     FieldReader fields(r, version);
     fields(state.logic);
-  } else if (tag == kTwinStateTagV1 && r->Get<uint64_t>() == sizeof(TwinLogic)) {
+  } else if (tag == kTwinStateTagV1 && r->Get<uint64_t>() == sizeof(TwinLogicV1)) {
     state.logic = GetLogicV1(r);
   } else {
     r->Fail();
