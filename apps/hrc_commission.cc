@@ -19,8 +19,9 @@ int main(int argc, char** argv) {
   std::vector<double> speeds = {100.0 / 3, 200.0 / 3, 100};
   double rest_mm = 5;
   std::string csv_path, md_path, png_path;
-  app.add_option("--speeds", speeds, "speeds in % of the axes' limits (robot.rail_vmax, "
-                                     "robot.joint_vmax), e.g. --speeds 33 66 100")
+  app.add_option("--speeds", speeds,
+                 "speeds in % of the axes' limits (robot.rail_vmax, "
+                 "robot.joint_vmax), e.g. --speeds 33 66 100")
       ->check(CLI::Range(0.1, 100.0))
       ->take_all();
   app.add_option("--rest-mm", rest_mm,
@@ -62,15 +63,14 @@ int main(int argc, char** argv) {
     const std::string table = hrc::StoppingMarkdown(rows);
     // the conservative fit the speed-dependent SSM takes from the table
     const hrc::StoppingModel fit = hrc::FitStopping(rows, "the measured table");
-    std::string summary =
-        "\n| payload | kg | T_s (s) | S_s per m/s (s) |\n|---|---|---|---|\n";
+    std::string summary = "\n| payload | kg | T_s (s) | S_s per m/s (s) |\n|---|---|---|---|\n";
     const double mass[hrc::kNumPayloads] = {0, config.process.piece_mass, config.process.box_mass,
                                             config.process.crate_mass};
     for (hrc::Payload p : hrc::kPayloads) {
       const int i = hrc::PayloadIndex(p);
       char line[160];
-      std::snprintf(line, sizeof line, "| %s | %g | %.3f | %.3f |\n", hrc::PayloadName(p),
-                    mass[i], fit.time_s[i], fit.distance_per_speed_s[i]);
+      std::snprintf(line, sizeof line, "| %s | %g | %.3f | %.3f |\n", hrc::PayloadName(p), mass[i],
+                    fit.time_s[i], fit.distance_per_speed_s[i]);
       summary += line;
     }
     std::cout << table << summary;

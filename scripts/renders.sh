@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates everything in renders/ from the committed runs in docs/runs/ (needs a build:
-# scripts/setup.sh). About 4 minutes on 2 cores.
+# scripts/setup.sh). About 12 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 b=build
@@ -30,6 +30,28 @@ $b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactiv
   --policy docs/runs/robust --sweep ssm.slow_margin=0.05:0.95:0.1 --episodes 20 --seed 1000000 \
   --csv renders/sweep_slow_margin.csv --png renders/tradeoff_slow_margin.png \
   > renders/sweep_slow_margin.md
+
+# SSM commissioning (docs/ssm.md): the stopping table of the default arm and payloads, and the
+# speed-dependent SSM swept over the robot's speed limits (and the same under the constant S_p),
+# the reaction time, the stop ramp and the slowing margin, and over the speed limits with the
+# commissioned table
+$b/hrc_commission --config configs/commission.yaml --csv configs/stopping/default.csv \
+  --md renders/stopping_table.md --png renders/stopping_table.png > /dev/null
+ssm_sweep() {
+  local name=$1
+  shift
+  $b/hrc_sweep --policy greedy --policy proactive-rule --policy docs/runs/proactive "$@" \
+    --episodes 50 --seed 1000 --csv renders/$name.csv --png renders/$name.png > renders/$name.md
+}
+ssm_sweep ssm_speed_limits --set ssm.model=iso15066_speed \
+  --sweep robot.joint_vmax=0.8:1.6:0.4 --sweep robot.rail_vmax=0.5:1.0:0.25
+ssm_sweep ssm_speed_limits_constant --sweep robot.joint_vmax=0.8:1.6:0.4 \
+  --sweep robot.rail_vmax=0.5:1.0:0.25
+ssm_sweep ssm_t_reaction --set ssm.model=iso15066_speed --sweep ssm.t_reaction=0.05:0.25:0.05
+ssm_sweep ssm_t_stop --set ssm.model=iso15066_speed --sweep ssm.t_stop=0.15:0.55:0.1
+ssm_sweep ssm_slow_margin --set ssm.model=iso15066_speed --sweep ssm.slow_margin=0.15:0.75:0.2
+ssm_sweep ssm_commissioned_speed_limits --config configs/commission.yaml \
+  --sweep robot.joint_vmax=0.8:1.6:0.4 --sweep robot.rail_vmax=0.5:1.0:0.25
 
 # goal inference of the tracked policy on Table 1's seeds, and how it degrades with the tracker
 $b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \

@@ -70,7 +70,8 @@ TEST(AppsTest, UnknownPolicy) {
 }
 
 TEST(AppsTest, BenchRejectsBadConfigToo) {
-  ExpectError("hrc_bench --set ssm.model=fancy", "expects iso15066 | zones | iso15066_speed, got 'fancy'");
+  ExpectError("hrc_bench --set ssm.model=fancy",
+              "expects iso15066 | zones | iso15066_speed, got 'fancy'");
 }
 
 TEST(AppsTest, EvalWritesJsonAndTable) {
@@ -424,36 +425,40 @@ TEST(AppsTest, ServeStopsPromptlyWhileAControllerStaysConnected) {
 TEST(AppsTest, CommissionWritesTheTableTheSpeedSsmReads) {
   const std::string csv = testing::TempDir() + "/stopping.csv";
   const std::string md = testing::TempDir() + "/stopping.md";
-  Outcome o = RunApp("hrc_commission --set process.crate_mass=4 --speeds 100 --csv " + csv +
-                     " --md " + md);
+  Outcome o =
+      RunApp("hrc_commission --set process.crate_mass=4 --speeds 100 --csv " + csv + " --md " + md);
   ASSERT_EQ(o.status, 0) << o.output;
   EXPECT_NE(o.output.find("| crate | 4 | long | shoulder_lift | 100% |"), std::string::npos)
       << o.output;
   EXPECT_TRUE(std::ifstream(md).good());
   // the table drives the speed-dependent SSM of a config with the same masses
-  o = RunApp("hrc_eval --policy greedy --episodes 1 --set env.time_limit_min=2 --set "
-             "ssm.model=iso15066_speed --set process.crate_mass=4 --set ssm.stopping_table=" +
-             csv);
+  o = RunApp(
+      "hrc_eval --policy greedy --episodes 1 --set env.time_limit_min=2 --set "
+      "ssm.model=iso15066_speed --set process.crate_mass=4 --set ssm.stopping_table=" +
+      csv);
   EXPECT_EQ(o.status, 0) << o.output;
   // and refuses one with other masses, naming the key
-  ExpectError("hrc_eval --policy greedy --episodes 1 --set ssm.model=iso15066_speed "
-              "--set ssm.stopping_table=" + csv,
-              csv + ": payload crate was measured at 4 kg, but process.crate_mass is 0; "
-                    "re-measure (hrc_commission) or set process.crate_mass=4");
+  ExpectError(
+      "hrc_eval --policy greedy --episodes 1 --set ssm.model=iso15066_speed "
+      "--set ssm.stopping_table=" +
+          csv,
+      csv +
+          ": payload crate was measured at 4 kg, but process.crate_mass is 0; "
+          "re-measure (hrc_commission) or set process.crate_mass=4");
   ExpectError("hrc_eval --set ssm.stopping_table=" + csv,
               "config: key 'ssm.stopping_table' is set ('" + csv +
                   "') but ssm.model is not iso15066_speed");
-  ExpectError("hrc_eval --policy greedy --episodes 1 --set ssm.model=iso15066_speed --set "
-              "ssm.stopping_table=/nonexistent/table.csv",
-              "ssm.stopping_table: ");
+  ExpectError(
+      "hrc_eval --policy greedy --episodes 1 --set ssm.model=iso15066_speed --set "
+      "ssm.stopping_table=/nonexistent/table.csv",
+      "ssm.stopping_table: ");
   ExpectError("hrc_commission --speeds 0", "--speeds");
   ExpectError("hrc_commission --rest-mm 1000", "--rest-mm");
 }
 
 TEST(AppsTest, HelpWorks) {
-  for (const char* app :
-       {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render", "hrc_sweep", "hrc_serve",
-        "hrc_commission"}) {
+  for (const char* app : {"hrc_eval", "hrc_bench", "hrc_train", "hrc_render", "hrc_sweep",
+                          "hrc_serve", "hrc_commission"}) {
     Outcome o = RunApp(std::string(app) + " --help");
     EXPECT_EQ(o.status, 0) << app;
     EXPECT_NE(o.output.find("--config"), std::string::npos) << app;

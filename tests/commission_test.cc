@@ -12,8 +12,7 @@ namespace {
 class CommissionTest : public hrc_test::MujocoTest {
  protected:
   // one stop of the shoulder at full speed, arm stretched, with and without `payloads`
-  static std::vector<StopMeasurement> Measure(const Config& config,
-                                              std::vector<Payload> payloads) {
+  static std::vector<StopMeasurement> Measure(const Config& config, std::vector<Payload> payloads) {
     CommissionSettings s;
     s.payloads = std::move(payloads);
     s.extensions = {"long"};

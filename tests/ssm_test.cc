@@ -162,8 +162,9 @@ TEST(SsmTest, SpeedModelReadsThePayloadsStoppingModel) {
 }
 
 TEST(SsmTest, SpeedModelKeepsTheSeparationConsistentWithItsOwnSpeed) {
-  // at any separation beyond S_p(0), an override at or below the allowed one never has the robot inside its
-  // own S_p (no protective stop), and the allowed override shrinks as the robot gets closer
+  // at any separation beyond S_p(0), an override at or below the allowed one never has the robot
+  // inside its own S_p (no protective stop), and the allowed override shrinks as the robot gets
+  // closer
   SsmConfig c;
   c.model = SsmModel::kIso15066Speed;
   Ssm ssm(c);

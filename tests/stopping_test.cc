@@ -38,9 +38,9 @@ std::vector<StopMeasurement> FullTable() {
 }
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = std::string(std::getenv("TEST_TMPDIR") ? std::getenv("TEST_TMPDIR")
-                                                                     : "/tmp") +
-                           "/stopping_test_" + name + ".csv";
+  const std::string path =
+      std::string(std::getenv("TEST_TMPDIR") ? std::getenv("TEST_TMPDIR") : "/tmp") +
+      "/stopping_test_" + name + ".csv";
   std::ofstream(path) << text;
   return path;
 }

@@ -307,10 +307,10 @@ class SpeedSsmTest : public TwinTest, public ::testing::WithParamInterface<Physi
 TEST_P(SpeedSsmTest, TheRobotNeverApproachesInsideItsProtectiveDistance) {
   const bool dynamic = GetParam() == Physics::kDynamic;
   // dynamic mode: the commissioned masses and the stopping table measured with them
-  Config c = dynamic ? LoadConfig(HRC_SOURCE_DIR "/configs/commission.yaml",
-                                  {"ssm.stopping_table=" HRC_SOURCE_DIR
-                                   "/configs/stopping/default.csv"})
-                     : hrc_test::MakeConfig({"ssm.model=iso15066_speed"});
+  Config c =
+      dynamic ? LoadConfig(HRC_SOURCE_DIR "/configs/commission.yaml",
+                           {"ssm.stopping_table=" HRC_SOURCE_DIR "/configs/stopping/default.csv"})
+              : hrc_test::MakeConfig({"ssm.model=iso15066_speed"});
   c.env.physics = GetParam();
   Twin twin(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
   const double dt = c.env.control_dt;

@@ -290,13 +290,14 @@ void AddSsmKeys(std::vector<Param>* out) {
   p.push_back(Real("ssm.slow_margin", HRC_FIELD(ssm.slow_margin), 0.01, 3));
   p.push_back(Real("ssm.zone_slow_override", HRC_FIELD(ssm.zone_slow_override), 0.05, 1));
   p.push_back(Real("ssm.ramp_up", HRC_FIELD(ssm.ramp_up), 0.1, 100));
-  p.push_back({"ssm.stopping_table",
-               "a path to a stopping table CSV (hrc_commission --csv), or empty for the ramp's stop",
-               [](Config* c, const std::string& t) {
-                 c->ssm_stopping.table = t;
-                 return true;
-               },
-               [](const Config& c) { return c.ssm_stopping.table; }});
+  p.push_back(
+      {"ssm.stopping_table",
+       "a path to a stopping table CSV (hrc_commission --csv), or empty for the ramp's stop",
+       [](Config* c, const std::string& t) {
+         c->ssm_stopping.table = t;
+         return true;
+       },
+       [](const Config& c) { return c.ssm_stopping.table; }});
 }
 
 void AddRewardKeys(std::vector<Param>* out) {

@@ -68,8 +68,8 @@ double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) 
 }
 
 StopMeasurement MeasureOne(const std::shared_ptr<const CellModel>& cell, const Config& config,
-                           Payload payload, const std::string& extension,
-                           const std::string& axis, double share, double rest_distance) {
+                           Payload payload, const std::string& extension, const std::string& axis,
+                           double share, double rest_distance) {
   const int joint = AxisIndex(axis);
   // the speed limits at `share`, and a travel long enough to cruise well past the stop
   RobotConfig robot = config.robot;
@@ -161,7 +161,8 @@ StopMeasurement MeasureOne(const std::shared_ptr<const CellModel>& cell, const C
   size_t worst = 0;
   for (size_t k = 0; k < n; ++k) {
     if (travelled[k] > travelled[worst]) worst = k;
-    if (onset[k] > kRatioMinSpeed) r.stop_ratio_s = std::max(r.stop_ratio_s, travelled[k] / onset[k]);
+    if (onset[k] > kRatioMinSpeed)
+      r.stop_ratio_s = std::max(r.stop_ratio_s, travelled[k] / onset[k]);
   }
   r.worst_distance = travelled[worst];
   r.worst_point = at.names[worst];
@@ -171,8 +172,7 @@ StopMeasurement MeasureOne(const std::shared_ptr<const CellModel>& cell, const C
 
 }  // namespace
 
-std::vector<StopMeasurement> MeasureStopping(const Config& base,
-                                             const CommissionSettings& settings,
+std::vector<StopMeasurement> MeasureStopping(const Config& base, const CommissionSettings& settings,
                                              const std::function<void(int, int)>& progress) {
   for (double share : settings.speed_shares) {
     if (!(share > 0 && share <= 1)) {

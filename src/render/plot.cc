@@ -380,8 +380,8 @@ void PlotStopping(const std::vector<StopMeasurement>& rows, const std::string& p
     << "set xlabel 'speed (% of the axis limit)'\nset key top left\nset xrange [0:*]\n"
     << "set yrange [0:*]\n";
   for (int panel = 0; panel < 2; ++panel) {
-    s << "set ylabel " << (panel == 0 ? "'worst point stopping distance (m)'" : "'stopping time (s)'")
-      << "\nplot ";
+    s << "set ylabel "
+      << (panel == 0 ? "'worst point stopping distance (m)'" : "'stopping time (s)'") << "\nplot ";
     for (size_t k = 0; k < payloads.size(); ++k) {
       s << (k ? ", " : "") << "$p" << k << " using 1:" << (panel + 2) << " with linespoints lt "
         << k + 1 << " pt 7 title " << Quote(PayloadName(payloads[k]));

@@ -1,5 +1,6 @@
 #include "hrc/twin/cell_model.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -8,8 +9,6 @@
 #include <filesystem>
 #include <mutex>
 #include <vector>
-
-#include <Eigen/Dense>
 
 #include "default_cell_xml.h"
 #include "hrc/base/file_io.h"
@@ -366,9 +365,9 @@ mjModel* CellModel::CopyWithPayload(int slot, double mass) const {
   auto shift = [](double mass, const Vector3d& r) {
     return Matrix3d(mass * (r.squaredNorm() * Matrix3d::Identity() - r * r.transpose()));
   };
-  const Matrix3d inertia =
-      rb * Vector3d(m->body_inertia + 3 * b).asDiagonal() * rb.transpose() + shift(mb, cb - c) +
-      rg * own.asDiagonal() * rg.transpose() + shift(mass, cg - c);
+  const Matrix3d inertia = rb * Vector3d(m->body_inertia + 3 * b).asDiagonal() * rb.transpose() +
+                           shift(mb, cb - c) + rg * own.asDiagonal() * rg.transpose() +
+                           shift(mass, cg - c);
   // its principal axes: a right-handed frame
   Eigen::SelfAdjointEigenSolver<Matrix3d> eig(inertia);
   Matrix3d axes = eig.eigenvectors();

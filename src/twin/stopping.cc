@@ -14,10 +14,10 @@ namespace hrc {
 namespace {
 
 // the table's columns, in the order StoppingCsv writes them
-constexpr const char* kColumns[] = {
-    "payload",     "mass_kg",       "extension",    "axis",           "speed_share",
-    "t_stop_s",    "tcp_speed",     "worst_speed",  "stop_time_s",    "tcp_distance",
-    "worst_distance", "worst_point", "stop_ratio_s"};
+constexpr const char* kColumns[] = {"payload",     "mass_kg",      "extension",      "axis",
+                                    "speed_share", "t_stop_s",     "tcp_speed",      "worst_speed",
+                                    "stop_time_s", "tcp_distance", "worst_distance", "worst_point",
+                                    "stop_ratio_s"};
 constexpr int kNumColumns = sizeof(kColumns) / sizeof(kColumns[0]);
 
 std::string Number(double v) {
@@ -79,11 +79,11 @@ std::string StoppingCsv(const std::vector<StopMeasurement>& rows) {
   for (int c = 0; c < kNumColumns; ++c) out << (c ? "," : "") << kColumns[c];
   out << "\n";
   for (const StopMeasurement& r : rows) {
-    out << PayloadName(r.payload) << "," << Number(r.mass_kg) << "," << r.extension << ","
-        << r.axis << "," << Number(r.speed_share) << "," << Number(r.t_stop_s) << ","
-        << Number(r.tcp_speed) << "," << Number(r.worst_speed) << "," << Number(r.stop_time_s)
-        << "," << Number(r.tcp_distance) << "," << Number(r.worst_distance) << ","
-        << r.worst_point << "," << Number(r.stop_ratio_s) << "\n";
+    out << PayloadName(r.payload) << "," << Number(r.mass_kg) << "," << r.extension << "," << r.axis
+        << "," << Number(r.speed_share) << "," << Number(r.t_stop_s) << "," << Number(r.tcp_speed)
+        << "," << Number(r.worst_speed) << "," << Number(r.stop_time_s) << ","
+        << Number(r.tcp_distance) << "," << Number(r.worst_distance) << "," << r.worst_point << ","
+        << Number(r.stop_ratio_s) << "\n";
   }
   return out.str();
 }
@@ -98,8 +98,8 @@ std::string StoppingMarkdown(const std::vector<StopMeasurement>& rows) {
     std::snprintf(line, sizeof(line),
                   "| %s | %.3g | %s | %s | %.0f%% | %.2f | %.3f | %.3f | %.3f | %s | %.3f |\n",
                   PayloadName(r.payload), r.mass_kg, r.extension.c_str(), r.axis.c_str(),
-                  100 * r.speed_share, r.tcp_speed, r.stop_time_s, r.tcp_distance,
-                  r.worst_distance, r.worst_point.c_str(), r.stop_ratio_s);
+                  100 * r.speed_share, r.tcp_speed, r.stop_time_s, r.tcp_distance, r.worst_distance,
+                  r.worst_point.c_str(), r.stop_ratio_s);
     out << line;
   }
   return out.str();

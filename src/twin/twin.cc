@@ -52,7 +52,6 @@ Capsule GeomCapsule(const mjModel* m, const mjData* d, int g) {
   return c;
 }
 
-
 PhysicsState::PhysicsState(const PhysicsState& other) { *this = other; }
 
 PhysicsState& PhysicsState::operator=(const PhysicsState& other) {
@@ -213,15 +212,18 @@ void Twin::LoadStopping() {
   for (const StopMeasurement& r : rows) {
     char buf[400];
     if (std::abs(r.t_stop_s - rows.front().t_stop_s) > 1e-9) {
-      std::snprintf(buf, sizeof(buf), ": rows measured with t_stop_s %g and %g (one stop ramp "
-                    "per table)", rows.front().t_stop_s, r.t_stop_s);
+      std::snprintf(buf, sizeof(buf),
+                    ": rows measured with t_stop_s %g and %g (one stop ramp "
+                    "per table)",
+                    rows.front().t_stop_s, r.t_stop_s);
       throw ConfigError(path + buf);
     }
     const int i = PayloadIndex(r.payload);
     if (i > 0 && std::abs(r.mass_kg - mass[i]) > 1e-5 * std::max(1.0, mass[i])) {
-      std::snprintf(buf, sizeof(buf), ": payload %s was measured at %g kg, but %s is %g; "
-                    "re-measure (hrc_commission) or set %s=%g", PayloadName(r.payload),
-                    r.mass_kg, key[i], mass[i], key[i], r.mass_kg);
+      std::snprintf(buf, sizeof(buf),
+                    ": payload %s was measured at %g kg, but %s is %g; "
+                    "re-measure (hrc_commission) or set %s=%g",
+                    PayloadName(r.payload), r.mass_kg, key[i], mass[i], key[i], r.mass_kg);
       throw ConfigError(path + buf);
     }
   }
@@ -232,9 +234,10 @@ Ssm Twin::MakeSsm(const SsmConfig& ssm) const {
   if (!stopping_) return Ssm(ssm);
   if (std::abs(ssm.t_stop - stopping_t_stop_) > 1e-9) {
     char buf[300];
-    std::snprintf(buf, sizeof(buf), ": measured with ssm.t_stop=%g, but the episode's ssm.t_stop is "
-                  "%g; re-measure (hrc_commission) or keep ssm.t_stop at %g", stopping_t_stop_,
-                  ssm.t_stop, stopping_t_stop_);
+    std::snprintf(buf, sizeof(buf),
+                  ": measured with ssm.t_stop=%g, but the episode's ssm.t_stop is "
+                  "%g; re-measure (hrc_commission) or keep ssm.t_stop at %g",
+                  stopping_t_stop_, ssm.t_stop, stopping_t_stop_);
     throw ConfigError(config_.ssm_stopping.table + buf);
   }
   return Ssm(ssm, *stopping_);

@@ -23,8 +23,7 @@ constexpr const char* kCommissionExtensions[] = {"short", "long"};
 // What to measure.
 struct CommissionSettings {
   std::vector<double> speed_shares = {1.0 / 3, 2.0 / 3, 1.0};  // of the axes' speed limits
-  std::vector<Payload> payloads = {Payload::kNone, Payload::kPiece, Payload::kBox,
-                                   Payload::kCrate};
+  std::vector<Payload> payloads = {Payload::kNone, Payload::kPiece, Payload::kBox, Payload::kCrate};
   std::vector<std::string> axes{std::begin(kCommissionAxes), std::end(kCommissionAxes)};
   std::vector<std::string> extensions{std::begin(kCommissionExtensions),
                                       std::end(kCommissionExtensions)};

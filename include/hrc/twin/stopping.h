@@ -26,18 +26,18 @@ int PayloadIndex(Payload payload);
 // was commanded, and the arm was followed until at rest.
 struct StopMeasurement {
   Payload payload = Payload::kNone;
-  double mass_kg = 0;        // the payload's simulated mass
-  std::string extension;     // the arm's pose: short (tucked) or long (stretched)
-  std::string axis;          // the joint that moved (rail, shoulder_pan, shoulder_lift, elbow)
-  double speed_share = 0;    // of the axis's speed limit (robot.rail_vmax or robot.joint_vmax)
-  double t_stop_s = 0;       // ssm.t_stop the stop ramp ran with
-  double tcp_speed = 0;      // m/s of the TCP when the stop was commanded
-  double worst_speed = 0;    // m/s of the fastest tracked point of the arm then
-  double stop_time_s = 0;    // from the command until every joint is at rest
-  double tcp_distance = 0;   // m the TCP travelled meanwhile (path length)
-  double worst_distance = 0; // m the farthest-travelling point of the arm travelled
-  std::string worst_point;   // which point that was (a geom's end, or the TCP)
-  double stop_ratio_s = 0;   // the largest stopping distance per m/s of onset speed of any point
+  double mass_kg = 0;         // the payload's simulated mass
+  std::string extension;      // the arm's pose: short (tucked) or long (stretched)
+  std::string axis;           // the joint that moved (rail, shoulder_pan, shoulder_lift, elbow)
+  double speed_share = 0;     // of the axis's speed limit (robot.rail_vmax or robot.joint_vmax)
+  double t_stop_s = 0;        // ssm.t_stop the stop ramp ran with
+  double tcp_speed = 0;       // m/s of the TCP when the stop was commanded
+  double worst_speed = 0;     // m/s of the fastest tracked point of the arm then
+  double stop_time_s = 0;     // from the command until every joint is at rest
+  double tcp_distance = 0;    // m the TCP travelled meanwhile (path length)
+  double worst_distance = 0;  // m the farthest-travelling point of the arm travelled
+  std::string worst_point;    // which point that was (a geom's end, or the TCP)
+  double stop_ratio_s = 0;    // the largest stopping distance per m/s of onset speed of any point
 };
 
 // The stopping behaviour the SSM assumes, per payload (kPayloads order): the time from a stop
