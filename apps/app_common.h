@@ -25,6 +25,7 @@
 #include "hrc/learner/registry.h"
 #include "hrc/learner/train.h"
 #include "hrc/plan/rollout.h"
+#include "hrc/render/plot.h"
 #include "hrc/twin/cell_model.h"
 
 namespace hrc_app {
@@ -78,6 +79,14 @@ inline bool PrintRequested(const CommonOptions& o, const hrc::Config& config) {
     }
   }
   return o.print_config || o.list_keys;
+}
+
+// Throws if the plot `png` (the value of --png; nothing if empty) cannot be drawn because
+// gnuplot is missing, naming the package to install (before any work starts).
+inline void RequireGnuplot(const std::string& png) {
+  if (!png.empty() && !hrc::GnuplotAvailable()) {
+    throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
+  }
 }
 
 // Loads the config described by `o` (throws hrc::ConfigError).

@@ -38,9 +38,7 @@ int main(int argc, char** argv) {
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
-    if (!png_path.empty() && !hrc::GnuplotAvailable()) {
-      throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
-    }
+    hrc_app::RequireGnuplot(png_path);
     // every output is checked before the work starts
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     if (!md_path.empty()) hrc::PrepareOutputFile("--md", md_path);

@@ -49,9 +49,7 @@ int main(int argc, char** argv) {
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
-    if (!png_path.empty() && !hrc::GnuplotAvailable()) {
-      throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
-    }
+    hrc_app::RequireGnuplot(png_path);
     if (replot.empty() && points.empty()) throw hrc_app::UsageError("--point is required");
     if (!replot.empty() && (!points.empty() || !csv_path.empty())) {
       throw hrc_app::UsageError("--replot redraws a CSV; drop --point and --csv");

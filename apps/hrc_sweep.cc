@@ -47,9 +47,7 @@ int main(int argc, char** argv) {
     if (axes.size() == 2 && axes[0].key == axes[1].key) {
       throw hrc::ConfigError("--sweep: the two keys must differ, got '" + axes[0].key + "' twice");
     }
-    if (!png_path.empty() && !hrc::GnuplotAvailable()) {
-      throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
-    }
+    hrc_app::RequireGnuplot(png_path);
     // every output is checked before the work starts
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);

@@ -83,4 +83,17 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
   return out;
 }
 
+void ForEachCsvLine(const std::string& text,
+                    const std::function<void(int, const std::vector<std::string>&)>& visit) {
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string trimmed = TrimBlanks(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    visit(line_no, SplitCsvLine(trimmed));
+  }
+}
+
 }  // namespace hrc

@@ -35,18 +35,13 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
   }
   auto trace = std::make_shared<HumanTrace>();
   trace->path_ = path;
-  std::istringstream in(text);
-  std::string line;
   int line_no = 0, col_t = -1, col_x = -1, col_y = -1, col_task = -1;
   size_t columns = 0;
   auto fail = [&](const std::string& what) {
     throw ConfigError(path + ":" + std::to_string(line_no) + ": " + what);
   };
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string trimmed = TrimBlanks(line);
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    const std::vector<std::string> cells = SplitCsvLine(trimmed);
+  ForEachCsvLine(text, [&](int at, const std::vector<std::string>& cells) {
+    line_no = at;
     if (columns == 0) {
       // the header
       for (size_t i = 0; i < cells.size(); ++i) {
@@ -63,7 +58,7 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
         if (col < 0) fail(std::string("missing column '") + name + "' (the header names t, x, y)");
       }
       columns = cells.size();
-      continue;
+      return;
     }
     if (cells.size() != columns) {
       fail(std::to_string(cells.size()) + " values, the header names " + std::to_string(columns));
@@ -110,7 +105,7 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
     trace->t_.push_back(t);
     trace->p_.push_back({x, y});
     trace->task_.push_back(task);
-  }
+  });
   if (columns == 0) throw ConfigError(path + ": empty trace (no header)");
   if (trace->t_.empty()) throw ConfigError(path + ": no rows after the header");
   // per point, from the end: the zone of the next stop and when the label's run ends

@@ -113,8 +113,6 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
     throw ConfigError("ssm.stopping_table: " + std::string(e.what()));
   }
   std::vector<StopMeasurement> rows;
-  std::istringstream in(text);
-  std::string line;
   int line_no = 0;
   std::array<int, kNumColumns> col;
   col.fill(-1);
@@ -122,11 +120,8 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
   auto fail = [&](const std::string& what) {
     throw ConfigError(path + ":" + std::to_string(line_no) + ": " + what);
   };
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string trimmed = TrimBlanks(line);
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    const std::vector<std::string> cells = SplitCsvLine(trimmed);
+  ForEachCsvLine(text, [&](int at, const std::vector<std::string>& cells) {
+    line_no = at;
     if (columns == 0) {
       // the header: every column, any order
       for (size_t i = 0; i < cells.size(); ++i) {
@@ -143,7 +138,7 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
         }
       }
       columns = cells.size();
-      continue;
+      return;
     }
     if (cells.size() != columns) {
       fail(std::to_string(cells.size()) + " values, the header names " + std::to_string(columns));
@@ -179,7 +174,7 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
     r.worst_point = text_of(11);
     r.stop_ratio_s = number(12);
     rows.push_back(r);
-  }
+  });
   if (columns == 0) throw ConfigError(path + ": empty stopping table (no header)");
   if (rows.empty()) throw ConfigError(path + ": no rows after the header");
   return rows;

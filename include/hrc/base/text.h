@@ -4,6 +4,7 @@
 #define HRC_BASE_TEXT_H_
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -22,6 +23,11 @@ std::string TrimBlanks(const std::string& s);
 // Returns the comma-separated cells of one CSV line, each trimmed (a trailing comma gives an
 // empty last cell). Cells are not quoted: the toolkit's CSV inputs hold names and numbers.
 std::vector<std::string> SplitCsvLine(const std::string& line);
+
+// Calls `visit(line_no, cells)` for every line of the CSV `text` that is neither blank nor a
+// comment (starting with #), with its 1-based line number and its cells (SplitCsvLine).
+void ForEachCsvLine(const std::string& text,
+                    const std::function<void(int, const std::vector<std::string>&)>& visit);
 
 }  // namespace hrc
 
