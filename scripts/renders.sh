@@ -52,6 +52,10 @@ ssm_sweep ssm_t_stop --set ssm.model=iso15066_speed --sweep ssm.t_stop=0.15:0.55
 ssm_sweep ssm_slow_margin --set ssm.model=iso15066_speed --sweep ssm.slow_margin=0.15:0.75:0.2
 ssm_sweep ssm_commissioned_speed_limits --config configs/commission.yaml \
   --sweep robot.joint_vmax=0.8:1.6:0.4 --sweep robot.rail_vmax=0.5:1.0:0.25
+$b/hrc_sweep --config configs/commission.yaml --policy docs/runs/commissioned \
+  --sweep robot.joint_vmax=0.8:1.6:0.4 --sweep robot.rail_vmax=0.5:1.0:0.25 --episodes 50 \
+  --seed 1000 --csv renders/ssm_commissioned_policy_speed_limits.csv \
+  > renders/ssm_commissioned_policy_speed_limits.md
 
 # goal inference of the tracked policy on Table 1's seeds, and how it degrades with the tracker
 $b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \

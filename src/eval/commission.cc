@@ -63,8 +63,7 @@ TrackedPoints Track(const Twin& twin, const std::vector<int>& geoms) {
 }
 
 double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
-  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                   (a[2] - b[2]) * (a[2] - b[2]));
+  return mju_dist3(a.data(), b.data());
 }
 
 StopMeasurement MeasureOne(const std::shared_ptr<const CellModel>& cell, const Config& config,
