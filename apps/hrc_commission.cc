@@ -62,13 +62,12 @@ int main(int argc, char** argv) {
     // the conservative fit the speed-dependent SSM takes from the table
     const hrc::StoppingModel fit = hrc::FitStopping(rows, "the measured table");
     std::string summary = "\n| payload | kg | T_s (s) | S_s per m/s (s) |\n|---|---|---|---|\n";
-    const double mass[hrc::kNumPayloads] = {0, config.process.piece_mass, config.process.box_mass,
-                                            config.process.crate_mass};
     for (hrc::Payload p : hrc::kPayloads) {
       const int i = hrc::PayloadIndex(p);
       char line[160];
-      std::snprintf(line, sizeof line, "| %s | %g | %.3f | %.3f |\n", hrc::PayloadName(p), mass[i],
-                    fit.time_s[i], fit.distance_per_speed_s[i]);
+      std::snprintf(line, sizeof line, "| %s | %g | %.3f | %.3f |\n", hrc::PayloadName(p),
+                    hrc::PayloadMass(config.process, p), fit.time_s[i],
+                    fit.distance_per_speed_s[i]);
       summary += line;
     }
     std::cout << table << summary;

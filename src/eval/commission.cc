@@ -147,9 +147,7 @@ StopMeasurement MeasureOne(const std::shared_ptr<const CellModel>& cell, const C
   }
   StopMeasurement r;
   r.payload = payload;
-  const double mass[kNumPayloads] = {0, config.process.piece_mass, config.process.box_mass,
-                                     config.process.crate_mass};
-  r.mass_kg = mass[PayloadIndex(payload)];
+  r.mass_kg = PayloadMass(config.process, payload);
   r.extension = extension;
   r.axis = axis;
   r.speed_share = share;

@@ -49,6 +49,34 @@ int PayloadIndex(Payload payload) {
   return 0;
 }
 
+double PayloadMass(const ProcessConfig& process, Payload payload) {
+  switch (payload) {
+    case Payload::kNone:
+      return 0;
+    case Payload::kPiece:
+      return process.piece_mass;
+    case Payload::kBox:
+      return process.box_mass;
+    case Payload::kCrate:
+      return process.crate_mass;
+  }
+  return 0;
+}
+
+const char* PayloadMassKey(Payload payload) {
+  switch (payload) {
+    case Payload::kNone:
+      return "";
+    case Payload::kPiece:
+      return "process.piece_mass";
+    case Payload::kBox:
+      return "process.box_mass";
+    case Payload::kCrate:
+      return "process.crate_mass";
+  }
+  return "";
+}
+
 StoppingModel RampStopping(double t_stop) {
   StoppingModel s;
   s.time_s.fill(t_stop);

@@ -141,13 +141,9 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
   if (stopping_) ssm_ = MakeSsm(built_.ssm);
   // the payloads' masses, simulated in dynamic mode only
   if (config_.env.physics == Physics::kDynamic) {
-    const double mass[3] = {config_.process.piece_mass, config_.process.box_mass,
-                            config_.process.crate_mass};
-    for (int slot = 0; slot < 3; ++slot) {
-      if (mass[slot] > 0) {
-        payload_model_[PayloadIndex(kPayloads[slot + 1])].reset(
-            cell_->CopyWithPayload(slot, mass[slot]));
-      }
+    for (int i = 1; i < kNumPayloads; ++i) {  // geom_payload[i - 1] is payload i's geom
+      const double mass = PayloadMass(config_.process, kPayloads[i]);
+      if (mass > 0) payload_model_[i].reset(cell_->CopyWithPayload(i - 1, mass));
     }
   }
   robot_joint_.assign(m->njnt, -1);
@@ -204,10 +200,6 @@ void Twin::LoadStopping() {
   if (config_.ssm.model != SsmModel::kIso15066Speed || path.empty()) return;
   const std::vector<StopMeasurement> rows = ReadStoppingTable(path);
   // the table holds for the stop ramp and the masses it was measured with
-  const double mass[kNumPayloads] = {0, config_.process.piece_mass, config_.process.box_mass,
-                                     config_.process.crate_mass};
-  const char* key[kNumPayloads] = {"", "process.piece_mass", "process.box_mass",
-                                   "process.crate_mass"};
   stopping_t_stop_ = rows.front().t_stop_s;
   for (const StopMeasurement& r : rows) {
     char buf[400];
@@ -218,12 +210,13 @@ void Twin::LoadStopping() {
                     rows.front().t_stop_s, r.t_stop_s);
       throw ConfigError(path + buf);
     }
-    const int i = PayloadIndex(r.payload);
-    if (i > 0 && std::abs(r.mass_kg - mass[i]) > 1e-5 * std::max(1.0, mass[i])) {
+    const double mass = PayloadMass(config_.process, r.payload);
+    if (r.payload != Payload::kNone && std::abs(r.mass_kg - mass) > 1e-5 * std::max(1.0, mass)) {
       std::snprintf(buf, sizeof(buf),
                     ": payload %s was measured at %g kg, but %s is %g; "
                     "re-measure (hrc_commission) or set %s=%g",
-                    PayloadName(r.payload), r.mass_kg, key[i], mass[i], key[i], r.mass_kg);
+                    PayloadName(r.payload), r.mass_kg, PayloadMassKey(r.payload), mass,
+                    PayloadMassKey(r.payload), r.mass_kg);
       throw ConfigError(path + buf);
     }
   }

@@ -43,7 +43,8 @@ struct ProcessConfig {
   int feeder_initial = 12;
   int order_crates_a = 2;
   int order_crates_b = 2;
-  // the payloads' masses, kg, simulated in dynamic mode (0: massless, the MJCF's placeholders)
+  // the payloads' masses, kg, simulated in dynamic mode (0: massless, as the MJCF's payload
+  // geoms are)
   double piece_mass = 0;
   double box_mass = 0;
   double crate_mass = 0;

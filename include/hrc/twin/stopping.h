@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "hrc/base/config.h"
+
 namespace hrc {
 
 // What the robot carries.
@@ -21,6 +23,12 @@ const char* PayloadName(Payload payload);
 
 // Returns the index of `payload` in per-payload arrays (kPayloads order).
 int PayloadIndex(Payload payload);
+
+// Returns the mass (kg) `process` gives `payload` (process.*_mass; 0 for none).
+double PayloadMass(const ProcessConfig& process, Payload payload);
+
+// Returns the config key of `payload`'s mass, e.g. "process.box_mass" ("" for none).
+const char* PayloadMassKey(Payload payload);
 
 // One measured protective stop: the robot moved one axis at a share of its speed limit, a stop
 // was commanded, and the arm was followed until at rest.
