@@ -74,14 +74,17 @@ target_include_directories(hrc_renderer PRIVATE ${OSMESA_INCLUDE_DIR})
 target_link_libraries(hrc_renderer PUBLIC hrc_env hrc_plot PRIVATE ${OSMESA_LIBRARY})
 target_compile_options(hrc_renderer PRIVATE ${HRC_WARNINGS})
 
-# the policy service (hrc_serve) and its client: HTTP/JSON on cpp-httplib (Debian's
-# libcpp-httplib-dev, found through pkg-config: its header needs the library's build flags)
+# the policy service (hrc_serve) and its client: the server parses HTTP/1.1 with Boost.Beast
+# (Debian's libboost-dev, header-only; docs/DESIGN.md), the clients (hrc_eval --remote, hrc_bench,
+# the tests) speak it with cpp-httplib (Debian's libcpp-httplib-dev, found through pkg-config: its
+# header needs the library's build flags)
+find_package(Boost 1.74 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(hrc_service src/serve/cell_state.cc src/serve/track_session.cc src/serve/http_server.cc src/serve/server.cc
-                        src/serve/remote_policy.cc)
+add_library(hrc_service src/serve/cell_state.cc src/serve/track_session.cc src/serve/http_server.cc
+                        src/serve/openapi.cc src/serve/server.cc src/serve/remote_policy.cc)
 target_link_libraries(hrc_service PUBLIC hrc_learner nlohmann_json::nlohmann_json
-                      PRIVATE PkgConfig::HTTPLIB)
+                      PRIVATE PkgConfig::HTTPLIB Boost::headers)
 target_compile_options(hrc_service PRIVATE ${HRC_WARNINGS})
 
 # thin apps
@@ -90,7 +93,7 @@ foreach(app hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_s
   target_link_libraries(${app} PRIVATE hrc_learner CLI11::CLI11)
   target_compile_options(${app} PRIVATE ${HRC_WARNINGS})
 endforeach()
-target_link_libraries(hrc_serve PRIVATE hrc_service PkgConfig::HTTPLIB)
+target_link_libraries(hrc_serve PRIVATE hrc_service)
 target_link_libraries(hrc_train PRIVATE hrc_plot)
 target_link_libraries(hrc_eval PRIVATE hrc_plot hrc_service)
 target_link_libraries(hrc_sweep PRIVATE hrc_plot)

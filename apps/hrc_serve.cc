@@ -13,6 +13,7 @@
 #include "hrc/env/env.h"
 #include "hrc/env/policy.h"
 #include "hrc/serve/cell_state.h"
+#include "hrc/serve/openapi.h"
 #include "hrc/serve/server.h"
 #include "hrc/serve/track_session.h"
 
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   hrc_app::CommonOptions common;
   hrc::ServerOptions o;
   std::string token_file;
-  bool example = false, example_track = false;
+  bool example = false, example_track = false, openapi = false;
   app.add_option("--policy", o.policy, "run folder or checkpoint file of a trained policy");
   app.add_flag("--example-request", example,
                "print a valid POST /v1/act body (the cell state at the start of an episode; "
@@ -47,6 +48,9 @@ int main(int argc, char** argv) {
                "tracked mode: print the POST /v1/track body that starts session cell-1 and "
                "streams the first step's ticks (post it before --example-request's body) and "
                "exit");
+  app.add_flag("--openapi", openapi,
+               "print the OpenAPI 3.1 document of the config's layout (GET /v1/openapi.json) "
+               "and exit");
   app.add_option("--host", o.host, "address to bind (beyond loopback: --token-file needed)");
   app.add_option("--port", o.port, "port (0: any free one, printed)")->check(CLI::Range(0, 65535));
   app.add_option("--token-file", token_file,
@@ -60,6 +64,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 3600.0));
   app.add_option("--max-body", o.max_body_bytes, "largest request body, bytes")
       ->check(CLI::Range(size_t(256), size_t(64) << 20));
+  app.add_option("--max-header", o.max_header_bytes,
+                 "longest request line and header fields, bytes (else 431)")
+      ->check(CLI::Range(size_t(1024), size_t(1) << 20));
   app.add_option("--read-timeout", o.read_timeout_s,
                  "s a request may take to arrive whole, from its first byte (else 408)")
       ->check(CLI::Range(0.01, 600.0));
@@ -88,6 +95,13 @@ int main(int argc, char** argv) {
     if (example_track && !tracked) {
       throw hrc_app::UsageError("--example-track: only in tracked mode (--set " +
                                 std::string("perception.mode=tracked)"));
+    }
+    if (openapi) {
+      std::printf("%s\n", hrc::OpenApiDocument(config.perception.mode, "unserved",
+                                               o.max_body_bytes, !token_file.empty())
+                               .dump(2)
+                               .c_str());
+      return 0;
     }
     if (example || example_track) {
       auto cell = hrc::CellModel::Load(config.env.mjcf);

@@ -66,6 +66,11 @@ add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc
 target_include_directories(hostile_test PRIVATE ${CMAKE_SOURCE_DIR}/apps)  # slow_clients.h
 add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
 add_dependencies(distributed_test hrc_train)
+# the OpenAPI document against the examples hrc_serve prints (Debian's python3-jsonschema)
+add_test(NAME openapi_examples
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/openapi_test.py
+                 $<TARGET_FILE:hrc_serve>)
+set_tests_properties(openapi_examples PROPERTIES LABELS unit TIMEOUT 300)
 # the service's tests speak HTTP themselves
 foreach(name cell_state track_session server remote_policy hostile)
   target_link_libraries(${name}_test PRIVATE hrc_service PkgConfig::HTTPLIB)

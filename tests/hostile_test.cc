@@ -757,7 +757,8 @@ class Serve {
     httplib::Client c = Client();
     const auto t0 = std::chrono::steady_clock::now();
     while (SecondsSince(t0) < 60) {
-      if (auto r = c.Get("/v1/health"); r && r->status == 200) return;
+      // up once it answers (401: it asks for its token)
+      if (auto r = c.Get("/v1/health"); r && (r->status == 200 || r->status == 401)) return;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ADD_FAILURE() << "hrc_serve did not come up";
@@ -775,6 +776,7 @@ class Serve {
     return c;
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
 
  private:
   int port_ = 0;
@@ -797,36 +799,47 @@ int Connect(int port) {
 
 std::string ActBody() { return RunApp("hrc_serve --example-request").output; }
 
+// the value of a gauge or counter line `name` in /v1/metrics (-1 if it is not there)
+double Metric(httplib::Client& c, const std::string& name) {
+  auto r = c.Get("/v1/metrics");
+  if (!r || r->status != 200) return -1;
+  const size_t at = r->body.find("\n" + name + " ");
+  return at == std::string::npos ? -1 : std::stod(r->body.substr(at + name.size() + 2));
+}
+
+// waits until `ready` holds, asking again every 20 ms; false if it never did within the guard
+// (a hang, not a speed: the guard is minutes)
+template <class Ready>
+bool WaitFor(Ready ready) {
+  const auto guard = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!ready()) {
+    if (std::chrono::steady_clock::now() > guard) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
 TEST(HostileTest, SlowClientsDoNotDelayTheController) {
-  // a dribbler used to hold a handler for the whole read timeout (3 s): the bounds below are a
-  // half of it, many times the milliseconds a request takes even under a sanitizer
-  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "3"});
+  // 64 dribblers each hold a connection for the whole read timeout (60 s here, longer than the
+  // test): while they all do, the controller's health check and 300 act requests are answered,
+  // so none waited for a dribbler (the 5 ms p99 target is hrc_bench --serve-load --serve-slow 64's)
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "60"});
   const std::string act = ActBody();
   hrc_app::SlowClients dribblers(serve.port(), 64);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  EXPECT_GE(dribblers.connected(), 60);
   httplib::Client controller = serve.Client();
-  const auto health0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(WaitFor([&] { return Metric(controller, "hrc_connections") >= 65; }))
+      << "the dribblers never all connected";
   auto health = controller.Get("/v1/health");
   ASSERT_TRUE(health);
   EXPECT_EQ(health->status, 200);
-  EXPECT_LT(SecondsSince(health0), 1.5);
-  // 300 act requests while the 64 dribble (and are dropped and reconnect)
-  std::vector<double> ms;
   for (int i = 0; i < 300; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
     auto r = controller.Post("/v1/act", act, "application/json");
-    ms.push_back(SecondsSince(t0) * 1e3);
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 200) << r->body;
   }
-  std::sort(ms.begin(), ms.end());
-  // the 5 ms target is measured by hrc_bench --serve-load --serve-slow 64 (docs/serving.md); here,
-  // with other tests on the same cores and possibly under a sanitizer, below the seconds a dribbler
-  // used to cost
-  EXPECT_LT(ms[ms.size() * 99 / 100], 1500) << "p99 " << ms[ms.size() * 99 / 100] << " ms";
-  std::this_thread::sleep_for(std::chrono::milliseconds(3200));
-  EXPECT_GT(dribblers.drops(), 0);  // --read-timeout 3: none kept its connection
+  // every dribbler still holds its connection: the answers did not wait for one to go
+  EXPECT_EQ(dribblers.drops(), 0);
+  EXPECT_GE(Metric(controller, "hrc_connections"), 65);
 }
 
 TEST(HostileTest, ARequestThatArrivesTooSlowlyGets408) {
@@ -969,6 +982,286 @@ TEST(HostileTest, TicksThatMakeNoSenseAreRefused) {
       {"ticks",
        {{{"t", t + 0.02}, {"arrived", {{{"t", t + 0.01}, {"position", {x + 0.01, y}}}}}}}}};
   EXPECT_EQ(post(good).first, 200);
+}
+
+// --- hrc_serve: HTTP/1.1 framing, limits before the body, auth first (RFC 9112) -------------
+
+// sends `bytes` on a new loopback connection to `port`, then reads until the server closes it
+// (a server that never did would leave recv blocked: the socket gives up after 120 s)
+std::string Exchange(int port, const std::string& bytes) {
+  const int fd = Connect(port);
+  if (fd < 0) return "no connection";
+  timeval guard{120, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &guard, sizeof(guard));
+  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &guard, sizeof(guard));
+  size_t at = 0;
+  while (at < bytes.size()) {
+    const ssize_t n = send(fd, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
+    if (n <= 0) break;  // the server answered and closed before the end
+    at += static_cast<size_t>(n);
+  }
+  std::string reply;
+  char buf[4096];
+  ssize_t n;
+  while ((n = recv(fd, buf, sizeof(buf), 0)) > 0) reply.append(buf, static_cast<size_t>(n));
+  close(fd);
+  return reply;
+}
+
+// the number of responses in what a connection received
+int Responses(const std::string& reply) {
+  int n = 0;
+  for (size_t at = reply.find("HTTP/1.1 "); at != std::string::npos;
+       at = reply.find("HTTP/1.1 ", at + 1)) {
+    if (at == 0 || reply[at - 1] == '\n') ++n;
+  }
+  return n;
+}
+
+int Status(const std::string& reply) {
+  return reply.rfind("HTTP/1.1 ", 0) == 0 ? std::atoi(reply.c_str() + 9) : 0;
+}
+
+// a request line and headers ("Host" included), then `rest` (more headers, a blank line, a body)
+std::string Request(const std::string& line, const std::string& rest) {
+  return line + "\r\nHost: test\r\n" + rest;
+}
+
+TEST(HostileTest, MalformedFramingGetsOneAnswerAndTheConnectionCloses) {
+  // a long read timeout: a server that waited for bytes would answer 408 after a minute, not
+  // the status each case expects
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "60"});
+  const std::string act = ActBody();
+  const std::string header_mb = "X-Big: " + std::string(1 << 20, 'a') + "\r\n";
+  struct Case {
+    std::string name, bytes;
+    int status;
+    std::string words;
+  };
+  const std::vector<Case> cases = {
+      {"malformed request line, header lines after it",
+       "GARBAGE\r\nHost: x\r\nX-A: b\r\nConnection: close\r\n\r\n", 400, "malformed request"},
+      {"a 1 MB header field", Request("GET /v1/health HTTP/1.1", header_mb + "\r\n"), 431,
+       "header fields over the limit of 16384 bytes"},
+      {"two different lengths",
+       Request("POST /v1/act HTTP/1.1", "Content-Length: 2\r\nContent-Length: 5\r\n\r\n{}"), 400,
+       "Content-Length"},
+      {"the same length twice",
+       Request("POST /v1/act HTTP/1.1", "Content-Length: 2\r\nContent-Length: 2\r\n\r\n{}"), 400,
+       "Content-Length given 2 times"},
+      {"length beside chunked",
+       Request("POST /v1/act HTTP/1.1",
+               "Content-Length: 2\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n"),
+       400, "framing"},
+      {"chunked beside length",
+       Request("POST /v1/act HTTP/1.1",
+               "Transfer-Encoding: chunked\r\nContent-Length: 2\r\n\r\n2\r\n{}\r\n0\r\n\r\n"),
+       400, "framing"},
+      {"a negative length", Request("POST /v1/act HTTP/1.1", "Content-Length: -5\r\n\r\n"), 400,
+       "Content-Length must be one decimal number"},
+      {"a length that is not a number",
+       Request("POST /v1/act HTTP/1.1", "Content-Length: abc\r\n\r\n"), 400,
+       "Content-Length must be one decimal number"},
+      {"a length past 2^64",
+       Request("POST /v1/act HTTP/1.1", "Content-Length: 99999999999999999999999\r\n\r\n"), 400,
+       "Content-Length must be one decimal number"},
+      {"a negative chunk size",
+       Request("POST /v1/act HTTP/1.1", "Transfer-Encoding: chunked\r\n\r\n-5\r\nhello\r\n"), 400,
+       "malformed chunked body"},
+      {"a coding other than chunked",
+       Request("POST /v1/act HTTP/1.1", "Transfer-Encoding: gzip, chunked\r\n\r\n0\r\n\r\n"), 501,
+       "only chunked"},
+      {"a POST without a length", Request("POST /v1/act HTTP/1.1", "\r\n"), 411,
+       "needs a Content-Length"},
+      {"no Host", "GET /v1/health HTTP/1.1\r\n\r\n", 400, "exactly one Host"},
+  };
+  for (const Case& k : cases) {
+    const std::string reply = Exchange(serve.port(), k.bytes);
+    EXPECT_EQ(Status(reply), k.status) << k.name << ":\n" << reply.substr(0, 400);
+    EXPECT_EQ(Responses(reply), 1) << k.name << ":\n" << reply.substr(0, 400);
+    EXPECT_NE(reply.find(k.words), std::string::npos) << k.name << ":\n" << reply.substr(0, 400);
+    if (k.status != 411) {
+      EXPECT_NE(reply.find("Connection: close"), std::string::npos) << k.name;
+    }
+  }
+  // the server serves on: a good request on a keep-alive connection, then a malformed one on the
+  // same connection gets one answer and the connection closes
+  const std::string good = Request("POST /v1/act HTTP/1.1", "Content-Type: application/json\r\n"
+                                                            "Content-Length: " +
+                                                                std::to_string(act.size()) +
+                                                                "\r\n\r\n" + act);
+  const std::string both = Exchange(serve.port(), good + "BAD LINE\r\nX: y\r\n\r\n" + good);
+  EXPECT_EQ(Status(both), 200) << both.substr(0, 400);
+  EXPECT_EQ(Responses(both), 2) << both;
+  EXPECT_NE(both.find("HTTP/1.1 400"), std::string::npos) << both;
+}
+
+TEST(HostileTest, MethodsAndPathsAreJudgedOnTheHeadersTokenFirst) {
+  const std::string token = Temp("token", "s3cret-token\n");
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "60",
+               "--token-file", token});
+  // (each asks the server to close after its answer: Exchange reads until it does)
+  const std::string auth = "Authorization: Bearer s3cret-token\r\nConnection: close\r\n";
+  // without the token, every method on every path is 401 first, the body never read (a
+  // declared 100 MB that never comes)
+  for (const char* line : {"GET /v1/health HTTP/1.1", "DELETE /v1/act HTTP/1.1",
+                           "GET /nothing HTTP/1.1", "PUT /v1/reload HTTP/1.1"}) {
+    const std::string reply = Exchange(serve.port(), Request(line, "Connection: close\r\n\r\n"));
+    EXPECT_EQ(Status(reply), 401) << line << ":\n" << reply;
+    EXPECT_NE(reply.find("WWW-Authenticate: Bearer"), std::string::npos) << reply;
+  }
+  std::string reply =
+      Exchange(serve.port(), Request("POST /v1/act HTTP/1.1", "Content-Length: 100000000\r\n\r\n"));
+  EXPECT_EQ(Status(reply), 401) << reply;
+  // with it: unknown paths 404, other methods 405 with Allow, a body-less PUT at once
+  reply = Exchange(serve.port(), Request("GET /nothing HTTP/1.1", auth + "\r\n"));
+  EXPECT_EQ(Status(reply), 404) << reply;
+  reply = Exchange(serve.port(), Request("PUT /v1/act HTTP/1.1", auth + "\r\n"));
+  EXPECT_EQ(Status(reply), 405) << reply;
+  EXPECT_NE(reply.find("Allow: POST"), std::string::npos) << reply;
+  reply = Exchange(serve.port(), Request("DELETE /v1/health HTTP/1.1", auth + "\r\n"));
+  EXPECT_EQ(Status(reply), 405) << reply;
+  EXPECT_NE(reply.find("Allow: GET"), std::string::npos) << reply;
+  // a declared length over --max-body: 413 at once, the body never sent
+  reply = Exchange(serve.port(),
+                   Request("POST /v1/act HTTP/1.1", auth + "Content-Length: 100000000\r\n\r\n"));
+  EXPECT_EQ(Status(reply), 413) << reply;
+  EXPECT_NE(reply.find("over the limit of 65536 bytes (--max-body)"), std::string::npos) << reply;
+  // a chunked body over the limit: 413 as it streams
+  std::string chunked = Request("POST /v1/act HTTP/1.1", auth + "Transfer-Encoding: chunked\r\n\r\n");
+  for (int i = 0; i < 40; ++i) chunked += "1000\r\n" + std::string(4096, ' ') + "\r\n";
+  reply = Exchange(serve.port(), chunked);
+  EXPECT_EQ(Status(reply), 413) << reply.substr(0, 400);
+  // the KServe v2 health endpoints, with the token
+  httplib::Client c = serve.Client();
+  httplib::Headers h = {{"Authorization", "Bearer s3cret-token"}};
+  auto live = c.Get("/v2/health/live", h);
+  ASSERT_TRUE(live);
+  EXPECT_EQ(live->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(live->body)["live"], true);
+  auto ready = c.Get("/v2/health/ready", h);
+  ASSERT_TRUE(ready);
+  EXPECT_EQ(ready->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(ready->body)["ready"], true);
+}
+
+// the peak resident memory of process `pid` (VmHWM), bytes
+long PeakResidentBytes(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6)) * 1024;
+  }
+  return -1;
+}
+
+TEST(HostileTest, ManyLargeChunkedBodiesKeepTheServerMemoryBounded) {
+  // 16 clients stream 64 MB chunked bodies at once, half without the token (401 on the headers)
+  // and half with it (413 once 1 MiB has arrived): the server's peak memory grows by at most
+  // (connections x max body) and a margin, where buffering them would take a gigabyte
+  const std::string token = Temp("token_mem", "mem-token\n");
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive", "--read-timeout", "60",
+               "--token-file", token, "--max-body", "1048576"});
+  httplib::Client c = serve.Client();
+  ASSERT_EQ(c.Get("/v1/health", {{"Authorization", "Bearer mem-token"}})->status, 200);
+  const long before = PeakResidentBytes(serve.pid());
+  ASSERT_GT(before, 0);
+  constexpr int kClients = 16;
+  constexpr size_t kChunk = 1 << 20;
+  constexpr int kChunks = 64;
+  std::vector<int> status(kClients, 0);
+  std::vector<std::thread> clients;
+  for (int i = 0; i < kClients; ++i) {
+    clients.emplace_back([&, i] {
+      const int fd = Connect(serve.port());
+      if (fd < 0) return;
+      timeval guard{120, 0};
+      setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &guard, sizeof(guard));
+      setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &guard, sizeof(guard));
+      std::string head = "POST /v1/act HTTP/1.1\r\nHost: t\r\nTransfer-Encoding: chunked\r\n";
+      if (i % 2 == 1) head += "Authorization: Bearer mem-token\r\n";
+      head += "\r\n";
+      send(fd, head.data(), head.size(), MSG_NOSIGNAL);
+      char size_line[32];
+      std::snprintf(size_line, sizeof(size_line), "%zx\r\n", kChunk);
+      const std::string chunk = size_line + std::string(kChunk, ' ') + "\r\n";
+      // sends until the answer arrives (or the server closes)
+      for (int k = 0; k < kChunks; ++k) {
+        pollfd p{fd, POLLIN, 0};
+        if (poll(&p, 1, 0) > 0) break;
+        if (send(fd, chunk.data(), chunk.size(), MSG_NOSIGNAL) <= 0) break;
+      }
+      char buf[512];
+      const ssize_t n = recv(fd, buf, sizeof(buf) - 1, 0);
+      if (n > 0) status[i] = Status(std::string(buf, static_cast<size_t>(n)));
+      close(fd);
+    });
+  }
+  for (std::thread& t : clients) t.join();
+  const long growth = PeakResidentBytes(serve.pid()) - before;
+  std::printf("server peak resident memory: %ld MiB before, grew by %ld MiB\n", before >> 20,
+              growth >> 20);
+  EXPECT_LT(growth, long(kClients) * long(2 << 20) + long(64 << 20))
+      << "peak resident memory grew by " << growth / (1 << 20) << " MiB";
+  for (int i = 0; i < kClients; ++i) {
+    // an answer lost to a reset connection reads as 0; one that arrived is the right one
+    if (status[i] != 0) {
+      EXPECT_EQ(status[i], i % 2 == 1 ? 413 : 401) << "client " << i;
+    }
+  }
+  EXPECT_GT(std::count(status.begin(), status.end(), 401), 0);
+  EXPECT_GT(std::count(status.begin(), status.end(), 413), 0);
+  ASSERT_EQ(c.Get("/v1/health", {{"Authorization", "Bearer mem-token"}})->status, 200);
+}
+
+TEST(HostileTest, JsonBodiesWithADuplicateKeyAreRefused) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive"});
+  httplib::Client c = serve.Client();
+  const nlohmann::json act = nlohmann::json::parse(ActBody());
+  const std::string state = act["state"].dump(), mask = act["action_mask"].dump();
+  // the state twice (a gateway keeping the first would see another request than the policy)
+  auto r = c.Post("/v1/act",
+                  "{\"state\": " + state + ", \"action_mask\": " + mask + ", \"state\": " + state + "}",
+                  "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 422) << r->body;
+  EXPECT_NE(r->body.find("field 'state': given twice"), std::string::npos) << r->body;
+  // a field of the state twice
+  std::string inner = state;
+  inner.insert(1, "\"rail_position\": [0.0], ");
+  r = c.Post("/v1/act", "{\"state\": " + inner + ", \"action_mask\": " + mask + "}",
+             "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 422) << r->body;
+  EXPECT_NE(r->body.find("field 'state.rail_position': given twice"), std::string::npos)
+      << r->body;
+  // the reload body too
+  r = c.Post("/v1/reload", "{\"policy\": \"a\", \"policy\": \"b\"}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 422) << r->body;
+  EXPECT_NE(r->body.find("field 'policy': given twice"), std::string::npos) << r->body;
+}
+
+TEST(HostileTest, TheOpenApiDocumentIsServedAndPrinted) {
+  Serve serve({"--policy", HRC_SOURCE_DIR "/docs/runs/proactive"});
+  httplib::Client c = serve.Client();
+  auto r = c.Get("/v1/openapi.json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200);
+  nlohmann::json served = nlohmann::json::parse(r->body);
+  nlohmann::json printed = nlohmann::json::parse(RunApp("hrc_serve --openapi").output);
+  EXPECT_EQ(served["openapi"], "3.1.0");
+  EXPECT_NE(served["info"]["version"].get<std::string>().find("proactive@"), std::string::npos);
+  // the same document but for the policy's name
+  served["info"].erase("version");
+  printed["info"].erase("version");
+  EXPECT_EQ(served, printed);
+  // every field of the observation table is in the cell state's schema
+  const nlohmann::json& cell = served["components"]["schemas"]["CellState"]["properties"];
+  for (const hrc::ObsField& f : hrc::ObservationTable(hrc::PerceptionMode::kOracle)) {
+    ASSERT_TRUE(cell.contains(f.name)) << f.name;
+    EXPECT_EQ(cell[f.name]["maxItems"], f.size) << f.name;
+  }
 }
 
 }  // namespace

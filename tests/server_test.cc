@@ -156,7 +156,23 @@ TEST_F(ServerTest, EveryBadRequestGetsItsStatusAndTheNextGoodOneSucceeds) {
   EXPECT_NE(metrics.find("hrc_requests_total{endpoint=\"/v1/act\",status=\"422\"} 9"),
             std::string::npos)
       << metrics;
-  EXPECT_NE(metrics.find("hrc_act_latency_seconds{quantile=\"0.99\"}"), std::string::npos);
+  // the act latency as a Prometheus histogram: cumulative buckets ending in +Inf = _count, which
+  // counts every successful act request (monotonic, no window), and a _sum
+  const long acts = static_cast<long>(cases.size());  // one good request after each case
+  EXPECT_NE(metrics.find("# TYPE hrc_act_latency_seconds histogram"), std::string::npos);
+  EXPECT_NE(metrics.find("hrc_act_latency_seconds_bucket{le=\"+Inf\"} " + std::to_string(acts)),
+            std::string::npos)
+      << metrics;
+  EXPECT_NE(metrics.find("hrc_act_latency_seconds_count " + std::to_string(acts)),
+            std::string::npos);
+  EXPECT_NE(metrics.find("hrc_act_latency_seconds_sum "), std::string::npos);
+  long previous = 0;
+  for (size_t at = metrics.find("hrc_act_latency_seconds_bucket{"); at != std::string::npos;
+       at = metrics.find("hrc_act_latency_seconds_bucket{", at + 1)) {
+    const long n = std::stol(metrics.substr(metrics.find("} ", at) + 2));
+    EXPECT_GE(n, previous) << "buckets are cumulative";
+    previous = n;
+  }
 }
 
 TEST_F(ServerTest, SlowClientIsDroppedAndOthersAreServed) {

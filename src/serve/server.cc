@@ -1,9 +1,9 @@
 #include "hrc/serve/server.h"
 
-#include <httplib.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -14,6 +14,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <semaphore>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -24,6 +25,7 @@
 #include "hrc/eval/eval.h"
 #include "hrc/learner/ppo.h"
 #include "hrc/serve/cell_state.h"
+#include "hrc/serve/openapi.h"
 #include "hrc/serve/track_session.h"
 #include "hrc/twin/cell_model.h"
 #include "http_server.h"
@@ -31,8 +33,10 @@
 namespace hrc {
 namespace {
 
-// the latencies kept for the quantiles of /v1/metrics (the most recent act requests)
-constexpr size_t kLatencyWindow = 10000;
+// the upper bounds (s) of the act latency histogram's buckets (Prometheus' le), +Inf after them
+constexpr double kLatencyBuckets[] = {0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005,
+                                      0.01,   0.025,   0.05,   0.1,   0.25,   1.0};
+constexpr size_t kNumLatencyBuckets = sizeof(kLatencyBuckets) / sizeof(kLatencyBuckets[0]);
 
 bool IsLoopback(const std::string& host) {
   return host == "localhost" || host.rfind("127.", 0) == 0 || host == "::1";
@@ -59,14 +63,10 @@ std::string ParseErrorReason(const std::string& what) {
 // the endpoint a path is counted under in /v1/metrics (any other path is "other": a client
 // cannot grow the table)
 std::string EndpointName(const std::string& path) {
-  for (const char* known :
-       {"/v1/act", "/v1/track", "/v1/schema", "/v1/health", "/v1/metrics", "/v1/reload"}) {
-    if (path == known) return path;
-  }
-  return "other";
+  return FindEndpoint(path) ? path : "other";
 }
 
-// the content types httplib parses as forms (and whose bodies it limits to 8 KiB)
+// the content types of form bodies (refused: the bodies are JSON)
 bool IsFormType(const std::string& type) {
   return type.rfind("application/x-www-form-urlencoded", 0) == 0 ||
          type.rfind("multipart/form-data", 0) == 0;
@@ -127,11 +127,13 @@ struct PolicyServer::Impl {
   // metrics
   std::mutex metrics_mutex;
   std::map<std::string, std::map<int, long>> requests;  // by endpoint and status
-  std::vector<double> latencies;                        // act, seconds, a ring
-  size_t latency_next = 0;
+  // the act latency histogram: counts per bucket (not cumulative; the last is +Inf), sum, count
+  std::array<long, kNumLatencyBuckets + 1> latency_counts{};
+  double latency_sum = 0;
+  long latency_count = 0;
   long reloads = 0;
 
-  std::unique_ptr<BoundedHttpServer> http;
+  std::unique_ptr<HttpServer> http;
   std::unique_ptr<std::counting_semaphore<>> handlers;  // options.threads at once
   mutable std::mutex listen_mutex;
   mutable std::condition_variable listen_cv;
@@ -155,6 +157,11 @@ struct PolicyServer::Impl {
     return loaded;
   }
 
+  // the answer to a request that is refused on its headers (nullopt: it goes on)
+  std::optional<HttpReply> Refusal(const std::string& method, const std::string& path,
+                                   const std::string& authorization,
+                                   const std::string& content_type) const;
+
   std::shared_ptr<Loaded> Current() const {
     std::lock_guard<std::mutex> lock(policy_mutex);
     return policy;
@@ -164,18 +171,49 @@ struct PolicyServer::Impl {
     std::lock_guard<std::mutex> lock(metrics_mutex);
     ++requests[endpoint][status];
     if (act && status == 200) {
-      if (latencies.size() < kLatencyWindow) {
-        latencies.push_back(seconds);
-      } else {
-        latencies[latency_next] = seconds;
-        latency_next = (latency_next + 1) % kLatencyWindow;
-      }
+      size_t b = 0;
+      while (b < kNumLatencyBuckets && seconds > kLatencyBuckets[b]) ++b;
+      ++latency_counts[b];
+      latency_sum += seconds;
+      ++latency_count;
     }
   }
 
+  // a body as JSON; a key given twice in one object is refused (422 naming it): a gateway that
+  // kept the first value would see another request than the policy
   static nlohmann::json Parse(const std::string& body) {
+    // per open object or array: the keys seen (objects) and the name it is known by
+    struct Open {
+      bool object;
+      std::string name;
+      std::set<std::string> keys;
+      std::string last;
+    };
+    std::vector<Open> open;
+    auto name_of_next = [&open]() -> std::string {
+      if (open.empty()) return "";
+      const Open& o = open.back();
+      return o.object ? (o.name.empty() ? "" : o.name + ".") + o.last : o.name + "[]";
+    };
+    auto no_duplicates = [&](int, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+      using Event = nlohmann::json::parse_event_t;
+      if (event == Event::object_start || event == Event::array_start) {
+        open.push_back({event == Event::object_start, name_of_next(), {}, ""});
+      } else if (event == Event::object_end || event == Event::array_end) {
+        if (!open.empty()) open.pop_back();
+      } else if (event == Event::key && !open.empty()) {
+        Open& o = open.back();
+        o.last = parsed.get<std::string>();
+        if (!o.keys.insert(o.last).second) {
+          throw RequestError(422, "field '" + name_of_next() +
+                                      "': given twice in one object (a body must mean one "
+                                      "thing: send each key once)");
+        }
+      }
+      return true;
+    };
     try {
-      return nlohmann::json::parse(body);
+      return nlohmann::json::parse(body, no_duplicates);
     } catch (const nlohmann::json::parse_error& e) {
       throw RequestError(400, "malformed JSON at byte " + std::to_string(e.byte) + ": " +
                                   ParseErrorReason(e.what()));
@@ -265,21 +303,26 @@ struct PolicyServer::Impl {
     }
     s << "# HELP hrc_request_errors_total Requests answered with a 4xx or 5xx status.\n"
       << "# TYPE hrc_request_errors_total counter\nhrc_request_errors_total " << errors << "\n";
-    std::vector<double> sorted = latencies;
-    std::sort(sorted.begin(), sorted.end());
-    s << "# HELP hrc_act_latency_seconds Server time of /v1/act (the last " << kLatencyWindow
-      << " successful requests).\n# TYPE hrc_act_latency_seconds summary\n";
-    for (double q : {0.5, 0.9, 0.99}) {
-      const double v =
-          sorted.empty() ? 0 : sorted[std::min(sorted.size() - 1, size_t(q * sorted.size()))];
-      s << "hrc_act_latency_seconds{quantile=\"" << q << "\"} " << v << "\n";
+    s << "# HELP hrc_act_latency_seconds Server time of successful /v1/act requests.\n"
+      << "# TYPE hrc_act_latency_seconds histogram\n";
+    long cumulative = 0;
+    for (size_t b = 0; b <= kNumLatencyBuckets; ++b) {
+      cumulative += latency_counts[b];
+      s << "hrc_act_latency_seconds_bucket{le=\""
+        << (b < kNumLatencyBuckets ? FormatSignificant(kLatencyBuckets[b], 6) : "+Inf") << "\"} "
+        << cumulative << "\n";
     }
-    s << "hrc_act_latency_seconds_count " << sorted.size() << "\n";
+    s << "hrc_act_latency_seconds_sum " << FormatSignificant(latency_sum, 9) << "\n"
+      << "hrc_act_latency_seconds_count " << latency_count << "\n";
     s << "# HELP hrc_policy_reloads_total Policies swapped in by /v1/reload or SIGHUP.\n"
       << "# TYPE hrc_policy_reloads_total counter\nhrc_policy_reloads_total " << reloads << "\n";
     if (sessions) {
       s << "# HELP hrc_sessions Live cell sessions (tracked mode).\n"
         << "# TYPE hrc_sessions gauge\nhrc_sessions " << sessions->size(MonotonicSeconds()) << "\n";
+    }
+    if (http) {
+      s << "# HELP hrc_connections Client connections open now.\n"
+        << "# TYPE hrc_connections gauge\nhrc_connections " << http->connections() << "\n";
     }
     s << "# HELP process_resident_memory_bytes Resident memory of the server.\n"
       << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
@@ -303,15 +346,12 @@ PolicyServer::PolicyServer(const Config& config, ServerOptions options)
     throw std::invalid_argument("--max-sessions and --session-ttl must be positive");
   }
   if (m.options.threads < 1 || m.options.max_connections < 1 || !(m.options.read_timeout_s > 0) ||
-      !(m.options.keep_alive_s > 0)) {
+      !(m.options.keep_alive_s > 0) || m.options.max_body_bytes < 1 ||
+      m.options.max_header_bytes < 256) {
     throw std::invalid_argument(
-        "--threads, --max-connections, --read-timeout and --keep-alive must be positive");
+        "--threads, --max-connections, --read-timeout, --keep-alive and --max-body must be "
+        "positive, --max-header at least 256 bytes");
   }
-  HttpLimits limits;
-  limits.request_timeout_s = m.options.read_timeout_s;
-  limits.keep_alive_s = m.options.keep_alive_s;
-  limits.max_connections = m.options.max_connections;
-  m.http = std::make_unique<BoundedHttpServer>(limits);
   m.handlers = std::make_unique<std::counting_semaphore<>>(m.options.threads);
   m.policy = m.Load(m.options.policy);
   if (m.mode == PerceptionMode::kTracked) {
@@ -338,37 +378,72 @@ std::string PolicyServer::Reload(const std::string& policy) {
   return next->id;
 }
 
+std::optional<HttpReply> PolicyServer::Impl::Refusal(const std::string& method,
+                                                      const std::string& path,
+                                                      const std::string& authorization,
+                                                      const std::string& content_type) const {
+  // the token first, for every path and method: nothing else is told without it
+  if (!options.token.empty() && authorization != "Bearer " + options.token) {
+    HttpReply r = Error(401, "missing or wrong bearer token (Authorization: Bearer ...)");
+    r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"hrc_serve\"");
+    return r;
+  }
+  const Endpoint* endpoint = FindEndpoint(path);
+  if (!endpoint) {
+    std::string known;
+    for (const Endpoint& e : Endpoints()) known += (known.empty() ? "" : ", ") + std::string(e.path);
+    return Error(404, path + ": no such endpoint (" + known + ")");
+  }
+  if (method != endpoint->method) {
+    HttpReply r = Error(405, path + ": use " + endpoint->method + " (not " + method + ")");
+    r.headers.emplace_back("Allow", endpoint->method);
+    return r;
+  }
+  if (IsFormType(content_type)) return Error(415, FormRefusal(content_type));
+  return std::nullopt;
+}
+
+std::optional<HttpReply> PolicyServer::Admit(const std::string& method, const std::string& path,
+                                             const std::string& authorization,
+                                             const std::string& content_type) {
+  std::optional<HttpReply> r = impl_->Refusal(method, path, authorization, content_type);
+  if (r) impl_->Count(EndpointName(path), r->status, 0, false);
+  return r;
+}
+
 HttpReply PolicyServer::Handle(const std::string& method, const std::string& path,
                                const std::string& authorization, const std::string& body) {
   Impl& m = *impl_;
   const double t0 = MonotonicSeconds();
   HttpReply reply;
-  std::string endpoint = path;
   try {
-    if (!m.options.token.empty() && authorization != "Bearer " + m.options.token) {
-      throw RequestError(401, "missing or wrong bearer token (Authorization: Bearer ...)");
-    }
-    if (path == "/v1/act") {
-      if (method != "POST") throw RequestError(405, "/v1/act: use POST");
+    if (std::optional<HttpReply> refused = m.Refusal(method, path, authorization, "")) {
+      reply = std::move(*refused);
+    } else if (path == "/v1/act") {
       reply = m.Act(body, t0);
     } else if (path == "/v1/track") {
-      if (method != "POST") throw RequestError(405, "/v1/track: use POST");
       reply = m.Track(body);
     } else if (path == "/v1/schema") {
-      if (method != "GET") throw RequestError(405, "/v1/schema: use GET");
       reply = Json(CellStateSchema(m.mode));
     } else if (path == "/v1/health") {
-      if (method != "GET") throw RequestError(405, "/v1/health: use GET");
       nlohmann::json health = {
           {"status", "ok"}, {"policy", m.Current()->id}, {"layout", ObservationLayoutName(m.mode)}};
       if (m.sessions) health["sessions"] = m.sessions->size(MonotonicSeconds());
       reply = Json(health);
+    } else if (path == "/v2/health/live") {
+      reply = Json({{"live", true}});
+    } else if (path == "/v2/health/ready") {
+      // ready while a policy is loaded and the server takes requests (not once it stops)
+      const bool ready = m.Current() != nullptr && !m.stop_requested;
+      reply = Json({{"ready", ready}});
+      if (!ready) reply.status = 503;
+    } else if (path == "/v1/openapi.json") {
+      reply = Json(OpenApiDocument(m.mode, m.Current()->id, m.options.max_body_bytes,
+                                   !m.options.token.empty()));
     } else if (path == "/v1/metrics") {
-      if (method != "GET") throw RequestError(405, "/v1/metrics: use GET");
       reply.content_type = "text/plain; version=0.0.4";
       reply.body = m.Metrics();
     } else if (path == "/v1/reload") {
-      if (method != "POST") throw RequestError(405, "/v1/reload: use POST");
       std::string policy;
       if (!body.empty()) {
         const nlohmann::json j = Impl::Parse(body);
@@ -385,96 +460,68 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
             422, std::string("reload refused, still serving ") + policy_id() + ": " + e.what());
       }
     } else {
-      endpoint = "other";
-      throw RequestError(404, path + ": no such endpoint (/v1/act, /v1/track, /v1/schema, " +
-                                  "/v1/health, /v1/metrics, /v1/reload)");
+      throw std::logic_error(path + ": in the endpoint table but not handled");
     }
   } catch (const RequestError& e) {
     reply = Error(e.status(), e.what());
   } catch (const std::exception& e) {
     reply = Error(500, e.what());
   }
-  m.Count(endpoint, reply.status, MonotonicSeconds() - t0, path == "/v1/act");
+  m.Count(EndpointName(path), reply.status, MonotonicSeconds() - t0, path == "/v1/act");
   return reply;
 }
 
 void PolicyServer::Listen() {
   Impl& m = *impl_;
-  httplib::Server& http = *m.http;
-  http.set_payload_max_length(m.options.max_body_bytes);
-  http.set_tcp_nodelay(true);
-  auto serve = [this](const httplib::Request& req, httplib::Response& res) {
-    HttpReply r;
-    const std::string type = req.get_header_value("Content-Type");
-    if (IsFormType(type)) {
-      r = Error(415, FormRefusal(type));
-      impl_->Count(EndpointName(req.path), r.status, 0, false);
-    } else {
-      // the handlers run at most options.threads at once; connections wait here, not in line
-      // for a thread
-      impl_->handlers->acquire();
-      try {
-        r = Handle(req.method, req.path, req.get_header_value("Authorization"), req.body);
-      } catch (...) {
-        impl_->handlers->release();
-        throw;
-      }
-      impl_->handlers->release();
-    }
-    res.status = r.status;
-    res.set_content(r.body, r.content_type.c_str());
+  HttpLimits limits;
+  limits.request_timeout_s = m.options.read_timeout_s;
+  limits.keep_alive_s = m.options.keep_alive_s;
+  limits.max_connections = m.options.max_connections;
+  limits.max_body_bytes = m.options.max_body_bytes;
+  limits.max_header_bytes = m.options.max_header_bytes;
+  HttpHandlers handlers;
+  handlers.admit = [this](const HttpRequestHead& head) {
+    return Admit(head.method, head.path, head.authorization, head.content_type);
   };
-  http.Get(".*", serve);
-  http.Post(".*", serve);
-  http.Put(".*", serve);
-  http.Delete(".*", serve);
-  // what httplib refuses itself (a body over the limit, a bad request line) gets a JSON line too
-  const size_t limit = m.options.max_body_bytes;
-  http.set_error_handler([this, limit](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty()) return;
-    std::string what = "bad request";
-    const std::string type = req.get_header_value("Content-Type");
-    if (BoundedHttpServer::RequestTimedOut()) {
-      res.status = 408;
-      what = impl_->http->TimeoutMessage();
-    } else if (IsFormType(type)) {
-      // httplib reads form bodies with a limit of its own (8 KiB); the type is refused anyway
-      res.status = 415;
-      what = FormRefusal(type);
-    } else if (res.status == 413) {
-      what = "body over the limit of " + std::to_string(limit) + " bytes (--max-body)";
-    } else if (res.status == 414) {
-      what = "request line over cpp-httplib's limit of 8192 bytes";
-    }
-    res.set_content(nlohmann::json{{"error", what}}.dump() + "\n", "application/json");
-    impl_->Count(EndpointName(req.path), res.status, 0, false);
-  });
-  int port = m.options.port;
-  bool ok;
-  if (port == 0) {
-    port = http.bind_to_any_port(m.options.host.c_str());
-    ok = port > 0;
-  } else {
-    ok = http.bind_to_port(m.options.host.c_str(), port);
-  }
-  if (ok) m.http->WidenBacklog(std::max(64, m.options.max_connections));
+  handlers.handle = [this](const HttpRequestHead& head, const std::string& body) {
+    // the handlers run at most options.threads at once; connections wait here, not in line
+    // for a thread
+    impl_->handlers->acquire();
+    struct Release {
+      std::counting_semaphore<>* s;
+      ~Release() { s->release(); }
+    } release{impl_->handlers.get()};
+    return Handle(head.method, head.path, head.authorization, body);
+  };
+  handlers.refused = [this](const std::string& path, int status) {
+    impl_->Count(EndpointName(path), status, 0, false);
+  };
   {
     std::lock_guard<std::mutex> lock(m.listen_mutex);
-    m.bound_port = ok ? port : 0;
+    m.http = std::make_unique<HttpServer>(limits, std::move(handlers));
+  }
+  int port = 0;
+  std::string failure;
+  try {
+    port = m.http->Bind(m.options.host, m.options.port);
+  } catch (const std::runtime_error& e) {
+    failure = e.what();
+  }
+  {
+    std::lock_guard<std::mutex> lock(m.listen_mutex);
+    m.bound_port = port;
     m.listen_done = true;
   }
   m.listen_cv.notify_all();
-  if (!ok) {
-    throw std::runtime_error(m.options.host + ":" + std::to_string(m.options.port) +
-                             ": cannot listen (address in use or not available)");
-  }
-  if (!m.stop_requested) http.listen_after_bind();
+  if (!failure.empty()) throw std::runtime_error(failure);
+  if (!m.stop_requested) m.http->Serve();
 }
 
 void PolicyServer::Stop() {
   if (!impl_) return;
   impl_->stop_requested = true;
-  if (impl_->http) impl_->http->stop();
+  std::lock_guard<std::mutex> lock(impl_->listen_mutex);
+  if (impl_->http) impl_->http->Stop();
 }
 
 int PolicyServer::port() const {

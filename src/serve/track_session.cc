@@ -9,20 +9,12 @@ namespace {
 
 std::string Number(double v) { return FormatSignificant(v, 10); }
 
-// the longest session name
-constexpr size_t kMaxSessionName = 64;
-
 double Finite(const nlohmann::json& v, const std::string& where) {
   if (!v.is_number()) throw RequestError(422, "field '" + where + "': expected a number");
   const double x = v.get<double>();
   if (!std::isfinite(x)) throw RequestError(422, "field '" + where + "': not a finite number");
   return x;
 }
-
-// the largest |coordinate| (m) and |time| (s) accepted: a cell is metres across, a clock runs
-// for years; beyond these the filter's arithmetic would overflow
-constexpr double kMaxCoordinate = 1e3;
-constexpr double kMaxTime = 1e9;
 
 double Bounded(const nlohmann::json& v, const std::string& where, double bound) {
   const double x = Finite(v, where);
@@ -34,15 +26,15 @@ double Bounded(const nlohmann::json& v, const std::string& where, double bound) 
 }
 
 double Time(const nlohmann::json& v, const std::string& where) {
-  return Bounded(v, where, kMaxTime);
+  return Bounded(v, where, kMaxTrackTime);
 }
 
 Point2 Position(const nlohmann::json& v, const std::string& where) {
   if (!v.is_array() || v.size() != 2) {
     throw RequestError(422, "field '" + where + "': expected [x, y] (m)");
   }
-  return {Bounded(v[0], where + "[0]", kMaxCoordinate),
-          Bounded(v[1], where + "[1]", kMaxCoordinate)};
+  return {Bounded(v[0], where + "[0]", kMaxTrackCoordinate),
+          Bounded(v[1], where + "[1]", kMaxTrackCoordinate)};
 }
 
 bool AllFinite(const ZoneBelief& b) {
@@ -97,9 +89,9 @@ TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfi
   TrackRequest r;
   const nlohmann::json& session = Required(body, "session", "");
   if (!session.is_string() || session.get<std::string>().empty() ||
-      session.get<std::string>().size() > kMaxSessionName) {
+      session.get<std::string>().size() > kMaxSessionNameLength) {
     throw RequestError(422, "field 'session': expected a name of 1 to " +
-                                std::to_string(kMaxSessionName) + " characters");
+                                std::to_string(kMaxSessionNameLength) + " characters");
   }
   r.session = session.get<std::string>();
   if (body.contains("start")) {

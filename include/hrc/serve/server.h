@@ -1,12 +1,15 @@
-// hrc_serve's engine: a trained scheduling policy behind HTTP/JSON (cpp-httplib), for a cell
-// controller that asks what to do next (docs/serving.md). Transport-free request
-// handling (Handle) plus a listener.
+// hrc_serve's engine: a trained scheduling policy behind HTTP/JSON, for a cell controller that
+// asks what to do next (docs/serving.md). Transport-free request handling (Admit, Handle) plus a
+// listener (HTTP/1.1 on Boost.Beast's parser, src/serve/http_server.h).
 #ifndef HRC_SERVE_SERVER_H_
 #define HRC_SERVE_SERVER_H_
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "hrc/base/config.h"
 
@@ -18,6 +21,7 @@ struct ServerOptions {
   int port = 8080;                 // 0: any free port (see PolicyServer::port)
   std::string token;               // the bearer token every request must carry ("" : none)
   size_t max_body_bytes = 64 * 1024;
+  size_t max_header_bytes = 16 * 1024;  // request line and header fields (else 431)
   // a request must arrive whole (line, headers and body) within this many seconds from its
   // first byte, else 408 and the connection is closed: a client that dribbles cannot hold on
   double read_timeout_s = 5;
@@ -34,15 +38,18 @@ struct ServerOptions {
 // Returns this process's resident memory in bytes (0 if unknown), as /v1/metrics reports it.
 long ResidentMemoryBytes();
 
-// One reply: HTTP status, content type and body (JSON, or Prometheus text for /v1/metrics).
+// One reply: HTTP status, content type, body (JSON, or Prometheus text for /v1/metrics) and any
+// further header fields (Allow on a 405, WWW-Authenticate on a 401).
 struct HttpReply {
   int status = 200;
   std::string content_type = "application/json";
   std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
 };
 
 // Serves one policy at a time: POST /v1/act, GET /v1/schema, /v1/health, /v1/metrics,
-// POST /v1/reload, and in tracked mode POST /v1/track (a goal filter per cell session).
+// /v1/openapi.json, /v2/health/live, /v2/health/ready, POST /v1/reload, and in tracked mode
+// POST /v1/track (a goal filter per cell session); the endpoints are one table (openapi.h).
 // Thread-safe: Handle runs on the connections' threads, at most options.threads at once; a
 // reload swaps the policy atomically while requests in flight finish on the old one.
 class PolicyServer {
@@ -54,7 +61,14 @@ class PolicyServer {
   PolicyServer(const Config& config, ServerOptions options);
   ~PolicyServer();
 
-  // Answers one request (`authorization`: the Authorization header, "" if none).
+  // Judges a request on its headers alone, before its body is read: 401 without the token (for
+  // every path and method), 404 for an unknown path, 405 (with Allow) for another method, 415
+  // for a form-encoded body; nullopt lets it through. Counted in the metrics when it refuses.
+  std::optional<HttpReply> Admit(const std::string& method, const std::string& path,
+                                 const std::string& authorization,
+                                 const std::string& content_type = "");
+
+  // Answers one request (`authorization`: the Authorization header, "" if none); Admit first.
   HttpReply Handle(const std::string& method, const std::string& path,
                    const std::string& authorization, const std::string& body);
 

@@ -55,6 +55,13 @@ struct TrackRequest {
   bool end = false;  // forget the session after this request
 };
 
+// The longest session name, in bytes.
+inline constexpr size_t kMaxSessionNameLength = 64;
+// The largest |coordinate| (m) and |time| (s) a track request may hold: a cell is metres
+// across, a clock runs for years; beyond these the filter's arithmetic would overflow.
+inline constexpr double kMaxTrackCoordinate = 1e3;
+inline constexpr double kMaxTrackTime = 1e9;
+
 // Returns the request of the body `body` (line states with `process`'s capacities). Throws
 // RequestError (400/422) naming the field and the rule.
 TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfig& process);
