@@ -1201,8 +1201,13 @@ TEST(HostileTest, ManyLargeChunkedBodiesKeepTheServerMemoryBounded) {
   const long growth = PeakResidentBytes(serve.pid()) - before;
   std::printf("server peak resident memory: %ld MiB before, grew by %ld MiB\n", before >> 20,
               growth >> 20);
+#ifndef __SANITIZE_ADDRESS__
   EXPECT_LT(growth, long(kClients) * long(2 << 20) + long(64 << 20))
       << "peak resident memory grew by " << growth / (1 << 20) << " MiB";
+#else
+  // AddressSanitizer keeps freed memory in quarantine (256 MB): the bound is the plain build's
+  std::printf("(not checked under AddressSanitizer, whose quarantine holds freed memory)\n");
+#endif
   for (int i = 0; i < kClients; ++i) {
     // an answer lost to a reset connection reads as 0; one that arrived is the right one
     if (status[i] != 0) {
