@@ -26,6 +26,7 @@
 #include "hrc/learner/train.h"
 #include "hrc/plan/rollout.h"
 #include "hrc/render/plot.h"
+#include "hrc/render/video.h"
 #include "hrc/twin/cell_model.h"
 
 namespace hrc_app {
@@ -86,6 +87,29 @@ inline bool PrintRequested(const CommonOptions& o, const hrc::Config& config) {
 inline void RequireGnuplot(const std::string& png) {
   if (!png.empty() && !hrc::GnuplotAvailable()) {
     throw std::runtime_error("--png needs gnuplot (apt-get install -y gnuplot-nox)");
+  }
+}
+
+// Makes the output `target` of `outputs` with `write`, a writer of its own (a plot, a video)
+// given the path to write to: the temporary file that `outputs` commits as `target` with the
+// others. Its errors name `target`, not the temporary file.
+template <typename F>
+void WriteStaged(hrc::OutputSet* outputs, const std::string& target, F&& write) {
+  const std::string staged = outputs->Stage(target);
+  auto named = [&](const char* what) {
+    std::string m = what;
+    for (size_t at = m.find(staged); at != std::string::npos; at = m.find(staged, at)) {
+      m.replace(at, staged.size(), target);
+      at += target.size();
+    }
+    return m;
+  };
+  try {
+    write(staged);
+  } catch (const hrc::PlotError& e) {
+    throw hrc::PlotError(named(e.what()));
+  } catch (const hrc::VideoError& e) {
+    throw hrc::VideoError(named(e.what()));
   }
 }
 

@@ -479,6 +479,7 @@ int main(int argc, char** argv) {
   return hrc_app::Run([&] {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
+    hrc::CheckEnvironment(config);  // the cell, its stopping table and trace fit the config
     if (!json_path.empty()) hrc::PrepareOutputFile("--json", json_path);
     if (!serve_policy.empty()) {
       std::fprintf(stderr, "serve: %d clients x %d requests to hrc_serve (%s)...\n", serve_clients,

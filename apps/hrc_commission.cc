@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
     hrc_app::RequireGnuplot(png_path);
+    hrc::CheckEnvironment(config);  // the cell fits the config
     // every output is checked before the work starts
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     if (!md_path.empty()) hrc::PrepareOutputFile("--md", md_path);
@@ -71,12 +72,20 @@ int main(int argc, char** argv) {
       summary += line;
     }
     std::cout << table << summary;
-    if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, hrc::StoppingCsv(rows));
-    if (!md_path.empty()) hrc::WriteFileAtomic(md_path, table + summary);
+    // the outputs are committed together: a stopping table a config reads is never replaced
+    // without the rest
+    hrc::OutputSet outputs;
+    if (!csv_path.empty()) outputs.Write(csv_path, hrc::StoppingCsv(rows));
+    if (!md_path.empty()) outputs.Write(md_path, table + summary);
     if (!png_path.empty()) {
-      hrc::PlotStopping(rows, png_path,
-                        "Protective stop on the dynamic twin (worst over axes and extensions)");
-      std::fprintf(stderr, "wrote %s\n", png_path.c_str());
+      hrc_app::WriteStaged(&outputs, png_path, [&](const std::string& png) {
+        hrc::PlotStopping(rows, png,
+                          "Protective stop on the dynamic twin (worst over axes and extensions)");
+      });
+    }
+    outputs.Commit();
+    for (const std::string& path : outputs.targets()) {
+      std::fprintf(stderr, "wrote %s\n", path.c_str());
     }
     return 0;
   });

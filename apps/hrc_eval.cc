@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
                                   std::string(policies.empty() ? "--profiles" : "--policy"));
       }
       hrc::Baseline baseline = hrc::LoadBaseline(baseline_path);
+      hrc::CheckEnvironment(config);
       if (bless) hrc::PrepareOutputFile("--baseline", baseline_path);
       std::vector<hrc::EntryCheck> checks = hrc::CheckBaseline(
           baseline, config, [&](const std::string& p) { return hrc_app::ResolvePolicy(p, config); },
@@ -118,6 +119,7 @@ int main(int argc, char** argv) {
       std::vector<std::vector<hrc::PolicyFactory>> made;
       for (const std::string& f : files) {
         configs.push_back(hrc_app::LoadConfigWithProfile(common, f));
+        hrc::CheckEnvironment(configs.back());
         made.emplace_back();
         for (const std::string& p : policies)
           made.back().push_back(hrc_app::ResolvePolicy(p, configs.back()));
@@ -146,7 +148,22 @@ int main(int argc, char** argv) {
       policies.push_back("remote");
       factories.push_back(hrc::RemotePolicyFactory(remote, token));
     }
-    // every output is checked before the work starts
+    hrc::CheckEnvironment(config);  // the cell, its stopping table and trace fit the config
+    const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
+    const std::pair<const char*, std::string> plots[] = {{"--intent-png", intent_png},
+                                                         {"--calibration-png", calibration_png}};
+    for (const auto& [option, png] : plots) {
+      if (png.empty()) continue;
+      if (!tracked) {
+        throw hrc_app::UsageError(std::string(option) +
+                                  ": goal inference runs only with --set perception.mode=tracked");
+      }
+      if (!hrc::GnuplotAvailable()) {
+        throw std::runtime_error(std::string(option) +
+                                 " needs gnuplot (apt-get install -y gnuplot-nox)");
+      }
+    }
+    // every output is checked before the work starts (and after the input is)
     std::vector<std::string> json_paths;
     for (size_t k = 0; k < policies.size() && !json_path.empty(); ++k) {
       std::string path = json_path;
@@ -159,20 +176,11 @@ int main(int argc, char** argv) {
       json_paths.push_back(path);
     }
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
-    const bool tracked = config.perception.mode == hrc::PerceptionMode::kTracked;
-    for (const auto& [option, png] :
-         {std::pair{"--intent-png", intent_png}, std::pair{"--calibration-png", calibration_png}}) {
-      if (png.empty()) continue;
-      if (!tracked) {
-        throw hrc_app::UsageError(std::string(option) +
-                                  ": goal inference runs only with --set perception.mode=tracked");
-      }
-      if (!hrc::GnuplotAvailable()) {
-        throw std::runtime_error(std::string(option) +
-                                 " needs gnuplot (apt-get install -y gnuplot-nox)");
-      }
-      hrc::PrepareOutputFile(option, png);
+    for (const auto& [option, png] : plots) {
+      if (!png.empty()) hrc::PrepareOutputFile(option, png);
     }
+    // every output is staged and committed together at the end: all replaced, or none
+    hrc::OutputSet outputs;
     std::vector<hrc::EvalResult> results;
     std::string csv;
     for (size_t k = 0; k < policies.size(); ++k) {
@@ -182,12 +190,12 @@ int main(int argc, char** argv) {
       if (const double faults = r.Value(hrc::kPhysicsFaultsMetric); faults > 0) {
         std::fprintf(stderr, "warning: %.0f episodes ended by a physics fault\n", faults);
       }
-      if (!json_paths.empty()) hrc::WriteFileAtomic(json_paths[k], hrc::ToJson(r));
+      if (!json_paths.empty()) outputs.Write(json_paths[k], hrc::ToJson(r));
       std::string rows = hrc::ToCsv(r);
       csv += csv.empty() ? rows : rows.substr(rows.find('\n') + 1);
       results.push_back(std::move(r));
     }
-    if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, csv);
+    if (!csv_path.empty()) outputs.Write(csv_path, csv);
     std::cout << hrc::MarkdownTable(results);
     if (tracked) {
       std::vector<hrc::IntentCurve> curves;
@@ -205,7 +213,9 @@ int main(int argc, char** argv) {
         curves.push_back(std::move(c));
       }
       if (!intent_png.empty()) {
-        hrc::PlotIntentAccuracy(curves, intent_png, "Goal inference of the tracked human");
+        hrc_app::WriteStaged(&outputs, intent_png, [&](const std::string& png) {
+          hrc::PlotIntentAccuracy(curves, png, "Goal inference of the tracked human");
+        });
       }
       std::vector<hrc::CalibrationCurve> calibration;
       for (const hrc::EvalResult& r : results) {
@@ -224,9 +234,12 @@ int main(int argc, char** argv) {
         calibration.push_back(std::move(c));
       }
       if (!calibration_png.empty()) {
-        hrc::PlotCalibration(calibration, calibration_png, "Calibration of the goal filter");
+        hrc_app::WriteStaged(&outputs, calibration_png, [&](const std::string& png) {
+          hrc::PlotCalibration(calibration, png, "Calibration of the goal filter");
+        });
       }
     }
+    outputs.Commit();
     return 0;
   });
 }

@@ -92,6 +92,10 @@ int main(int argc, char** argv) {
                                 "': no point has that policy or name; give one of the points' "
                                 "policies or names");
     }
+    // every point's cell, stopping table and trace fit its config, before any work
+    for (const hrc::FrontierRow& row : rows) {
+      if (replot.empty()) hrc::CheckEnvironment(hrc::ApplySpec(config, row.spec));
+    }
     if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
     if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);
 
@@ -108,7 +112,9 @@ int main(int argc, char** argv) {
       hrc::MarkFront(&rows);  // rows may have been gathered from several runs
     }
     std::cout << hrc::FrontierMarkdown(rows);
-    if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, hrc::FrontierCsv(rows));
+    // the outputs are committed together at the end: all replaced, or none
+    hrc::OutputSet outputs;
+    if (!csv_path.empty()) outputs.Write(csv_path, hrc::FrontierCsv(rows));
     if (!png_path.empty()) {
       // points are labelled with the settings that vary along their line; a point that finishes
       // less than half of its orders is no operating point and stays in the table only
@@ -134,13 +140,16 @@ int main(int argc, char** argv) {
         plotted.push_back({r.label, varying.SettingLabel(), cycle.mean, cycle.ci95, halts.mean,
                            halts.ci95, r.front});
       }
-      hrc::PlotTradeoff(plotted, png_path,
-                        "Scheduling frontier: " + std::to_string(episodes) +
-                            " episodes from seed " + std::to_string(seed) + " (" +
-                            hrc::PhysicsName(config.env.physics) +
-                            "); circled: Pareto front; success >= 50% only");
-      std::fprintf(stderr, "wrote %s\n", png_path.c_str());
+      hrc_app::WriteStaged(&outputs, png_path, [&](const std::string& png) {
+        hrc::PlotTradeoff(plotted, png,
+                          "Scheduling frontier: " + std::to_string(episodes) +
+                              " episodes from seed " + std::to_string(seed) + " (" +
+                              hrc::PhysicsName(config.env.physics) +
+                              "); circled: Pareto front; success >= 50% only");
+      });
     }
+    outputs.Commit();
+    if (!png_path.empty()) std::fprintf(stderr, "wrote %s\n", png_path.c_str());
     return 0;
   });
 }

@@ -69,31 +69,20 @@ int main(int argc, char** argv) {
     if ((!timeline_png.empty() || !curves_png.empty()) && !hrc::GnuplotAvailable()) {
       throw std::runtime_error("plots need gnuplot (apt-get install -y gnuplot-nox)");
     }
-    // every output is checked before the work starts
-    const std::pair<const char*, const std::string*> outputs[] = {{"--out", &out},
-                                                                  {"--timeline", &timeline_png},
-                                                                  {"--timeline-csv", &timeline_csv},
-                                                                  {"--human-trace", &human_trace},
-                                                                  {"--curves-out", &curves_png}};
-    for (const auto& [option, path] : outputs) {
-      if (!path->empty()) hrc::PrepareOutputFile(option, *path);
-    }
-    if (!curve_runs.empty()) {
-      std::vector<hrc::LearningRun> runs;
-      for (const std::string& dir : curve_runs) {
-        runs.push_back({hrc_app::PolicyLabel(dir), dir + "/metrics.csv"});
-      }
-      hrc::PlotLearningCurves(runs, curves_png, "Masked PPO learning curves");
-      std::printf("wrote %s\n", curves_png.c_str());
-    }
-    if (out.empty() && timeline_png.empty() && timeline_csv.empty() && human_trace.empty()) {
-      if (!curve_runs.empty()) return 0;
+    const bool episode =
+        !out.empty() || !timeline_png.empty() || !timeline_csv.empty() || !human_trace.empty();
+    if (!episode && curve_runs.empty()) {
       throw hrc_app::UsageError(
           "nothing to write: give --out FILE.mp4, --timeline FILE.png or --curves-out FILE.png");
     }
-    hrc::PolicyFactory factory = hrc_app::ResolvePolicy(policy, config);
+    // the input is refused before any output folder is made or any work is done
+    hrc::PolicyFactory factory;
+    if (episode) {
+      factory = hrc_app::ResolvePolicy(policy, config);
+      hrc::CheckEnvironment(config);  // the cell, its stopping table and trace fit the config
+    }
     if (!out.empty()) {
-      // frame size and camera are input: check them before any work
+      // frame size and camera are input too
       auto cell = hrc::CellModel::Load(config.env.mjcf);
       try {
         hrc::ValidateRenderOptions(
@@ -102,16 +91,60 @@ int main(int argc, char** argv) {
         throw hrc::ConfigError(std::string("render: ") + e.what());
       }
     }
+    // every output is checked before the work starts
+    const std::pair<const char*, const std::string*> files[] = {{"--out", &out},
+                                                                {"--timeline", &timeline_png},
+                                                                {"--timeline-csv", &timeline_csv},
+                                                                {"--human-trace", &human_trace},
+                                                                {"--curves-out", &curves_png}};
+    for (const auto& [option, path] : files) {
+      if (!path->empty()) hrc::PrepareOutputFile(option, *path);
+    }
+    // every output is staged and committed together at the end: all replaced, or none
+    hrc::OutputSet outputs;
+    if (!curve_runs.empty()) {
+      std::vector<hrc::LearningRun> runs;
+      for (const std::string& dir : curve_runs) {
+        runs.push_back({hrc_app::PolicyLabel(dir), dir + "/metrics.csv"});
+      }
+      hrc_app::WriteStaged(&outputs, curves_png, [&](const std::string& png) {
+        hrc::PlotLearningCurves(runs, png, "Masked PPO learning curves");
+      });
+    }
+    if (!episode) {
+      outputs.Commit();
+      std::printf("wrote %s\n", curves_png.c_str());
+      return 0;
+    }
     std::unique_ptr<hrc::Policy> p = factory();
 
     hrc::EpisodeVideoOptions options;
     options.render = config.render;
-    options.video_path = out;
     options.render_frames = !out.empty();
-    hrc::EpisodeVideoResult r =
-        hrc::RenderEpisode(config, hrc_app::PolicyLabel(policy), p.get(), seed, options);
-
+    hrc::EpisodeVideoResult r;
+    auto render = [&](const std::string& video) {
+      options.video_path = video;
+      r = hrc::RenderEpisode(config, hrc_app::PolicyLabel(policy), p.get(), seed, options);
+    };
+    if (out.empty()) {
+      render("");
+    } else {
+      hrc_app::WriteStaged(&outputs, out, render);
+    }
+    if (!timeline_csv.empty()) outputs.Write(timeline_csv, hrc::TimelineCsv(r.timeline));
+    if (!human_trace.empty()) outputs.Write(human_trace, hrc::HumanTraceCsv(r.timeline));
     const hrc::EpisodeStats& s = r.stats;
+    if (!timeline_png.empty()) {
+      char title[256];
+      std::snprintf(title, sizeof title, "Episode timeline: %s, seed %llu (%.1f min, %d halt%s)",
+                    hrc_app::PolicyLabel(policy).c_str(), static_cast<unsigned long long>(seed),
+                    s.sim_s / 60, s.halts, s.halts == 1 ? "" : "s");
+      hrc_app::WriteStaged(&outputs, timeline_png, [&](const std::string& png) {
+        hrc::PlotTimeline(r.timeline, png, title);
+      });
+    }
+    outputs.Commit();
+
     std::printf(
         "episode seed %llu, policy %s, %s physics: cycle time %.2f min, %d halts, "
         "min separation %.2f m, %s\n",
@@ -127,15 +160,8 @@ int main(int argc, char** argv) {
           r.render_s > 0 ? r.frames / r.render_s : 0,
           r.frames_wall_s > 0 ? r.frames / r.frames_wall_s : 0);
     }
-    if (!timeline_csv.empty()) hrc::WriteFileAtomic(timeline_csv, hrc::TimelineCsv(r.timeline));
-    if (!human_trace.empty()) hrc::WriteFileAtomic(human_trace, hrc::HumanTraceCsv(r.timeline));
-    if (!timeline_png.empty()) {
-      char title[256];
-      std::snprintf(title, sizeof title, "Episode timeline: %s, seed %llu (%.1f min, %d halt%s)",
-                    hrc_app::PolicyLabel(policy).c_str(), static_cast<unsigned long long>(seed),
-                    s.sim_s / 60, s.halts, s.halts == 1 ? "" : "s");
-      hrc::PlotTimeline(r.timeline, timeline_png, title);
-      std::printf("wrote %s\n", timeline_png.c_str());
+    for (const std::string* path : {&curves_png, &timeline_csv, &human_trace, &timeline_png}) {
+      if (!path->empty()) std::printf("wrote %s\n", path->c_str());
     }
     return 0;
   });

@@ -48,13 +48,15 @@ int main(int argc, char** argv) {
       throw hrc::ConfigError("--sweep: the two keys must differ, got '" + axes[0].key + "' twice");
     }
     hrc_app::RequireGnuplot(png_path);
-    // every output is checked before the work starts
-    if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
-    if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);
     std::vector<hrc::SweepPolicy> swept;
     for (const std::string& p : policies)
       swept.push_back({hrc_app::PolicyLabel(p), hrc_app::ResolvePolicy(p, config)});
     std::vector<hrc::SweepPoint> grid = hrc::SweepGrid(axes);
+    // every grid point's cell, stopping table and trace fit its config, before any work
+    hrc::CheckSweep(config, grid);
+    // every output is checked before the work starts
+    if (!csv_path.empty()) hrc::PrepareOutputFile("--csv", csv_path);
+    if (!png_path.empty()) hrc::PrepareOutputFile("--png", png_path);
 
     auto start = std::chrono::steady_clock::now();
     std::vector<hrc::SweepRow> rows =
@@ -68,7 +70,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%zu policies x %zu points x %d episodes (%s) in %.1f s wall\n",
                  swept.size(), grid.size(), episodes, hrc::PhysicsName(config.env.physics), wall);
 
-    if (!csv_path.empty()) hrc::WriteFileAtomic(csv_path, hrc::SweepCsv(rows, axes));
+    // the outputs are committed together at the end: all replaced, or none
+    hrc::OutputSet outputs;
+    if (!csv_path.empty()) outputs.Write(csv_path, hrc::SweepCsv(rows, axes));
     std::cout << hrc::SweepMarkdown(rows);
     // each policy's Pareto front, by cycle time
     for (const hrc::SweepPolicy& p : swept) {
@@ -100,11 +104,15 @@ int main(int argc, char** argv) {
       }
       std::string keys;
       for (const hrc::SweepAxis& a : axes) keys += (keys.empty() ? "" : ", ") + a.key;
-      hrc::PlotTradeoff(points, png_path,
-                        "SSM trade-off, points labelled " + keys + " (" + std::to_string(episodes) +
-                            " episodes per point, " + hrc::PhysicsName(config.env.physics) + ")");
-      std::fprintf(stderr, "wrote %s\n", png_path.c_str());
+      hrc_app::WriteStaged(&outputs, png_path, [&](const std::string& png) {
+        hrc::PlotTradeoff(points, png,
+                          "SSM trade-off, points labelled " + keys + " (" +
+                              std::to_string(episodes) + " episodes per point, " +
+                              hrc::PhysicsName(config.env.physics) + ")");
+      });
     }
+    outputs.Commit();
+    if (!png_path.empty()) std::fprintf(stderr, "wrote %s\n", png_path.c_str());
     return 0;
   });
 }

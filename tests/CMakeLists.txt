@@ -11,7 +11,7 @@ file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 # one test file per source file
 set(HRC_TESTS config process ssm human rng cell_model motion twin observation env policy eval metrics
     vec_env gae ppo ppo_math ppo_grad network sweep regression timeline plot renderer video episode_video scene apps
-    thread_pool file_io byte_io registry subprocess hostile rollout frontier tracker intent human_trace distributed
+    thread_pool file_io byte_io registry subprocess hostile hostile_outputs hostile_bounds rollout frontier tracker intent human_trace distributed
     cell_state track_session server remote_policy text stopping commission)
 # the tests that run threads (worker pools, trainers, ranks, servers) carry the label
 # `unit-threads` instead of `unit` (`ctest -L unit` selects both: -L is a regular expression):
@@ -65,7 +65,10 @@ endforeach()
 add_dependencies(apps_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
 target_include_directories(hostile_test PRIVATE ${CMAKE_SOURCE_DIR}/apps)  # slow_clients.h
 add_dependencies(hostile_test hrc_eval hrc_bench hrc_train hrc_render hrc_sweep hrc_frontier hrc_serve)
+add_dependencies(hostile_outputs_test hrc_eval hrc_commission hrc_render hrc_sweep hrc_frontier
+                 hrc_train)
 add_dependencies(distributed_test hrc_train)
+add_dependencies(hostile_bounds_test hrc_eval)
 # the OpenAPI document against the examples hrc_serve prints (Debian's python3-jsonschema)
 add_test(NAME openapi_examples
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/openapi_test.py

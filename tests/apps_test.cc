@@ -94,7 +94,7 @@ TEST(AppsTest, TrainRejectsBadLearnerConfig) {
 
 TEST(AppsTest, ResumeWithoutCheckpoint) {
   ExpectError("hrc_train --resume /nonexistent/run",
-              "/nonexistent/run/checkpoint.pt: no checkpoint");
+              "--resume /nonexistent/run: no run to resume (no checkpoint.pt");
 }
 
 TEST(AppsTest, CorruptCheckpointForEval) {

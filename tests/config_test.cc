@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <functional>
 #include <set>
+#include <string>
 
 namespace hrc {
 namespace {
@@ -270,6 +273,105 @@ TEST(ConfigRandomizeTest, DrawsStayInRangeAndDependOnlyOnTheSeed) {
   EXPECT_GT(hi, 2.35);
   EXPECT_EQ(levels, (std::set<int>{2, 3, 4, 5}));
   EXPECT_EQ(ToYaml(DrawRandomized(Config(), 7)), ToYaml(Config()));
+}
+
+}  // namespace
+}  // namespace hrc
+
+namespace hrc {
+namespace {
+
+// every numeric key is bounded above and below, and names its unit and what its bounds stand for
+TEST(ConfigBoundsTest, EveryNumericKeyHasTwoFiniteBoundsAndANote) {
+  for (const ConfigKeyInfo& k : DescribeConfig(Config())) {
+    const bool numeric = k.range.rfind("a number in [", 0) == 0 ||
+                         k.range.rfind("an integer in [", 0) == 0 ||
+                         k.range.rfind("an even integer in [", 0) == 0;
+    if (!numeric) continue;
+    const size_t open = k.range.find('['), comma = k.range.find(", ", open),
+                 close = k.range.find(']', comma);
+    ASSERT_NE(close, std::string::npos) << k.key << ": " << k.range;
+    const double lo = std::stod(k.range.substr(open + 1, comma - open - 1)),
+                 hi = std::stod(k.range.substr(comma + 2, close - comma - 2));
+    EXPECT_TRUE(std::isfinite(lo) && std::isfinite(hi) && lo < hi) << k.key << ": " << k.range;
+    // " (unit; why)" follows the range
+    EXPECT_EQ(k.range.compare(close + 1, 2, " ("), 0) << k.key << ": " << k.range;
+    EXPECT_EQ(k.range.back(), ')') << k.key << ": " << k.range;
+    // a value just above the bound is refused, naming the bound and the note
+    const bool integer = k.range[1] == 'n';  // "an integer", "an even integer"
+    const std::string above = integer ? std::to_string(static_cast<long long>(hi) + 2)
+                                      : std::to_string(hi + std::max(1.0, std::abs(hi)));
+    const std::string m = Message([&] { LoadConfig("", {k.key + "=" + above}); });
+    EXPECT_NE(
+        m.find(k.range.substr(0, close + 1) + ", got '" + above + "'" + k.range.substr(close + 1)),
+        std::string::npos)
+        << k.key << ": " << m;
+  }
+}
+
+TEST(ConfigBoundsTest, RefusalsNameTheBoundItsUnitAndItsReason) {
+  std::string m = Message([] { LoadConfig("", {"ssm.v_human=40"}); });
+  EXPECT_EQ(m,
+            "--set: key 'ssm.v_human' expects a number in [0, 5], got '40' (m/s; ISO 13855 "
+            "assumes 1.6 to 2, and 5 is a human running)");
+  m = Message([] { LoadConfig("", {"ssm.t_stop=1e308"}); });
+  EXPECT_NE(m.find("expects a number in [0.02, 2], got '1e308' (s; T_s"), std::string::npos) << m;
+  // the arm carries at most its rated payload
+  m = Message([] { LoadConfig("", {"process.crate_mass=13"}); });
+  EXPECT_NE(m.find("'process.crate_mass' expects a number in [0, 12.5], got '13' (kg; at most "
+                   "12.5, the UR10e-class arm's rated payload)"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(LoadConfig("", {"process.crate_mass=12.5"}).process.crate_mass, 12.5);
+  // a randomized key names its target's bound and note
+  m = Message([] { LoadConfig("", {"randomize.ssm.v_human.max=9"}); });
+  EXPECT_NE(m.find("expects a number in [0, 5] (as 'ssm.v_human'), got '9' (m/s;"),
+            std::string::npos)
+      << m;
+  // --list-keys shows the same note
+  for (const ConfigKeyInfo& k : DescribeConfig(Config())) {
+    if (k.key == "ssm.v_human") {
+      EXPECT_EQ(k.range,
+                "a number in [0, 5] (m/s; ISO 13855 assumes 1.6 to 2, and 5 is a human "
+                "running)");
+    }
+  }
+}
+
+TEST(ConfigBoundsTest, NulBytesAreEscapedAndNamesWithThemRefused) {
+  // a value with a NUL byte: the error line keeps the value's end and the rule
+  const std::string nul_value = std::string("1.6\0garbage", 11);
+  std::string m = Message([&] { LoadConfig("", {"ssm.v_human=" + nul_value}); });
+  EXPECT_EQ(m.find('\0'), std::string::npos);
+  EXPECT_NE(m.find("got '1.6\\x00garbage' (m/s;"), std::string::npos) << m;
+  // a path with a NUL byte would open another file: refused, named, escaped
+  Config c;
+  m = Message([&] { ApplyYaml("human:\n  trace: \"a.csv\\0b\"\n", "t.yaml", &c); });
+  EXPECT_EQ(m,
+            "t.yaml: key 'human.trace' expects a CSV file of the human's trajectory (columns t, "
+            "x, y and optionally task), or empty, got 'a.csv\\x00b' (a NUL byte would end the "
+            "name early: no file or policy name holds one)");
+  for (const char* key : {"env.mjcf", "ssm.stopping_table", "planner.base", "render.camera",
+                          "learner.imitation_teacher"}) {
+    m = Message([&] { ApplyYaml(std::string(key) + ": \"x\\0y\"\n", "t.yaml", &c); });
+    EXPECT_NE(m.find("got 'x\\x00y' (a NUL byte"), std::string::npos) << key << ": " << m;
+  }
+  // a raw NUL byte (or another control byte) in a config file is named with its line, not
+  // read as something else
+  m = Message([&] { ApplyYaml(std::string("ssm:\n  v_human: 1.6\0x\n", 22), "t.yaml", &c); });
+  EXPECT_EQ(m,
+            "t.yaml: line 2: control byte \\x00 (a config is YAML text: no control bytes but "
+            "tabs and line breaks)");
+  m = Message([&] { ApplyYaml("ssm:\n\tv_human: 1\n\n  \x1b[31m: 1\n", "t.yaml", &c); });
+  EXPECT_NE(m.find("t.yaml: line 4: control byte \\x1b"), std::string::npos) << m;
+  // a key with a NUL byte is escaped too
+  m = Message([&] { ApplyYaml("ssm:\n  \"v_\\0human\": 1\n", "t.yaml", &c); });
+  EXPECT_EQ(m, "t.yaml: unknown key 'ssm.v_\\x00human'");
+  // a long value keeps its start, its end and the rule after it
+  const std::string wide = "1" + std::string(5000, '0') + "x";
+  m = Message([&] { LoadConfig("", {"ssm.v_human=" + wide}); });
+  EXPECT_LT(m.size(), 600u);
+  EXPECT_NE(m.find("0x' (m/s;"), std::string::npos) << m;
 }
 
 }  // namespace

@@ -43,7 +43,8 @@ TEST(FrontierTest, BadSpecsNameTheProblem) {
     return std::string();
   };
   EXPECT_EQ(message("rollout@planner.copies=0"),
-            "--point: key 'planner.copies' expects an integer in [1, 256], got '0'");
+            "--point: key 'planner.copies' expects an integer in [1, 256], got '0' (forks per "
+            "action; at most 256)");
   EXPECT_NE(message("rollout@lambda").find("setting 'lambda' is not key=value"), std::string::npos);
   EXPECT_NE(message("").find("expected [NAME|]POLICY"), std::string::npos);
   EXPECT_NE(message("|greedy").find("empty name"), std::string::npos);

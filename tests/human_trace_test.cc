@@ -100,6 +100,40 @@ TEST(HumanTraceTest, BadTracesNameFileLineAndProblem) {
   }
 }
 
+TEST(HumanTraceTest, TimesAndSpeedsAreBounded) {
+  // t: at most the longest episode (env.time_limit_min at most 600 min)
+  std::string m = LoadError("t,x,y\n0,0,-1\n1e308,0,-1\n");
+  EXPECT_NE(m.find("bad_trace.csv:3: t 1e+308 is not in [0, 36000] s (after the longest episode, "
+                   "env.time_limit_min at most 600)"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(LoadError("t,x,y\n0,0,-1\n36000,0,-1\n"), "");
+  // between two rows: at most a sprinter's 12.5 m/s (5 m in 0.2 s is 25 m/s)
+  m = LoadError("t,x,y\n0,0,-1\n0.2,5,-1\n");
+  EXPECT_NE(m.find("bad_trace.csv:3: the human moves at 25 m/s from the previous row's (0, -1); "
+                   "not in [0, 12.5] m/s (faster than any human has run)"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(LoadError("t,x,y\n0,0,-1\n0.4,5,-1\n"), "");  // 12.5 m/s
+  // two rows a hair apart in time: an infinite speed is refused too
+  m = LoadError("t,x,y\n0,0,-1\n1e-300,1,-1\n");
+  EXPECT_NE(m.find("not in [0, 12.5] m/s"), std::string::npos) << m;
+}
+
+TEST(HumanTraceTest, ANulByteKeepsTheErrorLineWhole) {
+  // a NUL byte in a value: the line names the whole value, escaped, and the rule
+  std::string m = LoadError(std::string("t,x,y\n0,0,-1\n1,0.5\0junk,-1\n", 27));
+  EXPECT_EQ(m.find('\0'), std::string::npos);
+  EXPECT_NE(m.find(":3: x is not a finite number ('0.5\\x00junk')"), std::string::npos) << m;
+  m = LoadError(std::string("t,x,y,task\n0,0,-1,desk\0work\n", 28));
+  EXPECT_NE(m.find(":2: unknown task 'desk\\x00work' (one of: "), std::string::npos) << m;
+  EXPECT_NE(m.find(", or empty)"), std::string::npos) << m;
+  m = LoadError(std::string("t,x\0,y\n", 7));
+  EXPECT_NE(m.find(":1: unknown column 'x\\x00' (expected t, x, y and optionally task)"),
+            std::string::npos)
+      << m;
+}
+
 TEST(HumanTraceTest, TwinReplaysTheTraceAndAppliesItsTasks) {
   const std::string path = Write("restock_twin.csv", RestockTrace());
   const Config config = hrc_test::MakeConfig(

@@ -31,8 +31,15 @@ TEST(RegistryTest, ListsBaselinesAndPlannersOnceEach) {
 
 TEST(RegistryTest, ResolvesEveryRegisteredNameToAFreshPolicy) {
   const Config config = hrc_test::MakeConfig();
+  Config tracked = config;
+  tracked.perception.mode = PerceptionMode::kTracked;
   for (const RegisteredPolicy& p : PolicyRegistry()) {
-    PolicyFactory make = ResolvePolicy(p.name, config);
+    // a planner on the goal filter's belief needs the filter: refused at once without it
+    const bool belief = p.kind == PolicyKind::kPlanner && p.future == RolloutFuture::kBelief;
+    if (belief) {
+      EXPECT_THROW(ResolvePolicy(p.name, config, "--policy"), ConfigError) << p.name;
+    }
+    PolicyFactory make = ResolvePolicy(p.name, belief ? tracked : config);
     std::unique_ptr<Policy> a = make(), b = make();
     ASSERT_NE(a, nullptr) << p.name;
     EXPECT_NE(a.get(), b.get()) << p.name;

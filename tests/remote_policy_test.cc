@@ -5,6 +5,7 @@
 #include <string>
 #include <thread>
 
+#include "hrc/base/config.h"
 #include "hrc/eval/eval.h"
 #include "hrc/learner/ppo.h"
 #include "hrc/serve/server.h"
@@ -95,6 +96,38 @@ TEST_F(RemotePolicyTest, AnUnreachableServerIsNamed) {
     EXPECT_NE(std::string(e.what()).find("--remote http://127.0.0.1:1: no answer"),
               std::string::npos)
         << e.what();
+  }
+}
+
+TEST(RemotePolicyUrlTest, AMalformedUrlIsBadInputAtOnce) {
+  auto error = [](const std::string& url) -> std::string {
+    try {
+      RemotePolicyFactory(url);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error("127.0.0.1:8080"),
+            "--remote '127.0.0.1:8080': expected a URL of the form http://HOST:PORT (no scheme: "
+            "it starts with http://)");
+  EXPECT_EQ(error("http://127.0.0.1:65536"),
+            "--remote 'http://127.0.0.1:65536': expected a URL of the form http://HOST:PORT (port "
+            "'65536' is not an integer in [1, 65535])");
+  EXPECT_NE(error("http://h:+80").find("port '+80'"), std::string::npos);
+  EXPECT_NE(error("http://h:1234567890123").find("port '1234567890123'"), std::string::npos);
+  EXPECT_NE(error("https://h:443").find("scheme 'https': hrc_serve speaks plain http"),
+            std::string::npos);
+  EXPECT_NE(error("http://[fe80::g]:80").find("is not an IPv6 address"), std::string::npos);
+  EXPECT_NE(error("http://h_1:80").find("host 'h_1' is not a name or an address"),
+            std::string::npos);
+  EXPECT_NE(error("http://-h:80").find("host '-h'"), std::string::npos);
+  EXPECT_NE(error(std::string("http://h:80\0", 12)).find("port '80\\x00'"), std::string::npos);
+  // well formed: names, IPv4 and IPv6 addresses, one trailing '/'
+  for (const char* url :
+       {"http://127.0.0.1:8080", "http://localhost:1", "http://cell-7.plant:65535",
+        "http://[::1]:8080", "http://[fe80::1]:80/", "http://127.0.0.1:8080/"}) {
+    EXPECT_EQ(error(url), "") << url;
   }
 }
 

@@ -266,22 +266,30 @@ TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
     }
     return std::string();
   };
-  EXPECT_EQ(message("planner.copies=0"),
-            "--set: key 'planner.copies' expects an integer in [1, 256], got '0'");
+  EXPECT_EQ(
+      message("planner.copies=0"),
+      "--set: key 'planner.copies' expects an integer in [1, 256], got '0' (forks per action; "
+      "at most 256)");
   EXPECT_EQ(message("planner.horizon_s=-5"),
-            "--set: key 'planner.horizon_s' expects a number in [1, 3600], got '-5'");
+            "--set: key 'planner.horizon_s' expects a number in [1, 3600], got '-5' (simulated s; "
+            "at most an hour ahead)");
   // an empty base is refused at load; a planner as base when the planner is resolved
   // (RegistryTest.UnknownNamesAndPlannersAsBaseAreRefusedNamingTheirSource)
   EXPECT_NE(message("planner.base=").find("key 'planner.base' expects greedy"), std::string::npos);
   EXPECT_NE(message("planner.threads=-1").find("planner.threads"), std::string::npos);
-  EXPECT_EQ(message("planner.safety_window_s=-1"),
-            "--set: key 'planner.safety_window_s' expects a number in [0, 3600], got '-1'");
+  EXPECT_EQ(
+      message("planner.safety_window_s=-1"),
+      "--set: key 'planner.safety_window_s' expects a number in [0, 3600], got '-1' (simulated "
+      "s, planner.horizon_s or more: all; at most an hour)");
   EXPECT_EQ(message("planner.work_box_s=nan"),
-            "--set: key 'planner.work_box_s' expects a number in [0, 600], got 'nan'");
+            "--set: key 'planner.work_box_s' expects a number in [0, 600], got 'nan' (robot s per "
+            "unit of work; at most 10 min)");
   EXPECT_EQ(message("planner.tree_depth=5"),
-            "--set: key 'planner.tree_depth' expects an integer in [1, 4], got '5'");
+            "--set: key 'planner.tree_depth' expects an integer in [1, 4], got '5' (decisions; at "
+            "most 4, 9^4 sequences)");
   EXPECT_EQ(message("planner.tree_width=0"),
-            "--set: key 'planner.tree_width' expects an integer in [1, 9], got '0'");
+            "--set: key 'planner.tree_width' expects an integer in [1, 9], got '0' (sequences; at "
+            "most every action of the action table's 9)");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "hrc/base/config.h"
 
@@ -107,7 +108,10 @@ TEST(StoppingTest, BadTablesAreRefusedWithFileAndLine) {
   std::string path = WriteTemp("unknown", header + "bag" + row.substr(3));
   EXPECT_EQ(ErrorOf(path), path + ":2: unknown payload 'bag' (one of: none, piece, box, crate)");
   path = WriteTemp("negative", header + "box,1.5,long,elbow,1,0.25,1,1,-0.3,0.1,0.1,tcp,0.2\n");
-  EXPECT_EQ(ErrorOf(path), path + ":2: stop_time_s is not a number >= 0 ('-0.3')");
+  EXPECT_EQ(ErrorOf(path),
+            path +
+                ":2: column 'stop_time_s': -0.3 is not in [0, 10] s (no protective "
+                "stop of an arm takes longer; the twin's loaded arm stops in 1.2 s)");
   std::string no_ratio = header.substr(0, header.rfind(",stop_ratio_s")) + "\n";
   path = WriteTemp("column", no_ratio + row);
   EXPECT_EQ(ErrorOf(path), path +
@@ -118,6 +122,88 @@ TEST(StoppingTest, BadTablesAreRefusedWithFileAndLine) {
   path = WriteTemp("empty", "# nothing\n");
   EXPECT_EQ(ErrorOf(path), path + ": empty stopping table (no header)");
   EXPECT_NE(ErrorOf("/nonexistent/table.csv").find("ssm.stopping_table: "), std::string::npos);
+}
+
+// the columns of the row above in order, with the bound of each numeric column (hand-checked
+// against docs/ssm.md): payload, mass_kg, extension, axis, speed_share, t_stop_s, tcp_speed,
+// worst_speed, stop_time_s, tcp_distance, worst_distance, worst_point, stop_ratio_s
+struct Bound {
+  int column;
+  const char* name;
+  const char* range;  // as the error names it: "[lo, hi] unit"
+  const char* why;
+};
+constexpr Bound kBounds[] = {
+    {1, "mass_kg", "[0, 12.5] kg", "at most the arm's rated payload, as process.*_mass"},
+    {4, "speed_share", "[0, 1]", "a share of the axis's speed limit"},
+    {5, "t_stop_s", "[0.02, 2] s", "the range of ssm.t_stop, which the table must match"},
+    {6, "tcp_speed", "[0, 20] m/s",
+     "faster than any point of the arm moves with the rail and every joint at their highest "
+     "speed limits"},
+    {7, "worst_speed", "[0, 20] m/s",
+     "faster than any point of the arm moves with the rail and every joint at their highest "
+     "speed limits"},
+    {8, "stop_time_s", "[0, 10] s",
+     "no protective stop of an arm takes longer; the twin's loaded arm stops in 1.2 s"},
+    {9, "tcp_distance", "[0, 10] m", "farther than the arm reaches along its whole rail"},
+    {10, "worst_distance", "[0, 10] m", "farther than the arm reaches along its whole rail"},
+    {12, "stop_ratio_s", "[0, 10] s per m/s",
+     "a point that slows down covers less than its onset speed times the longest stop"},
+};
+
+// the CSV row "box,1.5,long,elbow,1,0.25,1,1,0.3,0.1,0.1,tcp,0.2" with `column` set to `value`
+std::string RowWith(int column, const std::string& value) {
+  std::vector<std::string> cells = {"box", "1.5", "long", "elbow", "1",   "0.25", "1",
+                                    "1",   "0.3", "0.1",  "0.1",   "tcp", "0.2"};
+  cells[column] = value;
+  std::string row;
+  for (size_t i = 0; i < cells.size(); ++i) row += (i ? "," : "") + cells[i];
+  return row + "\n";
+}
+
+TEST(StoppingTest, EveryNumericColumnIsBoundedAboveAndNamesItsBound) {
+  std::string csv = StoppingCsv(FullTable());
+  const std::string header = csv.substr(0, csv.find('\n') + 1);
+  for (const Bound& b : kBounds) {
+    const std::string rule = std::string(b.range) + " (" + b.why + ")";
+    // far above: 1e308 (finite, so a >= 0 rule alone accepted it)
+    std::string path =
+        WriteTemp(std::string("huge_") + b.name, header + RowWith(b.column, "1e308"));
+    EXPECT_EQ(ErrorOf(path), path + ":2: column '" + b.name + "': 1e308 is not in " + rule);
+    // below
+    path = WriteTemp(std::string("below_") + b.name, header + RowWith(b.column, "-1"));
+    EXPECT_EQ(ErrorOf(path), path + ":2: column '" + b.name + "': -1 is not in " + rule);
+    // not a number, and not finite
+    for (const char* bad : {"fast", "inf", "nan", "1.0x"}) {
+      path = WriteTemp(std::string("nan_") + b.name, header + RowWith(b.column, bad));
+      EXPECT_EQ(ErrorOf(path), path + ":2: column '" + b.name + "': '" + bad +
+                                   "' is not a number (expected one in " + rule + ")");
+    }
+    // the upper bound itself is accepted
+    const std::string range = b.range;
+    const std::string hi =
+        range.substr(range.find(", ") + 2, range.find(']') - range.find(", ") - 2);
+    path = WriteTemp(std::string("edge_") + b.name, header + RowWith(b.column, hi));
+    EXPECT_EQ(ErrorOf(path), "") << b.name << " = " << hi;
+  }
+}
+
+TEST(StoppingTest, ANulByteInACellIsEscapedAndTheRuleKept) {
+  std::string csv = StoppingCsv(FullTable());
+  const std::string header = csv.substr(0, csv.find('\n') + 1);
+  const std::string path = WriteTemp("nul", header + RowWith(12, std::string("0.2\0tail", 8)));
+  const std::string m = ErrorOf(path);
+  EXPECT_EQ(m.find('\0'), std::string::npos);
+  EXPECT_EQ(m, path +
+                   ":2: column 'stop_ratio_s': '0.2\\x00tail' is not a number (expected one in "
+                   "[0, 10] s per m/s (a point that slows down covers less than its onset "
+                   "speed times the longest stop))");
+  // in a payload name and in the header too
+  const std::string named =
+      WriteTemp("nul_payload", header + std::string("b\0x", 3) + RowWith(0, ""));
+  EXPECT_NE(ErrorOf(named).find("unknown payload 'b\\x00x"), std::string::npos) << ErrorOf(named);
+  const std::string column = WriteTemp("nul_header", std::string("pay\0load\n", 9));
+  EXPECT_EQ(ErrorOf(column), column + ":1: unknown column 'pay\\x00load'");
 }
 
 }  // namespace

@@ -36,5 +36,21 @@ TEST(TextTest, LongTextKeepsItsStartAndEnd) {
   EXPECT_EQ(PrintableLine(cut, 100000), cut);  // still valid UTF-8: nothing escaped
 }
 
+TEST(TextTest, EscapingTwiceChangesNothing) {
+  // readers escape the values they echo into an error, and the apps escape the whole line again:
+  // the second pass must keep the first's \xNN as they are, and no pass leaves a NUL behind
+  std::string bytes;
+  for (int c = 0; c < 256; ++c) bytes += static_cast<char>(c);
+  const std::string once = PrintableLine(bytes, 100000);
+  EXPECT_EQ(once.find('\0'), std::string::npos);
+  EXPECT_EQ(PrintableLine(once, 100000), once);
+  EXPECT_EQ(PrintableLine(PrintableLine(std::string("0.5\0junk", 8))), "0.5\\x00junk");
+  // and a cut value keeps its end, so that the rule after it is not lost
+  const std::string cut = PrintableLine("1" + std::string(5000, '\0') + "end", 200);
+  EXPECT_LE(cut.size(), 200u);
+  EXPECT_EQ(cut.substr(cut.size() - 3), "end");
+  EXPECT_EQ(PrintableLine(cut, 1000), cut);
+}
+
 }  // namespace
 }  // namespace hrc

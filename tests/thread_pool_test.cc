@@ -1,11 +1,16 @@
 #include "hrc/base/thread_pool.h"
 
 #include <gtest/gtest.h>
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -21,15 +26,59 @@ struct JobError : std::runtime_error {
   int index;
 };
 
-// waits until `count` reaches `target` (or a generous timeout, so a broken pool fails instead
-// of hanging); returns whether it was reached
-bool WaitFor(const std::atomic<int>& count, int target) {
+// waits until `ready()` holds (or a generous timeout, so a broken pool fails instead of
+// hanging); returns whether it held
+template <typename Ready>
+bool WaitUntil(const Ready& ready) {
   auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (count.load() < target) {
+  while (!ready()) {
     if (std::chrono::steady_clock::now() > deadline) return false;
     std::this_thread::yield();
   }
   return true;
+}
+
+// waits until `count` reaches `target`; returns whether it did
+bool WaitFor(const std::atomic<int>& count, int target) {
+  return WaitUntil([&] { return count.load() >= target; });
+}
+
+// the kernel's id of the calling thread
+pid_t ThreadId() { return static_cast<pid_t>(syscall(SYS_gettid)); }
+
+// runs one loop of size() jobs that each wait until all have started, so that every thread of
+// `pool` runs one; returns the kernel ids of its workers 1 .. size() - 1 (worker 0 is the caller)
+std::vector<pid_t> WorkerThreadIds(ThreadPool* pool) {
+  std::vector<pid_t> ids(pool->size(), 0);
+  std::atomic<int> started{0};
+  pool->ParallelFor(pool->size(), [&](int, int worker) {
+    started.fetch_add(1);
+    if (WaitFor(started, pool->size())) ids[worker] = ThreadId();
+  });
+  ids.erase(ids.begin());
+  return ids;
+}
+
+// whether thread `id` of this process is blocked on a condition variable: asleep in a futex
+// FUTEX_WAIT_BITSET call, which std::condition_variable::wait becomes on Linux (a contended mutex
+// sleeps in a plain FUTEX_WAIT, a spinning thread is in no call), as /proc/self/task/ID/syscall
+// shows: the call's number and its arguments (the futex's address, its operation, ...)
+bool BlockedOnConditionVariable(pid_t id) {
+  std::ifstream in("/proc/self/task/" + std::to_string(id) + "/syscall");
+  long number = -1;
+  std::string address, operation;
+  if (!(in >> number >> address >> operation) || number != SYS_futex) return false;
+  return (std::stol(operation, nullptr, 16) & FUTEX_CMD_MASK) == FUTEX_WAIT_BITSET;
+}
+
+// whether every thread of `ids` is blocked on a condition variable
+bool AllBlocked(const std::vector<pid_t>& ids) {
+  return std::all_of(ids.begin(), ids.end(), BlockedOnConditionVariable);
+}
+
+// whether thread `id` of this process still exists
+bool ThreadExists(pid_t id) {
+  return std::filesystem::exists("/proc/self/task/" + std::to_string(id));
 }
 
 TEST(ThreadPoolTest, SizeCountsTheCallingThread) {
@@ -134,19 +183,30 @@ TEST(ThreadPoolTest, TheLowestThrowingIndexWins) {
     ThreadPool pool(threads);
     for (int repeat = 0; repeat < 20; ++repeat) {
       std::vector<std::atomic<int>> runs(200);
+      // the first time on several threads, the lowest thrower throws only after a higher index
+      // has thrown (another thread claims 18 while 17 runs); later, all throw at once
+      const bool higher_first = repeat == 0 && threads > 1;
+      std::atomic<bool> higher_thrown{false};
       try {
         pool.ParallelFor(200, [&](int i, int) {
           runs[i].fetch_add(1);
-          // the lowest thrower is slow, the others throw at once
           if (i == 17) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(repeat == 0 ? 20 : 0));
+            if (higher_first) {
+              EXPECT_TRUE(WaitUntil([&] { return higher_thrown.load(); })) << threads;
+            }
             throw JobError(i);
           }
-          if (i == 18 || i == 42 || i == 199) throw JobError(i);
+          if (i == 18 || i == 42 || i == 199) {
+            higher_thrown.store(true);
+            throw JobError(i);
+          }
         });
         ADD_FAILURE() << "no exception reached the caller";
       } catch (const JobError& e) {
         EXPECT_EQ(e.index, 17) << threads << " threads";
+      }
+      if (higher_first) {
+        EXPECT_TRUE(higher_thrown.load());
       }
       // as in a sequential loop, every index below the thrower has run, once
       for (int i = 0; i <= 17; ++i) EXPECT_EQ(runs[i].load(), 1) << i;
@@ -230,14 +290,40 @@ TEST(ThreadPoolTest, DestructionWithIdleWorkersIsClean) {
     pool.ParallelFor(8, [&](int, int) { count.fetch_add(1); });
     EXPECT_EQ(count.load(), 8);
   }
-  // used, then destroyed after the workers blocked on their condition variable
-  ThreadPool pool(4);
-  std::atomic<int> count{0};
-  pool.ParallelFor(8, [&](int, int) { count.fetch_add(1); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  pool.ParallelFor(8, [&](int, int) { count.fetch_add(1); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  EXPECT_EQ(count.load(), 16);
+  // used, then destroyed after the workers blocked on their condition variable: a loop on
+  // every thread gives the workers' ids, then the idle workers spin a while and block
+  std::vector<pid_t> workers;
+  {
+    ThreadPool pool(4);
+    workers = WorkerThreadIds(&pool);
+    ASSERT_EQ(workers.size(), 3u);
+    ASSERT_EQ(std::count(workers.begin(), workers.end(), 0), 0) << "jobs did not run concurrently";
+    ASSERT_TRUE(WaitUntil([&] { return AllBlocked(workers); }))
+        << "the idle workers never blocked on their condition variable";
+    // a loop wakes the blocked workers: the same threads run it, each one job, and while they
+    // run it none is blocked (the observable tells the two states apart)
+    EXPECT_EQ(WorkerThreadIds(&pool), workers);
+    std::atomic<int> started{0};
+    std::atomic<bool> release{false};
+    std::atomic<int> blocked_while_running{-1};
+    pool.ParallelFor(4, [&](int, int worker) {
+      started.fetch_add(1);
+      if (worker == 0) {
+        if (WaitFor(started, 4)) {
+          blocked_while_running = static_cast<int>(
+              std::count_if(workers.begin(), workers.end(), BlockedOnConditionVariable));
+        }
+        release.store(true);
+      } else {
+        WaitUntil([&] { return release.load(); });
+      }
+    });
+    EXPECT_EQ(blocked_while_running.load(), 0);
+    ASSERT_TRUE(WaitUntil([&] { return AllBlocked(workers); }));
+    for (pid_t id : workers) EXPECT_TRUE(ThreadExists(id)) << id;
+  }
+  // the destructor woke and joined them (a hang fails by the test's timeout)
+  for (pid_t id : workers) EXPECT_FALSE(ThreadExists(id)) << id;
 }
 
 }  // namespace

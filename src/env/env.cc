@@ -457,4 +457,10 @@ StepResult Env::Step(int action) {
   return r;
 }
 
+void CheckEnvironment(const Config& config) {
+  auto cell = CellModel::Load(config.env.mjcf);
+  auto planner = std::make_shared<const Planner>(cell, config.robot);
+  Env env(cell, planner, config);
+}
+
 }  // namespace hrc

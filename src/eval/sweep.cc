@@ -93,6 +93,14 @@ Config ApplyPoint(const Config& base, const SweepPoint& point) {
   return c;
 }
 
+void CheckSweep(const Config& base, const std::vector<SweepPoint>& grid) {
+  auto cell = CellModel::Load(base.env.mjcf);
+  for (const SweepPoint& point : grid) {
+    const Config c = ApplyPoint(base, point);
+    Env env(cell, std::make_shared<const Planner>(cell, c.robot), c);
+  }
+}
+
 std::vector<SweepRow> RunSweep(const Config& base, const std::vector<SweepPolicy>& policies,
                                const std::vector<SweepPoint>& grid, int episodes, uint64_t seed,
                                int threads, const std::function<void(int, int)>& progress) {

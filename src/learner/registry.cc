@@ -73,9 +73,16 @@ PolicyFactory ResolvePolicy(const std::string& name, const Config& config,
                         "'; a planner's base must act alone: a baseline (random, greedy, "
                         "proactive-rule) or a checkpoint file or run folder");
     }
+    const RolloutFuture future = p->future;
+    if (future == RolloutFuture::kBelief && config.perception.mode != PerceptionMode::kTracked) {
+      throw ConfigError(what + " '" + name +
+                        "': plans on the goal filter's belief, which runs only with "
+                        "perception.mode=tracked (this config: " +
+                        PerceptionModeName(config.perception.mode) +
+                        "); set perception.mode=tracked or choose another planner");
+    }
     PolicyFactory base_factory = ResolvePolicy(config.planner.base, config, "planner.base");
     PlannerConfig planner = config.planner;
-    const RolloutFuture future = p->future;
     if (future == RolloutFuture::kExact) planner.copies = 1;  // exact copies are all alike
     const int depth = p->tree ? planner.tree_depth : 1;
     return [planner, base_factory, future, depth] {

@@ -89,11 +89,27 @@ bool IsRunFile(const std::string& name) {
   static const char* kFiles[] = {"config.yaml",   "run.yaml",           "run.txt",
                                  "metrics.csv",   "checkpoint.pt",      "eval.md",
                                  "imitation.csv", "learning_curves.png"};
-  for (const char* f : kFiles) {
-    if (name == f || name == std::string(f) + ".tmp") return true;
+  // a file's temporary forms: being written (.tmp), drawn (.part) or kept while a set of files
+  // is replaced (.tmp.old), left by a killed run
+  std::string base = name;
+  for (const char* suffix : {".old", ".part", ".tmp"}) {
+    const size_t n = std::strlen(suffix);
+    if (base.size() > n && base.compare(base.size() - n, n, suffix) == 0) {
+      base.resize(base.size() - n);
+    }
   }
-  return name.rfind("eval.", 0) == 0 && name.size() > 10 &&
-         name.compare(name.size() - 5, 5, ".json") == 0;
+  for (const char* f : kFiles) {
+    if (base == f) return true;
+  }
+  return base.rfind("eval.", 0) == 0 && base.size() > 10 &&
+         base.compare(base.size() - 5, 5, ".json") == 0;
+}
+
+// whether the run files `names` of a folder hold a run to resume: a checkpoint, or the config and
+// run file of a run that stopped before its first checkpoint (it starts again from them)
+bool Resumable(const std::vector<std::string>& names) {
+  auto has = [&](const char* f) { return std::find(names.begin(), names.end(), f) != names.end(); };
+  return has("checkpoint.pt") || (has("config.yaml") && has("run.yaml"));
 }
 
 // what a checkpoint stores of the run beside the learner: everything a resume needs to continue
@@ -224,29 +240,47 @@ std::string RunYaml(int envs, uint64_t seed, int world) {
   return yaml;
 }
 
+// the files of folder `dir` (none if it is missing), the run files first (`run_files`), sorted
+void FilesIn(const fs::path& dir, std::vector<std::string>* run_files,
+             std::vector<std::string>* other_files) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name == ".lock") continue;
+    (IsRunFile(name) ? run_files : other_files)->push_back(name);
+  }
+  std::sort(run_files->begin(), run_files->end());
+  std::sort(other_files->begin(), other_files->end());
+}
+
+// `names` as a short list for a message
+std::string List(const std::vector<std::string>& names) {
+  std::string s;
+  for (size_t i = 0; i < names.size() && i < 4; ++i) s += (i ? ", " : "") + names[i];
+  return s + (names.size() > 4 ? ", ..." : "");
+}
+
 // prepares a new run folder: refuses one that holds another run unless `force`, and refuses a
 // folder that is not a run folder at all
 void PrepareNewRunFolder(const fs::path& dir, bool force) {
   std::vector<std::string> run_files, other_files;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
-    if (name == ".lock") continue;
-    (IsRunFile(name) ? run_files : other_files).push_back(name);
-  }
-  auto list = [](const std::vector<std::string>& names) {
-    std::string s;
-    for (size_t i = 0; i < names.size() && i < 4; ++i) s += (i ? ", " : "") + names[i];
-    return s + (names.size() > 4 ? ", ..." : "");
-  };
+  FilesIn(dir, &run_files, &other_files);
   if (!other_files.empty()) {
     throw RunFolderError("--out " + dir.string() + ": exists and is not a run folder (holds " +
-                         list(other_files) + "); choose a new or empty folder");
+                         List(other_files) + "); choose a new or empty folder");
   }
   if (run_files.empty()) return;
-  if (!force) {
-    throw RunFolderError("--out " + dir.string() + ": holds a run already (" + list(run_files) +
+  if (!force && Resumable(run_files)) {
+    throw RunFolderError("--out " + dir.string() + ": holds a run already (" + List(run_files) +
                          "); continue it with --resume " + dir.string() +
                          ", or replace it with --force");
+  }
+  if (!force) {
+    throw RunFolderError("--out " + dir.string() + ": holds the files of a run that cannot be " +
+                         "resumed (" + List(run_files) +
+                         ": no checkpoint.pt, nor config.yaml with run.yaml); replace them with "
+                         "--force");
   }
   for (const std::string& name : run_files) fs::remove(dir / name);
 }
@@ -280,34 +314,81 @@ struct RunFolder {
   bool leader() const { return rank == 0; }
 };
 
+// parses a run file as RunYaml writes it into `run` (envs, seed, world); false if it is none
+bool ParseRunYaml(const std::string& yaml, RunState* run) {
+  std::istringstream in(yaml);
+  long long envs = 0, world = 1;
+  unsigned long long seed = 0;
+  bool has_seed = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    if (std::sscanf(line.c_str(), "envs: %lld", &envs) == 1) continue;
+    if (std::sscanf(line.c_str(), "seed: %llu", &seed) == 1) {
+      has_seed = true;
+      continue;
+    }
+    if (std::sscanf(line.c_str(), "ranks: %lld", &world) == 1) continue;
+    return false;
+  }
+  if (!has_seed || envs < 1 || envs > 4096 || world < 1 || world > 4096) return false;
+  run->envs = static_cast<int>(envs);
+  run->seed = seed;
+  run->world = static_cast<int>(world);
+  return yaml == RunYaml(run->envs, run->seed, run->world);
+}
+
 // on the leader: checks the run folder of a resumed run (its checkpoint, config and run file, the
-// world size) and locks it; returns the run as the checkpoint recorded it, with --steps applied
+// world size) and locks it; returns the run as the checkpoint recorded it (without a checkpoint:
+// as config.yaml and run.yaml record its start, without metrics), with --steps applied
 RunState CheckResumedFolder(const RunFolder& f, long steps, TrainResult* result) {
-  // a resumed run keeps the config, environments and seed it was started with
-  if (KindOfPath(f.ckpt.string()) == PathKind::kMissing) {
-    throw CheckpointError(f.ckpt.string() + ": no checkpoint to resume from");
+  // a resumed run keeps the config, environments and seed it was started with; a run that
+  // stopped before its first checkpoint (a full disk, a kill) starts again from them
+  const std::string config_file = (f.dir / "config.yaml").string();
+  const std::string run_file = (f.dir / "run.yaml").string();
+  const bool checkpoint = KindOfPath(f.ckpt.string()) != PathKind::kMissing;
+  if (!checkpoint && (KindOfPath(config_file) == PathKind::kMissing ||
+                      KindOfPath(run_file) == PathKind::kMissing)) {
+    std::vector<std::string> run_files, other_files;
+    FilesIn(f.dir, &run_files, &other_files);
+    throw CheckpointError(
+        "--resume " + f.dir.string() +
+        ": no run to resume (no checkpoint.pt, nor the config.yaml and run.yaml of a run that "
+        "stopped before its first checkpoint); " +
+        (run_files.empty() ? "start one with --out " + f.dir.string()
+                           : "it holds " + List(run_files) + ": start the run anew with --out " +
+                                 f.dir.string() + " --force"));
   }
   result->lock =
       std::make_shared<FileLock>((f.dir / ".lock").string(), "run folder " + f.dir.string());
-  RunState run = RunStateFromBytes(f.ckpt.string(), ReadCheckpointRunState(f.ckpt.string()));
   Config trained;
-  ApplyYaml(run.config_yaml, f.ckpt.string() + " (its config)", &trained);
-  const std::string config_file = (f.dir / "config.yaml").string();
-  CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
+  RunState run;
+  if (checkpoint) {
+    run = RunStateFromBytes(f.ckpt.string(), ReadCheckpointRunState(f.ckpt.string()));
+    ApplyYaml(run.config_yaml, f.ckpt.string() + " (its config)", &trained);
+    CheckSameConfig(config_file, LoadConfig(config_file, {}), trained);
+  }
   std::string run_yaml;
   try {
-    run_yaml = ReadFile((f.dir / "run.yaml").string(), "run file");
+    run_yaml = ReadFile(run_file, "run file");
   } catch (const IoError& e) {
     throw RunFolderError(e.what());  // a run folder without its run file is bad input
   }
-  if (run_yaml != RunYaml(run.envs, run.seed, run.world)) {
+  if (!checkpoint) {
+    // no metrics: the run starts from its first update (Train tells it by them)
+    trained = LoadConfig(config_file, {});
+    if (!ParseRunYaml(run_yaml, &run)) {
+      throw RunFolderError(run_file + ": not a run file of hrc_train (envs, seed, ranks); start " +
+                           "the run anew with --out " + f.dir.string() + " --force");
+    }
+  }
+  if (checkpoint && run_yaml != RunYaml(run.envs, run.seed, run.world)) {
     throw RunFolderError((f.dir / "run.yaml").string() + ": differs from the checkpoint's envs " +
                          std::to_string(run.envs) + ", seed " + std::to_string(run.seed) +
                          "; a run resumes as it started");
   }
   if (run.world != f.world) {
-    throw RunFolderError(f.ckpt.string() + ": the run was trained on " + std::to_string(run.world) +
-                         " rank(s) of " + std::to_string(run.envs) +
+    throw RunFolderError((checkpoint ? f.ckpt.string() : run_file) + ": the run was trained on " +
+                         std::to_string(run.world) + " rank(s) of " + std::to_string(run.envs) +
                          " environments and resumes only on " + std::to_string(run.world) +
                          " (this launch has " + std::to_string(f.world) +
                          "); start it with WORLD_SIZE=" + std::to_string(run.world) +
@@ -316,13 +397,31 @@ RunState CheckResumedFolder(const RunFolder& f, long steps, TrainResult* result)
   if (steps > 0) trained.learner.total_steps = steps;
   CheckStepBudget(trained.learner.total_steps, trained.learner.n_steps, run.envs, run.world);
   run.config_yaml = ToYaml(trained);
+  if (!checkpoint) {
+    std::fprintf(stderr,
+                 "note: %s holds no checkpoint (the run stopped before its first one); it "
+                 "starts again from its config.yaml and run.yaml\n",
+                 f.dir.c_str());
+  }
   return run;
+}
+
+// on every rank of a new run, before its folder is made: refuses what the config and the launch
+// decide (the step budget, the minibatch split, the cell, stopping table and trace)
+void CheckNewRun(const TrainOptions& o, int world) {
+  const LearnerConfig& lc = o.config.learner;
+  CheckStepBudget(lc.total_steps, lc.n_steps, o.envs, world);
+  if (world > 1 && lc.batch_size % world != 0) {
+    throw ConfigError("config: key 'learner.batch_size' (" + std::to_string(lc.batch_size) +
+                      ") must be a multiple of the world size " + std::to_string(world) +
+                      " (each rank takes an equal share of every minibatch)");
+  }
+  CheckEnvironment(o.config);
 }
 
 // on the leader: creates (or, with `force`, takes over) the folder of a new run and locks it;
 // returns the run `o` starts
 RunState PrepareNewFolder(const RunFolder& f, const TrainOptions& o, TrainResult* result) {
-  CheckStepBudget(o.config.learner.total_steps, o.config.learner.n_steps, o.envs, f.world);
   std::error_code ec;
   fs::create_directories(f.dir, ec);
   if (ec || !fs::is_directory(f.dir)) {
@@ -466,10 +565,13 @@ std::vector<EvalResult> EvaluateRun(const RunFolder& f, const Config& config) {
   for (std::string name : {"greedy", "proactive-rule"}) {
     out.push_back(Evaluate(config, name, ResolvePolicy(name, config), episodes, seed, 0));
   }
-  WriteFileAtomic((f.dir / "eval.md").string(), MarkdownTable(out));
+  // eval.md marks a complete run: it never stands without the JSON files beside it
+  OutputSet files;
+  files.Write((f.dir / "eval.md").string(), MarkdownTable(out));
   for (const EvalResult& r : out) {
-    WriteFileAtomic((f.dir / ("eval." + r.policy + ".json")).string(), ToJson(r));
+    files.Write((f.dir / ("eval." + r.policy + ".json")).string(), ToJson(r));
   }
+  files.Commit();
   return out;
 }
 
@@ -490,6 +592,8 @@ TrainResult Train(const TrainOptions& options) {
   result.run_dir = f.dir.string();
   if (o.steps > 0) o.config.learner.total_steps = o.steps;
 
+  // what the config and the launch decide is refused before the run folder is made
+  if (!o.resume) CheckNewRun(o, f.world);
   // the run every rank runs: prepared (or checked, resumed) by the leader, sent to the others
   auto prepare = [&] {
     return ToBytes(o.resume ? CheckResumedFolder(f, o.steps, &result)
@@ -498,6 +602,9 @@ TrainResult Train(const TrainOptions& options) {
   const RunState leaders =
       RunStateFromBytes(f.ckpt.string(), group ? FromRankZero(*group, prepare) : prepare());
   if (!o.resume && !f.leader()) CheckSameRunAsLeader(o, leaders, f.rank);
+  // a resumed run that stopped before its first checkpoint (its run state has no metrics) starts
+  // again from its first update, as it started
+  const bool from_start = o.resume && leaders.metrics.empty();
   std::string metrics = MetricsHeader();
   std::deque<EpisodeStats> recent;  // the last 100 episodes, for the metrics
   if (o.resume) {
@@ -506,8 +613,16 @@ TrainResult Train(const TrainOptions& options) {
     o.config = trained;
     o.envs = leaders.envs;
     o.seed = leaders.seed;
-    metrics = ResumedMetrics(leaders.metrics);
+    if (!from_start) metrics = ResumedMetrics(leaders.metrics);
     recent.assign(leaders.window.begin(), leaders.window.end());
+  }
+  if (from_start && o.config.learner.imitation_rounds > 0 && !o.teacher) {
+    try {
+      o.teacher = ResolvePolicy(o.config.learner.imitation_teacher, o.config,
+                                "config: key 'learner.imitation_teacher':");
+    } catch (const PolicyNameError& e) {
+      throw ConfigError(e.what());
+    }
   }
   const Config& config = o.config;
   const LearnerConfig& lc = config.learner;
@@ -524,16 +639,20 @@ TrainResult Train(const TrainOptions& options) {
   const long per_update = long(lc.n_steps) * o.envs * f.world;
   const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
   int update = 0;
-  if (o.resume) {
+  if (o.resume && !from_start) {
     update = ResumeTrainer(f, o, metrics, total_updates, per_update, &trainer, &env);
   } else {
     env.Reset();
   }
-  // the whole run configuration, including the step budget, as resume will use it
+  // the whole run configuration, including the step budget, as resume will use it: the three
+  // files are replaced together, so that a run folder never holds a config of one run and the
+  // run file of another
   if (f.leader()) {
-    WriteFileAtomic((f.dir / "config.yaml").string(), ToYaml(config));
-    WriteFileAtomic((f.dir / "run.yaml").string(), RunYaml(o.envs, o.seed, f.world));
-    WriteFileAtomic((f.dir / "metrics.csv").string(), metrics);
+    OutputSet start;
+    start.Write((f.dir / "config.yaml").string(), ToYaml(config));
+    start.Write((f.dir / "run.yaml").string(), RunYaml(o.envs, o.seed, f.world));
+    start.Write((f.dir / "metrics.csv").string(), metrics);
+    start.Commit();
   }
   RunState run;
   run.envs = o.envs;
@@ -546,7 +665,7 @@ TrainResult Train(const TrainOptions& options) {
     if (lc.intent_curriculum_steps <= 0) return 0.0;
     return std::max(0.0, 1.0 - double(steps) / double(lc.intent_curriculum_steps));
   };
-  if (!o.resume && lc.imitation_rounds > 0) {
+  if ((!o.resume || from_start) && lc.imitation_rounds > 0) {
     env.SetTruthShare(truth_share(0));
     result.imitation_s = RunImitation(f, o, group, &trainer, &env);
     // the imitated policy is a checkpoint of its own: a run may stop here (total_steps 0)

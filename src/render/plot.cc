@@ -21,12 +21,15 @@ std::string Quote(const std::string& s) {
   return q + "'";
 }
 
+// the format the calling thread's plots draw (ScopedPlotFormat)
+thread_local PlotFormat current_format = PlotFormat::kPng;
+
 // the terminal, output and colours every plot shares; gnuplot draws into OUTPUT.part, which
 // RunGnuplot moves into place only when the plot succeeded
 std::string Header(const std::string& output, int width, int height) {
   std::ostringstream s;
-  s << "set terminal pngcairo noenhanced size " << width << "," << height
-    << " font 'DejaVu Sans,11'\n"
+  s << "set terminal " << (current_format == PlotFormat::kSvg ? "svg" : "pngcairo")
+    << " noenhanced size " << width << "," << height << " font 'DejaVu Sans,11'\n"
     << "set output " << Quote(output + ".part") << "\n"
     << "set grid lc rgb '#d8d8d8'\n"
     << "set border lc rgb '#404040'\n";
@@ -104,6 +107,12 @@ std::string Segments(const Timeline& tl, Value value, Shade shade) {
 }  // namespace
 
 bool GnuplotAvailable() { return ProgramInPath("gnuplot"); }
+
+ScopedPlotFormat::ScopedPlotFormat(PlotFormat format) : previous_(current_format) {
+  current_format = format;
+}
+
+ScopedPlotFormat::~ScopedPlotFormat() { current_format = previous_; }
 
 void RunGnuplot(const std::string& script, const std::string& png) {
   std::filesystem::path parent = std::filesystem::path(png).parent_path();

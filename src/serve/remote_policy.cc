@@ -5,15 +5,76 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "hrc/base/config.h"
+#include "hrc/base/text.h"
 #include "hrc/env/observation.h"
 #include "hrc/serve/cell_state.h"
 #include "hrc/serve/track_session.h"
 
 namespace hrc {
 namespace {
+
+// the server a --remote URL names
+struct Endpoint {
+  std::string host;  // a name, an IPv4 address or an IPv6 address (without its brackets)
+  int port = 0;
+};
+
+// parses `url` of the form http://HOST:PORT (one trailing '/' allowed); throws ConfigError
+// naming the URL, the expected form and what is wrong with it
+Endpoint ParseUrl(const std::string& url) {
+  auto refuse = [&](const std::string& problem) {
+    throw ConfigError("--remote '" + PrintableLine(url, 200) +
+                      "': expected a URL of the form http://HOST:PORT (" + problem + ")");
+  };
+  const std::string scheme = "http://";
+  const size_t sep = url.find("://");
+  if (sep == std::string::npos) refuse("no scheme: it starts with http://");
+  if (url.compare(0, sep, "http") != 0) {
+    refuse("scheme '" + PrintableLine(url.substr(0, sep), 40) + "': hrc_serve speaks plain http");
+  }
+  std::string rest = url.substr(scheme.size());
+  if (!rest.empty() && rest.back() == '/') rest.pop_back();
+  Endpoint e;
+  size_t colon;
+  if (!rest.empty() && rest[0] == '[') {
+    // [IPv6]:PORT
+    const size_t close = rest.find(']');
+    if (close == std::string::npos) refuse("an IPv6 host without its closing ']'");
+    e.host = rest.substr(1, close - 1);
+    if (e.host.empty() ||
+        e.host.find_first_not_of("0123456789abcdefABCDEF:.") != std::string::npos) {
+      refuse("'" + PrintableLine(e.host, 80) + "' is not an IPv6 address");
+    }
+    colon = close + 1;
+    if (colon >= rest.size() || rest[colon] != ':') refuse("no :PORT after the host");
+  } else {
+    colon = rest.find(':');
+    if (colon == std::string::npos) refuse("no :PORT after the host");
+    e.host = rest.substr(0, colon);
+    if (e.host.empty()) refuse("no host");
+    // a name or an IPv4 address: letters, digits, '-' and '.', starting with a letter or digit
+    if (!std::isalnum(static_cast<unsigned char>(e.host[0])) ||
+        e.host.find_first_not_of(
+            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-.") !=
+            std::string::npos) {
+      refuse("host '" + PrintableLine(e.host, 80) +
+             "' is not a name or an address (letters, digits, '-' and '.')");
+    }
+  }
+  const std::string port = rest.substr(colon + 1);
+  if (port.empty() || port.size() > 5 ||
+      port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) < 1 ||
+      std::stoi(port) > 65535) {
+    refuse("port '" + PrintableLine(port, 40) + "' is not an integer in [1, 65535]");
+  }
+  e.port = std::stoi(port);
+  return e;
+}
 
 // the ticks a /v1/track request carries at most (a long step streams several requests)
 constexpr int kTicksPerRequest = 500;
@@ -22,8 +83,8 @@ constexpr size_t kMaxRequestBytes = 48 * 1024;
 
 class RemotePolicy : public Policy {
  public:
-  RemotePolicy(const std::string& url, const std::string& token)
-      : url_(url), client_(url), session_(SessionName()) {
+  RemotePolicy(const std::string& url, const Endpoint& at, const std::string& token)
+      : url_(url), client_(at.host, at.port), session_(SessionName()) {
     client_.set_keep_alive(true);
     client_.set_tcp_nodelay(true);  // no Nagle delay between a request's header and body
     client_.set_read_timeout(30, 0);
@@ -155,7 +216,8 @@ class RemotePolicy : public Policy {
 }  // namespace
 
 PolicyFactory RemotePolicyFactory(const std::string& url, const std::string& token) {
-  return [url, token] { return std::make_unique<RemotePolicy>(url, token); };
+  const Endpoint at = ParseUrl(url);  // a malformed URL is refused before any work
+  return [url, at, token] { return std::make_unique<RemotePolicy>(url, at, token); };
 }
 
 }  // namespace hrc

@@ -12,6 +12,16 @@
 namespace hrc {
 namespace {
 
+// the latest time a row may have (s): the longest episode the config allows (env.time_limit_min
+// at most 600 min); a later row is never replayed
+constexpr double kMaxTraceTime = 36000;
+// the fastest a human may move between two rows (m/s): faster than any human has run (the
+// sprint record peaks near 12.4 m/s); a faster pair is a tracker's glitch, not a human
+constexpr double kMaxTraceSpeed = 12.5;
+
+// a cell as an error line echoes it: escaped (a NUL byte would cut the line) and bounded
+std::string Echo(const std::string& cell) { return PrintableLine(cell, 200); }
+
 int NearestZone(const CellLayout& layout, const Point2& p, double* distance) {
   int best = 0;
   double best_d = 1e18;
@@ -50,7 +60,9 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
                    : cells[i] == "y"    ? &col_y
                    : cells[i] == "task" ? &col_task
                                         : nullptr;
-        if (!col) fail("unknown column '" + cells[i] + "' (expected t, x, y and optionally task)");
+        if (!col) {
+          fail("unknown column '" + Echo(cells[i]) + "' (expected t, x, y and optionally task)");
+        }
         if (*col >= 0) fail("column '" + cells[i] + "' given twice");
         *col = static_cast<int>(i);
       }
@@ -71,11 +83,17 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
         if (used == c.size() && std::isfinite(v)) return v;
       } catch (...) {
       }
-      fail(std::string(name) + " is not a finite number ('" + c + "')");
+      fail(std::string(name) + " is not a finite number ('" + Echo(c) + "')");
       return 0.0;
     };
     const double t = number(col_t, "t"), x = number(col_x, "x"), y = number(col_y, "y");
-    if (t < 0) fail("t " + cells[col_t] + " is negative (seconds from the episode's start)");
+    if (t < 0) fail("t " + Echo(cells[col_t]) + " is negative (seconds from the episode's start)");
+    if (t > kMaxTraceTime) {
+      std::ostringstream m;
+      m << "t " << t << " is not in [0, " << kMaxTraceTime
+        << "] s (after the longest episode, env.time_limit_min at most 600)";
+      fail(m.str());
+    }
     if (!trace->t_.empty() && !(t > trace->t_.back())) {
       std::ostringstream m;
       m << "t " << t << " is not after the previous row's " << trace->t_.back();
@@ -89,6 +107,16 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
         << layout.floor_max[1] << "]";
       fail(m.str());
     }
+    if (!trace->t_.empty()) {
+      const Point2& a = trace->p_.back();
+      const double speed = std::hypot(x - a[0], y - a[1]) / (t - trace->t_.back());
+      if (!(speed <= kMaxTraceSpeed)) {
+        std::ostringstream m;
+        m << "the human moves at " << speed << " m/s from the previous row's (" << a[0] << ", "
+          << a[1] << "); not in [0, " << kMaxTraceSpeed << "] m/s (faster than any human has run)";
+        fail(m.str());
+      }
+    }
     int task = kDeskWork;
     if (col_task >= 0 && !cells[col_task].empty()) {
       task = -1;
@@ -99,7 +127,7 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
         std::string names;
         for (int k = 0; k < kNumHumanTasks; ++k)
           names += (k ? ", " : "") + std::string(HumanTaskName(k));
-        fail("unknown task '" + cells[col_task] + "' (one of: " + names + ", or empty)");
+        fail("unknown task '" + Echo(cells[col_task]) + "' (one of: " + names + ", or empty)");
       }
     }
     trace->t_.push_back(t);

@@ -20,6 +20,47 @@ constexpr const char* kColumns[] = {"payload",     "mass_kg",      "extension", 
                                     "stop_ratio_s"};
 constexpr int kNumColumns = sizeof(kColumns) / sizeof(kColumns[0]);
 
+// what a numeric column accepts: [lo, hi] in its unit, and what the bounds stand for
+struct ColumnBound {
+  double lo, hi;
+  const char* unit;
+  const char* why;
+};
+// the fastest any point of the arm moves (m/s): the rail and every joint at the highest speed
+// limits the config accepts (robot.rail_vmax 3 m/s, robot.joint_vmax 3.2 rad/s on each joint of
+// a 1.3 m arm), rounded up
+constexpr double kMaxPointSpeed = 20;
+// the longest protective stop (s): the twin's arm with a 4 kg crate stops in 1.2 s
+constexpr double kMaxStopTime = 10;
+// the farthest a stopping point travels (m): the whole rail (3.4 m) and the arm's span each side
+constexpr double kMaxStopDistance = 10;
+const char* const kSpeedWhy =
+    "faster than any point of the arm moves with the rail and every joint at their highest speed "
+    "limits";
+const char* const kDistanceWhy = "farther than the arm reaches along its whole rail";
+
+// the bound of column k (kColumns order); null for a text column
+const ColumnBound* BoundOf(int k) {
+  static const ColumnBound kBounds[kNumColumns] = {
+      {},  // payload
+      {0, kMaxPayloadKg, "kg", "at most the arm's rated payload, as process.*_mass"},
+      {},  // extension
+      {},  // axis
+      {0, 1, "", "a share of the axis's speed limit"},
+      {0.02, 2, "s", "the range of ssm.t_stop, which the table must match"},
+      {0, kMaxPointSpeed, "m/s", kSpeedWhy},
+      {0, kMaxPointSpeed, "m/s", kSpeedWhy},
+      {0, kMaxStopTime, "s",
+       "no protective stop of an arm takes longer; the twin's loaded arm stops in 1.2 s"},
+      {0, kMaxStopDistance, "m", kDistanceWhy},
+      {0, kMaxStopDistance, "m", kDistanceWhy},
+      {},  // worst_point
+      {0, kMaxStopTime, "s per m/s",
+       "a point that slows down covers less than its onset speed times the longest stop"},
+  };
+  return kBounds[k].why ? &kBounds[k] : nullptr;
+}
+
 std::string Number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%.6g", v);
@@ -148,6 +189,9 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
   auto fail = [&](const std::string& what) {
     throw ConfigError(path + ":" + std::to_string(line_no) + ": " + what);
   };
+  // a cell as an error line echoes it: escaped (a NUL byte would cut the line) and at most 200
+  // bytes, keeping its start and its end, so the rule after it is never lost
+  auto echo = [](const std::string& cell) { return PrintableLine(cell, 200); };
   ForEachCsvLine(text, [&](int at, const std::vector<std::string>& cells) {
     line_no = at;
     if (columns == 0) {
@@ -155,7 +199,7 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
       for (size_t i = 0; i < cells.size(); ++i) {
         int k = 0;
         while (k < kNumColumns && cells[i] != kColumns[k]) ++k;
-        if (k == kNumColumns) fail("unknown column '" + cells[i] + "'");
+        if (k == kNumColumns) fail("unknown column '" + echo(cells[i]) + "'");
         if (col[k] >= 0) fail("column '" + cells[i] + "' given twice");
         col[k] = static_cast<int>(i);
       }
@@ -174,21 +218,40 @@ std::vector<StopMeasurement> ReadStoppingTable(const std::string& path) {
     auto text_of = [&](int k) -> const std::string& { return cells[col[k]]; };
     auto number = [&](int k) {
       const std::string& c = text_of(k);
+      const ColumnBound& b = *BoundOf(k);
+      // appended piece by piece (GCC 12 reports a false -Wrestrict on the chain of +)
+      std::string rule = "[";
+      rule += Number(b.lo);
+      rule += ", ";
+      rule += Number(b.hi);
+      rule += "]";
+      if (*b.unit) rule.append(" ").append(b.unit);
+      rule.append(" (").append(b.why).append(")");
+      double v = 0;
       try {
         size_t used = 0;
-        const double v = std::stod(c, &used);
-        if (used == c.size() && std::isfinite(v) && v >= 0) return v;
+        v = std::stod(c, &used);
+        if (used != c.size()) v = NAN;
       } catch (...) {
+        v = NAN;
       }
-      fail(std::string(kColumns[k]) + " is not a number >= 0 ('" + c + "')");
-      return 0.0;
+      if (!std::isfinite(v)) {
+        fail("column '" + std::string(kColumns[k]) + "': '" + echo(c) +
+             "' is not a number (expected one in " + rule + ")");
+      }
+      if (v < b.lo || v > b.hi) {
+        fail("column '" + std::string(kColumns[k]) + "': " + echo(c) + " is not in " + rule);
+      }
+      return v;
     };
     StopMeasurement r;
     bool known = false;
     for (Payload p : kPayloads) {
       if (text_of(0) == PayloadName(p)) r.payload = p, known = true;
     }
-    if (!known) fail("unknown payload '" + text_of(0) + "' (one of: none, piece, box, crate)");
+    if (!known) {
+      fail("unknown payload '" + echo(text_of(0)) + "' (one of: none, piece, box, crate)");
+    }
     r.mass_kg = number(1);
     r.extension = text_of(2);
     r.axis = text_of(3);

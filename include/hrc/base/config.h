@@ -237,6 +237,10 @@ struct DistributedConfig {
 // The most tracker measurements in flight at once (perception.latency_s x perception.rate_hz).
 inline constexpr int kMaxMeasurementsInFlight = 60;
 
+// The heaviest payload the arm carries, kg (process.*_mass, a stopping table's mass_kg): the
+// rated payload of the UR10e-class arm of the cell model.
+inline constexpr double kMaxPayloadKg = 12.5;
+
 // What the policy sees of the human (the SSM always uses the true human volume): the human
 // FSM's internals (oracle), a tracker and goal inference (tracked), or the published reference's
 // observation, the true position, velocity and target zone without the task (seed).

@@ -1,5 +1,6 @@
-// Files the toolkit reads and writes: atomic writes that never leave partial output, output
-// paths checked before the work starts, an exclusive lock on a run folder, and a stable checksum.
+// Files the toolkit reads and writes: atomic writes that never leave partial output, sets of
+// outputs replaced together, output paths checked before the work starts, an exclusive lock on
+// a run folder, and a stable checksum.
 #ifndef HRC_BASE_FILE_IO_H_
 #define HRC_BASE_FILE_IO_H_
 
@@ -8,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace hrc {
 
@@ -28,6 +30,49 @@ class BusyError : public std::runtime_error {
 // On any failure (e.g. a full disk) the temporary file is removed, `path` keeps its old content
 // and IoError names the file and the reason.
 void WriteFileAtomic(const std::string& path, std::string_view bytes);
+
+// The outputs of one command, replaced together: all of them, or none. Each output is staged
+// in a temporary file beside its target (TARGET.tmp), either written and flushed to disk by
+// Write, or made by a writer of its own (gnuplot, ffmpeg) at the path Stage returns. Commit
+// replaces the targets only once every output is staged; if a replacement fails midway, the
+// targets already replaced get their old content back, so that no target changes. An OutputSet
+// destroyed without a successful Commit (an error on the way) removes its temporary files and
+// leaves every target as it was. Not thread-safe: one thread stages and commits a set.
+class OutputSet {
+ public:
+  OutputSet() = default;
+  // Removes the temporary files of a set that was not committed.
+  ~OutputSet();
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+
+  // Stages `bytes` as the new content of `target`: writes them to its temporary file and
+  // flushes it to disk (a full disk shows up here). Throws IoError naming `target` and the
+  // reason; the target is untouched. Staging a target again replaces what was staged for it.
+  void Write(const std::string& target, std::string_view bytes);
+
+  // Returns the path of the temporary file that a writer of its own (a plot, a video) writes
+  // the new content of `target` to; Commit flushes the file found there to disk and puts it in
+  // place. A stale file at that path is removed first.
+  std::string Stage(const std::string& target);
+
+  // Replaces every staged target by its temporary file, in staging order, and flushes the
+  // folders. Throws IoError naming the output that could not be staged (e.g. a writer of its own
+  // made no file) or replaced, and the reason; then no target has changed and the temporary
+  // files are removed. Commit of an empty set does nothing; a set is committed once.
+  void Commit();
+
+  // The targets staged so far, in staging order.
+  std::vector<std::string> targets() const;
+
+ private:
+  struct Output {
+    std::string target, temp;
+    bool synced = false;  // written and flushed by Write (else made by another writer)
+  };
+  std::vector<Output> outputs_;
+  bool committed_ = false;
+};
 
 // The largest file ReadFile reads unless told otherwise (1 GiB).
 constexpr size_t kMaxReadBytes = size_t(1) << 30;

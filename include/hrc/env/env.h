@@ -315,6 +315,13 @@ class Env {
   mutable std::array<bool, kNumActions> planned_{}, measured_{};
 };
 
+// Builds the cell, the planner and one environment of `config`, so that what they refuse is
+// refused now, before a command makes any folder or output or does any work: an MJCF that
+// cannot be loaded or does not fit the twin, a robot that cannot reach the layout, a stopping
+// table or human trace that cannot be read or does not fit the config (e.g. measured with
+// another ssm.t_stop or payload mass). Throws ConfigError or ModelError naming the file or key.
+void CheckEnvironment(const Config& config);
+
 }  // namespace hrc
 
 #endif  // HRC_ENV_ENV_H_

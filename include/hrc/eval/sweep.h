@@ -39,6 +39,12 @@ std::vector<SweepPoint> SweepGrid(const std::vector<SweepAxis>& axes);
 // Returns `base` with the settings of `point` applied and validated. Throws ConfigError.
 Config ApplyPoint(const Config& base, const SweepPoint& point);
 
+// Builds the cell once and one environment per grid point (hrc::CheckEnvironment), so that a
+// point whose config the cell, the stopping table or the human trace does not fit (e.g. a swept
+// ssm.t_stop other than the table's) is refused before any point runs. Throws ConfigError or
+// ModelError.
+void CheckSweep(const Config& base, const std::vector<SweepPoint>& grid);
+
 // A policy to sweep: its name (for tables) and how to make one per worker.
 struct SweepPolicy {
   std::string name;

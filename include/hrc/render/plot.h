@@ -21,6 +21,25 @@ class PlotError : public std::runtime_error {
 // Returns whether gnuplot is installed (the plots need it).
 bool GnuplotAvailable();
 
+// The image format the plots draw: PNG (pngcairo, the default), or SVG: the same plot, same
+// size, as text: its titles, axis labels, tic labels and legend entries are <text> elements and
+// each series is a group <g id="gnuplot_plot_N..."> holding its legend entry and its <path>
+// (stroke colour, points), which tests read to check what a plot shows.
+enum class PlotFormat { kPng, kSvg };
+
+// Sets the format of the plots the calling thread draws while it lives, whatever the output
+// file is named; the previous format again after.
+class ScopedPlotFormat {
+ public:
+  explicit ScopedPlotFormat(PlotFormat format);
+  ~ScopedPlotFormat();
+  ScopedPlotFormat(const ScopedPlotFormat&) = delete;
+  ScopedPlotFormat& operator=(const ScopedPlotFormat&) = delete;
+
+ private:
+  PlotFormat previous_;
+};
+
 // Runs the gnuplot `script` (which must set its own terminal and output) and checks that
 // `png` was written. Throws PlotError with gnuplot's message.
 void RunGnuplot(const std::string& script, const std::string& png);

@@ -13,8 +13,10 @@ namespace hrc {
 // raw values, CellStateToJson) and mask to `url` (http://HOST:PORT) with bearer `token` (""
 // for none), and act as the server answers. In tracked mode each policy is a cell session: it
 // streams the twin's tracker output of every tick (Env::perception_log) to POST /v1/track
-// before each decision, as a cell controller streams its tracker's. A failed request throws
-// std::runtime_error naming the URL and the server's message.
+// before each decision, as a cell controller streams its tracker's. A malformed `url` (no
+// http:// scheme, another scheme, no host, a port that is not an integer in [1, 65535], anything
+// after the port but one '/') throws ConfigError at once, naming the URL and the expected form;
+// a failed request throws std::runtime_error naming the URL and the server's message.
 PolicyFactory RemotePolicyFactory(const std::string& url, const std::string& token = "");
 
 }  // namespace hrc

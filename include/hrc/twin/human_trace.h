@@ -29,11 +29,12 @@ class HumanTrace {
   static constexpr double kZoneRadius = 0.5;  // m
 
   // Reads the CSV at `path`: a header naming the columns t, x, y and optionally task (any
-  // order), then one row per measurement with t in seconds from the episode's start (>= 0,
-  // strictly increasing; before the first row the human stands at its point), x and y in the world
-  // frame (m) on the floor of `layout`, and task empty or a task name of the human's task table
-  // ("restock A", "close lid L", "bring box R", "desk work", ...). Throws ConfigError naming the
-  // file, the line and the problem.
+  // order), then one row per measurement with t in seconds from the episode's start (in [0,
+  // 36000], the longest episode; strictly increasing; before the first row the human stands at
+  // its point), x and y in the world frame (m) on the floor of `layout` and at most 12.5 m/s from
+  // the previous row's (faster than any human runs), and task empty or a task name of the human's
+  // task table ("restock A", "close lid L", "bring box R", "desk work", ...). Throws ConfigError
+  // naming the file, the line and the problem, with every cell it names escaped (PrintableLine).
   static std::shared_ptr<const HumanTrace> Load(const std::string& path, const CellLayout& layout);
 
   // Returns the sample at time `t` (s); `cursor` (a point index, part of the human's state)

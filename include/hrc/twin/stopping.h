@@ -72,8 +72,9 @@ std::string StoppingCsv(const std::vector<StopMeasurement>& rows);
 std::string StoppingMarkdown(const std::vector<StopMeasurement>& rows);
 
 // Reads a stopping table written by StoppingCsv. Throws ConfigError naming the file, the line
-// and the problem (a missing column, a value that is not a number, a negative time or distance,
-// an unknown payload).
+// and the problem (a missing column, a value that is not a number, a number outside its column's
+// bound, named with its unit and what it stands for, e.g. a stop time over 10 s or a mass over
+// kMaxPayloadKg; an unknown payload). Every cell an error names is escaped (PrintableLine).
 std::vector<StopMeasurement> ReadStoppingTable(const std::string& path);
 
 }  // namespace hrc
