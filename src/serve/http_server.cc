@@ -10,13 +10,20 @@
 #include <unistd.h>
 
 #include <algorithm>
+// Beast 1.74's parser returns boost::optional values that GCC 12 calls maybe-uninitialized when
+// it inlines them under the sanitizers' flags (a false positive inside Boost's headers)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <boost/asio/buffer.hpp>
 #include <boost/asio/error.hpp>
 #include <boost/beast/core/error.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/string.hpp>
 #include <boost/beast/http.hpp>
+#pragma GCC diagnostic pop
 #include <cerrno>
+#include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <iterator>
@@ -277,6 +284,9 @@ Refusal CheckFraming(const http::request_parser<http::string_body>& parser) {
     return {400, "conflicting framing: Content-Length given " + std::to_string(n_lengths) +
                      " times (RFC 9112, section 6.3)"};
   }
+  if (n_lengths == 1 && lengths.first->value().find(',') != beast::string_view::npos) {
+    return {400, "conflicting framing: Content-Length given as a list (RFC 9112, section 6.3)"};
+  }
   const auto codings = req.equal_range(http::field::transfer_encoding);
   const long n_codings = std::distance(codings.first, codings.second);
   if (n_codings > 0) {
@@ -472,8 +482,15 @@ void HttpServer::ServeConnection(int fd) {
       head.path = PathOf(req.target());
       head.authorization = std::string(req[http::field::authorization]);
       head.content_type = std::string(req[http::field::content_type]);
-      const auto length = parser.content_length();
-      head.has_body = parser.chunked() || (length && *length > 0);
+      // the declared length, which Beast has checked is one decimal number below 2^64 (read
+      // here rather than through its boost::optional, which GCC 12 calls maybe-uninitialized)
+      const bool has_length = req.count(http::field::content_length) > 0;
+      uint64_t length = 0;
+      if (has_length) {
+        const beast::string_view v = req[http::field::content_length];
+        std::from_chars(v.data(), v.data() + v.size(), length);
+      }
+      head.has_body = parser.chunked() || length > 0;
       if (const Refusal bad = CheckFraming(parser); bad.status != 0) {
         refuse(head.path, bad);
         break;
@@ -486,15 +503,15 @@ void HttpServer::ServeConnection(int fd) {
         s.LingeringClose();
         break;
       }
-      if (NeedsLength(head.method) && !parser.chunked() && !length) {
+      if (NeedsLength(head.method) && !parser.chunked() && !has_length) {
         refuse(head.path, {411, head.method + " " + head.path +
                                     ": needs a Content-Length or Transfer-Encoding: chunked"});
         break;
       }
-      if (length && *length > limits_.max_body_bytes) {
+      if (length > limits_.max_body_bytes) {
         refuse(head.path, {413, "body over the limit of " + Bytes(limits_.max_body_bytes) +
                                     " (--max-body): Content-Length " +
-                                    std::to_string(*length)});
+                                    std::to_string(length)});
         break;
       }
       if (head.has_body && beast::iequals(req[http::field::expect], "100-continue")) {
