@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <string>
@@ -78,6 +79,42 @@ inline Outcome ExpectFailure(const std::string& args, int code,
   EXPECT_LE(lines, 2u) << o.output;
   EXPECT_NE(o.output.find("error: "), std::string::npos) << o.output;
   return o;
+}
+
+// Expects that the app did no work before it failed: none of the lines the apps print as work
+// goes on or ends ("N episodes in", "/ N episodes", "paired physics rounds", a metrics row, a
+// stopping-table row).
+inline void ExpectNoWork(const Outcome& o) {
+  for (const char* work : {"episodes in", " episodes", "physics rounds", "update ", "stops"}) {
+    EXPECT_EQ(o.output.find(work), std::string::npos) << "did work first:\n" << o.output;
+  }
+}
+
+// Returns a fresh, empty folder below the test's temporary folder.
+inline std::string FreshFolder(const std::string& name) {
+  std::string dir = testing::TempDir() + "/" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// The options of a small, fast training run (2 envs x 32 steps per update).
+inline const std::string kTinyRun =
+    " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
+    "--set learner.checkpoint_every=1 --set env.time_limit_min=3 "
+    "--set learner.imitation_rounds=0";
+
+// Whether a private mount namespace with a tmpfs can be made here (for the disk-full cases).
+inline bool TmpfsAvailable() {
+  return RunCommand("unshare -rm sh -c 'mount -t tmpfs none /mnt'").status == 0;
+}
+
+// Runs `script` (sh) with `dir` mounted as a tmpfs of `kb` KiB in a private mount namespace,
+// then lists what `dir` holds (the listing follows the line "LISTING").
+inline Outcome OnSmallDisk(const std::string& dir, int kb, const std::string& script) {
+  std::filesystem::create_directories(dir);
+  return RunCommand("unshare -rm sh -c 'mount -t tmpfs -o size=" + std::to_string(kb) + "k none " +
+                    dir + " && " + script + "; rc=$?; echo LISTING; ls -A " + dir + "; exit $rc'");
 }
 
 // Exit codes of the apps (docs/apps.md, "Exit codes").

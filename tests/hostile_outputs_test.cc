@@ -18,28 +18,21 @@ namespace {
 
 namespace fs = std::filesystem;
 using hrc_test::ExpectFailure;
+using hrc_test::ExpectNoWork;
 using hrc_test::kExitBadInput;
 using hrc_test::kExitIoFault;
+using hrc_test::kTinyRun;
+using hrc_test::OnSmallDisk;
 using hrc_test::Outcome;
 using hrc_test::RunApp;
 using hrc_test::RunCommand;
 using hrc_test::Slurp;
+using hrc_test::TmpfsAvailable;
 using hrc_test::WithoutWallTimes;
-
-// Expects that the app did no work before it failed: none of the lines the apps print as work
-// goes on or ends ("N episodes in", "/ N episodes", "paired physics rounds", a metrics row).
-void ExpectNoWork(const Outcome& o) {
-  for (const char* work : {"episodes in", " episodes", "physics rounds", "update ", "stops"}) {
-    EXPECT_EQ(o.output.find(work), std::string::npos) << "did work first:\n" << o.output;
-  }
-}
 
 // a fresh folder for one test
 std::string Fresh(const std::string& name) {
-  std::string dir = testing::TempDir() + "/hostile_outputs_" + name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return hrc_test::FreshFolder("hostile_outputs_" + name);
 }
 
 // writes `text` to `path`; returns `path`
@@ -61,12 +54,6 @@ std::string Listing(const std::string& dir) {
   return s;
 }
 
-// a small, fast training run (2 envs x 32 steps per update)
-const std::string kTinyRun =
-    " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
-    "--set learner.checkpoint_every=1 --set env.time_limit_min=3 "
-    "--set learner.imitation_rounds=0";
-
 // a short evaluation episode
 const std::string kShortEpisode = " --episodes 1 --set env.time_limit_min=1";
 
@@ -76,19 +63,6 @@ const std::string kCommissioned =
     "/configs/stopping/default.csv";
 
 const std::string kBin = HRC_BINARY_DIR;
-
-// whether a private mount namespace with a tmpfs can be made here (for the disk-full cases)
-bool TmpfsAvailable() {
-  return RunCommand("unshare -rm sh -c 'mount -t tmpfs none /mnt'").status == 0;
-}
-
-// runs `script` (sh) with `dir` mounted as a tmpfs of `kb` KiB in a private mount namespace,
-// then lists what `dir` holds (the listing follows the line "LISTING")
-Outcome OnSmallDisk(const std::string& dir, int kb, const std::string& script) {
-  fs::create_directories(dir);
-  return RunCommand("unshare -rm sh -c 'mount -t tmpfs -o size=" + std::to_string(kb) + "k none " +
-                    dir + " && " + script + "; rc=$?; echo LISTING; ls -A " + dir + "; exit $rc'");
-}
 
 // `command` run on a full disk at `dir` (a small tmpfs filled up first)
 Outcome OnFullDisk(const std::string& dir, const std::string& command) {

@@ -38,15 +38,22 @@ namespace {
 
 namespace fs = std::filesystem;
 using hrc_test::ExpectFailure;
+using hrc_test::ExpectNoWork;
 using hrc_test::kExitBadInput;
 using hrc_test::kExitBusy;
 using hrc_test::kExitIoFault;
+using hrc_test::kTinyRun;
+using hrc_test::OnSmallDisk;
 using hrc_test::Outcome;
 using hrc_test::RunApp;
 using hrc_test::RunCommand;
 using hrc_test::Slurp;
 using hrc_test::Temp;
+using hrc_test::TmpfsAvailable;
 using hrc_test::WithoutWallTimes;
+
+// a fresh folder for one test
+std::string Fresh(const std::string& name) { return hrc_test::FreshFolder("hostile_" + name); }
 
 // No test here depends on the machine's speed: "refused before the work" is checked by what the
 // app did not print (ExpectNoWork), a hang by ctest's TIMEOUT, and a promised deadline against
@@ -56,28 +63,6 @@ double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Expects that the app did no work before it failed: none of the lines the apps print as work
-// goes on or ends ("N episodes in", "/ N episodes", "paired physics rounds", a metrics row).
-void ExpectNoWork(const Outcome& o) {
-  for (const char* work : {"episodes in", " episodes", "physics rounds", "update "}) {
-    EXPECT_EQ(o.output.find(work), std::string::npos) << "did work first:\n" << o.output;
-  }
-}
-
-// a fresh folder for one test
-std::string Fresh(const std::string& name) {
-  std::string dir = testing::TempDir() + "/hostile_" + name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-// a small, fast training run (2 envs x 32 steps per update)
-const std::string kTinyRun =
-    " --envs 2 --quiet --no-eval --set learner.n_steps=32 --set learner.hidden=16 "
-    "--set learner.checkpoint_every=1 --set env.time_limit_min=3 "
-    "--set learner.imitation_rounds=0";
-
 // the embedded cell with `from` replaced by `to`, written to a temporary file
 std::string CellWith(const std::string& name, const std::string& from, const std::string& to) {
   std::string xml = Slurp(std::string(HRC_SOURCE_DIR) + "/mjcf/cell.xml");
@@ -85,19 +70,6 @@ std::string CellWith(const std::string& name, const std::string& from, const std
   EXPECT_NE(at, std::string::npos) << from;
   xml.replace(at, from.size(), to);
   return Temp(name, xml);
-}
-
-// whether a private mount namespace with a tmpfs can be made here (for the disk-full cases)
-bool TmpfsAvailable() {
-  return RunCommand("unshare -rm sh -c 'mount -t tmpfs none /mnt'").status == 0;
-}
-
-// runs `script` (sh) with `dir` mounted as a tmpfs of `kb` KiB in a private mount namespace,
-// then lists what `dir` holds (the listing follows the line "LISTING")
-Outcome OnSmallDisk(const std::string& dir, int kb, const std::string& script) {
-  fs::create_directories(dir);
-  return RunCommand("unshare -rm sh -c 'mount -t tmpfs -o size=" + std::to_string(kb) + "k none " +
-                    dir + " && " + script + "; rc=$?; echo LISTING; ls -A " + dir + "; exit $rc'");
 }
 
 // --- command line -------------------------------------------------------------------------
@@ -1089,10 +1061,10 @@ TEST(HostileTest, MalformedFramingGetsOneAnswerAndTheConnectionCloses) {
   }
   // the server serves on: a good request on a keep-alive connection, then a malformed one on the
   // same connection gets one answer and the connection closes
-  const std::string good = Request("POST /v1/act HTTP/1.1", "Content-Type: application/json\r\n"
-                                                            "Content-Length: " +
-                                                                std::to_string(act.size()) +
-                                                                "\r\n\r\n" + act);
+  const std::string good = Request("POST /v1/act HTTP/1.1",
+                                   "Content-Type: application/json\r\n"
+                                   "Content-Length: " +
+                                       std::to_string(act.size()) + "\r\n\r\n" + act);
   const std::string both = Exchange(serve.port(), good + "BAD LINE\r\nX: y\r\n\r\n" + good);
   EXPECT_EQ(Status(both), 200) << both.substr(0, 400);
   EXPECT_EQ(Responses(both), 2) << both;
@@ -1131,7 +1103,8 @@ TEST(HostileTest, MethodsAndPathsAreJudgedOnTheHeadersTokenFirst) {
   EXPECT_EQ(Status(reply), 413) << reply;
   EXPECT_NE(reply.find("over the limit of 65536 bytes (--max-body)"), std::string::npos) << reply;
   // a chunked body over the limit: 413 as it streams
-  std::string chunked = Request("POST /v1/act HTTP/1.1", auth + "Transfer-Encoding: chunked\r\n\r\n");
+  std::string chunked =
+      Request("POST /v1/act HTTP/1.1", auth + "Transfer-Encoding: chunked\r\n\r\n");
   for (int i = 0; i < 40; ++i) chunked += "1000\r\n" + std::string(4096, ' ') + "\r\n";
   reply = Exchange(serve.port(), chunked);
   EXPECT_EQ(Status(reply), 413) << reply.substr(0, 400);
@@ -1228,9 +1201,10 @@ TEST(HostileTest, JsonBodiesWithADuplicateKeyAreRefused) {
   const nlohmann::json act = nlohmann::json::parse(ActBody());
   const std::string state = act["state"].dump(), mask = act["action_mask"].dump();
   // the state twice (a gateway keeping the first would see another request than the policy)
-  auto r = c.Post("/v1/act",
-                  "{\"state\": " + state + ", \"action_mask\": " + mask + ", \"state\": " + state + "}",
-                  "application/json");
+  auto r =
+      c.Post("/v1/act",
+             "{\"state\": " + state + ", \"action_mask\": " + mask + ", \"state\": " + state + "}",
+             "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 422) << r->body;
   EXPECT_NE(r->body.find("field 'state': given twice"), std::string::npos) << r->body;
@@ -1241,8 +1215,7 @@ TEST(HostileTest, JsonBodiesWithADuplicateKeyAreRefused) {
              "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 422) << r->body;
-  EXPECT_NE(r->body.find("field 'state.rail_position': given twice"), std::string::npos)
-      << r->body;
+  EXPECT_NE(r->body.find("field 'state.rail_position': given twice"), std::string::npos) << r->body;
   // the reload body too
   r = c.Post("/v1/reload", "{\"policy\": \"a\", \"policy\": \"b\"}", "application/json");
   ASSERT_TRUE(r);
