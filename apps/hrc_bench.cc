@@ -15,6 +15,7 @@
 
 #include "app_common.h"
 #include "hrc/base/clock.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/vec_env.h"
 #include "hrc/eval/eval.h"
 #include "hrc/learner/ppo.h"
@@ -75,6 +76,8 @@ PairedPhysics PairedPhysicsRate(const hrc::Config& dyn, std::shared_ptr<const hr
   auto planner = std::make_shared<const hrc::Planner>(cell, dyn.robot);
   hrc::Env env(cell, planner, dyn);
   hrc::GreedyPolicy greedy;
+  // not RunEpisode: the loop runs chunks of physics steps across episodes (a new one where one
+  // ends), timed between MuJoCo's reference chunks
   hrc::ResetResult rr = env.Reset(seed);
   hrc::Observation obs = rr.obs;
   hrc::ActionMask mask = rr.action_mask;
@@ -203,18 +206,17 @@ PlannerNumbers MeasurePlanner(hrc::Config config, int threads, int decisions, ui
                              hrc::RolloutFuture::kSampled, depth);
   hrc::GreedyPolicy greedy;
   rollout.Reset(seed);
-  hrc::ResetResult r = env.Reset(seed);
-  hrc::Observation obs = r.obs;
-  hrc::ActionMask mask = r.action_mask;
   std::vector<double> t;
-  for (int i = 0; i < decisions && !env.done(); ++i) {
-    auto start = std::chrono::steady_clock::now();
-    rollout.Act(env, obs, mask);
-    t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    hrc::StepResult s = env.Step(greedy.Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
-  }
+  hrc::RunEpisode(
+      &env,
+      [&](const hrc::Env& e, const hrc::Observation& obs, const hrc::ActionMask& mask) {
+        auto start = std::chrono::steady_clock::now();
+        rollout.Act(e, obs, mask);
+        t.push_back(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        return greedy.Act(e, obs, mask);
+      },
+      seed, [&](const hrc::EpisodeStep& step) { return step.index + 1 < decisions; });
   std::sort(t.begin(), t.end());
   PlannerNumbers n;
   n.threads = threads;
@@ -238,14 +240,8 @@ StateNumbers MeasureState(const hrc::Config& config, uint64_t seed) {
   auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
   hrc::Env env(cell, planner, config);
   hrc::GreedyPolicy greedy;
-  hrc::ResetResult r = env.Reset(seed);
-  hrc::Observation obs = r.obs;
-  hrc::ActionMask mask = r.action_mask;
-  for (int i = 0; i < 30 && !env.done(); ++i) {
-    hrc::StepResult st = env.Step(greedy.Act(env, obs, mask));
-    obs = st.obs;
-    mask = st.action_mask;
-  }
+  hrc::RunEpisode(&env, &greedy, seed,
+                  [](const hrc::EpisodeStep& step) { return step.index + 1 < 30; });
   hrc::EnvState state;
   env.Snapshot(&state);
   const int n = 2000;
@@ -313,24 +309,23 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
     auto cell = hrc::CellModel::Load(config.env.mjcf);
     hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
     hrc::GreedyPolicy greedy;
-    hrc::ResetResult r = env.Reset(seed);
-    hrc::Observation obs = r.obs;
-    hrc::ActionMask mask = r.action_mask;
-    hrc::ProcessState sent = env.twin().state();
-    while (!env.done()) {
-      acts.push_back(hrc::ActRequest(env, mask));
-      if (tracked) {
-        const hrc::PerceptionLog& log = env.perception_log();
-        nlohmann::json track;
-        if (tracks.empty()) track["start"] = hrc::TrackStartToJson(env);
-        track["ticks"] = hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()),
-                                               env.twin().process().config(), &sent);
-        tracks.push_back(std::move(track));
-      }
-      hrc::StepResult st = env.Step(greedy.Act(env, obs, mask));
-      obs = st.obs;
-      mask = st.action_mask;
-    }
+    hrc::ProcessState sent;  // the line as the session last heard it
+    hrc::RunEpisode(
+        &env,
+        [&](const hrc::Env& e, const hrc::Observation& obs, const hrc::ActionMask& mask) {
+          if (acts.empty()) sent = e.twin().state();  // the first decision: as reset
+          acts.push_back(hrc::ActRequest(e, mask));
+          if (tracked) {
+            const hrc::PerceptionLog& log = e.perception_log();
+            nlohmann::json track;
+            if (tracks.empty()) track["start"] = hrc::TrackStartToJson(e);
+            track["ticks"] = hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()),
+                                                   e.twin().process().config(), &sent);
+            tracks.push_back(std::move(track));
+          }
+          return greedy.Act(e, obs, mask);
+        },
+        seed);
   }
   std::vector<std::vector<std::string>> act_bodies(clients), track_bodies(clients);
   for (int c = 0; c < clients; ++c) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hrc/env/env.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/policy.h"
 #include "test_util.h"
 
@@ -18,10 +19,9 @@ class CellStateTest : public hrc_test::MujocoTest {};
 TEST_F(CellStateTest, NamedStateNormalizesToTheTwinsObservation) {
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
   GreedyPolicy greedy;
-  ResetResult r = env.Reset(11);
-  Observation obs = r.obs;
-  ActionMask mask = r.action_mask;
-  for (int d = 0; d < 40 && !env.done(); ++d) {
+  int d = 0;  // the decision
+  // the first 40 decisions, each checked before it is taken
+  auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
     std::vector<double> raw(obs.size());
     std::vector<float> built(obs.size());
     BuildObservation(env.obs_context(), built.data(), raw.data());
@@ -29,10 +29,10 @@ TEST_F(CellStateTest, NamedStateNormalizesToTheTwinsObservation) {
     const nlohmann::json state =
         nlohmann::json::parse(CellStateToJson(PerceptionMode::kOracle, raw.data()).dump());
     EXPECT_EQ(ObservationFromCellState(PerceptionMode::kOracle, state), obs) << "decision " << d;
-    StepResult s = env.Step(greedy.Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
-  }
+    ++d;
+    return greedy.Act(e, obs, mask);
+  };
+  RunEpisode(&env, act, 11, [](const EpisodeStep& step) { return step.index + 1 < 40; });
 }
 
 TEST_F(CellStateTest, SeedStatesCarryTheHumanWithoutItsTask) {
@@ -40,19 +40,18 @@ TEST_F(CellStateTest, SeedStatesCarryTheHumanWithoutItsTask) {
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(),
           hrc_test::MakeConfig({"perception.mode=seed"}));
   GreedyPolicy greedy;
-  ResetResult r = env.Reset(11);
-  Observation obs = r.obs;
-  ActionMask mask = r.action_mask;
   nlohmann::json state;
-  for (int d = 0; d < 20 && !env.done(); ++d) {
+  int d = 0;  // the decision
+  // the first 20 decisions, each checked before it is taken
+  auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
     // the request a controller sends: every field of the layout, nothing perceived
-    state = nlohmann::json::parse(ActRequest(env, mask)["state"].dump());
+    state = nlohmann::json::parse(ActRequest(e, mask)["state"].dump());
     EXPECT_EQ(state.size(), ObservationTable(mode).size());
     EXPECT_EQ(ObservationFromCellState(mode, state), obs) << "decision " << d;
-    StepResult s = env.Step(greedy.Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
-  }
+    ++d;
+    return greedy.Act(e, obs, mask);
+  };
+  RunEpisode(&env, act, 11, [](const EpisodeStep& step) { return step.index + 1 < 20; });
   EXPECT_TRUE(state.contains("position"));
   EXPECT_TRUE(state.contains("target_zone"));
   EXPECT_FALSE(state.contains("activity"));
@@ -155,11 +154,9 @@ TEST_F(CellStateTest, LineStatesSurviveTheirNames) {
   const Config config = hrc_test::MakeConfig();
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
   GreedyPolicy greedy;
-  ResetResult r = env.Reset(4);
-  Observation obs = r.obs;
-  ActionMask mask = r.action_mask;
-  for (int d = 0; d < 80 && !env.done(); ++d) {
-    const ProcessState& s = env.twin().state();
+  // the first 80 decisions, each checked before it is taken
+  auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
+    const ProcessState& s = e.twin().state();
     const nlohmann::json named = nlohmann::json::parse(LineToJson(s, config.process).dump());
     const ProcessState back = LineFromJson(named, config.process, "line");
     EXPECT_EQ(back.feeder, s.feeder);
@@ -171,12 +168,11 @@ TEST_F(CellStateTest, LineStatesSurviveTheirNames) {
       EXPECT_EQ(back.slot[i].closed, s.slot[i].closed);
     }
     // the same names and values as the act request's line fields
-    const nlohmann::json state = ActRequest(env, mask)["state"];
+    const nlohmann::json state = ActRequest(e, mask)["state"];
     for (const auto& item : named.items()) EXPECT_EQ(state[item.key()], item.value());
-    StepResult st = env.Step(greedy.Act(env, obs, mask));
-    obs = st.obs;
-    mask = st.action_mask;
-  }
+    return greedy.Act(e, obs, mask);
+  };
+  RunEpisode(&env, act, 4, [](const EpisodeStep& step) { return step.index + 1 < 80; });
   nlohmann::json bad = LineToJson(env.twin().state(), config.process);
   bad["feeder_level"][0] = 2.5;
   EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "hrc/base/byte_io.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/policy.h"
 #include "hrc/learner/registry.h"
 #include "test_util.h"
@@ -20,7 +21,8 @@ class EnvTest : public hrc_test::MujocoTest {
   Env MakeEnv(const std::vector<std::string>& overrides = {}) {
     return Env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig(overrides));
   }
-  // runs `decisions` greedy decisions of the episode seeded 5 on `env`; returns its reset
+  // runs `decisions` greedy decisions of the episode seeded 5 on `env`; returns its reset (not
+  // RunEpisode: the callers want the reset's observation, and zero decisions)
   ResetResult StepGreedy(Env* env, int decisions) {
     GreedyPolicy policy;
     ResetResult r = env->Reset(5);
@@ -108,16 +110,10 @@ TEST_F(EnvTest, SameSeedGivesIdenticalEpisode) {
       c.env.physics = physics;
       Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
       GreedyPolicy greedy;
-      ResetResult rr = env.Reset(77);
-      Observation obs = rr.obs;
-      ActionMask mask = rr.action_mask;
-      while (!env.done()) {
-        StepResult s = env.Step(greedy.Act(env, obs, mask));
-        rewards[run].push_back(s.reward);
-        obs = s.obs;
-        mask = s.action_mask;
-      }
-      stats[run] = env.stats();
+      stats[run] = RunEpisode(&env, &greedy, 77, [&](const EpisodeStep& step) {
+                     rewards[run].push_back(step.result->reward);
+                     return true;
+                   }).stats;
     }
     EXPECT_EQ(rewards[0], rewards[1]);
     EXPECT_EQ(stats[0].halts, stats[1].halts);
@@ -168,15 +164,11 @@ TEST_F(EnvTest, TerminateOnHalt) {
   Env env = MakeEnv({"env.terminate_on_halt=true", "reward.terminal_penalty=10"});
   GreedyPolicy greedy;
   for (uint64_t seed = 0; seed < 5; ++seed) {
-    ResetResult rr = env.Reset(seed);
-    Observation obs = rr.obs;
-    ActionMask mask = rr.action_mask;
-    StepResult s;
-    while (!env.done()) {
-      s = env.Step(greedy.Act(env, obs, mask));
-      obs = s.obs;
-      mask = s.action_mask;
-    }
+    StepResult s;  // the last step
+    RunEpisode(&env, &greedy, seed, [&](const EpisodeStep& step) {
+      s = *step.result;
+      return true;
+    });
     if (s.info.halts > 0) {
       EXPECT_TRUE(s.terminated);
       EXPECT_FALSE(s.info.success);
@@ -193,14 +185,8 @@ TEST_F(EnvTest, ObservationStaysInNormalizedRange) {
   const auto& table = ObservationTable();
   for (uint64_t seed = 0; seed < 3; ++seed) {
     RandomPolicy policy;
-    policy.Reset(seed);
-    ResetResult rr = env.Reset(seed);
-    Observation obs = rr.obs;
-    ActionMask mask = rr.action_mask;
-    while (!env.done()) {
-      StepResult s = env.Step(policy.Act(env, obs, mask));
-      obs = s.obs;
-      mask = s.action_mask;
+    // every step's observation in range, and as BuildObservation makes it (to the first failure)
+    auto check = [&](const Observation& obs) {
       std::vector<float> out(obs.size());
       std::vector<double> raw(obs.size());
       BuildObservation(env.obs_context(), out.data(), raw.data());
@@ -216,24 +202,22 @@ TEST_F(EnvTest, ObservationStaysInNormalizedRange) {
           }
         }
       }
-    }
+    };
+    RunEpisode(&env, &policy, seed, [&](const EpisodeStep& step) {
+      check(step.result->obs);
+      return !HasFatalFailure();
+    });
+    if (HasFatalFailure()) return;
   }
 }
 
 TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
   Env env = MakeEnv({"perception.mode=tracked"});
   GreedyPolicy policy;
-  ResetResult rr = env.Reset(3);
-  ASSERT_EQ(rr.obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kTracked)));
-  Observation obs = rr.obs;
-  ActionMask mask = rr.action_mask;
-  int decisions = 0;
+  ASSERT_EQ(env.Reset(3).obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kTracked)));
   double worst = 0;
-  while (!env.done() && decisions < 120) {
-    StepResult s = env.Step(policy.Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
-    ++decisions;
+  // the first 120 decisions (to the first failure)
+  auto check = [&](const Observation& obs) {
     ASSERT_EQ(obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kTracked)));
     for (float v : obs) {
       ASSERT_GE(v, -1.0f);
@@ -248,7 +232,12 @@ TEST_F(EnvTest, TrackedModeObservesTheTrackerAndStaysInRange) {
     double total = 0;
     for (double b : env.intent_estimate().belief) total += b;
     ASSERT_NEAR(total, 1, 1e-9);
-  }
+  };
+  RunEpisode(&env, &policy, 3, [&](const EpisodeStep& step) {
+    check(step.result->obs);
+    return !HasFatalFailure() && step.index + 1 < 120;
+  });
+  if (HasFatalFailure()) return;
   EXPECT_LT(worst, 4 * 0.05 * std::sqrt(2.0));
 }
 
@@ -274,14 +263,7 @@ TEST_F(EnvTest, FilterCalibrationBinsEveryEndedWalkAndStayByItsPrediction) {
     }
   };
   GreedyPolicy policy;
-  ResetResult rr = env.Reset(5);
-  Observation obs = rr.obs;
-  ActionMask mask = rr.action_mask;
-  for (int d = 0; d < 150 && !env.done(); ++d) {
-    StepResult r = env.Step(policy.Act(env, obs, mask));
-    obs = r.obs;
-    mask = r.action_mask;
-  }
+  RunEpisode(&env, &policy, 5, [](const EpisodeStep& step) { return step.index + 1 < 150; });
   std::array<TimeBin, kTimeBins> arrival{}, departure{};
   size_t start = 0;
   int walks = 0, stays = 0;
@@ -322,16 +304,17 @@ TEST_F(EnvTest, FilterCalibrationBinsEveryEndedWalkAndStayByItsPrediction) {
 TEST_F(EnvTest, PerceptionLogHoldsTheLastStepsTicks) {
   Env env = MakeEnv({"perception.mode=tracked"});
   GreedyPolicy policy;
-  ResetResult rr = env.Reset(8);
-  EXPECT_TRUE(env.perception_log().ticks.empty());
-  Observation obs = rr.obs;
-  ActionMask mask = rr.action_mask;
   long delivered = 0;
-  for (int d = 0; d < 30 && !env.done(); ++d) {
-    const double t0 = env.twin().time();
-    StepResult s = env.Step(policy.Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
+  double t0 = -1;  // the time of the decision (-1: none yet)
+  auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
+    if (t0 < 0) {
+      EXPECT_TRUE(env.perception_log().ticks.empty());  // just reset
+    }
+    t0 = env.twin().time();
+    return policy.Act(e, obs, mask);
+  };
+  // the log after each of the first 30 decisions (to the first failure)
+  auto check = [&] {
     const PerceptionLog& log = env.perception_log();
     ASSERT_FALSE(log.ticks.empty());
     // one entry per tick of the step, the last at the decision, the line as it is now
@@ -350,7 +333,12 @@ TEST_F(EnvTest, PerceptionLogHoldsTheLastStepsTicks) {
     if (!log.arrived.empty()) {
       EXPECT_EQ(log.arrived.back().t, env.tracker_view().measured_t);
     }
-  }
+  };
+  RunEpisode(&env, act, 8, [&](const EpisodeStep& step) {
+    check();
+    return !HasFatalFailure() && step.index + 1 < 30;
+  });
+  if (HasFatalFailure()) return;
   // every measurement the tracker delivered, once (the first is the exact start)
   const TrackerState& tracker = env.perception().tracker;
   EXPECT_EQ(delivered, tracker.measurements - tracker.in_flight.count);
@@ -369,10 +357,8 @@ TEST_F(EnvTest, PerceptionDoesNotChangeTheEpisode) {
   auto episode = [&](const std::string& mode) {
     Env env = MakeEnv({"perception.mode=" + mode});
     GreedyPolicy policy;
-    ResetResult r = env.Reset(11);
-    ActionMask mask = r.action_mask;
-    while (!env.done()) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
-    return std::make_pair(env.stats().sim_s, env.stats().halts);
+    const EpisodeStats stats = RunEpisode(&env, &policy, 11).stats;
+    return std::make_pair(stats.sim_s, stats.halts);
   };
   EXPECT_EQ(episode("oracle"), episode("tracked"));
 }
@@ -384,6 +370,7 @@ TEST_F(EnvTest, TrackedStateIsAValue) {
   const EnvState saved = env.Snapshot();
   const EnvState from_bytes = EnvStateFromBytes(env.twin().model(), EnvStateToBytes(saved));
   auto run = [&](const EnvState& state) {
+    // from a restored state, not a reset (so not RunEpisode)
     env.Restore(state);
     std::vector<Observation> out;
     ActionMask m = env.action_mask();
@@ -414,6 +401,7 @@ TEST_F(EnvTest, CurriculumEpisodesObserveTheHumanFsmsTruthInTheTrackedLayout) {
   int walking = 0, working = 0;
   GreedyPolicy policy;
   ActionMask mask = env.action_mask();
+  // not RunEpisode: it goes on from the reset checked above, 40 decisions into the episode
   for (int i = 0; i < 40; ++i) {
     env.Observe(obs.data(), raw.data());
     const HumanState& h = env.twin().human();
@@ -525,20 +513,15 @@ std::vector<std::string> Trace(bool skip, const char* policy_name, uint64_t seed
           hrc_test::MakeConfig({std::string("env.skip_free_ticks=") + (skip ? "true" : "false"),
                                 "env.time_limit_min=20"}));
   std::unique_ptr<Policy> policy = ResolvePolicy(policy_name, hrc_test::MakeConfig())();
-  policy->Reset(seed);
-  ResetResult r = env.Reset(seed);
-  Observation obs = r.obs;
-  ActionMask mask = r.action_mask;
   std::vector<std::string> trace;
   auto bytes = [](const auto& v) {
     return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
   };
-  while (!env.done()) {
-    StepResult s = env.Step(policy->Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
-    trace.push_back(bytes(obs) + std::string(reinterpret_cast<const char*>(&s.reward), 8));
-  }
+  RunEpisode(&env, policy.get(), seed, [&](const EpisodeStep& step) {
+    const StepResult& s = *step.result;
+    trace.push_back(bytes(s.obs) + std::string(reinterpret_cast<const char*>(&s.reward), 8));
+    return true;
+  });
   // the end: statistics, the twin's logic and MuJoCo's kinematics
   const EpisodeStats& st = env.stats();
   const Twin& t = env.twin();

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "hrc/learner/registry.h"
 #include "test_util.h"
@@ -23,6 +24,29 @@ TEST(EvalTest, SummaryMatchesHandComputation) {
   Summary one = Summarize(std::vector<double>{5});
   EXPECT_EQ(one.mean, 5);
   EXPECT_EQ(one.ci95, 0);
+}
+
+TEST(EvalTest, ParetoFrontKeepsTheUndominatedPointsOfTheBestSuccessRate) {
+  // (cycle time, halts, success); the front by hand
+  using P = OperatingPoint;
+  EXPECT_TRUE(ParetoFront({}).empty());
+  EXPECT_EQ(ParetoFront({P{30, 2, 1}}), std::vector<bool>{true});  // a single point
+  // a trade-off: neither dominates the other
+  EXPECT_EQ(ParetoFront({P{25, 9, 1}, P{30, 1, 1}}), (std::vector<bool>{true, true}));
+  // all dominated but one: the fastest with the fewest halts
+  EXPECT_EQ(ParetoFront({P{30, 5, 1}, P{24, 1, 1}, P{26, 3, 1}, P{24, 2, 1}}),
+            (std::vector<bool>{false, true, false, false}));
+  // ties: equal in one coordinate and worse in the other is dominated; equal in both is not
+  EXPECT_EQ(ParetoFront({P{25, 3, 1}, P{25, 4, 1}, P{26, 3, 1}}),
+            (std::vector<bool>{true, false, false}));
+  EXPECT_EQ(ParetoFront({P{25, 3, 1}, P{25, 3, 1}, P{27, 1, 1}}),
+            (std::vector<bool>{true, true, true}));  // duplicates are both on the front
+  // only the best success rate competes (within 1e-12): a point that finishes fewer orders is
+  // off the front however good, and does not push the others off
+  EXPECT_EQ(ParetoFront({P{30, 5, 1}, P{20, 0, 0.9}, P{31, 6, 1 - 1e-13}}),
+            (std::vector<bool>{true, false, false}));
+  // no point finishes an order: all compete at success 0
+  EXPECT_EQ(ParetoFront({P{60, 2, 0}, P{60, 1, 0}}), (std::vector<bool>{false, true}));
 }
 
 TEST(EvalTest, ResultsIdenticalAcrossThreadCounts) {

@@ -7,6 +7,7 @@
 
 #include "hrc/base/config.h"
 #include "hrc/env/env.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/policy.h"
 #include "hrc/render/timeline.h"
 #include "hrc/twin/twin.h"
@@ -179,11 +180,9 @@ TEST(HumanTraceTest, ReplayOfATickByTickRecordingIsTheSameEpisode) {
     TimelineRecorder recorder(0.02);
     env.on_tick = [&](const Twin& twin) { recorder.Record(twin); };
     GreedyPolicy policy;
-    ResetResult r = env.Reset(7);
-    ActionMask mask = r.action_mask;
-    while (!env.done()) mask = env.Step(policy.Act(env, r.obs, mask)).action_mask;
+    const EpisodeStats stats = RunEpisode(&env, &policy, 7).stats;
     if (trace_csv) *trace_csv = HumanTraceCsv(recorder.timeline());
-    return env.stats();
+    return stats;
   };
   std::string csv;
   const EpisodeStats fsm = run({}, &csv);

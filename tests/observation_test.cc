@@ -76,6 +76,7 @@ TEST(ObservationTest, SeedFieldsHoldTheOracleValuesOfTheSameState) {
   std::vector<float> s_obs(seed_dim), o_obs(oracle_dim), o_same(oracle_dim);
   std::vector<double> s_raw(seed_dim), o_raw(oracle_dim);
   bool walked = false;
+  // two environments in lock step (not RunEpisode, which runs one)
   for (int d = 0; d < 12 && !seed.done(); ++d) {
     seed.Observe(s_obs.data(), s_raw.data());
     oracle.Observe(o_obs.data(), o_raw.data());
@@ -206,6 +207,52 @@ TEST(ObservationTest, PerceivedFieldsAndGroupsFillWithoutATwin) {
   const Observation obs = NormalizeObservation(mode, raw.data());
   EXPECT_FLOAT_EQ(obs[FieldOffset(mode, "feeder_level") + 1], 2 * 7 / 12.0 - 1);
   EXPECT_EQ(obs[FieldOffset(mode, "tcp_position")], -1.0f);
+}
+
+TEST(ObservationTest, EveryFillWritesExactlyItsField) {
+  // every field of every layout, filled alone into a buffer pre-set to a sentinel (twice, with
+  // two sentinels, so a value that happens to equal one is still seen as written): a fill
+  // writes every value of its field and nothing outside it, so a table that outgrows the width
+  // its field declares (a 10th action in a 9-wide one-hot) is caught here
+  Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
+  ResetResult r = env.Reset(2);
+  GreedyPolicy greedy;
+  env.Step(greedy.Act(env, r.obs, r.action_mask));  // a last action
+  TrackerView view;
+  IntentEstimate intent;
+  ObsContext c = env.obs_context();
+  c.tracker = &view;
+  c.intent = &intent;
+  constexpr int kPad = 16;
+  constexpr double kSentinel[2] = {-1234.5, 9876.5};
+  for (PerceptionMode mode : kAllModes) {
+    c.mode = mode;
+    const int dim = ObsDim(mode);
+    int offset = 0;
+    for (const ObsField& f : ObservationTable(mode)) {
+      std::vector<double> raw[2];
+      for (int s = 0; s < 2; ++s) {
+        raw[s].assign(kPad + dim + kPad, kSentinel[s]);
+        f.fill(c, raw[s].data() + kPad + offset);
+      }
+      for (int i = 0; i < kPad + dim + kPad; ++i) {
+        const bool written = raw[0][i] != kSentinel[0] || raw[1][i] != kSentinel[1];
+        const int at = i - kPad - offset;
+        EXPECT_EQ(written, at >= 0 && at < f.size)
+            << ObservationLayoutName(mode) << " " << f.name << " (" << f.size << " wide) at " << at;
+      }
+      offset += f.size;
+    }
+    EXPECT_EQ(offset, dim);
+  }
+  // the one-hot of the last action is as wide as the action table
+  for (PerceptionMode mode : kAllModes) {
+    for (const ObsField& f : ObservationTable(mode)) {
+      if (std::string(f.name) == "last_action") {
+        EXPECT_EQ(f.size, static_cast<int>(ActionTable().size()));
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hrc/env/episode.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -44,24 +45,19 @@ TEST_F(PolicyTest, GreedyPicksShortestProductiveAction) {
 
 TEST_F(PolicyTest, GreedyNeverWaitsWhileWorkIsPossible) {
   GreedyPolicy policy;
-  ResetResult rr = env_.Reset(3);
-  Observation obs = rr.obs;
-  ActionMask mask = rr.action_mask;
-  while (!env_.done()) {
-    int a = policy.Act(env_, obs, mask);
-    const ProcessState& s = env_.twin().state();
-    const Process& p = env_.twin().process();
+  auto act = [&](const Env& env, const Observation& obs, const ActionMask& mask) {
+    int a = policy.Act(env, obs, mask);
+    const ProcessState& s = env.twin().state();
+    const Process& p = env.twin().process();
     if (a == kWait) {
       EXPECT_FALSE(p.AnyProductive(s, kComponentGripper) || p.AnyProductive(s, kCrateGripper));
     }
     if (a == kToolChange) {
       EXPECT_FALSE(p.AnyProductive(s, s.tool));
     }
-    StepResult st = env_.Step(a);
-    obs = st.obs;
-    mask = st.action_mask;
-  }
-  EXPECT_TRUE(env_.stats().success);
+    return a;
+  };
+  EXPECT_TRUE(RunEpisode(&env_, act, 3).stats.success);
 }
 
 TEST_F(PolicyTest, ProactiveRuleWorksAwayFromHumanOrWaits) {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "hrc/env/episode.h"
 #include "hrc/eval/eval.h"
 #include "hrc/learner/registry.h"
 #include "test_util.h"
@@ -25,7 +26,8 @@ Config Small(std::vector<std::string> more = {}) {
   return hrc_test::MakeConfig(o);
 }
 
-// the actions `policy` takes over the episode of `seed`, checking each against the mask
+// the actions `policy` takes over the episode of `seed`, checking each against the mask (not
+// RunEpisode: it stops before stepping an invalid action)
 std::vector<int> Actions(const Config& c, Policy* policy, uint64_t seed) {
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
   policy->Reset(seed);
@@ -120,18 +122,16 @@ TEST_F(RolloutTest, PlanningNeverChangesTheEvaluatedEpisode) {
     RolloutPolicy planner(c.planner, Baseline("greedy"), RolloutFuture::kSampled);
     GreedyPolicy greedy;
     planner.Reset(3);
-    ResetResult r = env.Reset(3);
-    Observation obs = r.obs;
-    ActionMask mask = r.action_mask;
     std::vector<double> human;
-    while (!env.done()) {
-      if (consult) planner.Act(env, obs, mask);
-      StepResult s = env.Step(greedy.Act(env, obs, mask));
-      obs = s.obs;
-      mask = s.action_mask;
+    auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
+      if (consult) planner.Act(e, obs, mask);
+      return greedy.Act(e, obs, mask);
+    };
+    RunEpisode(&env, act, 3, [&](const EpisodeStep&) {
       human.push_back(env.twin().human().position[0]);
       human.push_back(env.twin().human().position[1]);
-    }
+      return true;
+    });
     human.push_back(env.stats().sim_s);
     human.push_back(env.stats().halts);
     human.push_back(env.stats().episode_return);
@@ -172,7 +172,8 @@ TEST_F(RolloutTest, WaitingNeverDodgesTheRiskOfTheNextMotion) {
   for (uint64_t seed : {1u, 2u}) {
     EpisodeStats stats =
         RunEpisode(std::make_unique<Env>(hrc_test::Cell(), hrc_test::DefaultPlanner(), c).get(),
-                   &planner, seed);
+                   &planner, seed)
+            .stats;
     EXPECT_TRUE(stats.success) << "seed " << seed << ": " << stats.waits << " waits";
   }
 }
@@ -252,8 +253,10 @@ TEST_F(RolloutTest, TreeNeverStallsUnderAStrictSsm) {
                             "ssm.c_intrusion=0.15", "ssm.slow_margin=0.5", "planner.copies=2"});
   ASSERT_FALSE(c.planner.charge_next_motion);
   RolloutPolicy planner(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 2);
-  EpisodeStats stats = RunEpisode(
-      std::make_unique<Env>(hrc_test::Cell(), hrc_test::DefaultPlanner(), c).get(), &planner, 1);
+  EpisodeStats stats =
+      RunEpisode(std::make_unique<Env>(hrc_test::Cell(), hrc_test::DefaultPlanner(), c).get(),
+                 &planner, 1)
+          .stats;
   EXPECT_TRUE(stats.success) << stats.waits << " waits";
 }
 

@@ -4,13 +4,16 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "hrc/base/config.h"
+#include "hrc/base/rng.h"
 #include "hrc/twin/cell_model.h"
 #include "hrc/twin/motion.h"
+#include "hrc/twin/twin.h"
 
 namespace hrc_test {
 
@@ -44,6 +47,43 @@ inline std::shared_ptr<const hrc::CellModel> Cell() {
 inline std::shared_ptr<const hrc::Planner> DefaultPlanner() {
   static auto planner = std::make_shared<const hrc::Planner>(Cell(), hrc::RobotConfig{});
   return planner;
+}
+
+// The observable trajectory of a twin over some ticks: time, separation, override, the human's
+// position, the order's progress, the joints and the halts, tick by tick.
+struct Trace {
+  std::vector<double> values;
+  bool operator==(const Trace& o) const { return values == o.values; }
+};
+
+// Runs `twin` for `ticks` ticks from its current state, starting a random valid action (drawn
+// with `action_seed`; never Wait) whenever it is idle, and returns what it showed.
+inline Trace RunTicks(hrc::Twin* twin, int ticks, uint64_t action_seed) {
+  Trace t;
+  hrc::Rng rng(action_seed);
+  for (int i = 0; i < ticks; ++i) {
+    if (!twin->busy()) {
+      // a valid productive action if any, else a tool change
+      hrc::ActionMask mask = twin->process().Mask(twin->state());
+      std::vector<int> valid;
+      for (int a = 0; a < hrc::kNumActions; ++a) {
+        if (mask[a] && a != hrc::kWait) valid.push_back(a);
+      }
+      twin->StartAction(valid[rng.Next() % valid.size()]);
+    }
+    twin->Tick();
+    t.values.push_back(twin->time());
+    t.values.push_back(twin->separation());
+    t.values.push_back(twin->speed_override());
+    t.values.push_back(twin->human().position[0]);
+    t.values.push_back(twin->human().position[1]);
+    t.values.push_back(twin->state().pieces_placed[0] + 10 * twin->state().boxes_delivered);
+    for (int j = 0; j < hrc::kRobotDof; ++j) {
+      t.values.push_back(twin->data()->qpos[Cell()->qpos_adr[j]]);
+    }
+    t.values.push_back(twin->counters().halts);
+  }
+  return t;
 }
 
 }  // namespace hrc_test

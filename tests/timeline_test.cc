@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "hrc/env/env.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/policy.h"
-#include "hrc/eval/eval.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -19,7 +19,7 @@ TEST_F(TimelineTest, SamplesEveryIntervalAndAtHalts) {
   TimelineRecorder recorder(0.5);
   env.on_tick = [&](const Twin& twin) { recorder.Record(twin); };
   GreedyPolicy greedy;
-  EpisodeStats stats = RunEpisode(&env, &greedy, 1000);
+  EpisodeStats stats = RunEpisode(&env, &greedy, 1000).stats;
   const Timeline& tl = recorder.timeline();
   ASSERT_GT(stats.halts, 0) << "the greedy episode should halt at least once";
   EXPECT_DOUBLE_EQ(tl.protective_distance, env.twin().ssm().ProtectiveDistance());

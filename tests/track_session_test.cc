@@ -5,6 +5,7 @@
 #include <string>
 
 #include "hrc/env/env.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/policy.h"
 #include "hrc/serve/cell_state.h"
 #include "test_util.h"
@@ -48,11 +49,10 @@ TEST_F(TrackSessionTest, ASessionFedTheTwinsTicksObservesAsTheTwin) {
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
   TrackSessions sessions = Sessions();
   ProactiveRulePolicy policy;
-  ResetResult r = env.Reset(21);
-  Observation obs = r.obs;
-  ActionMask mask = r.action_mask;
   ProcessState sent;
-  for (int d = 0; d < 60 && !env.done(); ++d) {
+  int d = 0;  // the decision
+  // each of the first 60 decisions checked before it is taken (to the first failure)
+  auto check = [&](const Observation& obs, const ActionMask& mask) {
     // stream the ticks since the last decision (the start at the first)
     nlohmann::json body = {{"session", "cell"}};
     if (d == 0) {
@@ -70,10 +70,15 @@ TEST_F(TrackSessionTest, ASessionFedTheTwinsTicksObservesAsTheTwin) {
         LineFromRaw(PerceptionMode::kTracked, raw.data(), config.process, "state");
     const PerceivedHuman p = sessions.Perceive("cell", line, 0);
     ASSERT_EQ(ObservationFromRaw(PerceptionMode::kTracked, raw, &p), obs) << "decision " << d;
-    StepResult s = env.Step(policy.Act(env, obs, mask));
-    obs = s.obs;
-    mask = s.action_mask;
-  }
+  };
+  auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
+    check(obs, mask);
+    ++d;
+    return policy.Act(e, obs, mask);
+  };
+  RunEpisode(&env, act, 21,
+             [](const EpisodeStep& step) { return !HasFatalFailure() && step.index + 1 < 60; });
+  if (HasFatalFailure()) return;
   EXPECT_GT(env.perception().tracker.measurements, 100);
 }
 

@@ -90,39 +90,8 @@ TEST_F(TwinTest, FidelityModesGiveSameTaskDurations) {
   for (int w = 0; w < mjNWARNING; ++w) EXPECT_EQ(dyn.data()->warning[w].number, 0) << w;
 }
 
-// the observable trajectory of a twin over `ticks` ticks from its current state
-struct Trace {
-  std::vector<double> values;
-  bool operator==(const Trace& o) const { return values == o.values; }
-};
-
-Trace RunTicks(Twin* twin, int ticks, uint64_t action_seed) {
-  Trace t;
-  Rng rng(action_seed);
-  for (int i = 0; i < ticks; ++i) {
-    if (!twin->busy()) {
-      // a valid productive action if any, else a tool change
-      ActionMask mask = twin->process().Mask(twin->state());
-      std::vector<int> valid;
-      for (int a = 0; a < kNumActions; ++a) {
-        if (mask[a] && a != kWait) valid.push_back(a);
-      }
-      twin->StartAction(valid[rng.Next() % valid.size()]);
-    }
-    twin->Tick();
-    t.values.push_back(twin->time());
-    t.values.push_back(twin->separation());
-    t.values.push_back(twin->speed_override());
-    t.values.push_back(twin->human().position[0]);
-    t.values.push_back(twin->human().position[1]);
-    t.values.push_back(twin->state().pieces_placed[0] + 10 * twin->state().boxes_delivered);
-    for (int j = 0; j < kRobotDof; ++j) {
-      t.values.push_back(twin->data()->qpos[hrc_test::Cell()->qpos_adr[j]]);
-    }
-    t.values.push_back(twin->counters().halts);
-  }
-  return t;
-}
+using hrc_test::RunTicks;
+using hrc_test::Trace;
 
 class TwinStateTest : public TwinTest, public ::testing::WithParamInterface<Physics> {
  protected:
@@ -165,23 +134,6 @@ TEST_P(TwinStateTest, RestoreIntoATwinOnAnotherThread) {
   });
   worker.join();
   EXPECT_TRUE(RunTicks(&a, 1000, 2) == there);
-}
-
-TEST_P(TwinStateTest, StateSurvivesBytes) {
-  Twin a(hrc_test::Cell(), hrc_test::DefaultPlanner(), ConfigFor());
-  Twin b(hrc_test::Cell(), hrc_test::DefaultPlanner(), ConfigFor());
-  a.Reset(4);
-  RunTicks(&a, 333, 1);
-  ByteWriter w;
-  PutTwinState(a.Snapshot(), &w);
-  ByteReader r(w.bytes(), "test state");
-  b.Restore(GetTwinState(b.model(), &r));
-  EXPECT_TRUE(r.done());
-  EXPECT_TRUE(RunTicks(&a, 800, 9) == RunTicks(&b, 800, 9));
-  // truncated bytes are refused with a clear error
-  std::string cut = w.bytes().substr(0, w.bytes().size() / 2);
-  ByteReader bad(cut, "test state");
-  EXPECT_THROW(GetTwinState(b.model(), &bad), std::invalid_argument);
 }
 
 INSTANTIATE_TEST_SUITE_P(BothModes, TwinStateTest,
@@ -288,16 +240,6 @@ TEST_F(TwinTest, RestoreCarriesTheEpisodesConditions) {
   EXPECT_DOUBLE_EQ(b.ssm().config().v_human, config.ssm.v_human);
 }
 
-TEST_F(TwinTest, RestoreRefusesAStateOfAnotherModel) {
-  Twin a(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
-  a.Reset(1);
-  TwinState s = a.Snapshot();
-  std::string bytes = s.physics.ToBytes();
-  bytes.resize(bytes.size() - 8);
-  EXPECT_THROW(s.physics.FromBytes(a.model(), bytes), std::invalid_argument);
-  EXPECT_THROW(a.Restore(TwinState()), std::invalid_argument);
-}
-
 // The speed-dependent SSM's promise (ISO/TS 15066): while the robot approaches the human inside
 // its own S_p it brakes at the full rate, and it never approaches closer than C + Z_d + Z_r (the
 // separation S_p keeps beyond the human's and the robot's travel during the stop). Random valid
@@ -360,38 +302,6 @@ TEST_P(SpeedSsmTest, TheRobotNeverApproachesInsideItsProtectiveDistance) {
 INSTANTIATE_TEST_SUITE_P(BothModes, SpeedSsmTest,
                          ::testing::Values(Physics::kKinematic, Physics::kDynamic),
                          [](const auto& info) { return std::string(PhysicsName(info.param)); });
-
-TEST_F(TwinTest, ApproachSpeedIsTheRateTheSeparationShrinks) {
-  // with the human standing still, the separation shrinks at the approach speed the SSM read
-  Config c = hrc_test::MakeConfig({"ssm.model=iso15066_speed", "env.skip_free_ticks=false"});
-  Twin twin(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
-  twin.Reset(1);
-  twin.HoldHuman(kZoneFeederA, 600);
-  const double dt = c.env.control_dt;
-  int compared = 0;
-  double worst = 0, sum = 0;
-  for (int action : {kPieceAToBoxL, kPieceAToBoxL, kPieceBToBoxR, kPieceAToBoxL}) {
-    twin.StartAction(action);
-    double last_d = twin.separation(), last_v = 0;
-    for (int i = 0; i < 100000 && twin.busy(); ++i) {
-      twin.Tick();
-      const double d = twin.separation(), v = twin.approach_speed();
-      // over one tick at a steady speed: the separation fell by the speed times the tick
-      if (last_v > 0.2 && v > 0.2 && std::abs(v - last_v) < 0.02 * last_v) {
-        const double error = std::abs((last_d - d) / dt - last_v) / last_v;
-        worst = std::max(worst, error);
-        sum += error;
-        ++compared;
-      }
-      last_d = d;
-      last_v = v;
-    }
-  }
-  // to first order: the closest points slide along the geometry as the robot moves
-  EXPECT_GT(compared, 20);
-  EXPECT_LT(sum / compared, 0.02);
-  EXPECT_LT(worst, 0.1);
-}
 
 TEST_F(TwinTest, PayloadMassIsSimulatedInDynamicModeOnly) {
   // carrying a crate of 8 kg, the stretched arm sags under its servos' lag; without mass the

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace hrc {
 namespace {
@@ -17,6 +18,20 @@ void OneHot(int index, int n, double* raw) {
   for (int i = 0; i < n; ++i) raw[i] = i == index ? 1 : 0;
 }
 
+// the widths of the fields with one entry per row of a table or per element of the state, each
+// written once: a field declares its width and its fill writes that many values
+// (ObservationTest.EveryFillWritesExactlyItsField checks every field of every layout)
+template <typename Array>
+constexpr int kWidth = static_cast<int>(std::tuple_size_v<std::remove_cvref_t<Array>>);
+constexpr int kActionWidth = kWidth<decltype(ActionTable())>;   // the action table
+constexpr int kZoneWidth = kWidth<decltype(HumanZoneTable())>;  // the human's zones
+constexpr int kTaskWidth = kWidth<decltype(HumanTaskTable())>;  // the human's tasks
+constexpr int kFeederWidth = kWidth<decltype(ProcessState::feeder)>;
+constexpr int kSlotWidth = kWidth<decltype(ProcessState::slot)>;
+constexpr int kCrateWidth = kWidth<decltype(ProcessState::crate)>;
+constexpr int kTypeWidth = kWidth<decltype(ProcessState::shipped)>;  // per piece type
+constexpr int kToolWidth = 2;  // the component gripper and the crate gripper
+
 // the fields every mode shares before the human's: robot, line, process
 // (built on first use: other translation units may ask during their static initialization)
 const std::vector<ObsField>& CellFields() {
@@ -25,49 +40,55 @@ const std::vector<ObsField>& CellFields() {
        [](const ObsContext& c, double* r) { c.twin->TcpPosition(r); }},
       {"robot", "rail_position", 1, -1.7, 1.7, false, "carriage position on the rail (m)",
        [](const ObsContext& c, double* r) { r[0] = c.twin->rail_x(); }},
-      {"robot", "mounted_tool", 2, 0, 1, false, "one-hot: component gripper, crate gripper",
-       [](const ObsContext& c, double* r) { OneHot(S(c).tool, 2, r); }},
+      {"robot", "mounted_tool", kToolWidth, 0, 1, false,
+       "one-hot: component gripper, crate gripper",
+       [](const ObsContext& c, double* r) { OneHot(S(c).tool, kToolWidth, r); }},
       {"robot", "speed_override", 1, 0, 1, false, "current SSM speed override",
        [](const ObsContext& c, double* r) { r[0] = c.twin->speed_override(); }},
-      {kLineGroup, "feeder_level", 2, 0, 12, false, "pieces at feeder A, B",
-       [](const ObsContext& c, double* r) { r[0] = L(c).feeder[0], r[1] = L(c).feeder[1]; }},
-      {kLineGroup, "slot_present", 2, 0, 1, false, "a box is in slot L, R",
+      {kLineGroup, "feeder_level", kFeederWidth, 0, 12, false, "pieces at feeder A, B",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].present;
+         for (int i = 0; i < kFeederWidth; ++i) r[i] = L(c).feeder[i];
        }},
-      {kLineGroup, "slot_fill", 2, 0, 1, false,
+      {kLineGroup, "slot_present", kSlotWidth, 0, 1, false, "a box is in slot L, R",
+       [](const ObsContext& c, double* r) {
+         for (int i = 0; i < kSlotWidth; ++i) r[i] = L(c).slot[i].present;
+       }},
+      {kLineGroup, "slot_fill", kSlotWidth, 0, 1, false,
        "fill of the box in slot L, R (fraction of capacity)",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].fill / double(c.process->box_capacity);
+         for (int i = 0; i < kSlotWidth; ++i) {
+           r[i] = L(c).slot[i].fill / double(c.process->box_capacity);
+         }
        }},
-      {kLineGroup, "slot_type_a", 2, 0, 1, false, "the box in slot L, R holds type A",
+      {kLineGroup, "slot_type_a", kSlotWidth, 0, 1, false, "the box in slot L, R holds type A",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].type == kTypeA;
+         for (int i = 0; i < kSlotWidth; ++i) r[i] = L(c).slot[i].type == kTypeA;
        }},
-      {kLineGroup, "slot_type_b", 2, 0, 1, false, "the box in slot L, R holds type B",
+      {kLineGroup, "slot_type_b", kSlotWidth, 0, 1, false, "the box in slot L, R holds type B",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].type == kTypeB;
+         for (int i = 0; i < kSlotWidth; ++i) r[i] = L(c).slot[i].type == kTypeB;
        }},
-      {kLineGroup, "slot_closed", 2, 0, 1, false, "the box in slot L, R is closed",
+      {kLineGroup, "slot_closed", kSlotWidth, 0, 1, false, "the box in slot L, R is closed",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) r[i] = L(c).slot[i].closed;
+         for (int i = 0; i < kSlotWidth; ++i) r[i] = L(c).slot[i].closed;
        }},
-      {kLineGroup, "crate_fill", 2, 0, 1, false, "fill of crate A, B (fraction of capacity)",
+      {kLineGroup, "crate_fill", kCrateWidth, 0, 1, false,
+       "fill of crate A, B (fraction of capacity)",
        [](const ObsContext& c, double* r) {
          double cap = c.process->crate_capacity;
-         for (int i = 0; i < 2; ++i) r[i] = L(c).crate[i] / cap;
+         for (int i = 0; i < kCrateWidth; ++i) r[i] = L(c).crate[i] / cap;
        }},
-      {"process", "crates_shipped", 2, 0, 1, false,
+      {"process", "crates_shipped", kTypeWidth, 0, 1, false,
        "crates of A, B shipped (fraction of the order)",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) {
+         for (int i = 0; i < kTypeWidth; ++i) {
            r[i] = S(c).shipped[i] / std::max(1.0, double(c.twin->process().ordered_crates(i)));
          }
        }},
-      {"process", "boxes_to_start", 2, 0, 1, false,
+      {"process", "boxes_to_start", kTypeWidth, 0, 1, false,
        "boxes of A, B the order still needs started (fraction of the order)",
        [](const ObsContext& c, double* r) {
-         for (int i = 0; i < 2; ++i) {
+         for (int i = 0; i < kTypeWidth; ++i) {
            double need =
                c.twin->process().ordered_crates(i) * c.twin->process().config().crate_capacity;
            r[i] = need > 0 ? (need - S(c).boxes_started[i]) / need : 0;
@@ -87,13 +108,13 @@ const std::vector<ObsField>& OracleHuman() {
        [](const ObsContext& c, double* r) { r[0] = H(c).position[0], r[1] = H(c).position[1]; }},
       {kHumanGroup, "velocity", 2, -3, 3, false, "human vx, vy (m/s)",
        [](const ObsContext& c, double* r) { r[0] = H(c).velocity[0], r[1] = H(c).velocity[1]; }},
-      {kHumanGroup, "target_zone", 7, 0, 1, false,
+      {kHumanGroup, "target_zone", kZoneWidth, 0, 1, false,
        "one-hot destination: feeder A, slot L, slot R, feeder B, shelf, box stack, desk",
-       [](const ObsContext& c, double* r) { OneHot(H(c).target_zone(), kNumHumanZones, r); }},
-      {kHumanGroup, "activity", 7, 0, 1, false,
+       [](const ObsContext& c, double* r) { OneHot(H(c).target_zone(), kZoneWidth, r); }},
+      {kHumanGroup, "activity", kTaskWidth, 0, 1, false,
        "one-hot task: restock A, restock B, close lid L, close lid R, bring box L, bring box R, "
        "desk",
-       [](const ObsContext& c, double* r) { OneHot(H(c).task, kNumHumanTasks, r); }},
+       [](const ObsContext& c, double* r) { OneHot(H(c).task, kTaskWidth, r); }},
       {kHumanGroup, "walking", 1, 0, 1, false, "the human is walking (else working)",
        [](const ObsContext& c, double* r) { r[0] = H(c).walking; }},
       {kHumanGroup, "separation", 1, 0, 4, true, "SSM separation robot-human (m)",
@@ -140,10 +161,10 @@ const std::vector<ObsField>& TrackedHuman() {
        [](const ObsContext& c, double* r) { r[0] = T(c).age_s; }},
       {kHumanGroup, "dx_to_robot", 1, -5, 5, true, "tracked human x minus rail x (m)",
        [](const ObsContext& c, double* r) { r[0] = T(c).position[0] - c.rail_x; }},
-      {kIntentGroup, "zone_posterior", 7, 0, 1, false,
+      {kIntentGroup, "zone_posterior", kZoneWidth, 0, 1, false,
        "goal inference: posterior over the human's target zone (zones as in target_zone)",
        [](const ObsContext& c, double* r) {
-         for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).belief[z];
+         for (int z = 0; z < kZoneWidth; ++z) r[z] = I(c).belief[z];
        }},
       {kIntentGroup, "standing", 1, 0, 1, false, "the human is taken to work at a zone",
        [](const ObsContext& c, double* r) { r[0] = I(c).standing_zone != kZoneNone; }},
@@ -153,11 +174,11 @@ const std::vector<ObsField>& TrackedHuman() {
       {kIntentGroup, "leave_s", 1, 0, 120, true,
        "expected seconds until the human leaves its target",
        [](const ObsContext& c, double* r) { r[0] = I(c).leave_s; }},
-      {kIntentGroup, "next_zone_posterior", 7, 0, 1, false,
+      {kIntentGroup, "next_zone_posterior", kZoneWidth, 0, 1, false,
        "goal inference: posterior over the zone the human goes to after its target (the line "
        "state's prior after each zone, weighted by the target posterior)",
        [](const ObsContext& c, double* r) {
-         for (int z = 0; z < kNumHumanZones; ++z) r[z] = I(c).next[z];
+         for (int z = 0; z < kZoneWidth; ++z) r[z] = I(c).next[z];
        }},
       {kIntentGroup, "standing_s", 1, 0, 120, true,
        "seconds the human has worked at the zone it is taken to work at (0 while walking)",
@@ -174,8 +195,9 @@ const std::vector<ObsField>& TailFields() {
        [](const ObsContext& c, double* r) {
          r[0] = std::min(1.0, c.twin->time() / (60 * c.twin->config().env.time_limit_min));
        }},
-      {"time", "last_action", 9, 0, 1, false, "one-hot last action (zeros before the first)",
-       [](const ObsContext& c, double* r) { OneHot(c.last_action, kNumActions, r); }},
+      {"time", "last_action", kActionWidth, 0, 1, false,
+       "one-hot last action (zeros before the first)",
+       [](const ObsContext& c, double* r) { OneHot(c.last_action, kActionWidth, r); }},
       {"time", "last_duration", 1, 0, 60, true, "duration of the last step (s)",
        [](const ObsContext& c, double* r) { r[0] = c.last_duration; }},
       {"time", "idle", 1, 0, 60, true, "seconds since the robot last finished productive work",

@@ -90,17 +90,30 @@ void Summarize(EvalResult* r) {
     r->metrics.push_back(SummarizeMetric(m, r->episodes));
 }
 
-EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed) {
-  policy->Reset(seed);
-  ResetResult rr = env->Reset(seed);
-  Observation obs = rr.obs;
-  ActionMask mask = rr.action_mask;
-  while (!env->done()) {
-    StepResult st = env->Step(policy->Act(*env, obs, mask));
-    obs = st.obs;
-    mask = st.action_mask;
+OperatingPoint OperatingPointOf(const EvalResult& result) {
+  return {result.Value(kCycleTimeMetric), result.Value(kHaltsMetric), result.Value(kSuccessMetric)};
+}
+
+std::vector<bool> ParetoFront(const std::vector<OperatingPoint>& points) {
+  // only points that finish as many orders as the best one are candidates
+  double best_success = 0;
+  for (const OperatingPoint& p : points) best_success = std::max(best_success, p.success_rate);
+  auto candidate = [&](const OperatingPoint& p) { return p.success_rate >= best_success - 1e-12; };
+  const size_t n = points.size();
+  std::vector<bool> front(n);
+  for (size_t i = 0; i < n; ++i) {
+    const OperatingPoint& a = points[i];
+    front[i] = candidate(a);
+    for (size_t k = 0; k < n && front[i]; ++k) {
+      const OperatingPoint& b = points[k];
+      if (k == i || !candidate(b)) continue;
+      if (b.cycle_time_min <= a.cycle_time_min && b.halts <= a.halts &&
+          (b.cycle_time_min < a.cycle_time_min || b.halts < a.halts)) {
+        front[i] = false;
+      }
+    }
   }
-  return env->stats();
+  return front;
 }
 
 EvalResult Evaluate(const Config& config, const std::string& policy_name,
@@ -132,7 +145,7 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
       mine.policy = make_policy();
     }
     result.episodes[i] =
-        RunEpisode(mine.env.get(), mine.policy.get(), seed + static_cast<uint64_t>(i));
+        RunEpisode(mine.env.get(), mine.policy.get(), seed + static_cast<uint64_t>(i)).stats;
     result.calibrations[i] = mine.env->calibration();
   });
   Summarize(&result);

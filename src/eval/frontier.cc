@@ -79,37 +79,21 @@ void MarkFrontier(const std::string& bound, std::vector<FrontierRow>* rows) {
 }
 
 void MarkFront(std::vector<FrontierRow>* rows) {
-  // each row's mean cycle time, mean halts and success rate
   const size_t n = rows->size();
-  std::vector<double> cycle(n), halts(n), success(n);
-  for (size_t i = 0; i < n; ++i) {
-    const EvalResult& r = (*rows)[i].result;
-    cycle[i] = r.Value(kCycleTimeMetric);
-    halts[i] = r.Value(kHaltsMetric);
-    success[i] = r.Value(kSuccessMetric);
-  }
-  double best_success = 0;
-  for (double s : success) best_success = std::max(best_success, s);
-  auto candidate = [&](size_t i) { return success[i] >= best_success - 1e-12; };
-  for (size_t i = 0; i < n; ++i) {
-    FrontierRow& a = (*rows)[i];
-    a.front = candidate(i);
-    for (size_t k = 0; k < n && a.front; ++k) {
-      if (k == i || !candidate(k)) continue;
-      if (cycle[k] <= cycle[i] && halts[k] <= halts[i] &&
-          (cycle[k] < cycle[i] || halts[k] < halts[i])) {
-        a.front = false;
-      }
-    }
-  }
+  std::vector<OperatingPoint> points(n);
+  for (size_t i = 0; i < n; ++i) points[i] = OperatingPointOf((*rows)[i].result);
+  const std::vector<bool> front = ParetoFront(points);
+  for (size_t i = 0; i < n; ++i) (*rows)[i].front = front[i];
   for (size_t i = 0; i < n; ++i) {
     FrontierRow& a = (*rows)[i];
     a.bound_min.reset();
     for (size_t k = 0; k < n; ++k) {
-      if (!(*rows)[k].bound || halts[k] > halts[i] + 1e-12 || success[k] < success[i] - 1e-12) {
+      const OperatingPoint& b = points[k];
+      if (!(*rows)[k].bound || b.halts > points[i].halts + 1e-12 ||
+          b.success_rate < points[i].success_rate - 1e-12) {
         continue;
       }
-      if (!a.bound_min || cycle[k] < *a.bound_min) a.bound_min = cycle[k];
+      if (!a.bound_min || b.cycle_time_min < *a.bound_min) a.bound_min = b.cycle_time_min;
     }
   }
 }

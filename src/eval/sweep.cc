@@ -152,7 +152,8 @@ std::vector<SweepRow> RunSweep(const Config& base, const std::vector<SweepPolicy
     }
     if (!mine.policies[p]) mine.policies[p] = policies[p].make();
     rows[row].result.episodes[episode] =
-        RunEpisode(mine.env.get(), mine.policies[p].get(), seed + static_cast<uint64_t>(episode));
+        RunEpisode(mine.env.get(), mine.policies[p].get(), seed + static_cast<uint64_t>(episode))
+            .stats;
     const int finished = ++done;
     if (progress) progress(finished, jobs);
   });
@@ -162,32 +163,14 @@ std::vector<SweepRow> RunSweep(const Config& base, const std::vector<SweepPolicy
 }
 
 void MarkParetoFronts(std::vector<SweepRow>* rows) {
-  // each row's mean cycle time, mean halts and success rate
-  const size_t n = rows->size();
-  std::vector<double> cycle(n), halts(n), success(n);
-  for (size_t i = 0; i < n; ++i) {
-    const EvalResult& r = (*rows)[i].result;
-    cycle[i] = r.Value(kCycleTimeMetric);
-    halts[i] = r.Value(kHaltsMetric);
-    success[i] = r.Value(kSuccessMetric);
-  }
-  // only settings that finish as many orders as the policy's best setting are candidates
-  std::map<std::string, double> best_success;
-  for (size_t i = 0; i < n; ++i) {
-    const std::string& policy = (*rows)[i].policy;
-    best_success[policy] = std::max(best_success[policy], success[i]);
-  }
-  auto candidate = [&](size_t i) { return success[i] >= best_success[(*rows)[i].policy] - 1e-12; };
-  for (size_t i = 0; i < n; ++i) {
-    SweepRow& a = (*rows)[i];
-    a.pareto = candidate(i);
-    for (size_t k = 0; k < n && a.pareto; ++k) {
-      if (k == i || a.policy != (*rows)[k].policy || !candidate(k)) continue;
-      if (cycle[k] <= cycle[i] && halts[k] <= halts[i] &&
-          (cycle[k] < cycle[i] || halts[k] < halts[i])) {
-        a.pareto = false;
-      }
-    }
+  // each policy's rows, in row order, form one front
+  std::map<std::string, std::vector<size_t>> of_policy;
+  for (size_t i = 0; i < rows->size(); ++i) of_policy[(*rows)[i].policy].push_back(i);
+  for (const auto& [policy, indices] : of_policy) {
+    std::vector<OperatingPoint> points;
+    for (size_t i : indices) points.push_back(OperatingPointOf((*rows)[i].result));
+    const std::vector<bool> front = ParetoFront(points);
+    for (size_t j = 0; j < indices.size(); ++j) (*rows)[indices[j]].pareto = front[j];
   }
 }
 

@@ -95,6 +95,7 @@ double RolloutPolicy::Continue(int worker, StepResult r, double score, bool move
   const double end = root_time_ + config_.horizon_s;
   const double window_end = root_time_ + config_.safety_window_s;
   long n = 0;
+  // a branch from a restored state to the horizon, not an episode from a reset (not RunEpisode)
   while (!r.terminated && !r.truncated && env.twin().time() < end) {
     // past the safety window the robot ignores the human: the branch's remaining length is
     // what the searched actions changed, without the noise of later halts in a sampled future

@@ -7,7 +7,7 @@
 #include <memory>
 #include <optional>
 
-#include "hrc/eval/eval.h"
+#include "hrc/env/episode.h"
 #include "hrc/render/scene.h"
 #include "hrc/render/video.h"
 #include "hrc/twin/cell_model.h"
@@ -174,7 +174,7 @@ EpisodeVideoResult RenderEpisode(const Config& config, const std::string& policy
     }
     result.frames_wall_s = Seconds(start);
   };
-  result.stats = RunEpisode(&env, policy, seed);
+  result.stats = RunEpisode(&env, policy, seed).stats;
   env.on_tick = nullptr;
   if (video) video->Close();
   result.wall_s = Seconds(start);

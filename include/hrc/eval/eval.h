@@ -13,6 +13,7 @@
 #include "hrc/base/config.h"
 #include "hrc/base/file_io.h"
 #include "hrc/env/env.h"
+#include "hrc/env/episode.h"
 #include "hrc/env/policy.h"
 #include "hrc/eval/metrics.h"
 
@@ -40,8 +41,23 @@ struct EvalResult {
   double Value(std::string_view key) const;
 };
 
-// Runs one episode of `policy` on `env` from `seed` to its end and returns its statistics.
-EpisodeStats RunEpisode(Env* env, Policy* policy, uint64_t seed);
+// One operating point of a policy: its mean cycle time, mean halts and success rate.
+struct OperatingPoint {
+  double cycle_time_min = 0;
+  double halts = 0;
+  double success_rate = 0;
+};
+
+// Returns the operating point of `result` (the metrics kCycleTimeMetric, kHaltsMetric and
+// kSuccessMetric).
+OperatingPoint OperatingPointOf(const EvalResult& result);
+
+// Returns, for each of `points`, whether it is on the Pareto front of (cycle time, halts), both
+// minimized, among the points with the best success rate of `points` (within 1e-12: a point that
+// leaves more orders unfinished is no operating point, however fast or few its halts). A
+// candidate is on the front when no other candidate dominates it: at most its cycle time and
+// halts, and less in one of them (so equal points are all on the front). Empty for no points.
+std::vector<bool> ParetoFront(const std::vector<OperatingPoint>& points);
 
 // Runs `episodes` episodes with seeds seed, seed+1, ... on `threads` threads (0: all cores).
 // Each worker owns its Env and policy; results do not depend on the thread count.

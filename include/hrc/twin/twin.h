@@ -1,6 +1,6 @@
 // The digital twin of the cell: process, human, robot motion and SSM advanced tick by tick.
-// Knows nothing of learning or rendering. Its whole state is a value (TwinState) that can be
-// copied, saved and restored (docs/DESIGN.md#state-as-a-value).
+// Knows nothing of learning or rendering. Its whole state is a value (TwinState, twin_state.h) that
+// can be copied, saved and restored (docs/DESIGN.md#state-as-a-value).
 #ifndef HRC_TWIN_TWIN_H_
 #define HRC_TWIN_TWIN_H_
 
@@ -16,120 +16,11 @@
 #include "hrc/twin/human.h"
 #include "hrc/twin/motion.h"
 #include "hrc/twin/process.h"
+#include "hrc/twin/separation.h"
 #include "hrc/twin/ssm.h"
+#include "hrc/twin/twin_state.h"
 
 namespace hrc {
-
-// Safety and motion counters accumulated tick by tick.
-struct TwinCounters {
-  int halts = 0;           // override drops to zero while an action is in progress
-  double halted_s = 0;     // override zero while an action is in progress
-  double slowed_s = 0;     // override in (0, 1) while an action is in progress
-  double proximity_s = 0;  // integral of SSM proximity depth while an action is in progress
-  double min_separation = 1e9;
-  long physics_steps = 0;
-  long ticks = 0;
-};
-
-template <typename V>
-void Fields(V& v, TwinCounters& s) {
-  v(s.halts, s.halted_s, s.slowed_s, s.proximity_s, s.min_separation, s.physics_steps, s.ticks);
-}
-
-// The conditions an episode runs under: the human's and the SSM's parameters (the config's, or
-// drawn per episode where the config randomizes them). Part of the state, so a restored or
-// forked twin runs under the conditions of the state it came from.
-struct TwinConditions {
-  HumanConfig human;
-  SsmConfig ssm;
-  bool operator==(const TwinConditions&) const = default;
-};
-
-template <typename V>
-void Fields(V& v, TwinConditions& s) {
-  v(s.human, s.ssm);
-}
-
-// The twin's state besides MuJoCo's: process, human, robot motion, SSM and counters.
-struct TwinLogic {
-  TwinConditions conditions;
-  ProcessState process;
-  HumanState human;
-  double time = 0;
-  double override = 1;  // SSM speed override (ramped)
-  double separation = 1e9;
-  bool busy = false;  // an action's trajectory is in progress
-  bool fault = false;
-  MotionPlan plan;  // the running action
-  int seg = 0;
-  double seg_t = 0;
-  JointVector q_ref{}, qd_ref{};
-  Payload payload = Payload::kNone;
-  int mounted_tool = kComponentGripper;  // kNoTool between detach and attach
-  std::array<bool, 2> crate_away{};      // the crate of station A / B is on the robot
-  TwinCounters counters;
-  // field format 2 on: a stop requested from outside the SSM (RequestStop), and the last SSM
-  // tick's robot speed towards the human and S_p at that speed (iso15066_speed; else 0 and the
-  // constant S_p)
-  bool stop_requested = false;
-  double approach_speed = 0;
-  double protective_distance = 0;
-};
-
-template <typename V>
-void Fields(V& v, TwinLogic& s) {
-  v(s.conditions, s.process, s.human, s.time, s.override, s.separation, s.busy, s.fault, s.plan,
-    s.seg, s.seg_t, s.q_ref, s.qd_ref, s.payload, s.mounted_tool, s.crate_away, s.counters);
-  if (v.version() >= 2) v(s.stop_requested, s.approach_speed, s.protective_distance);
-}
-
-// MuJoCo's part of the state: a full copy of the twin's mjData made with mj_copyData (a value:
-// copying a PhysicsState copies the data).
-class PhysicsState {
- public:
-  PhysicsState() = default;
-  PhysicsState(const PhysicsState& other);
-  PhysicsState& operator=(const PhysicsState& other);
-  PhysicsState(PhysicsState&& other) noexcept;
-  PhysicsState& operator=(PhysicsState&& other) noexcept;
-  ~PhysicsState();
-
-  // Copies `d` (a data of model `m`) into this state, reusing its memory.
-  void Save(const mjModel* m, const mjData* d);
-  // Copies this state into `d` (a data of model `m`). Throws std::invalid_argument if the
-  // state is empty or was saved from a model of other sizes.
-  void Restore(const mjModel* m, mjData* d) const;
-
-  // Returns the state as bytes (mjData's info header and main buffer) and back.
-  std::string ToBytes() const;
-  void FromBytes(const mjModel* m, const std::string& bytes);
-
-  bool empty() const { return data_ == nullptr; }
-  const mjData* data() const { return data_; }
-
- private:
-  const mjModel* model_ = nullptr;
-  mjData* data_ = nullptr;
-};
-
-// A twin's complete state. Restoring it into any twin of the same cell and config (on any
-// thread) gives the same future, bit for bit.
-struct TwinState {
-  TwinLogic logic;
-  PhysicsState physics;
-};
-
-class ByteWriter;
-class ByteReader;
-
-// Returns the bounding capsule of geom `g` of model `m` at its pose in `d` (a box: along its
-// longest axis, with the radius covering its cross-section).
-Capsule GeomCapsule(const mjModel* m, const mjData* d, int g);
-
-// Writes `state` as bytes (for checkpoints) and reads it back. GetTwinState throws
-// std::invalid_argument for bytes of another format or build.
-void PutTwinState(const TwinState& state, ByteWriter* w);
-TwinState GetTwinState(const mjModel* m, ByteReader* r);
 
 // One cell: mjData of its own on the shared immutable mjModel, the process state, the human and
 // the robot. Not thread-safe: one thread drives one Twin; different Twins may run in parallel.
@@ -243,17 +134,22 @@ class Twin {
   }
 
  private:
+  // twin.cc: the tick loop
   // rebuilds the SSM and the human for `conditions` where they differ from the current ones
   void UseConditions(const TwinConditions& conditions);
   // reads ssm.stopping_table (iso15066_speed), checked against the config's stop ramp and masses
   void LoadStopping();
   // the SSM of `ssm` with the twin's stopping model
   Ssm MakeSsm(const SsmConfig& ssm) const;
+  void Advance(double dtau);
+  void ApplyEvent(const Segment& seg);
+  void SetPose();
+  void SetPose(const JointVector& q);
+  // the model mj_step runs with: the cell's, or its copy with the carried payload's mass
+  const mjModel* PhysicsModel() const;
+  void StepPhysics(double dt);
 
-  // lazy work of skipped ticks (kinematic mode): the pose and separation a read needs are
-  // brought up to date first, so every read sees what ticking every step would have given
-  void Settle() const;
-  void SettlePose() const;
+  // separation.cc: separation and approach kinematics
   // the separation at the current pose; with `closest`, also the closest robot geom and points
   struct Closest {
     int geom = -1;
@@ -266,8 +162,10 @@ class Twin {
   JointVector UnitVelocity() const;
   // the velocity of world point `x` of robot body `body` under joint velocity `qd`
   void PointVelocity(int body, const double x[3], const JointVector& qd, double v[3]) const;
-  // the model mj_step runs with: the cell's, or its copy with the carried payload's mass
-  const mjModel* PhysicsModel() const;
+
+  // free_zone.cc: the free-zone certificate
+  // fills reach_ (at construction)
+  void ComputeReach();
   // whether a bound proves this tick's separation keeps the robot in the free zone and cannot
   // lower the episode's minimum separation
   bool CanSkipSsm() const;
@@ -275,11 +173,10 @@ class Twin {
   void Uncertify() { certificate_.valid = false; }
   // the tick of a robot whose separation is not computed (skipped or bypassed)
   void TickWithoutSsm(double dt);
-  void Advance(double dtau);
-  void ApplyEvent(const Segment& seg);
-  void SetPose();
-  void SetPose(const JointVector& q);
-  void StepPhysics(double dt);
+  // lazy work of skipped ticks (kinematic mode): the pose and separation a read needs are
+  // brought up to date first, so every read sees what ticking every step would have given
+  void Settle() const;
+  void SettlePose() const;
 
   // immutable after construction
   std::shared_ptr<const CellModel> cell_;
