@@ -320,9 +320,14 @@ struct PolicyServer::Impl {
       s << "# HELP hrc_sessions Live cell sessions (tracked mode).\n"
         << "# TYPE hrc_sessions gauge\nhrc_sessions " << sessions->size(MonotonicSeconds()) << "\n";
     }
-    if (http) {
+    int connections = -1;  // none before Listen (Handle called in-process)
+    {
+      std::lock_guard<std::mutex> lock(listen_mutex);
+      if (http) connections = http->connections();
+    }
+    if (connections >= 0) {
       s << "# HELP hrc_connections Client connections open now.\n"
-        << "# TYPE hrc_connections gauge\nhrc_connections " << http->connections() << "\n";
+        << "# TYPE hrc_connections gauge\nhrc_connections " << connections << "\n";
     }
     s << "# HELP process_resident_memory_bytes Resident memory of the server.\n"
       << "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes "
