@@ -33,16 +33,17 @@ hrc_embed(${CMAKE_SOURCE_DIR}/mjcf/cell.xml default_cell_xml.h kDefaultCellXml)
 
 # the twin: physics, human, SSM, process (MuJoCo only, no torch, no rendering)
 add_library(hrc_twin
-  src/base/config.cc src/base/rng.cc src/twin/actions.cc src/twin/process.cc src/twin/ssm.cc src/twin/human_task.cc src/twin/human.cc src/twin/human_trace.cc src/twin/cell_model.cc
+  src/base/config.cc src/base/rng.cc src/twin/actions.cc src/twin/process.cc src/twin/ssm.cc src/twin/ssm_law.cc
+  src/twin/ssm_iso15066.cc src/twin/ssm_zones.cc src/twin/ssm_iso15066_speed.cc src/twin/human_task.cc src/twin/human.cc src/twin/human_trace.cc src/twin/cell_model.cc
   src/twin/stopping.cc src/twin/motion.cc src/twin/twin.cc src/twin/separation.cc src/twin/free_zone.cc
-  src/twin/twin_state.cc src/base/thread_pool.cc src/base/file_io.cc src/base/text.cc
+  src/twin/twin_state.cc src/twin/legacy_formats.cc src/base/thread_pool.cc src/base/file_io.cc src/base/text.cc
   ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h)
 target_include_directories(hrc_twin PUBLIC include PRIVATE ${HRC_GEN})
 target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads Eigen3::Eigen)
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
-add_library(hrc_env src/perception/tracker.cc src/perception/intent.cc src/env/observation.cc src/env/env.cc src/env/policy.cc src/env/episode.cc
+add_library(hrc_env src/perception/tracker.cc src/perception/intent.cc src/env/observation.cc src/env/env.cc src/env/policy.cc src/env/episode.cc src/env/legacy_formats.cc
   src/eval/eval.cc src/env/vec_env.cc src/eval/sweep.cc src/eval/commission.cc src/eval/frontier.cc src/eval/regression.cc src/eval/metrics.cc src/plan/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)

@@ -9,9 +9,9 @@ set(HRC_TEST_TMPDIR ${CMAKE_BINARY_DIR}/test_tmp)
 file(MAKE_DIRECTORY ${HRC_TEST_TMPDIR})
 
 # one test file per source file
-set(HRC_TESTS config process ssm human rng cell_model motion twin twin_state separation observation env episode policy eval metrics
+set(HRC_TESTS config process ssm ssm_law ssm_iso15066 ssm_zones ssm_iso15066_speed human rng cell_model motion twin twin_state separation observation env episode policy eval metrics
     vec_env gae ppo ppo_math ppo_grad network sweep regression timeline plot renderer video episode_video scene apps
-    thread_pool file_io byte_io registry subprocess hostile hostile_outputs hostile_bounds rollout frontier tracker intent human_trace distributed
+    thread_pool file_io byte_io legacy_formats registry subprocess hostile hostile_outputs hostile_bounds rollout frontier tracker intent human_trace distributed
     cell_state track_session server remote_policy text stopping commission)
 # the tests that run threads (worker pools, trainers, ranks, servers) carry the label
 # `unit-threads` instead of `unit` (`ctest -L unit` selects both: -L is a regular expression):

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "hrc/base/byte_io.h"
+#include "hrc/base/formats.h"
 
 namespace hrc {
 namespace {
@@ -59,35 +60,11 @@ double ActionClearance(const Twin& twin, const MotionPlan& plan) {
   return std::max(0.0, best - human_radius);
 }
 
-namespace {
-
-// format tags: v2 wrote the members as this build's memory (read back by builds of the same
-// layout only); v3 writes them field by field (byte_io.h)
-constexpr uint64_t kEnvStateTagV2 = 0x4852434556530002ULL;      // "HRCEVS" v2 (with perception)
-constexpr uint64_t kEnvStateTagFields = 0x4852434556530003ULL;  // "HRCEVS" v3
-// of the field lists (byte_io.h); 2: calibration, 3: the goal filter's remembered stays and
-// the curriculum's truth flag
-constexpr uint32_t kEnvFieldsVersion = 3;
-
-// the memory layout of PerceptionState in the builds that wrote v2 (before IntentState::seen)
-struct PerceptionStateV2 {
-  TrackerState tracker;
-  struct {
-    ZoneBelief belief;
-    int standing_zone, left_zone;
-    double standing_s, t;
-  } intent;
-  bool fresh;
-};
-
-}  // namespace
-
 std::string EnvStateToBytes(const EnvState& state) {
   ByteWriter w;
-  w.Put(kEnvStateTagFields);
-  w.Put(kEnvFieldsVersion);
+  PutFormatHeader(formats::kEnvState, &w);
   PutTwinState(state.twin, &w);
-  FieldWriter fields(&w, kEnvFieldsVersion);
+  FieldWriter fields(&w, formats::kEnvState.version);
   fields(state.logic);
   return w.bytes();
 }
@@ -95,31 +72,14 @@ std::string EnvStateToBytes(const EnvState& state) {
 EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes) {
   ByteReader r(bytes, "environment state");
   EnvState state;
-  const uint64_t tag = r.Get<uint64_t>();
-  if (tag == kEnvStateTagFields) {
-    const uint32_t version = r.Get<uint32_t>();
-    if (version < 1 || version > kEnvFieldsVersion) r.Fail();
+  if (GetFormatTag(formats::kEnvState, &r) < 0) {
+    const uint32_t version = GetFormatVersion(formats::kEnvState, &r);
     state.twin = GetTwinState(m, &r);
     FieldReader fields(&r, version);
     fields(state.logic);
-  } else if (tag == kEnvStateTagV2) {
-    state.twin = GetTwinState(m, &r);
-    EnvLogic& s = state.logic;
-    const auto p = r.Get<PerceptionStateV2>();
-    s.perception.tracker = p.tracker;
-    s.perception.intent.belief = p.intent.belief;
-    s.perception.intent.standing_zone = p.intent.standing_zone;
-    s.perception.intent.left_zone = p.intent.left_zone;
-    s.perception.intent.standing_s = p.intent.standing_s;
-    s.perception.intent.t = p.intent.t;
-    s.perception.fresh = p.fresh;
-    s.stats = r.Get<EpisodeStats>();
-    s.last_action = r.Get<int>();
-    s.last_duration = r.Get<double>();
-    s.idle_since = r.Get<double>();
-    s.done = r.Get<bool>();
   } else {
-    r.Fail();
+    state.twin = GetTwinState(m, &r);
+    state.logic = ReadEnvLogicV2(&r);  // the one legacy tag (formats.h)
   }
   if (!r.done()) r.Fail();
   return state;

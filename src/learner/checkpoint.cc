@@ -5,6 +5,7 @@
 
 #include "hrc/base/byte_io.h"
 #include "hrc/base/file_io.h"
+#include "hrc/base/formats.h"
 #include "hrc/env/observation.h"
 #include "hrc/learner/ppo.h"
 #include "trainer_impl.h"
@@ -17,10 +18,19 @@ using learner::SpecFor;
 
 namespace {
 
-// version 1: the learner's archive alone; 2: inside an envelope with a checksum, plus run state;
-// 3: the flat Adam state and one sampling stream per environment (2 evaluates, never resumes)
-constexpr int64_t kCheckpointVersion = 3;
-constexpr int64_t kEnvelopeTag = 0x4852437450544b31;  // "HRCtPTK1"
+// the envelope's tag and the versions (hrc/base/formats.h): 1, the learner's archive alone (read
+// as the legacy layout in OpenCheckpoint); 2, inside an envelope with a checksum, plus run state
+// (evaluates, never resumes: PpoTrainer::Load); 3, the flat Adam state and one sampling stream per
+// environment
+constexpr int64_t kCheckpointVersion = formats::kCheckpoint.version;
+constexpr int64_t kEnvelopeTag = static_cast<int64_t>(formats::kCheckpoint.tag);
+
+// the error for a checkpoint of a version this build does not read, naming the tag and versions
+CheckpointError UnsupportedVersion(const std::string& path, int64_t version) {
+  return CheckpointError(
+      path + ": " + FormatRefusal(formats::kCheckpoint, formats::kCheckpoint.tag, version) +
+      ", and version " + std::to_string(formats::kCheckpointUnenveloped) + " (no envelope)");
+}
 
 // a byte string as a uint8 tensor
 torch::Tensor Bytes(const std::string& bytes) {
@@ -152,7 +162,8 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path, std::string file) {
     envelope.load_from(file.data(), file.size());
     torch::Tensor format, payload, checksum;
     if (!envelope.try_read("format", format)) {
-      // version 1 wrote the learner's archive directly, without an envelope
+      // the legacy layout (formats.h): version 1 wrote the learner's archive directly, without an
+      // envelope
       out.archive.load_from(file.data(), file.size());
       out.bytes = std::make_shared<const std::string>(std::move(file));
       out.legacy = true;
@@ -162,11 +173,8 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path, std::string file) {
       throw CheckpointError(path + ": not a HRC Twin checkpoint (unknown envelope)");
     }
     out.version = format[1].item<int64_t>();
-    if (out.version < 2 || out.version > kCheckpointVersion) {
-      throw CheckpointError(path + ": checkpoint version " +
-                            std::to_string(format[1].item<int64_t>()) +
-                            " not supported (this build reads versions 1 to " +
-                            std::to_string(kCheckpointVersion) + ")");
+    if (out.version < formats::kCheckpoint.oldest || out.version > kCheckpointVersion) {
+      throw UnsupportedVersion(path, out.version);
     }
     if (!envelope.try_read("payload", payload) || !envelope.try_read("checksum", checksum) ||
         payload.scalar_type() != torch::kUInt8 || checksum.numel() != 1) {
@@ -199,8 +207,9 @@ NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive&
     throw CheckpointError(path + ": not a HRC Twin checkpoint (no metadata)");
   }
   auto v = meta.accessor<int64_t, 1>();
-  if (meta.numel() != 4 || v[0] < 1 || v[0] > kCheckpointVersion) {
-    throw CheckpointError(path + ": checkpoint version not supported");
+  if (meta.numel() != 4) throw CheckpointError(path + ": not a HRC Twin checkpoint (bad metadata)");
+  if (v[0] < formats::kCheckpointUnenveloped || v[0] > kCheckpointVersion) {
+    throw UnsupportedVersion(path, v[0]);
   }
   // checkpoints from before perception modes were trained on the oracle layout
   torch::Tensor layout_bytes;

@@ -14,6 +14,7 @@
 #include "hrc/base/byte_io.h"
 #include "hrc/base/clock.h"
 #include "hrc/base/file_io.h"
+#include "hrc/base/formats.h"
 #include "hrc/env/vec_env.h"
 #include "hrc/eval/metrics.h"
 #include "hrc/learner/ppo.h"
@@ -123,22 +124,16 @@ struct RunState {
   int world = 1;                     // ranks of a data-parallel run (envs each)
 };
 
-constexpr uint64_t kRunStateTagV1 = 0x48524352554e3031;  // "HRCRUN01": one process
-constexpr uint64_t kRunStateTagV2 = 0x48524352554e3032;  // "HRCRUN02": with the world size
-// "HRCRUN03": the episode window field by field (byte_io.h); v1 and v2 held it as this build's
-// memory layout
-constexpr uint64_t kRunStateTag = 0x48524352554e3033;
-constexpr uint32_t kRunFieldsVersion = 1;
-
 std::string ToBytes(const RunState& r) {
+  // the tag, and the field-list version before the episode window (hrc/base/formats.h)
   ByteWriter w;
-  w.Put(kRunStateTag);
+  PutFormatTag(formats::kRunState, &w);
   w.PutVector(std::vector<char>(r.config_yaml.begin(), r.config_yaml.end()));
   w.Put<int64_t>(r.envs);
   w.Put(r.seed);
   w.PutVector(std::vector<char>(r.metrics.begin(), r.metrics.end()));
-  w.Put(kRunFieldsVersion);
-  FieldWriter(&w, kRunFieldsVersion)(r.window);
+  PutFormatVersion(formats::kRunState, &w);
+  FieldWriter(&w, formats::kRunState.version)(r.window);
   w.Put<int64_t>(r.world);
   return w.bytes();
 }
@@ -150,8 +145,7 @@ RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
                           ": holds no run state (saved outside hrc_train); it can be "
                           "evaluated but not resumed");
   }
-  const uint64_t tag = in.Get<uint64_t>();
-  if (tag != kRunStateTag && tag != kRunStateTagV2 && tag != kRunStateTagV1) in.Fail();
+  const int legacy = GetFormatTag(formats::kRunState, &in);  // -1: today's tag
   RunState r;
   std::vector<char> text = in.GetVector<char>();
   r.config_yaml.assign(text.begin(), text.end());
@@ -159,14 +153,12 @@ RunState RunStateFromBytes(const std::string& path, const std::string& bytes) {
   r.seed = in.Get<uint64_t>();
   text = in.GetVector<char>();
   r.metrics.assign(text.begin(), text.end());
-  if (tag == kRunStateTag) {
-    const uint32_t version = in.Get<uint32_t>();
-    if (version < 1 || version > kRunFieldsVersion) in.Fail();
-    FieldReader(&in, version)(r.window);
+  if (legacy < 0) {
+    FieldReader(&in, GetFormatVersion(formats::kRunState, &in))(r.window);
   } else {
-    r.window = in.GetVector<EpisodeStats>();
+    r.window = ReadEpisodeWindowRaw(&in);  // tags v1 and v2 (formats.h)
   }
-  if (tag != kRunStateTagV1) r.world = static_cast<int>(in.Get<int64_t>());
+  if (legacy != formats::kRunStateV1) r.world = static_cast<int>(in.Get<int64_t>());
   if (!in.done()) in.Fail();
   return r;
 }

@@ -52,14 +52,14 @@ bool Twin::CanSkipSsm() const {
     moved += reach_[i] * std::abs(s_.q_ref[i] - certificate_.q[i]);
   // a margin far above rounding keeps the bound conservative
   const double bound = certificate_.separation - moved - 1e-9;
+  // at override 1 no point of the robot moves faster than the joints' reach allows (measured only
+  // for a model that reads the motion)
+  double speed = 0;
   if (ssm_.speed_dependent()) {
-    // at override 1 no point of the robot moves faster than the joints' reach allows
     const JointVector qd = UnitVelocity();
-    double speed = 0;
     for (int i = 0; i < kRobotDof; ++i) speed += reach_[i] * std::abs(qd[i]);
-    if (bound < ssm_.SlowDistance({speed, speed, s_.payload})) return false;
   }
-  return bound >= ssm_.SlowDistance() && bound >= s_.counters.min_separation;
+  return bound >= ssm_.FreeDistance(speed, s_.payload) && bound >= s_.counters.min_separation;
 }
 
 void Twin::TickWithoutSsm(double dt) {

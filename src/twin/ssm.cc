@@ -1,3 +1,5 @@
+// The SSM: the capsule-box distance geometry it measures by, and the Ssm value that ramps the
+// override its model's law (ssm_law.h) allows.
 #include "hrc/twin/ssm.h"
 
 #include <algorithm>
@@ -86,67 +88,16 @@ double CapsuleAabbClosest(const Capsule& c, const Aabb& box, double robot[3], do
 
 Ssm::Ssm(const SsmConfig& c) : Ssm(c, RampStopping(c.t_stop)) {}
 
-Ssm::Ssm(const SsmConfig& c, const StoppingModel& stopping) : config_(c), stopping_(stopping) {
-  if (speed_dependent()) {
-    protective_distance_ = ProtectiveDistance(c.v_robot, Payload::kNone);
-    return;
-  }
-  double stopping_distance = c.v_robot * c.t_stop / 2;
-  protective_distance_ = c.v_human * (c.t_reaction + c.t_stop) + c.v_robot * c.t_reaction +
-                         stopping_distance + c.c_intrusion + c.z_human + c.z_robot;
-}
-
-double Ssm::StandstillDistance(Payload payload) const {
-  const SsmConfig& c = config_;
-  return c.v_human * (c.t_reaction + stopping_.time_s[PayloadIndex(payload)]) + c.c_intrusion +
-         c.z_human + c.z_robot;
-}
-
-double Ssm::ProtectiveDistance(double speed, Payload payload) const {
-  if (!speed_dependent()) return protective_distance_;
-  return StandstillDistance(payload) +
-         speed * (config_.t_reaction + stopping_.distance_per_speed_s[PayloadIndex(payload)]);
-}
-
-double Ssm::SlowDistance(const SsmMotion& motion) const {
-  if (!speed_dependent()) return SlowDistance();
-  return ProtectiveDistance(motion.unit_speed, motion.payload) + config_.slow_margin;
-}
+Ssm::Ssm(const SsmConfig& c, const StoppingModel& stopping)
+    : config_(c),
+      stopping_(stopping),
+      law_(MakeSsmLaw(c, stopping)),
+      protective_distance_(law_->ProtectiveDistance(c.v_robot, Payload::kNone)) {}
 
 SsmZone Ssm::Zone(double d) const {
   if (d < protective_distance_) return SsmZone::kStop;
   if (d < SlowDistance()) return SsmZone::kSlow;
   return SsmZone::kFree;
-}
-
-double Ssm::TargetOverride(double d, const SsmMotion& motion) const {
-  if (speed_dependent()) {
-    // a protective stop below S_p at the measured speed; else the share of the full speed whose
-    // S_p (plus its share of the margin) fits in d
-    if (d < ProtectiveDistance(motion.speed, motion.payload)) return 0;
-    if (motion.unit_speed <= 0) return 1;
-    const double s0 = StandstillDistance(motion.payload);
-    return std::clamp((d - s0) / (SlowDistance(motion) - s0), 0.0, 1.0);
-  }
-  switch (Zone(d)) {
-    case SsmZone::kStop:
-      return 0;
-    case SsmZone::kFree:
-      return 1;
-    case SsmZone::kSlow:
-      break;
-  }
-  if (config_.model == SsmModel::kZones) return config_.zone_slow_override;
-  return (d - protective_distance_) / config_.slow_margin;
-}
-
-double Ssm::Proximity(double d, const SsmMotion& motion) const {
-  if (speed_dependent()) {
-    if (motion.unit_speed <= 0) return d < StandstillDistance(motion.payload) ? 1 : 0;
-    const double s0 = StandstillDistance(motion.payload);
-    return std::clamp((SlowDistance(motion) - d) / (SlowDistance(motion) - s0), 0.0, 1.0);
-  }
-  return std::clamp((SlowDistance() - d) / config_.slow_margin, 0.0, 1.0);
 }
 
 double Ssm::Ramp(double current, double target, double dt) const {

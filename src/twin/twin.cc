@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "hrc/twin/ssm_law.h"
 #include "hrc/twin/stopping.h"
 
 namespace hrc {
@@ -62,7 +63,7 @@ Twin::~Twin() { mj_deleteData(data_); }
 
 void Twin::LoadStopping() {
   const std::string& path = config_.ssm_stopping.table;
-  if (config_.ssm.model != SsmModel::kIso15066Speed || path.empty()) return;
+  if (path.empty() || !SsmLawOf(config_.ssm.model).reads_stopping_table) return;
   const std::vector<StopMeasurement> rows = ReadStoppingTable(path);
   // the table holds for the stop ramp and the masses it was measured with
   stopping_t_stop_ = rows.front().t_stop_s;
@@ -308,20 +309,19 @@ void Twin::Tick() {
     return;
   }
 
-  // SSM: separation at the current pose (and for iso15066_speed the robot's speed towards the
-  // human) sets the override, with ramp limits
+  // SSM: separation at the current pose (and, for a model that reads it, the robot's speed
+  // towards the human) sets the override through the model's law, with ramp limits
   SettlePose();
-  SsmMotion motion;
+  SsmMotion motion;  // at rest, no payload: what a law that ignores the motion is given
   if (ssm_.speed_dependent()) {
     Closest closest;
     s_.separation = SeparationAtPose(&closest);
     motion = Approach(closest, s_.separation);
     s_.approach_speed = motion.speed;
-    s_.protective_distance = ssm_.ProtectiveDistance(motion.speed, motion.payload);
   } else {
     s_.separation = SeparationAtPose();
-    s_.protective_distance = ssm_.ProtectiveDistance();
   }
+  s_.protective_distance = ssm_.ProtectiveDistance(motion.speed, motion.payload);
   separation_stale_ = false;
   certificate_ = {true, s_.separation, s_.q_ref, s_.human.position};
   const double before = s_.override;

@@ -1,5 +1,6 @@
 // The twin's state as bytes: the physics state (mjData's buffer) and the logic, written field by
-// field with a version, and the reader of the legacy format v1.
+// field under the twin state's tag and version (hrc/base/formats.h; its legacy reader is in
+// legacy_formats.cc).
 #include "hrc/twin/twin_state.h"
 
 #include <cstddef>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "hrc/base/byte_io.h"
+#include "hrc/base/formats.h"
 
 namespace hrc {
 namespace {
@@ -89,64 +91,9 @@ void PhysicsState::FromBytes(const mjModel* m, const std::string& bytes) {
   std::memcpy(data_->buffer, bytes.data() + kInfoHeader, data_->nbuffer);
 }
 
-namespace {
-
-// format tags: v1 wrote TwinLogic's members as this build's memory (read back by builds of the
-// same layout only, checked by its size); v2 writes them field by field (byte_io.h)
-constexpr uint64_t kTwinStateTagV1 = 0x48524354574e0001ULL;      // "HRCTWN" v1
-constexpr uint64_t kTwinStateTagFields = 0x48524354574e0002ULL;  // "HRCTWN" v2
-// of the field lists (byte_io.h): 2 adds TwinLogic's stop request, approach speed and S_p
-constexpr uint32_t kTwinFieldsVersion = 2;
-
-// TwinLogic as format v1 knew it (before field format 2's members): its size tells a v1 writer
-// of this layout
-struct TwinLogicV1 {
-  TwinConditions conditions;
-  ProcessState process;
-  HumanState human;
-  double time, override, separation;
-  bool busy, fault;
-  MotionPlan plan;
-  int seg;
-  double seg_t;
-  JointVector q_ref, qd_ref;
-  Payload payload;
-  int mounted_tool;
-  std::array<bool, 2> crate_away;
-  TwinCounters counters;
-};
-
-// reads version 1 bytes: the members as this build lays them out in memory
-TwinLogic GetLogicV1(ByteReader* r) {
-  TwinLogic s;
-  s.conditions = r->Get<TwinConditions>();
-  s.process = r->Get<ProcessState>();
-  s.human = r->Get<HumanState>();
-  s.time = r->Get<double>();
-  s.override = r->Get<double>();
-  s.separation = r->Get<double>();
-  s.busy = r->Get<bool>();
-  s.fault = r->Get<bool>();
-  s.plan.action = r->Get<int>();
-  s.plan.duration = r->Get<double>();
-  s.plan.segments = r->GetVector<Segment>();
-  s.seg = r->Get<int>();
-  s.seg_t = r->Get<double>();
-  s.q_ref = r->Get<JointVector>();
-  s.qd_ref = r->Get<JointVector>();
-  s.payload = r->Get<Payload>();
-  s.mounted_tool = r->Get<int>();
-  s.crate_away = r->Get<std::array<bool, 2>>();
-  s.counters = r->Get<TwinCounters>();
-  return s;
-}
-
-}  // namespace
-
 void PutTwinState(const TwinState& state, ByteWriter* w) {
-  w->Put(kTwinStateTagFields);
-  w->Put(kTwinFieldsVersion);
-  FieldWriter fields(w, kTwinFieldsVersion);
+  PutFormatHeader(formats::kTwinState, w);
+  FieldWriter fields(w, formats::kTwinState.version);
   fields(state.logic);
   const std::string physics = state.physics.ToBytes();
   w->PutVector(std::vector<char>(physics.begin(), physics.end()));
@@ -154,16 +101,11 @@ void PutTwinState(const TwinState& state, ByteWriter* w) {
 
 TwinState GetTwinState(const mjModel* m, ByteReader* r) {
   TwinState state;
-  const uint64_t tag = r->Get<uint64_t>();
-  if (tag == kTwinStateTagFields) {
-    const uint32_t version = r->Get<uint32_t>();
-    if (version < 1 || version > kTwinFieldsVersion) r->Fail();
-    FieldReader fields(r, version);
+  if (GetFormatTag(formats::kTwinState, r) < 0) {
+    FieldReader fields(r, GetFormatVersion(formats::kTwinState, r));
     fields(state.logic);
-  } else if (tag == kTwinStateTagV1 && r->Get<uint64_t>() == sizeof(TwinLogicV1)) {
-    state.logic = GetLogicV1(r);
   } else {
-    r->Fail();
+    state.logic = ReadTwinLogicV1(r);  // the one legacy tag (formats.h)
   }
   const std::vector<char> physics = r->GetVector<char>();
   state.physics.FromBytes(m, std::string(physics.begin(), physics.end()));

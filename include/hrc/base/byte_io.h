@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -65,6 +66,8 @@ class ByteReader {
   // Returns whether every byte was read, and how many are left.
   bool done() const { return at_ == bytes_.size(); }
   size_t left() const { return bytes_.size() - at_; }
+  // Returns what the bytes are, as the errors name them.
+  const std::string& what() const { return what_; }
   // Throws the error for malformed bytes.
   [[noreturn]] void Fail() const {
     throw std::invalid_argument(what_ + ": malformed or from another build of HRC Twin");
@@ -181,6 +184,113 @@ class FieldReader {
   ByteReader* in_;
   uint32_t version_;
 };
+
+// The one versioning scheme of every byte format (the table of them: hrc/base/formats.h). A
+// format's bytes open with its tag (8 bytes, an ASCII name and generation); today's tag is
+// followed, where the format has one, by its field-list version (4 bytes), the `V` of
+// FieldWriter/FieldReader. A tag of an older generation is read by that generation's legacy
+// reader (listed in the format's `legacy`). Anything else is refused by one message that names the
+// format, the tag or version found and the ones this build reads.
+
+// An older layout of a format that this build still reads: its tag, the revision that wrote it
+// and the function that reads it.
+struct LegacyLayout {
+  uint64_t tag = 0;
+  const char* written_by = "";  // the revision (and what it held), for the error messages
+  const char* reader = "";      // the legacy reader, for the reader of the code
+};
+
+// One byte format: its name, today's tag and field-list versions, and its legacy layouts.
+struct ByteFormat {
+  const char* name = "";                 // as in the error messages: "twin state"
+  uint64_t tag = 0;                      // today's tag
+  uint32_t version = 0;                  // the field-list version this build writes (0: none)
+  uint32_t oldest = 0;                   // the oldest field-list version this build reads
+  const LegacyLayout* legacy = nullptr;  // the older tags this build reads
+  size_t n_legacy = 0;
+};
+
+// Returns a tag as its ASCII name where its bytes are printable ("HRCRUN03"), else in hex.
+inline std::string TagName(uint64_t tag) {
+  std::string name;
+  for (int k = 7; k >= 0; --k) {
+    const char c = static_cast<char>((tag >> (8 * k)) & 0xff);
+    if (c < 0x20 || c > 0x7e) {
+      char hex[19];
+      std::snprintf(hex, sizeof(hex), "0x%016llx", static_cast<unsigned long long>(tag));
+      return hex;
+    }
+    name += c;
+  }
+  return name;
+}
+
+// Returns the error message for bytes of `format` that open with `tag` and, for today's tag,
+// field-list `version`: it names the format, what was found and every tag and version this
+// build reads. It opens with `what` (the reader's name for the bytes, "file.pt: run state"), and
+// with the format's name after it unless `what` ends with it.
+inline std::string FormatRefusal(const ByteFormat& format, uint64_t tag, int64_t version,
+                                 const std::string& what = "") {
+  std::string found = tag == format.tag && format.version > 0
+                          ? "tag " + TagName(tag) + " version " + std::to_string(version)
+                          : "tag " + TagName(tag);
+  std::string reads = "tag " + TagName(format.tag);
+  if (format.version > 0) {
+    reads += format.oldest == format.version ? " version " + std::to_string(format.version)
+                                             : " versions " + std::to_string(format.oldest) +
+                                                   " to " + std::to_string(format.version);
+  }
+  for (size_t k = 0; k < format.n_legacy; ++k) reads += ", tag " + TagName(format.legacy[k].tag);
+  const std::string name = format.name;
+  const bool named =
+      what.size() >= name.size() && what.compare(what.size() - name.size(), name.size(), name) == 0;
+  const std::string prefix = what.empty() ? name : named ? what : what + ": " + name;
+  return prefix + " " + found +
+         " is not a format this build reads (newer, or not HRC Twin's); it reads " + reads;
+}
+
+// Writes the tag of `format`.
+inline void PutFormatTag(const ByteFormat& format, ByteWriter* w) { w->Put(format.tag); }
+
+// Writes the field-list version of `format`.
+inline void PutFormatVersion(const ByteFormat& format, ByteWriter* w) {
+  w->Put<uint32_t>(format.version);
+}
+
+// Writes the header of `format`: its tag and its field-list version.
+inline void PutFormatHeader(const ByteFormat& format, ByteWriter* w) {
+  PutFormatTag(format, w);
+  PutFormatVersion(format, w);
+}
+
+// Reads a tag of `format`: returns -1 for today's tag, else the index of the legacy layout in
+// format.legacy. Throws std::invalid_argument (FormatRefusal) for any other tag.
+inline int GetFormatTag(const ByteFormat& format, ByteReader* r) {
+  const uint64_t tag = r->Get<uint64_t>();
+  if (tag == format.tag) return -1;
+  for (size_t k = 0; k < format.n_legacy; ++k) {
+    if (format.legacy[k].tag == tag) return static_cast<int>(k);
+  }
+  throw std::invalid_argument(FormatRefusal(format, tag, 0, r->what()));
+}
+
+// Checks a field-list version of `format` read from elsewhere (a checkpoint's tensor), `what`
+// naming the bytes in the error. Throws std::invalid_argument (FormatRefusal) if this build does
+// not read it.
+inline void CheckFormatVersion(const ByteFormat& format, int64_t version,
+                               const std::string& what = "") {
+  if (version < format.oldest || version > format.version) {
+    throw std::invalid_argument(FormatRefusal(format, format.tag, version, what));
+  }
+}
+
+// Reads the field-list version of `format` (after today's tag) and returns it. Throws
+// std::invalid_argument (FormatRefusal) for a version this build does not read.
+inline uint32_t GetFormatVersion(const ByteFormat& format, ByteReader* r) {
+  const uint32_t version = r->Get<uint32_t>();
+  CheckFormatVersion(format, version, r->what());
+  return version;
+}
 
 }  // namespace hrc
 

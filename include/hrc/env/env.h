@@ -201,11 +201,22 @@ struct EnvState {
   EnvLogic logic;
 };
 
-// Writes `state` as bytes (for checkpoints), field by field (byte_io.h), and reads it back
-// (throws std::invalid_argument); also reads the bytes of earlier versions (the raw layout of
-// this build, which checkpoints held before).
+// Writes `state` as bytes (for checkpoints), field by field under the environment state's tag
+// and version (hrc/base/formats.h), and reads it back (throws std::invalid_argument naming the
+// tag and versions for bytes of a format this build does not read); also reads the legacy tag
+// v2 (ReadEnvLogicV2).
 std::string EnvStateToBytes(const EnvState& state);
 EnvState EnvStateFromBytes(const mjModel* m, const std::string& bytes);
+
+class ByteReader;
+
+// The legacy reader of environment state tag v2 (d9e08bf; hrc/base/formats.h): reads, after the
+// tag and the twin state, EnvLogic's members as the writing build's memory (valid for builds of
+// the same layout), and returns the logic.
+EnvLogic ReadEnvLogicV2(ByteReader* r);
+// The legacy reader of the run state's episode window under run state tags v1 and v2 (814bfff,
+// 6f6735c; hrc/base/formats.h): its count and the EpisodeStats as the writing build's memory.
+std::vector<EpisodeStats> ReadEpisodeWindowRaw(ByteReader* r);
 
 // One environment: a twin plus the decision process. Reset/Step as in Gym; not thread-safe.
 class Env {

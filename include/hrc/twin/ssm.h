@@ -2,7 +2,10 @@
 #ifndef HRC_TWIN_SSM_H_
 #define HRC_TWIN_SSM_H_
 
+#include <memory>
+
 #include "hrc/base/config.h"
+#include "hrc/twin/ssm_law.h"
 #include "hrc/twin/stopping.h"
 
 namespace hrc {
@@ -26,94 +29,98 @@ double PointAabbDistance(const double p[3], const Aabb& box);
 // Returns the distance between the surfaces of `capsule` and `box` (0 if they overlap).
 double CapsuleAabbDistance(const Capsule& capsule, const Aabb& box);
 
-// The SSM zone the robot is in.
-enum class SsmZone : int { kFree = 0, kSlow = 1, kStop = 2 };
-
-// The robot's motion towards the human, as the speed-dependent model reads it (ISO/TS 15066
-// uses the speed of the robot in the direction of the operator; moving away counts as zero).
-struct SsmMotion {
-  double unit_speed = 0;  // m/s of the closest point towards the human at speed override 1
-  double speed = 0;       // m/s of the closest point towards the human now (measured)
-  Payload payload = Payload::kNone;
-};
-
 // Returns `capsule`'s and `box`'s closest points and their distance (as CapsuleAabbDistance):
 // `robot` on the capsule's surface, `human` on the box (equal points where they overlap).
 double CapsuleAabbClosest(const Capsule& capsule, const Aabb& box, double robot[3],
                           double human[3]);
 
-// The ISO/TS 15066 protective separation distance and the speed override it implies.
+// The SSM zone the robot is in.
+enum class SsmZone : int { kFree = 0, kSlow = 1, kStop = 2 };
+
+// The Speed and Separation Monitoring of one parameter set: the law of its `ssm.model` (built
+// from the registry, ssm_law.h) and the override ramp common to every model. A value: copies
+// share the immutable law, so an Ssm may be copied into any number of twins and read from any
+// thread; it holds no per-episode state (the override it ramps is the caller's).
 //
-// ssm.model iso15066 and zones use a constant S_p, computed for the configured robot speed
-// ssm.v_robot and the ramp's stopping time ssm.t_stop. iso15066_speed computes it from the
-// robot's current speed towards the human and the stopping model (a commissioned stopping table,
-// or the ramp's own stop):
-//   S_p(v) = v_h (T_r + T_s) + v T_r + S_s(v) + C + Z_d + Z_r,  S_s(v) = v (S_s / v)
-// with T_s and S_s / v those of the payload carried. It slows the robot so that the separation
-// d it keeps stays consistent with its own speed: override = (d - S_p(0)) / (S_p(v_1) - S_p(0)
-// + slow_margin) for v_1 the speed at override 1, so at override o the robot's S_p(o v_1) is at
-// most d - o slow_margin; and it stops whenever d < S_p(v) at its measured speed v.
+// The nominal distances (ProtectiveDistance(), SlowDistance(), Zone, and the one-argument
+// TargetOverride and Proximity) are those of the robot moving at ssm.v_robot towards the human
+// without payload: the constant models' only ones, and what observations, rule policies and
+// drawings read for the speed-dependent model.
 class Ssm {
  public:
-  // Builds the SSM of `config`; the speed-dependent model stops as the ramp does.
+  // Builds the SSM of `config`; a model that reads a stopping model stops as the ramp does.
   explicit Ssm(const SsmConfig& config);
-  // Builds the SSM of `config`; the speed-dependent model reads `stopping`.
+  // Builds the SSM of `config`; a model that reads a stopping model reads `stopping`.
   Ssm(const SsmConfig& config, const StoppingModel& stopping);
 
-  // Returns whether S_p depends on the robot's motion (iso15066_speed).
-  bool speed_dependent() const { return config_.model == SsmModel::kIso15066Speed; }
+  // Returns whether S_p depends on the robot's motion (iso15066_speed), i.e. whether the twin
+  // must measure the robot's speed towards the human for the model.
+  bool speed_dependent() const { return law_->speed_dependent(); }
 
-  // Returns the constant models' S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r, with the
-  // robot's stopping distance S_s = v_r T_s / 2 (constant deceleration). For iso15066_speed the
-  // nominal value: its S_p at speed ssm.v_robot without payload (observations, rule policies and
-  // drawings use it).
+  // Returns the nominal S_p: the model's S_p at speed ssm.v_robot without payload (for the
+  // constant models S_p = v_h (T_r + T_s) + v_r T_r + v_r T_s / 2 + C + Z_d + Z_r).
   double ProtectiveDistance() const { return protective_distance_; }
 
   // Returns S_p at robot speed `speed` (m/s towards the human) carrying `payload`; the constant
   // models return ProtectiveDistance().
-  double ProtectiveDistance(double speed, Payload payload) const;
+  double ProtectiveDistance(double speed, Payload payload) const {
+    return law_->ProtectiveDistance(speed, payload);
+  }
 
-  // Returns the separation below which the robot starts to slow: S_p + slow_margin (nominal for
-  // iso15066_speed).
+  // Returns the nominal separation below which the robot starts to slow: S_p + slow_margin.
   double SlowDistance() const { return protective_distance_ + config_.slow_margin; }
 
   // Returns the separation below which the robot in `motion` is slowed: S_p at its speed at
   // override 1 plus slow_margin (the constant models: SlowDistance()).
-  double SlowDistance(const SsmMotion& motion) const;
+  double SlowDistance(const SsmMotion& motion) const { return law_->SlowDistance(motion); }
 
-  // Returns the zone for separation `d` (nominal for iso15066_speed).
+  // Returns the separation at or beyond which the override is 1 and the proximity 0 for a robot
+  // none of whose points moves faster than `max_unit_speed` m/s at override 1, carrying
+  // `payload` (the free-zone certificate's bound; see SsmLaw::FreeDistance).
+  double FreeDistance(double max_unit_speed, Payload payload) const {
+    return law_->FreeDistance(max_unit_speed, payload);
+  }
+
+  // Returns the nominal zone for separation `d`: stop below S_p, slow below S_p + slow_margin,
+  // free beyond.
   SsmZone Zone(double d) const;
 
-  // Returns the override the SSM allows at separation `d`, in [0, 1]: 0 below S_p; 1 beyond
-  // S_p + slow_margin; in between linear (iso15066) or zone_slow_override (zones). The nominal
-  // motion for iso15066_speed.
+  // Returns the override the SSM allows at separation `d`, in [0, 1], for the nominal motion:
+  // 0 below S_p; 1 beyond S_p + slow_margin; in between linear (iso15066) or zone_slow_override
+  // (zones).
   double TargetOverride(double d) const { return TargetOverride(d, NominalMotion()); }
 
-  // Returns the override the SSM allows at separation `d` for the robot in `motion` (see the
-  // class comment); the constant models ignore `motion`.
-  double TargetOverride(double d, const SsmMotion& motion) const;
+  // Returns the override the SSM allows at separation `d` for the robot in `motion`; the
+  // constant models ignore `motion`.
+  double TargetOverride(double d, const SsmMotion& motion) const {
+    return law_->TargetOverride(d, motion);
+  }
 
   // Returns the proximity depth at `d`, in [0, 1]: 0 beyond the slowing distance, 1 at S_p or
   // closer, linear in between (used by the proximity penalty). For iso15066_speed 1 minus the
   // override the robot in `motion` is allowed (0 for a robot not approaching outside S_p(0)).
   double Proximity(double d) const { return Proximity(d, NominalMotion()); }
-  double Proximity(double d, const SsmMotion& motion) const;
+  // Returns the proximity depth at `d` for the robot in `motion` (as Proximity(d)).
+  double Proximity(double d, const SsmMotion& motion) const { return law_->Proximity(d, motion); }
 
   // Returns the next override after `dt` seconds, moving `current` towards `target` no faster
   // than 1/t_stop per second down (a full stop takes T_s) and ramp_up per second up.
   double Ramp(double current, double target, double dt) const;
 
+  // Returns the parameters the SSM was built with.
   const SsmConfig& config() const { return config_; }
+  // Returns the stopping model the SSM was built with (read only by a speed-dependent model).
   const StoppingModel& stopping() const { return stopping_; }
+  // Returns the model's law.
+  const SsmLaw& law() const { return *law_; }
 
  private:
   // the motion the nominal distances assume: ssm.v_robot towards the human, no payload
   SsmMotion NominalMotion() const { return {config_.v_robot, config_.v_robot, Payload::kNone}; }
-  // S_p(0) of the speed-dependent model with `payload`
-  double StandstillDistance(Payload payload) const;
 
   SsmConfig config_;
   StoppingModel stopping_;
+  std::shared_ptr<const SsmLaw> law_;  // immutable, shared by copies
   double protective_distance_;
 };
 

@@ -137,7 +137,8 @@ class Twin {
   // twin.cc: the tick loop
   // rebuilds the SSM and the human for `conditions` where they differ from the current ones
   void UseConditions(const TwinConditions& conditions);
-  // reads ssm.stopping_table (iso15066_speed), checked against the config's stop ramp and masses
+  // reads ssm.stopping_table (for a model whose registry row reads it), checked against the
+  // config's stop ramp and masses
   void LoadStopping();
   // the SSM of `ssm` with the twin's stopping model
   Ssm MakeSsm(const SsmConfig& ssm) const;
@@ -190,7 +191,8 @@ class Twin {
   TwinConditions built_;
   int substeps_ = 1;
   double servo_lead_[kRobotDof] = {};
-  // iso15066_speed with ssm.stopping_table: the commissioned stopping model (else the ramp's)
+  // a model that reads ssm.stopping_table, with one: the commissioned stopping model (else the
+  // ramp's)
   std::shared_ptr<const StoppingModel> stopping_;
   double stopping_t_stop_ = 0;  // the ssm.t_stop the table was measured with
   // dynamic mode with payload masses: the cell model with each payload's mass (null: the cell's)

@@ -126,6 +126,14 @@ class ByteReader;
 void PutTwinState(const TwinState& state, ByteWriter* w);
 TwinState GetTwinState(const mjModel* m, ByteReader* r);
 
+// The legacy reader of twin state tag v1 (b05eb74; hrc/base/formats.h): reads, after the tag,
+// the size of TwinLogic of the writing build and its members as that build's memory, and returns
+// the logic. Throws std::invalid_argument unless the size is this build's (TwinLogicV1Size).
+TwinLogic ReadTwinLogicV1(ByteReader* r);
+// Returns the size a v1 writer of this build's memory layout recorded, for tests that build v1
+// bytes.
+size_t TwinLogicV1Size();
+
 }  // namespace hrc
 
 #endif  // HRC_TWIN_TWIN_STATE_H_
