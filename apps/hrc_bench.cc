@@ -1,10 +1,12 @@
 // hrc_bench: speed of the twin and the environment, against MuJoCo's own stepping of the same
 // MJCF in the same run.
 #include <httplib.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -512,10 +514,21 @@ int main(int argc, char** argv) {
     }
     const int all = threads > 0 ? threads : hrc::HardwareThreads();
     auto cell = hrc::CellModel::Load(config.env.mjcf);
+    // mujoco-testspeed reads a file: the embedded cell goes to one of this process's own
+    // (checked, removed at the end), never a fixed path that two benches would share
     std::string mjcf_path = config.env.mjcf;
+    struct RemoveAtEnd {
+      std::string path;
+      ~RemoveAtEnd() {
+        if (!path.empty()) std::remove(path.c_str());
+      }
+    } scratch;
     if (mjcf_path.empty()) {
-      mjcf_path = "/tmp/hrc_bench_cell.xml";
-      std::ofstream(mjcf_path) << hrc::DefaultCellXml();
+      mjcf_path = (std::filesystem::temp_directory_path() /
+                   ("hrc_bench_cell." + std::to_string(getpid()) + ".xml"))
+                      .string();
+      hrc::WriteFileAtomic(mjcf_path, hrc::DefaultCellXml());
+      scratch.path = mjcf_path;
     }
 
     // reference and twin interleaved in the same run, `repeats` rounds; the best of each
