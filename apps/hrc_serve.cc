@@ -97,10 +97,10 @@ int main(int argc, char** argv) {
                                 std::string("perception.mode=tracked)"));
     }
     if (openapi) {
-      std::printf("%s\n", hrc::OpenApiDocument(config.perception.mode, "unserved",
-                                               o.max_body_bytes, !token_file.empty())
-                               .dump(2)
-                               .c_str());
+      std::printf("%s\n", hrc::OpenApiDocument(config.perception.mode, "unserved", o.max_body_bytes,
+                                               !token_file.empty())
+                              .dump(2)
+                              .c_str());
       return 0;
     }
     if (example || example_track) {

@@ -23,8 +23,8 @@
 #pragma GCC diagnostic pop
 #include <cerrno>
 #include <charconv>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <iterator>
 #include <limits>
@@ -229,8 +229,8 @@ Refusal FromParseError(const ErrorCode& ec, const HttpLimits& limits, bool body)
                      " s of its first byte (--read-timeout)"};
   }
   if (ec == http::error::header_limit || (!body && ec == http::error::buffer_overflow)) {
-    return {431, "request line and header fields over the limit of " +
-                     Bytes(limits.max_header_bytes)};
+    return {431,
+            "request line and header fields over the limit of " + Bytes(limits.max_header_bytes)};
   }
   if (ec == http::error::body_limit) {
     return {413, "body over the limit of " + Bytes(limits.max_body_bytes) + " (--max-body)"};
@@ -259,7 +259,8 @@ Refusal FromParseError(const ErrorCode& ec, const HttpLimits& limits, bool body)
 std::string PathOf(beast::string_view target) {
   std::string t(target);
   for (const char* scheme : {"http://", "https://"}) {
-    if (t.size() >= std::strlen(scheme) && beast::iequals(t.substr(0, std::strlen(scheme)), scheme)) {
+    if (t.size() >= std::strlen(scheme) &&
+        beast::iequals(t.substr(0, std::strlen(scheme)), scheme)) {
       const size_t slash = t.find('/', std::strlen(scheme));
       t = slash == std::string::npos ? "/" : t.substr(slash);
       break;
@@ -267,12 +268,6 @@ std::string PathOf(beast::string_view target) {
   }
   const size_t query = t.find_first_of("?#");
   return query == std::string::npos ? t : t.substr(0, query);
-}
-
-std::string Trimmed(beast::string_view v) {
-  std::string s(v);
-  const size_t a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
-  return a == std::string::npos ? "" : s.substr(a, b - a + 1);
 }
 
 // the framing rules of RFC 9112 that Beast leaves to the server; "" if the headers hold
@@ -291,10 +286,12 @@ Refusal CheckFraming(const http::request_parser<http::string_body>& parser) {
   const long n_codings = std::distance(codings.first, codings.second);
   if (n_codings > 0) {
     if (n_codings > 1 || !parser.chunked()) {
-      return {400, "malformed framing: Transfer-Encoding must end in chunked (RFC 9112, section 6.1)"};
+      return {400,
+              "malformed framing: Transfer-Encoding must end in chunked (RFC 9112, section 6.1)"};
     }
-    if (!beast::iequals(Trimmed(codings.first->value()), "chunked")) {
-      return {501, "Transfer-Encoding '" + PrintableLine(Trimmed(codings.first->value())) +
+    if (!beast::iequals(TrimBlanks(std::string(codings.first->value())), "chunked")) {
+      return {501, "Transfer-Encoding '" +
+                       PrintableLine(TrimBlanks(std::string(codings.first->value()))) +
                        "': only chunked is implemented"};
     }
   }
@@ -326,13 +323,6 @@ bool WriteReply(SocketStream& s, HttpReply reply, bool keep) {
   ErrorCode ec;
   http::write(s, res, ec);
   return !ec;
-}
-
-HttpReply ErrorReply(int status, const std::string& what) {
-  HttpReply r;
-  r.status = status;
-  r.body = nlohmann::json{{"error", PrintableLine(what)}}.dump() + "\n";
-  return r;
 }
 
 }  // namespace
@@ -374,10 +364,6 @@ HttpServer::~HttpServer() {
   Stop();
   tasks_.Shutdown();
   if (listener_ >= 0) ::close(listener_);
-}
-
-std::string HttpServer::TimeoutMessage() const {
-  return FromParseError(beast::error::timeout, limits_, false).what;
 }
 
 int HttpServer::Bind(const std::string& host, int port) {
@@ -510,8 +496,7 @@ void HttpServer::ServeConnection(int fd) {
       }
       if (length > limits_.max_body_bytes) {
         refuse(head.path, {413, "body over the limit of " + Bytes(limits_.max_body_bytes) +
-                                    " (--max-body): Content-Length " +
-                                    std::to_string(length)});
+                                    " (--max-body): Content-Length " + std::to_string(length)});
         break;
       }
       if (head.has_body && beast::iequals(req[http::field::expect], "100-continue")) {

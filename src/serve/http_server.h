@@ -22,11 +22,11 @@
 namespace hrc {
 
 struct HttpLimits {
-  double request_timeout_s = 5;      // from a request's first byte to its last
-  double write_timeout_s = 5;        // per write of the response
-  double keep_alive_s = 60;          // an idle connection is closed after this long
-  int max_connections = 256;         // one more is answered 503 and closed
-  size_t max_body_bytes = 64 << 10;  // a longer body is answered 413 (declared or streamed)
+  double request_timeout_s = 5;        // from a request's first byte to its last
+  double write_timeout_s = 5;          // per write of the response
+  double keep_alive_s = 60;            // an idle connection is closed after this long
+  int max_connections = 256;           // one more is answered 503 and closed
+  size_t max_body_bytes = 64 << 10;    // a longer body is answered 413 (declared or streamed)
   size_t max_header_bytes = 16 << 10;  // request line and header fields; longer: 431
 };
 
@@ -91,9 +91,6 @@ class HttpServer {
 
   // Connections open now.
   int connections() const { return connections_.load(); }
-
-  // The error line of a request that ran out of its time to arrive.
-  std::string TimeoutMessage() const;
 
  private:
   void ServeConnection(int fd);

@@ -19,9 +19,7 @@ Json ListOf(const Json& item, int n) {
   return {{"type", "array"}, {"items", item}, {"minItems", n}, {"maxItems", n}};
 }
 
-Json Number(double bound) {
-  return {{"type", "number"}, {"minimum", -bound}, {"maximum", bound}};
-}
+Json Number(double bound) { return {{"type", "number"}, {"minimum", -bound}, {"maximum", bound}}; }
 
 // the fields of `mode`'s table that `take` selects, as an object schema with every one required
 template <class Take>
@@ -96,11 +94,12 @@ Json Schemas(PerceptionMode mode) {
                   {"minLength", 1},
                   {"maxLength", kMaxSessionNameLength},
                   {"description", "the cell's session name (POST /v1/track)"}};
-  Json act = {{"type", "object"},
-              {"properties",
-               {{"state", Ref("CellState")}, {"action_mask", Ref("ActionMask")}, {"session", session}}},
-              {"required", {"state", "action_mask"}},
-              {"additionalProperties", false}};
+  Json act = {
+      {"type", "object"},
+      {"properties",
+       {{"state", Ref("CellState")}, {"action_mask", Ref("ActionMask")}, {"session", session}}},
+      {"required", {"state", "action_mask"}},
+      {"additionalProperties", false}};
   if (mode == PerceptionMode::kTracked) act["required"].push_back("session");
   s["ActRequest"] = act;
   s["ActReply"] = {
@@ -108,11 +107,13 @@ Json Schemas(PerceptionMode mode) {
       {"properties",
        {{"action", {{"type", "integer"}, {"minimum", 0}, {"maximum", kNumActions - 1}}},
         {"action_name", {{"enum", names}}},
-        {"probabilities", ListOf({{"type", "number"}, {"minimum", 0}, {"maximum", 1}}, kNumActions)},
+        {"probabilities",
+         ListOf({{"type", "number"}, {"minimum", 0}, {"maximum", 1}}, kNumActions)},
         {"value", {{"type", {"number", "null"}}}},
         {"policy", {{"type", "string"}}},
         {"server_time_ms", {{"type", "number"}, {"minimum", 0}}}}},
-      {"required", {"action", "action_name", "probabilities", "value", "policy", "server_time_ms"}}};
+      {"required",
+       {"action", "action_name", "probabilities", "value", "policy", "server_time_ms"}}};
   const Json position = ListOf(Number(kMaxTrackCoordinate), 2);
   const Json time = Number(kMaxTrackTime);
   s["TrackRequest"] = {
@@ -189,7 +190,8 @@ const std::vector<Endpoint>& Endpoints() {
       {"/v1/reload", "POST", "Swaps in a policy (the same one re-read from disk, or another)."},
       {"/v1/openapi.json", "GET", "This document."},
       {"/v2/health/live", "GET", "Liveness (KServe v2): the process answers."},
-      {"/v2/health/ready", "GET", "Readiness (KServe v2): a policy is loaded and requests are taken."},
+      {"/v2/health/ready", "GET",
+       "Readiness (KServe v2): a policy is loaded and requests are taken."},
   };
   return endpoints;
 }
@@ -214,9 +216,10 @@ nlohmann::json OpenApiDocument(PerceptionMode mode, const std::string& policy_id
     if (shape && shape->reply) {
       responses["200"] = Answer("success", Ref(shape->reply));
     } else {
-      responses["200"] = {{"description", "success"},
-                          {"content", {{shape ? shape->content_type : "text/plain",
-                                        {{"schema", {{"type", "string"}}}}}}}};
+      responses["200"] = {
+          {"description", "success"},
+          {"content",
+           {{shape ? shape->content_type : "text/plain", {{"schema", {{"type", "string"}}}}}}}};
     }
     const bool body = shape && shape->request;
     if (body) {

@@ -42,13 +42,6 @@ bool IsLoopback(const std::string& host) {
   return host == "localhost" || host.rfind("127.", 0) == 0 || host == "::1";
 }
 
-HttpReply Error(int status, const std::string& what) {
-  HttpReply r;
-  r.status = status;
-  r.body = nlohmann::json{{"error", PrintableLine(what)}}.dump() + "\n";
-  return r;
-}
-
 // the reason in a parse error of the JSON library, without its "[json.exception...] " prefix
 std::string ParseErrorReason(const std::string& what) {
   const size_t at = what.find("] ");
@@ -62,9 +55,7 @@ std::string ParseErrorReason(const std::string& what) {
 
 // the endpoint a path is counted under in /v1/metrics (any other path is "other": a client
 // cannot grow the table)
-std::string EndpointName(const std::string& path) {
-  return FindEndpoint(path) ? path : "other";
-}
+std::string EndpointName(const std::string& path) { return FindEndpoint(path) ? path : "other"; }
 
 // the content types of form bodies (refused: the bodies are JSON)
 bool IsFormType(const std::string& type) {
@@ -107,6 +98,13 @@ struct Loaded {
 };
 
 }  // namespace
+
+HttpReply ErrorReply(int status, const std::string& what) {
+  HttpReply r;
+  r.status = status;
+  r.body = nlohmann::json{{"error", PrintableLine(what)}}.dump() + "\n";
+  return r;
+}
 
 long ResidentMemoryBytes() {
   std::ifstream in("/proc/self/statm");
@@ -384,27 +382,28 @@ std::string PolicyServer::Reload(const std::string& policy) {
 }
 
 std::optional<HttpReply> PolicyServer::Impl::Refusal(const std::string& method,
-                                                      const std::string& path,
-                                                      const std::string& authorization,
-                                                      const std::string& content_type) const {
+                                                     const std::string& path,
+                                                     const std::string& authorization,
+                                                     const std::string& content_type) const {
   // the token first, for every path and method: nothing else is told without it
   if (!options.token.empty() && authorization != "Bearer " + options.token) {
-    HttpReply r = Error(401, "missing or wrong bearer token (Authorization: Bearer ...)");
+    HttpReply r = ErrorReply(401, "missing or wrong bearer token (Authorization: Bearer ...)");
     r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"hrc_serve\"");
     return r;
   }
   const Endpoint* endpoint = FindEndpoint(path);
   if (!endpoint) {
     std::string known;
-    for (const Endpoint& e : Endpoints()) known += (known.empty() ? "" : ", ") + std::string(e.path);
-    return Error(404, path + ": no such endpoint (" + known + ")");
+    for (const Endpoint& e : Endpoints())
+      known += (known.empty() ? "" : ", ") + std::string(e.path);
+    return ErrorReply(404, path + ": no such endpoint (" + known + ")");
   }
   if (method != endpoint->method) {
-    HttpReply r = Error(405, path + ": use " + endpoint->method + " (not " + method + ")");
+    HttpReply r = ErrorReply(405, path + ": use " + endpoint->method + " (not " + method + ")");
     r.headers.emplace_back("Allow", endpoint->method);
     return r;
   }
-  if (IsFormType(content_type)) return Error(415, FormRefusal(content_type));
+  if (IsFormType(content_type)) return ErrorReply(415, FormRefusal(content_type));
   return std::nullopt;
 }
 
@@ -468,9 +467,9 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
       throw std::logic_error(path + ": in the endpoint table but not handled");
     }
   } catch (const RequestError& e) {
-    reply = Error(e.status(), e.what());
+    reply = ErrorReply(e.status(), e.what());
   } catch (const std::exception& e) {
-    reply = Error(500, e.what());
+    reply = ErrorReply(500, e.what());
   }
   m.Count(EndpointName(path), reply.status, MonotonicSeconds() - t0, path == "/v1/act");
   return reply;

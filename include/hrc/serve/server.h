@@ -47,6 +47,10 @@ struct HttpReply {
   std::vector<std::pair<std::string, std::string>> headers;
 };
 
+// Returns the reply of a refused request: `status` and the body {"error": what} (one printable
+// line), as every refusal of the server and its transport is answered.
+HttpReply ErrorReply(int status, const std::string& what);
+
 // Serves one policy at a time: POST /v1/act, GET /v1/schema, /v1/health, /v1/metrics,
 // /v1/openapi.json, /v2/health/live, /v2/health/ready, POST /v1/reload, and in tracked mode
 // POST /v1/track (a goal filter per cell session); the endpoints are one table (openapi.h).
