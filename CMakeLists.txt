@@ -30,14 +30,15 @@ function(hrc_embed input header symbol)
 endfunction()
 hrc_embed(${CMAKE_SOURCE_DIR}/configs/default.yaml default_config_yaml.h kDefaultConfigYaml)
 hrc_embed(${CMAKE_SOURCE_DIR}/mjcf/cell.xml default_cell_xml.h kDefaultCellXml)
+hrc_embed(${CMAKE_SOURCE_DIR}/configs/cells/palletizing.yaml default_cell_yaml.h kDefaultCellYaml)
 
 # the twin: physics, human, SSM, process (MuJoCo only, no torch, no rendering)
 add_library(hrc_twin
-  src/base/config.cc src/base/rng.cc src/twin/actions.cc src/twin/process.cc src/twin/ssm.cc src/twin/ssm_law.cc
-  src/twin/ssm_iso15066.cc src/twin/ssm_zones.cc src/twin/ssm_iso15066_speed.cc src/twin/human_task.cc src/twin/human.cc src/twin/human_trace.cc src/twin/cell_model.cc
+  src/base/config.cc src/base/rng.cc src/twin/cell_expr.cc src/twin/cell.cc src/twin/cell_check.cc src/twin/process.cc src/twin/ssm.cc src/twin/ssm_law.cc
+  src/twin/ssm_iso15066.cc src/twin/ssm_zones.cc src/twin/ssm_iso15066_speed.cc src/twin/human.cc src/twin/human_trace.cc src/twin/cell_model.cc
   src/twin/stopping.cc src/twin/motion.cc src/twin/twin.cc src/twin/separation.cc src/twin/free_zone.cc
   src/twin/twin_state.cc src/twin/legacy_formats.cc src/base/thread_pool.cc src/base/file_io.cc src/base/text.cc
-  ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h)
+  ${HRC_GEN}/default_config_yaml.h ${HRC_GEN}/default_cell_xml.h ${HRC_GEN}/default_cell_yaml.h)
 target_include_directories(hrc_twin PUBLIC include PRIVATE ${HRC_GEN})
 target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::Threads Eigen3::Eigen)
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})

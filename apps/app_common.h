@@ -214,7 +214,7 @@ inline int ExitCodeOf(const std::exception& e) {
   if (dynamic_cast<const hrc::BusyError*>(&e)) return kExitBusy;
   if (dynamic_cast<const hrc::IoError*>(&e)) return kExitIoFault;
   if (dynamic_cast<const hrc::ConfigError*>(&e) || dynamic_cast<const hrc::ModelError*>(&e) ||
-      dynamic_cast<const hrc::CheckpointError*>(&e) ||
+      dynamic_cast<const hrc::CellError*>(&e) || dynamic_cast<const hrc::CheckpointError*>(&e) ||
       dynamic_cast<const hrc::RunFolderError*>(&e) || dynamic_cast<const UsageError*>(&e) ||
       dynamic_cast<const hrc::PolicyNameError*>(&e) || dynamic_cast<const hrc::LaunchError*>(&e)) {
     return kExitBadInput;

@@ -201,7 +201,7 @@ struct PlannerNumbers {
 PlannerNumbers MeasurePlanner(hrc::Config config, int threads, int decisions, uint64_t seed,
                               int depth) {
   config.planner.threads = threads;
-  auto cell = hrc::CellModel::Load(config.env.mjcf);
+  auto cell = hrc::CellModel::ForConfig(config.env);
   auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
   hrc::Env env(cell, planner, config);
   hrc::RolloutPolicy rollout(config.planner, hrc::ResolvePolicy("greedy", config),
@@ -238,7 +238,7 @@ nlohmann::ordered_json Json(const PlannerNumbers& n) {
 }
 
 StateNumbers MeasureState(const hrc::Config& config, uint64_t seed) {
-  auto cell = hrc::CellModel::Load(config.env.mjcf);
+  auto cell = hrc::CellModel::ForConfig(config.env);
   auto planner = std::make_shared<const hrc::Planner>(cell, config.robot);
   hrc::Env env(cell, planner, config);
   hrc::GreedyPolicy greedy;
@@ -308,7 +308,7 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
   // session named by each client
   std::vector<nlohmann::json> acts, tracks;
   {
-    auto cell = hrc::CellModel::Load(config.env.mjcf);
+    auto cell = hrc::CellModel::ForConfig(config.env);
     hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
     hrc::GreedyPolicy greedy;
     hrc::ProcessState sent;  // the line as the session last heard it
@@ -322,7 +322,7 @@ ServeNumbers MeasureServe(const hrc::Config& config, const std::string& policy, 
             nlohmann::json track;
             if (tracks.empty()) track["start"] = hrc::TrackStartToJson(e);
             track["ticks"] = hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()),
-                                                   e.twin().process().config(), &sent);
+                                                   e.twin().process(), &sent);
             tracks.push_back(std::move(track));
           }
           return greedy.Act(e, obs, mask);
@@ -513,7 +513,7 @@ int main(int argc, char** argv) {
       return n.errors == 0 ? 0 : 1;
     }
     const int all = threads > 0 ? threads : hrc::HardwareThreads();
-    auto cell = hrc::CellModel::Load(config.env.mjcf);
+    auto cell = hrc::CellModel::ForConfig(config.env);
     // mujoco-testspeed reads a file: the embedded cell goes to one of this process's own
     // (checked, removed at the end), never a fixed path that two benches would share
     std::string mjcf_path = config.env.mjcf;
@@ -563,8 +563,9 @@ int main(int argc, char** argv) {
                  learner_updates, learner_envs, config.learner.n_steps, all);
     LearnerNumbers learn1 = MeasureLearner(kin, learner_envs, 1, learner_updates);
     LearnerNumbers learnN = MeasureLearner(kin, learner_envs, all, learner_updates);
-    const hrc::UpdateFloor floor = hrc::MeasureUpdateFloor(
-        config.learner, hrc::ObsDim(config.perception.mode), hrc::kNumActions);
+    const hrc::UpdateFloor floor =
+        hrc::MeasureUpdateFloor(config.learner, hrc::ObsDim(cell->cell(), config.perception.mode),
+                                cell->cell().num_actions());
 
     // rendering: frames of a greedy episode at the configured size, with and without the
     // H.264 encoding (a video in /tmp)

@@ -63,9 +63,11 @@ int main(int argc, char** argv) {
     hrc::Config config = hrc_app::LoadConfig(common);
     if (hrc_app::PrintRequested(common, config)) return 0;
     if (obs_table) {
+      const auto cell = hrc::Cell::Load(config.env.cell);
       std::cout << "Observation layout '" << hrc::ObservationLayoutName(config.perception.mode)
-                << "' (perception.mode), " << hrc::ObsDim(config.perception.mode) << " floats:\n\n"
-                << hrc::ObservationTableMarkdown(config.perception.mode);
+                << "' (perception.mode), " << hrc::ObsDim(*cell, config.perception.mode)
+                << " floats (cell '" << cell->name() << "'):\n\n"
+                << hrc::ObservationTableMarkdown(*cell, config.perception.mode);
       return 0;
     }
     if (!baseline_path.empty()) {

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     }
     if (!out.empty()) {
       // frame size and camera are input too
-      auto cell = hrc::CellModel::Load(config.env.mjcf);
+      auto cell = hrc::CellModel::ForConfig(config.env);
       try {
         hrc::ValidateRenderOptions(
             cell->model(), {config.render.width, config.render.height, config.render.camera});

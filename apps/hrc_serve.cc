@@ -97,14 +97,15 @@ int main(int argc, char** argv) {
                                 std::string("perception.mode=tracked)"));
     }
     if (openapi) {
-      std::printf("%s\n", hrc::OpenApiDocument(config.perception.mode, "unserved", o.max_body_bytes,
-                                               !token_file.empty())
+      const auto cell = hrc::Cell::Load(config.env.cell);
+      std::printf("%s\n", hrc::OpenApiDocument(*cell, config.perception.mode, "unserved",
+                                               o.max_body_bytes, !token_file.empty())
                               .dump(2)
                               .c_str());
       return 0;
     }
     if (example || example_track) {
-      auto cell = hrc::CellModel::Load(config.env.mjcf);
+      auto cell = hrc::CellModel::ForConfig(config.env);
       hrc::Env env(cell, std::make_shared<const hrc::Planner>(cell, config.robot), config);
       hrc::ResetResult r = env.Reset(1);
       if (!tracked) {
@@ -117,8 +118,8 @@ int main(int argc, char** argv) {
       hrc::GreedyPolicy greedy;
       hrc::StepResult st = env.Step(greedy.Act(env, r.obs, r.action_mask));
       const hrc::PerceptionLog& log = env.perception_log();
-      track["ticks"] =
-          hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()), config.process, &sent);
+      track["ticks"] = hrc::TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()),
+                                             env.twin().process(), &sent);
       nlohmann::json act = hrc::ActRequest(env, st.action_mask);
       act["session"] = "cell-1";
       std::printf("%s\n", (example_track ? track : act).dump().c_str());

@@ -2,7 +2,8 @@
 # Override any key from the command line: --set section.key=value
 env:
   physics: kinematic        # dynamic (mj_step, position servos) | kinematic (mj_kinematics, exact tracking)
-  mjcf: ""                  # empty: the embedded default cell (mjcf/cell.xml); else a path to an MJCF file
+  cell: ""                  # empty: the embedded palletizing cell (configs/cells/palletizing.yaml); else a path to a cell description (docs/cells.md)
+  mjcf: ""                  # empty: the cell description's MJCF (mjcf/cell.xml for the embedded cell); else a path to an MJCF file
   control_dt: 0.02          # SSM / control tick, s
   time_limit_min: 60        # episode truncation, simulated minutes
   max_wait_s: 15            # a Wait ends at the latest after this long, s

@@ -2,7 +2,8 @@
 # The scheduling frontier of the README: every policy on Table 1's 50 seeds in dynamic mode,
 # the rollout planner, the tree search and their clairvoyant bounds at several values of the
 # trade-off knob reward.lambda; the clairvoyant tree search is the bound. Writes
-# renders/frontier.{md,csv,png}. About 110 minutes on 2 cores (the tree points 11-13 min each).
+# renders/frontier.{md,csv,png} and copies the table into docs/evaluation.md. About 110 minutes
+# on 2 cores (the tree points 11-13 min each).
 set -e
 cd "$(dirname "$0")/.."
 BIN=${BIN:-build}
@@ -24,3 +25,5 @@ $BIN/hrc_frontier --episodes 50 --seed 1000000 --threads 0 --set env.physics=dyn
   --point "tree-clairvoyant H=60|tree-clairvoyant@planner.horizon_s=60@reward.lambda=0.02" \
   --bound tree-clairvoyant \
   --csv renders/frontier.csv --png renders/frontier.png "$@" | tee renders/frontier.md
+# the frontier table into docs/evaluation.md (between its quote markers)
+scripts/quote_renders.py docs/evaluation.md

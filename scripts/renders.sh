@@ -1,6 +1,11 @@
 #!/usr/bin/env bash
 # Regenerates everything in renders/ from the committed runs in docs/runs/ (needs a build:
-# scripts/setup.sh). About 12 minutes on 2 cores.
+# scripts/setup.sh), except the frontier (scripts/frontier.sh, about 110 minutes) and the
+# planner rows of Table 1 (scripts/table1.sh --rows rollout,tree; they do not read the committed
+# runs and are kept from their last run), then copies the generated tables into the docs
+# (scripts/quote_renders.py). About 12 minutes on 2 cores for the renders and sweeps, plus
+# Table 1's learned and heuristic rows (scripts/table1.sh --rows fast: 106 minutes measured at
+# nice 19 beside a compile on the 2 cores, less on an idle machine).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 b=build
@@ -56,13 +61,21 @@ $b/hrc_sweep --config configs/commission.yaml --policy docs/runs/commissioned \
   --sweep robot.joint_vmax=0.8:1.6:0.4 --sweep robot.rail_vmax=0.5:1.0:0.25 --episodes 50 \
   --seed 1000 --csv renders/ssm_commissioned_policy_speed_limits.csv \
   > renders/ssm_commissioned_policy_speed_limits.md
+# the summary of the sweeps above that docs/ssm.md quotes (reads their tables, runs nothing)
+scripts/ssm_summary.py
 
 # goal inference of the tracked policy on Table 1's seeds, and how it degrades with the tracker
 $b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \
   --seed 1000000 --intent-png renders/intent_accuracy.png > renders/intent_accuracy.md
-# the goal filter's calibration (reliability, arrival and leaving against what happened)
+# the goal filter's calibration (reliability, arrival and leaving against what happened), and
+# the leave models under the robust recipe's randomized operators (docs/perception.md)
 $b/hrc_eval --policy docs/runs/tracked --set perception.mode=tracked --episodes 20 \
-  --seed 1000000 --calibration-png renders/calibration_mean.png > /dev/null
+  --seed 1000000 --calibration-png renders/calibration_mean.png > renders/calibration_mean.md
+for leave in conditional adaptive; do
+  $b/hrc_eval --policy greedy --episodes 20 --seed 1000000 --config configs/train_robust.yaml \
+    --set perception.mode=tracked perception.intent_leave_model=$leave env.physics=kinematic \
+    --calibration-png renders/calibration_robust_$leave.png > renders/calibration_robust_$leave.md
+done
 $b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
   --sweep perception.noise_std=0:0.2:0.05 --episodes 20 --seed 1000000 \
   --csv renders/sweep_tracker_noise.csv > renders/sweep_tracker_noise.md
@@ -73,4 +86,9 @@ $b/hrc_sweep --policy docs/runs/tracked --set perception.mode=tracked \
 # are the notebook's measured figures, docs/experiments.md; the runs are not committed)
 $b/hrc_frontier --replot renders/deployable_frontier.csv --png renders/deployable_frontier.png \
   --bound tree-clairvoyant > renders/deployable_frontier.md
+# Table 1 and its variants (renders/table1*.md, baselines.md, ssm_table1.md): the learned
+# policies' and the heuristics' rows; the planner rows are kept from renders/table1.rows.tsv
+BIN=$b scripts/table1.sh --rows fast
+# the generated tables into README.md and docs/*.md (between their quote markers)
+scripts/quote_renders.py
 ls -la renders

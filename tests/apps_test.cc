@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "app_runner.h"
+#include "hrc/env/observation.h"
 
 namespace {
 
@@ -84,7 +85,9 @@ TEST(AppsTest, EvalWritesJsonAndTable) {
   EXPECT_NE(o.output.find("| greedy | kinematic | 2 |"), std::string::npos) << o.output;
   std::ifstream in(json);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("\"obs_dim\": 63"), std::string::npos) << text;
+  const std::string obs_dim =
+      "\"obs_dim\": " + std::to_string(hrc::ObsDim(hrc::PerceptionMode::kOracle));
+  EXPECT_NE(text.find(obs_dim), std::string::npos) << text;
 }
 
 TEST(AppsTest, TrainRejectsBadLearnerConfig) {
@@ -128,23 +131,25 @@ TEST(AppsTest, TrainWritesRunFolderAndResumes) {
 }
 
 // a checkpoint written before environment states were encoded field by field (checkpoint
-// version 3 with the environments' raw memory layout, by the previous build) resumes exactly:
-// the resumed run's rows equal the uninterrupted run's that build wrote
-TEST(AppsTest, TrainResumesACheckpointOfThePreviousEncoding) {
+// version 3 with the environments' raw memory layout, by a build of the compiled palletizing
+// cell) no longer resumes: its twin state (tag v1, that build's memory) has another layout than
+// this build's, so the resume is refused as bad input naming the file, and the run folder is left
+// as it was; its policy still evaluates
+TEST(AppsTest, TrainRefusesACheckpointOfThePreviousEncoding) {
   const std::string run = testing::TempDir() + "/resume_previous";
   std::filesystem::remove_all(run);
   std::filesystem::copy(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env", run);
-  Outcome o = RunApp("hrc_train --resume " + run + " --steps 512 --quiet --no-eval");
-  ASSERT_EQ(o.status, 0) << o.output;
-  std::string rows;
-  std::istringstream csv(hrc_test::Slurp(run + "/metrics.csv"));
-  for (std::string line; std::getline(csv, line);) {
-    size_t at = 0;
-    for (int k = 0; k < 16 && at != std::string::npos; ++k) at = line.find(',', at + 1);
-    rows += line.substr(0, at) + "\n";
+  ExpectError("hrc_train --resume " + run + " --steps 512 --quiet --no-eval",
+              run +
+                  "/checkpoint.pt: environment state: malformed or from another build of HRC "
+                  "Twin");
+  for (const char* file : {"checkpoint.pt", "metrics.csv", "config.yaml", "run.yaml"}) {
+    EXPECT_EQ(hrc_test::Slurp(run + "/" + file),
+              hrc_test::Slurp(std::string(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env/") + file))
+        << file;
   }
-  EXPECT_EQ(rows,
-            hrc_test::Slurp(HRC_SOURCE_DIR "/tests/data/resume_v3_raw_env/uninterrupted.csv"));
+  Outcome o = RunApp("hrc_eval --policy " + run + " --episodes 1 --set env.time_limit_min=1");
+  EXPECT_EQ(o.status, 0) << o.output;
 }
 
 TEST(AppsTest, TrainImitatesATeacherBeforePpo) {

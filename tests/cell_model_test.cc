@@ -9,6 +9,7 @@
 #include "hrc/twin/human.h"
 #include "hrc/twin/motion.h"
 #include "hrc/twin/twin.h"
+#include "palletizing.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -115,9 +116,12 @@ std::string EditedCell(const std::string& from, const std::string& to) {
 TEST_F(CellModelTest, LayoutIsReadFromTheSites) {
   const CellLayout& layout = hrc_test::Cell()->layout();
   // the default cell's stations (the values the twin was calibrated with)
-  EXPECT_EQ(layout.place[kPlaceFeederB], (Point3{1.0, -0.32, 0.85}));
-  EXPECT_EQ(layout.place[kPlaceCrateA], (Point3{-1.7, 0.0, 1.06}));
-  EXPECT_EQ(layout.place[kPlaceRackCrate], (Point3{0.15, 1.25, 1.12}));
+  using palletizing::StationIndex;
+  ASSERT_EQ(static_cast<int>(layout.place.size()), DefaultCell()->num_stations());
+  ASSERT_EQ(static_cast<int>(layout.zone.size()), kNumHumanZones);
+  EXPECT_EQ(layout.place[StationIndex("feeder_B")], (Point3{1.0, -0.32, 0.85}));
+  EXPECT_EQ(layout.place[StationIndex("crate_A")], (Point3{-1.7, 0.0, 1.06}));
+  EXPECT_EQ(layout.place[StationIndex("rack_crate")], (Point3{0.15, 1.25, 1.12}));
   EXPECT_EQ(layout.zone[kZoneShelf], (Point2{0.0, -2.85}));
   EXPECT_EQ(layout.zone[kZoneDesk], (Point2{2.6, -1.65}));
   EXPECT_EQ(layout.robot_home, (Point3{0.0, 0.5, 1.3}));
@@ -134,16 +138,18 @@ TEST_F(CellModelTest, MovedStationMovesRobotHumanSsmAndScene) {
                                                "<body name=\"feeder_b\" pos=\"1.4 0 0\">"));
   auto moved = CellModel::Load(path);
   auto base = hrc_test::Cell();
-  EXPECT_DOUBLE_EQ(moved->layout().place[kPlaceFeederB][0], 1.4);
+  EXPECT_DOUBLE_EQ(moved->layout().place[palletizing::StationIndex("feeder_B")][0], 1.4);
   EXPECT_DOUBLE_EQ(moved->layout().zone[kZoneFeederB][0], 1.4);
   // the robot: a piece of B takes longer, a piece of A does not change
   Planner near(base, RobotConfig{}), far(moved, RobotConfig{});
-  ProcessState s = Process(ProcessConfig{}).Initial();
-  const double b_near = near.Plan(kPieceBToBoxR, s, 0, -1).duration;
-  const double b_far = far.Plan(kPieceBToBoxR, s, 0, -1).duration;
+  const Process initial(ProcessConfig{});
+  ProcessState s = initial.Initial();
+  const int b = initial.Variant(s, kPieceBToBoxR), a = initial.Variant(s, kPieceAToBoxL);
+  const double b_near = near.Plan(kPieceBToBoxR, b, 0).duration;
+  const double b_far = far.Plan(kPieceBToBoxR, b, 0).duration;
   EXPECT_GT(b_far, b_near + 0.2);
-  EXPECT_NEAR(far.Plan(kPieceAToBoxL, s, 0, -1).duration,
-              near.Plan(kPieceAToBoxL, s, 0, -1).duration, 1e-6);
+  EXPECT_NEAR(far.Plan(kPieceAToBoxL, a, 0).duration, near.Plan(kPieceAToBoxL, a, 0).duration,
+              1e-6);
   // the human: restocking B is a longer walk
   Config config = hrc_test::MakeConfig();
   Process process(config.process);
@@ -163,15 +169,22 @@ TEST_F(CellModelTest, MovedStationMovesRobotHumanSsmAndScene) {
   // the scene: the feeder's pieces are drawn at the new place
   SceneView view(*moved);
   view.Update(twin);
-  const int piece = moved->geom_feeder_pieces[kTypeB][0];
+  const int piece = mj_name2id(moved->model(), mjOBJ_GEOM, "feeder_b_p0");
+  ASSERT_GE(piece, 0);
   EXPECT_NEAR(view.data()->geom_xpos[3 * piece], 1.4 - 0.09, 1e-9);
 }
 
 TEST_F(CellModelTest, MissingSiteIsNamed) {
   const std::string path = WriteTemp(
       "no_feeder_site.xml", EditedCell("<site name=\"robot_feeder_b\" pos=\"0 -0.32 0.85\"/>", ""));
-  std::string m = LoadError(path);
-  EXPECT_NE(m.find(path + ": MJCF lacks the site 'robot_feeder_b' that the twin needs"),
+  // a site the cell description's station names: the description's row and the MJCF are named
+  std::string m;
+  try {
+    CellModel::Load(path);
+  } catch (const CellError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("station 'feeder_B': site 'robot_feeder_b' is not in " + path),
             std::string::npos)
       << m;
 }

@@ -16,6 +16,13 @@ namespace {
 
 class CellStateTest : public hrc_test::MujocoTest {};
 
+// the palletizing cell and its process under the default numbers
+const Cell& Palletizing() { return *DefaultCell(); }
+const Process& DefaultProcess() {
+  static const Process process{ProcessConfig{}};
+  return process;
+}
+
 TEST_F(CellStateTest, NamedStateNormalizesToTheTwinsObservation) {
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
   GreedyPolicy greedy;
@@ -26,9 +33,10 @@ TEST_F(CellStateTest, NamedStateNormalizesToTheTwinsObservation) {
     std::vector<float> built(obs.size());
     BuildObservation(env.obs_context(), built.data(), raw.data());
     // through JSON text and back: the same floats, bit for bit
-    const nlohmann::json state =
-        nlohmann::json::parse(CellStateToJson(PerceptionMode::kOracle, raw.data()).dump());
-    EXPECT_EQ(ObservationFromCellState(PerceptionMode::kOracle, state), obs) << "decision " << d;
+    const nlohmann::json state = nlohmann::json::parse(
+        CellStateToJson(e.cell(), PerceptionMode::kOracle, raw.data()).dump());
+    EXPECT_EQ(ObservationFromCellState(e.twin().process(), PerceptionMode::kOracle, state), obs)
+        << "decision " << d;
     ++d;
     return greedy.Act(e, obs, mask);
   };
@@ -47,7 +55,7 @@ TEST_F(CellStateTest, SeedStatesCarryTheHumanWithoutItsTask) {
     // the request a controller sends: every field of the layout, nothing perceived
     state = nlohmann::json::parse(ActRequest(e, mask)["state"].dump());
     EXPECT_EQ(state.size(), ObservationTable(mode).size());
-    EXPECT_EQ(ObservationFromCellState(mode, state), obs) << "decision " << d;
+    EXPECT_EQ(ObservationFromCellState(e.twin().process(), mode, state), obs) << "decision " << d;
     ++d;
     return greedy.Act(e, obs, mask);
   };
@@ -58,7 +66,7 @@ TEST_F(CellStateTest, SeedStatesCarryTheHumanWithoutItsTask) {
   EXPECT_FALSE(state.contains("task_time_left"));
   state["activity"] = std::vector<double>(kNumHumanTasks, 0.0);
   try {
-    ObservationFromCellState(mode, state);
+    ObservationFromCellState(env.twin().process(), mode, state);
     ADD_FAILURE() << "accepted the task";
   } catch (const RequestError& e) {
     EXPECT_EQ(e.status(), 422);
@@ -70,9 +78,9 @@ TEST_F(CellStateTest, SeedStatesCarryTheHumanWithoutItsTask) {
 
 TEST_F(CellStateTest, ClippedFieldsClipAndUnclippedOnesAreRefused) {
   std::vector<double> raw(ObsDim(PerceptionMode::kOracle), 0.0);
-  nlohmann::json state = CellStateToJson(PerceptionMode::kOracle, raw.data());
+  nlohmann::json state = CellStateToJson(Palletizing(), PerceptionMode::kOracle, raw.data());
   state["separation"] = {99.0};  // clipped: the table maps it to 1
-  Observation obs = ObservationFromCellState(PerceptionMode::kOracle, state);
+  Observation obs = ObservationFromCellState(DefaultProcess(), PerceptionMode::kOracle, state);
   int k = 0;
   for (const ObsField& f : ObservationTable(PerceptionMode::kOracle)) {
     if (std::string(f.name) == "separation") {
@@ -82,7 +90,7 @@ TEST_F(CellStateTest, ClippedFieldsClipAndUnclippedOnesAreRefused) {
   }
   state["feeder_level"] = {13, 0};  // unclipped, range [0, 12]
   try {
-    ObservationFromCellState(PerceptionMode::kOracle, state);
+    ObservationFromCellState(DefaultProcess(), PerceptionMode::kOracle, state);
     ADD_FAILURE() << "accepted";
   } catch (const RequestError& e) {
     EXPECT_EQ(e.status(), 422);
@@ -92,20 +100,23 @@ TEST_F(CellStateTest, ClippedFieldsClipAndUnclippedOnesAreRefused) {
 
 TEST(CellStateMaskTest, MasksAreBooleansOrBitsWithOneValidAction) {
   nlohmann::json m = nlohmann::json::array();
-  for (int a = 0; a < kNumActions; ++a) m.push_back(a == 8 ? 1 : 0);
-  ActionMask mask = ActionMaskFromJson(m);
-  EXPECT_TRUE(mask[8]);
-  EXPECT_FALSE(mask[0]);
-  m[0] = 2;
-  EXPECT_THROW(ActionMaskFromJson(m), RequestError);
-  m[0] = "yes";
-  EXPECT_THROW(ActionMaskFromJson(m), RequestError);
+  for (int a = 0; a < kNumActions; ++a) m.push_back(a == kWait ? 1 : 0);
+  ActionMask mask = ActionMaskFromJson(m, kNumActions);
+  EXPECT_TRUE(mask[kWait]);
+  EXPECT_FALSE(mask[kPieceAToBoxL]);
+  m[kPieceAToBoxL] = 2;
+  EXPECT_THROW(ActionMaskFromJson(m, kNumActions), RequestError);
+  m[kPieceAToBoxL] = "yes";
+  EXPECT_THROW(ActionMaskFromJson(m, kNumActions), RequestError);
+  // a mask of another length than the cell's action table
+  m[kPieceAToBoxL] = 0;
+  EXPECT_THROW(ActionMaskFromJson(m, kNumActions + 1), RequestError);
 }
 
 TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
   for (PerceptionMode mode :
        {PerceptionMode::kOracle, PerceptionMode::kTracked, PerceptionMode::kSeed}) {
-    nlohmann::json s = CellStateSchema(mode);
+    nlohmann::json s = CellStateSchema(Palletizing(), mode);
     EXPECT_EQ(s["layout"], ObservationLayoutName(mode));
     int total = 0, perceived = 0;
     for (const auto& f : s["fields"]) total += f["size"].get<int>();
@@ -120,7 +131,7 @@ TEST(CellStateSchemaTest, SchemaFollowsTheTableOfTheMode) {
               ObservationTable(mode).size());
   }
   // seed: the oracle's human fields without the task and the time left
-  const nlohmann::json schema = CellStateSchema(PerceptionMode::kSeed);
+  const nlohmann::json schema = CellStateSchema(Palletizing(), PerceptionMode::kSeed);
   std::set<std::string> seed;
   for (const auto& f : schema["fields"]) seed.insert(f["name"].get<std::string>());
   EXPECT_EQ(seed.count("target_zone"), 1u);
@@ -136,11 +147,12 @@ TEST_F(CellStateTest, TrackedStatesLeaveThePerceivedFieldsToTheServer) {
   EXPECT_FALSE(state.contains("measured_position"));
   EXPECT_FALSE(state.contains("zone_posterior"));
   EXPECT_TRUE(state.contains("rail_position"));
-  EXPECT_NO_THROW(RawFromCellState(PerceptionMode::kTracked, state));
-  EXPECT_THROW(ObservationFromCellState(PerceptionMode::kTracked, state), std::logic_error);
+  EXPECT_NO_THROW(RawFromCellState(env.cell(), PerceptionMode::kTracked, state));
+  EXPECT_THROW(ObservationFromCellState(env.twin().process(), PerceptionMode::kTracked, state),
+               std::logic_error);
   state["zone_posterior"] = std::vector<double>(kNumHumanZones, 0.0);
   try {
-    RawFromCellState(PerceptionMode::kTracked, state);
+    RawFromCellState(env.cell(), PerceptionMode::kTracked, state);
     ADD_FAILURE() << "accepted a perceived field";
   } catch (const RequestError& e) {
     EXPECT_EQ(e.status(), 422);
@@ -157,15 +169,18 @@ TEST_F(CellStateTest, LineStatesSurviveTheirNames) {
   // the first 80 decisions, each checked before it is taken
   auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
     const ProcessState& s = e.twin().state();
-    const nlohmann::json named = nlohmann::json::parse(LineToJson(s, config.process).dump());
-    const ProcessState back = LineFromJson(named, config.process, "line");
-    EXPECT_EQ(back.feeder, s.feeder);
-    EXPECT_EQ(back.crate, s.crate);
-    for (int i = 0; i < 2; ++i) {
-      EXPECT_EQ(back.slot[i].present, s.slot[i].present);
-      EXPECT_EQ(back.slot[i].fill, s.slot[i].fill);
-      EXPECT_EQ(back.slot[i].type, s.slot[i].type);
-      EXPECT_EQ(back.slot[i].closed, s.slot[i].closed);
+    const Process& process = e.twin().process();
+    const nlohmann::json named = nlohmann::json::parse(LineToJson(s, process).dump());
+    const ProcessState back = LineFromJson(named, process, "line");
+    for (int type : {kTypeA, kTypeB}) {
+      EXPECT_EQ(Line(back).feeder(type), Line(s).feeder(type));
+      EXPECT_EQ(Line(back).crate(type), Line(s).crate(type));
+    }
+    for (int i : {kLeft, kRight}) {
+      EXPECT_EQ(Line(back).present(i), Line(s).present(i));
+      EXPECT_EQ(Line(back).fill(i), Line(s).fill(i));
+      EXPECT_EQ(Line(back).type(i), Line(s).type(i));
+      EXPECT_EQ(Line(back).closed(i), Line(s).closed(i));
     }
     // the same names and values as the act request's line fields
     const nlohmann::json state = ActRequest(e, mask)["state"];
@@ -173,15 +188,16 @@ TEST_F(CellStateTest, LineStatesSurviveTheirNames) {
     return greedy.Act(e, obs, mask);
   };
   RunEpisode(&env, act, 4, [](const EpisodeStep& step) { return step.index + 1 < 80; });
-  nlohmann::json bad = LineToJson(env.twin().state(), config.process);
+  const Process& process = env.twin().process();
+  nlohmann::json bad = LineToJson(env.twin().state(), process);
   bad["feeder_level"][0] = 2.5;
-  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
-  bad = LineToJson(env.twin().state(), config.process);
+  EXPECT_THROW(LineFromJson(bad, process, "line"), RequestError);
+  bad = LineToJson(env.twin().state(), process);
   bad["slot_fill"][1] = 0.3;  // not a whole number of pieces
-  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
-  bad = LineToJson(env.twin().state(), config.process);
+  EXPECT_THROW(LineFromJson(bad, process, "line"), RequestError);
+  bad = LineToJson(env.twin().state(), process);
   bad["tcp_position"] = {0, 0, 0};  // not a line field
-  EXPECT_THROW(LineFromJson(bad, config.process, "line"), RequestError);
+  EXPECT_THROW(LineFromJson(bad, process, "line"), RequestError);
 }
 
 }  // namespace

@@ -22,7 +22,7 @@
 #include "hrc/env/vec_env.h"
 #include "hrc/learner/ppo.h"
 #include "hrc/learner/registry.h"
-#include "hrc/twin/actions.h"
+#include "palletizing.h"
 #include "test_util.h"
 
 extern char** environ;

@@ -36,7 +36,7 @@ TEST_F(EnvTest, ResetGivesObservationAndMask) {
   Env env = MakeEnv();
   ResetResult r = env.Reset(0);
   EXPECT_EQ(r.obs.size(), static_cast<size_t>(ObsDim(PerceptionMode::kOracle)));
-  EXPECT_EQ(r.obs.size(), 63u);
+  EXPECT_EQ(r.obs.size(), static_cast<size_t>(ObsDim(env.cell(), PerceptionMode::kOracle)));
   EXPECT_TRUE(r.action_mask[kWait]);
   EXPECT_TRUE(r.action_mask[kPieceAToBoxL]);
   EXPECT_FALSE(r.action_mask[kCrateOut]);
@@ -85,7 +85,7 @@ TEST_F(EnvTest, WaitEndsWhenNewActionBecomesValid) {
     became_valid = r.action_mask[kBoxLToCrate];
   }
   EXPECT_TRUE(became_valid);
-  EXPECT_TRUE(twin.state().slot[kLeft].closed);
+  EXPECT_TRUE(Line(twin.state()).closed(kLeft));
 }
 
 TEST_F(EnvTest, RewardOfAPieceMatchesHandComputation) {
@@ -322,7 +322,8 @@ TEST_F(EnvTest, PerceptionLogHoldsTheLastStepsTicks) {
     EXPECT_NEAR(log.ticks.front().t, t0 + dt, 1e-9);
     EXPECT_EQ(log.ticks.back().t, env.twin().time());
     EXPECT_NEAR(log.ticks.size() * dt, env.twin().time() - t0, 1e-6);
-    EXPECT_EQ(log.ticks.back().line.feeder, env.twin().state().feeder);
+    EXPECT_EQ(Line(log.ticks.back().line).feeder(kTypeA), Line(env.twin().state()).feeder(kTypeA));
+    EXPECT_EQ(Line(log.ticks.back().line).feeder(kTypeB), Line(env.twin().state()).feeder(kTypeB));
     int arrived = 0;
     for (const PerceptionTick& k : log.ticks) {
       EXPECT_EQ(k.first_arrived, arrived);
@@ -489,7 +490,7 @@ TEST_F(EnvTest, StateBytesOfOlderFieldFormatsLoadWithTheNewerFieldsEmpty) {
     EXPECT_EQ(old->logic.stats.ticks, saved.logic.stats.ticks);
     EXPECT_EQ(old->logic.perception.intent.standing_s, intent.standing_s);
     EXPECT_EQ(old->logic.perception.intent.belief, intent.belief);
-    EXPECT_EQ(old->logic.perception.intent.seen.count, (std::array<int, kNumHumanZones>{}));
+    EXPECT_EQ(old->logic.perception.intent.seen.count, (std::array<int, kMaxZones>{}));
   }
   // a newer version number on older bytes is refused rather than misread
   std::string bytes = BytesOfFieldFormat(saved, 1);

@@ -120,7 +120,7 @@ TEST_F(EpisodeVideoTest, TrackedFramesShowTheFiltersBeliefNextToTheTrueTarget) {
   std::map<std::string, std::string> overlay;
   for (const OverlayLine& l : d.overlay) overlay[l.label] = l.value;
   EXPECT_EQ(overlay["belief (filter)"], "slot L 0.70, feeder A 0.20");
-  EXPECT_EQ(overlay["true target"], HumanZoneTable()[env.twin().human().target_zone()].name);
+  EXPECT_EQ(overlay["true target"], env.cell().zones()[env.twin().human().target_zone()].label);
   EXPECT_EQ(overlay["expected to leave in"], "12.3 s");
   // a bar per zone as tall as its posterior, and a disc under the true target's
   ASSERT_EQ(d.geoms.size(), plain.geoms.size() + kNumHumanZones + 1);

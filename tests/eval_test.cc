@@ -110,10 +110,15 @@ TEST(EvalTest, JsonHasTheDocumentedKeys) {
   Config c = hrc_test::MakeConfig({"env.time_limit_min=3"});
   EvalResult r = Evaluate(c, "random", ResolvePolicy("random", hrc_test::MakeConfig()), 2, 0, 2);
   std::string json = ToJson(r);
-  for (const char* key : {"\"policy\": \"random\"", "\"episodes\": 2", "\"obs_dim\": 63",
-                          "\"n_actions\": 9", "\"physics\": \"kinematic\"", "\"cycle_time_min\"",
-                          "\"halts\"", "\"halted_s\"", "\"slowed_s\"", "\"min_separation_m\"",
-                          "\"waits\"", "\"tool_changes\"", "\"success_rate\"", "\"ci95\""}) {
+  const std::string obs_dim = "\"obs_dim\": " + std::to_string(ObsDim(PerceptionMode::kOracle));
+  const std::string n_actions = "\"n_actions\": " + std::to_string(kNumActions);
+  for (const std::string& key :
+       {std::string("\"policy\": \"random\""), std::string("\"episodes\": 2"), obs_dim, n_actions,
+        std::string("\"physics\": \"kinematic\""), std::string("\"cycle_time_min\""),
+        std::string("\"halts\""), std::string("\"halted_s\""), std::string("\"slowed_s\""),
+        std::string("\"min_separation_m\""), std::string("\"waits\""),
+        std::string("\"tool_changes\""), std::string("\"success_rate\""),
+        std::string("\"ci95\"")}) {
     EXPECT_NE(json.find(key), std::string::npos) << key;
   }
   std::string table = MarkdownTable({r});

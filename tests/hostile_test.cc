@@ -38,6 +38,14 @@ namespace {
 
 namespace fs = std::filesystem;
 using hrc_test::ExpectFailure;
+
+// "(N floats)": the width of `mode`'s layout as the checkpoint refusals name it
+std::string Floats(hrc::PerceptionMode mode) {
+  std::string out = "(";  // (appended: GCC 12 warns falsely on "(" + std::string&&)
+  out += std::to_string(hrc::ObsDim(mode));
+  out += " floats)";
+  return out;
+}
 using hrc_test::ExpectNoWork;
 using hrc_test::kExitBadInput;
 using hrc_test::kExitBusy;
@@ -99,13 +107,14 @@ TEST(HostileTest, PerceptionAndTraceMismatchesExitWithTwo) {
   ExpectFailure("hrc_eval --policy " HRC_SOURCE_DIR
                 "/docs/runs/proactive --set perception.mode=tracked --episodes 1",
                 kExitBadInput,
-                {"trained on observation layout 'oracle' (63 floats)", "perception.mode=oracle"});
+                {"trained on observation layout 'oracle' " + Floats(hrc::PerceptionMode::kOracle),
+                 "perception.mode=oracle"});
   // and under the seed layout (the thesis's observation)
   ExpectFailure("hrc_eval --policy " HRC_SOURCE_DIR
                 "/docs/runs/proactive --set perception.mode=seed --episodes 1",
                 kExitBadInput,
-                {"trained on observation layout 'oracle' (63 floats), this run uses 'seed' (55 "
-                 "floats)",
+                {"trained on observation layout 'oracle' " + Floats(hrc::PerceptionMode::kOracle) +
+                     ", this run uses 'seed' " + Floats(hrc::PerceptionMode::kSeed),
                  "perception.mode=oracle"});
   ExpectFailure("hrc_eval --intent-png x.png --policy greedy --episodes 1", kExitBadInput,
                 {"--intent-png", "perception.mode=tracked"});
@@ -165,7 +174,7 @@ TEST(HostileTest, UnverifiedIntegratorIsRefused) {
 std::string CheckpointWithWeight(const std::string& name, float value) {
   hrc::Config config = hrc::LoadConfig("", {});
   hrc::PpoTrainer trainer(config.learner, hrc::ObsDim(hrc::PerceptionMode::kOracle),
-                          hrc::kNumActions, 1);
+                          hrc::DefaultCell()->num_actions(), 1);
   std::vector<float> p = trainer.Parameters();
   p[0] = value;
   trainer.SetParameters(p);
@@ -532,9 +541,8 @@ TEST(HostileTest, LayoutSitesMustBeFiniteAndOverTheFloor) {
   const std::string nan =
       CellWith("nan_site.xml", "<site name=\"human_feeder_a\" pos=\"0 -0.75 0\"/>",
                "<site name=\"human_feeder_a\" pos=\"nan -0.75 0\"/>");
-  ExpectFailure(
-      "hrc_eval --episodes 1 --set env.mjcf=" + nan, kExitBadInput,
-      {nan + ": site 'human_feeder_a' at (nan", "its coordinates must be finite numbers"});
+  ExpectFailure("hrc_eval --episodes 1 --set env.mjcf=" + nan, kExitBadInput,
+                {nan, "site 'human_feeder_a' at (nan", "its coordinates must be finite numbers"});
   const std::string far =
       CellWith("far_site.xml", "<site name=\"robot_feeder_a\" pos=\"0 -0.32 0.85\"/>",
                "<site name=\"robot_feeder_a\" pos=\"40 -0.32 0.85\"/>");

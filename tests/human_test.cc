@@ -31,9 +31,15 @@ TEST(HumanTest, LineStateRaisesTaskWeights) {
   config.weight_desk = {0.01, 0.01};
   Human fsm(config, process, Layout());
   ProcessState empty_slot = process.Initial();
-  process.PickBox(&empty_slot, kRight);
+  // the robot picked the box of slot R (the first visit of R->crate)
+  process.ApplyVisit(&empty_slot, kBoxRToCrate, 0, 0);
+  ASSERT_EQ(Line(empty_slot).present(kRight), 0);
   ProcessState full_box = process.Initial();
-  for (int i = 0; i < 6; ++i) process.PlacePiece(&full_box, kLeft, kTypeA);
+  // six pieces of A placed into box L (the place, visit 1 of A->L; the feeder stays full)
+  for (int i = 0; i < 6; ++i) {
+    process.ApplyVisit(&full_box, kPieceAToBoxL, process.Variant(full_box, kPieceAToBoxL), 1);
+  }
+  ASSERT_EQ(Line(full_box).fill(kLeft), 6);
   int bring = 0, close = 0;
   HumanState h;
   for (uint64_t seed = 0; seed < 200; ++seed) {
@@ -58,7 +64,7 @@ TEST(HumanTest, WalksAtDrawnSpeedAndAppliesEffect) {
   config.weight_desk = {0.001, 0.001};
   Human fsm(config, process, Layout());
   ProcessState s = process.Initial();
-  s.feeder[kTypeA] = 0;
+  Line(&s).feeder(kTypeA) = 0;
   HumanState h;
   fsm.Reset(s, 1, &h);
   double max_speed = 0;
@@ -66,7 +72,7 @@ TEST(HumanTest, WalksAtDrawnSpeedAndAppliesEffect) {
   for (int i = 0; i < 20000 && !restocked; ++i) {
     fsm.Step(0.02, &s, &h);
     max_speed = std::max(max_speed, std::hypot(h.velocity[0], h.velocity[1]));
-    restocked = s.feeder[kTypeA] == 12;
+    restocked = Line(s).feeder(kTypeA) == 12;
   }
   EXPECT_TRUE(restocked);
   EXPECT_NEAR(max_speed, 1.2, 1e-9);
@@ -76,7 +82,8 @@ TEST(HumanTest, SameSeedSameTrajectoryAndStateIsAValue) {
   Process process{ProcessConfig{}};
   Human fsm(HumanConfig{}, process, Layout());
   ProcessState sa = process.Initial();
-  sa.feeder = {2, 3};
+  Line(&sa).feeder(kTypeA) = 2;
+  Line(&sa).feeder(kTypeB) = 3;
   ProcessState sb = sa;
   HumanState a, b;
   fsm.Reset(sa, 9, &a);
@@ -151,11 +158,12 @@ TEST(HumanTest, RouteAndTimeLeft) {
   config.weight_desk = {0.001, 0.001};
   Human fsm(config, process, Layout());
   ProcessState s = process.Initial();
-  s.feeder = {0, 12};
+  Line(&s).feeder(kTypeA) = 0;
+  Line(&s).feeder(kTypeB) = 12;
   HumanState h;
   fsm.Reset(s, 2, &h);
   while (h.task != kRestockA) fsm.Step(0.02, &s, &h);
-  int zones[2];
+  int zones[kMaxLegs];
   ASSERT_EQ(h.RemainingRoute(zones), 2);
   EXPECT_EQ(zones[0], kZoneShelf);
   EXPECT_EQ(zones[1], kZoneFeederA);
@@ -164,14 +172,19 @@ TEST(HumanTest, RouteAndTimeLeft) {
 
 TEST(HumanTest, TaskTableRoutesEndWhereTheEffectHappens) {
   // each task's last leg is at the station its effect changes
-  const auto& table = HumanTaskTable();
+  const Cell& cell = *DefaultCell();
+  const auto& table = cell.tasks();
   EXPECT_EQ(table[kRestockB].legs[1].zone, kZoneFeederB);
   EXPECT_EQ(table[kCloseLidR].legs[0].zone, kZoneSlotR);
   EXPECT_EQ(table[kBringBoxL].legs[1].zone, kZoneSlotL);
+  Process process{ProcessConfig{}};
+  Human fsm(HumanConfig{}, process, Layout());
+  ASSERT_EQ(fsm.num_tasks(), kNumHumanTasks);
   for (int t = 0; t < kNumHumanTasks; ++t) {
-    EXPECT_GE(table[t].num_legs, 1);
-    EXPECT_LE(table[t].num_legs, 2);
-    EXPECT_STREQ(HumanTaskName(t), table[t].name);
+    EXPECT_GE(table[t].legs.size(), 1u);
+    EXPECT_LE(table[t].legs.size(), 2u);
+    EXPECT_EQ(cell.TaskName(t), table[t].name);
+    EXPECT_EQ(fsm.LastZone(t), table[t].legs.back().zone);
   }
 }
 

@@ -27,7 +27,7 @@ std::string Write(const std::string& name, const std::string& text) {
 std::string LoadError(const std::string& text) {
   const std::string path = Write("bad_trace.csv", text);
   try {
-    HumanTrace::Load(path, Layout());
+    HumanTrace::Load(path, Layout(), hrc_test::Cell()->cell());
   } catch (const ConfigError& e) {
     return e.what();
   }
@@ -46,7 +46,8 @@ std::string RestockTrace() {
 }
 
 TEST(HumanTraceTest, SamplesInterpolateAndKnowTheNextStop) {
-  auto trace = HumanTrace::Load(Write("restock.csv", RestockTrace()), Layout());
+  auto trace =
+      HumanTrace::Load(Write("restock.csv", RestockTrace()), Layout(), hrc_test::Cell()->cell());
   ASSERT_EQ(trace->size(), 4u);
   const Point2 desk = Layout().zone[kZoneDesk], feeder = Layout().zone[kZoneFeederA];
   long cursor = 0;
@@ -87,7 +88,8 @@ TEST(HumanTraceTest, BadTracesNameFileLineAndProblem) {
   EXPECT_NE(m.find("empty trace"), std::string::npos) << m;
   // a missing file is named too
   try {
-    HumanTrace::Load(::testing::TempDir() + "/no_such_trace.csv", Layout());
+    HumanTrace::Load(::testing::TempDir() + "/no_such_trace.csv", Layout(),
+                     hrc_test::Cell()->cell());
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("no_such_trace.csv"), std::string::npos) << e.what();
@@ -141,21 +143,21 @@ TEST(HumanTraceTest, TwinReplaysTheTraceAndAppliesItsTasks) {
       {"human.source=trace", "human.trace=" + path, "process.feeder_initial=5"});
   Twin twin(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
   twin.Reset(1);
-  auto trace = HumanTrace::Load(path, Layout());
+  auto trace = HumanTrace::Load(path, Layout(), hrc_test::Cell()->cell());
   long cursor = 0;
-  EXPECT_EQ(twin.state().feeder[kTypeA], 5);
+  EXPECT_EQ(Line(twin.state()).feeder(kTypeA), 5);
   for (int i = 0; i < 600; ++i) {  // 12 s
     twin.Tick();
     const TraceSample s = trace->At(twin.time(), &cursor);
     ASSERT_NEAR(twin.human().position[0], s.position[0], 1e-9) << twin.time();
     ASSERT_NEAR(twin.human().position[1], s.position[1], 1e-9) << twin.time();
     if (twin.time() < 10) {
-      ASSERT_EQ(twin.state().feeder[kTypeA], 5) << twin.time();
+      ASSERT_EQ(Line(twin.state()).feeder(kTypeA), 5) << twin.time();
       ASSERT_EQ(twin.human().task, kRestockA);
     }
   }
   // the labelled restock ended at feeder A: the feeder is full again
-  EXPECT_EQ(twin.state().feeder[kTypeA], 12);
+  EXPECT_EQ(Line(twin.state()).feeder(kTypeA), 12);
   EXPECT_EQ(twin.human().task, kDeskWork);
   // the same trace elsewhere than feeder A does nothing to the line
   char text[256];
@@ -166,7 +168,7 @@ TEST(HumanTraceTest, TwinReplaysTheTraceAndAppliesItsTasks) {
   Twin elsewhere(hrc_test::Cell(), hrc_test::DefaultPlanner(), off);
   elsewhere.Reset(1);
   for (int i = 0; i < 400; ++i) elsewhere.Tick();
-  EXPECT_EQ(elsewhere.state().feeder[kTypeA], 5);
+  EXPECT_EQ(Line(elsewhere.state()).feeder(kTypeA), 5);
 }
 
 TEST(HumanTraceTest, ReplayOfATickByTickRecordingIsTheSameEpisode) {

@@ -82,13 +82,14 @@ TEST(IntentTest, PriorFollowsTheLineState) {
   EXPECT_NEAR(Sum(p), 1, 1e-12);
   EXPECT_GT(p[kZoneDesk], 0.99);
   // a low feeder makes restocking (the shelf first) likely
-  line.feeder[kTypeA] = 2;
+  Line(&line).feeder(kTypeA) = 2;
   p = f.filter.Prior(line, kZoneDesk);
   EXPECT_EQ(Argmax(p), kZoneShelf);
   EXPECT_EQ(p[kZoneDesk], 0);
   // a full open box makes closing its lid likely
   ProcessState full = f.process.Initial();
-  for (int i = 0; i < 6; ++i) f.process.PlacePiece(&full, kRight, kTypeB);
+  Line(&full).fill(kRight) = 6;
+  Line(&full).type(kRight) = kTypeB;
   p = f.filter.Prior(full, kZoneDesk);
   EXPECT_EQ(Argmax(p), kZoneSlotR);
   // after the shelf comes a feeder; after the box stack a slot
@@ -102,7 +103,7 @@ TEST(IntentTest, PriorFollowsTheLineState) {
 TEST(IntentTest, StandingStillBetweenZonesKeepsThePrior) {
   Fixture f;
   ProcessState line = f.process.Initial();
-  line.feeder[kTypeB] = 1;
+  Line(&line).feeder(kTypeB) = 1;
   IntentState s;
   f.filter.Reset(0, line, &s);
   const ZoneBelief prior = s.belief;
@@ -118,8 +119,8 @@ TEST(IntentTest, StandingStillBetweenZonesKeepsThePrior) {
 TEST(IntentTest, WalkingStraightAtAZoneConvergesToIt) {
   Fixture f;
   ProcessState line = f.process.Initial();
-  line.feeder[kTypeA] = 3;
-  line.feeder[kTypeB] = 3;
+  Line(&line).feeder(kTypeA) = 3;
+  Line(&line).feeder(kTypeB) = 3;
   // from the shelf to feeder B: the prior splits between the feeders, the heading decides
   for (int goal : {kZoneFeederA, kZoneFeederB}) {
     IntentState s;
@@ -218,7 +219,7 @@ TEST(IntentTest, AdaptiveStayPoolsTheOperatorsStaysWithTheNominalModel) {
 TEST(IntentTest, EveryEndedStayIsRemembered) {
   Fixture f;
   ProcessState line = f.process.Initial();
-  line.feeder[kTypeA] = 3;
+  Line(&line).feeder(kTypeA) = 3;
   IntentState s;
   f.filter.Reset(0, line, &s);
   // walk from the desk to the shelf, work there 5 s, walk on to feeder A
@@ -305,7 +306,7 @@ TEST(IntentTest, SampledWalkFollowsTheBeliefAndTheRouteJustLeft) {
 TEST(IntentTest, FilterStateIsAValue) {
   Fixture f;
   ProcessState line = f.process.Initial();
-  line.feeder[kTypeA] = 3;
+  Line(&line).feeder(kTypeA) = 3;
   IntentState a;
   f.filter.Reset(0, line, &a);
   a.left_zone = kZoneShelf;

@@ -3,8 +3,9 @@
 // build reads, and every legacy reader still reads bytes of its old layout, built here by hand
 // from the layout the reader documents. (The committed fixtures: tests/data/checkpoint_v1.pt,
 // PpoTest.CommittedVersionOneCheckpointStillEvaluates; tests/data/resume_v3_raw_env, a checkpoint
-// with environment state tag v2, twin state tag v1 and run state tag v2,
-// AppsTest.TrainResumesACheckpointOfThePreviousEncoding.)
+// with environment state tag v2, twin state tag v1 and run state tag v2 of a build of the compiled
+// palletizing cell, whose resume is now refused:
+// AppsTest.TrainRefusesACheckpointOfThePreviousEncoding.)
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -111,12 +112,21 @@ TEST_F(TwinStateLegacyTest, RefusesAFutureVersionAndTag) {
   a.Reset(4);
   ByteWriter w;
   PutTwinState(a.Snapshot(), &w);
-  const std::string future = WithUint32(w.bytes(), 8, 3);
+  const std::string future = WithUint32(w.bytes(), 8, 4);
   ByteReader r(future, "twin state");
   EXPECT_EQ(Refusal([&] { GetTwinState(a.model(), &r); }),
-            "twin state tag 0x48524354574e0002 version 3 is not a format this build reads "
-            "(newer, or not HRC Twin's); it reads tag 0x48524354574e0002 versions 1 to 2, tag "
+            "twin state tag 0x48524354574e0002 version 4 is not a format this build reads "
+            "(newer, or not HRC Twin's); it reads tag 0x48524354574e0002 version 3, tag "
             "0x48524354574e0001");
+  // field versions 1 and 2 held the compiled palletizing cell's layout: refused, not misread
+  for (uint32_t old : {1u, 2u}) {
+    const std::string bytes = WithUint32(w.bytes(), 8, old);
+    ByteReader ro(bytes, "twin state");
+    EXPECT_EQ(Refusal([&] { GetTwinState(a.model(), &ro); }),
+              "twin state tag 0x48524354574e0002 version " + std::to_string(old) +
+                  " is not a format this build reads (newer, or not HRC Twin's); it reads tag "
+                  "0x48524354574e0002 version 3, tag 0x48524354574e0001");
+  }
   const std::string tag = WithUint64(w.bytes(), 0, 0x48524354574e0003ULL);
   ByteReader rt(tag, "twin state");
   EXPECT_NE(Refusal([&] { GetTwinState(a.model(), &rt); }).find("tag 0x48524354574e0003 is not"),
@@ -157,7 +167,6 @@ TEST_F(TwinStateLegacyTest, ReadsTagV1) {
   w.Put(s.qd_ref);
   w.Put(s.payload);
   w.Put(s.mounted_tool);
-  w.Put(s.crate_away);
   w.Put(s.counters);
   const std::string physics = state.physics.ToBytes();
   w.PutVector(std::vector<char>(physics.begin(), physics.end()));

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "palletizing.h"
 #include "test_util.h"
 
 namespace hrc {
@@ -14,7 +15,9 @@ class MotionTest : public hrc_test::MujocoTest {};
 
 TEST_F(MotionTest, PlacePosesReachTheirWorkPoints) {
   auto planner = hrc_test::DefaultPlanner();
-  for (int p = 0; p < kNumPlaces; ++p) {
+  const int stations = hrc_test::Cell()->cell().num_stations();
+  ASSERT_EQ(static_cast<int>(hrc_test::Cell()->layout().place.size()), stations);
+  for (int p = 0; p < stations; ++p) {
     double tcp[3];
     hrc_test::Cell()->Tcp(planner->At(p), tcp);
     const Point3& want = planner->PlacePoint(p);
@@ -41,7 +44,8 @@ TEST_F(MotionTest, ProfileRespectsLimitsAndEndpoints) {
   RobotConfig config;
   auto planner = hrc_test::DefaultPlanner();
   Segment seg =
-      planner->Move(planner->Home(0), planner->Above(kPlaceFeederA), Primitive::kTransfer);
+      planner->Move(planner->Home(0), planner->Above(palletizing::StationIndex("feeder_A")),
+                    Primitive::kTransfer);
   double s, sdot, prev_s = 0, prev_sdot = 0;
   const double dt = 1e-3;
   for (double t = 0; t <= seg.duration + dt; t += dt) {
@@ -65,19 +69,24 @@ TEST_F(MotionTest, ProfileRespectsLimitsAndEndpoints) {
 TEST_F(MotionTest, PiecePlanVisitsFeederThenBoxAndReturnsHome) {
   auto planner = hrc_test::DefaultPlanner();
   Process process{ProcessConfig{}};
-  MotionPlan plan = planner->Plan(kPieceBToBoxR, process.Initial(), 0, -1);
+  const int variant = process.Variant(process.Initial(), kPieceBToBoxR);
+  MotionPlan plan = planner->Plan(kPieceBToBoxR, variant, 0);
   ASSERT_FALSE(plan.segments.empty());
   int pick = -1, place = -1;
   double total = 0;
   for (size_t i = 0; i < plan.segments.size(); ++i) {
     const Segment& s = plan.segments[i];
-    if (s.event == SegmentEvent::kPickPiece) {
-      pick = i;
-      EXPECT_EQ(s.place, kPlaceFeederB);
+    // the dwells that end the action's visits: the pick at feeder B, the place into box R
+    if (s.visit >= 0) {
+      EXPECT_EQ(s.variant, variant);
     }
-    if (s.event == SegmentEvent::kPlacePiece) {
+    if (s.visit == 0) {
+      pick = i;
+      EXPECT_EQ(s.place, palletizing::StationIndex("feeder_B"));
+    }
+    if (s.visit == 1) {
       place = i;
-      EXPECT_EQ(s.place, kPlaceSlotRPiece);
+      EXPECT_EQ(s.place, palletizing::StationIndex("slot_R_piece"));
     }
     if (i > 0) {
       EXPECT_EQ(s.q0, plan.segments[i - 1].q1) << "segments must chain";

@@ -7,15 +7,21 @@
 
 #include "../src/learner/ppo_math.h"
 #include "hrc/base/rng.h"
+#include "hrc/env/observation.h"
+#include "palletizing.h"
 
 namespace hrc::learner {
 namespace {
+
+// the palletizing cell's policy: its oracle observation and its actions
+const int kObs = ObsDim(PerceptionMode::kOracle);
+const int kActions = kNumActions;
 
 NetworkOptions Options(int input, std::vector<int> actor, std::vector<int> critic, Activation a,
                        std::vector<int> actor_columns = {}, std::vector<int> critic_columns = {}) {
   NetworkOptions o;
   o.input_dim = input;
-  o.num_actions = 9;
+  o.num_actions = kActions;
   o.actor_hidden = std::move(actor);
   o.critic_hidden = std::move(critic);
   o.activation = a;
@@ -25,7 +31,7 @@ NetworkOptions Options(int input, std::vector<int> actor, std::vector<int> criti
 }
 
 std::vector<NetworkOptions> Networks() {
-  return {Options(63, {64, 64}, {64, 64}, Activation::kTanh),
+  return {Options(kObs, {64, 64}, {64, 64}, Activation::kTanh),
           Options(20, {8, 8, 8}, {8, 8, 8}, Activation::kRelu),
           Options(20, {32}, {16, 8}, Activation::kTanh),
           Options(20, {16, 16}, {16, 16}, Activation::kTanh, {0, 2, 4, 6}, {}),
@@ -33,7 +39,7 @@ std::vector<NetworkOptions> Networks() {
 }
 
 TEST(NetworkSpecTest, DefaultIsTwoTanhLayersPerHeadInTorchsParameterOrder) {
-  const NetworkSpec s = MakeNetworkSpec(Options(63, {64, 64}, {64, 64}, Activation::kTanh));
+  const NetworkSpec s = MakeNetworkSpec(Options(kObs, {64, 64}, {64, 64}, Activation::kTanh));
   ActorCritic net(s);
   std::vector<std::string> names;
   for (const auto& p : net->named_parameters()) names.push_back(p.key());
@@ -42,10 +48,12 @@ TEST(NetworkSpecTest, DefaultIsTwoTanhLayersPerHeadInTorchsParameterOrder) {
             (std::vector<std::string>{"pi1.weight", "pi1.bias", "pi2.weight", "pi2.bias",
                                       "pi_out.weight", "pi_out.bias", "vf1.weight", "vf1.bias",
                                       "vf2.weight", "vf2.bias", "vf_out.weight", "vf_out.bias"}));
-  // 63*64+64 + 64*64+64 + 64*9+9, and the critic's with one output
-  EXPECT_EQ(s.size(), (63 * 64 + 64 + 64 * 64 + 64 + 64 * 9 + 9) +
-                          (63 * 64 + 64 + 64 * 64 + 64 + 64 * 1 + 1));
-  EXPECT_EQ(s.Describe(), "actor 63>64>64>9, critic 63>64>64>1 tanh");
+  // obs*64+64 + 64*64+64 + 64*actions+actions, and the critic's with one output
+  EXPECT_EQ(s.size(), (kObs * 64 + 64 + 64 * 64 + 64 + 64 * kActions + kActions) +
+                          (kObs * 64 + 64 + 64 * 64 + 64 + 64 * 1 + 1));
+  const std::string obs = std::to_string(kObs);
+  EXPECT_EQ(s.Describe(), "actor " + obs + ">64>64>" + std::to_string(kActions) + ", critic " +
+                              obs + ">64>64>1 tanh");
   EXPECT_FALSE(s.critic_reads_more());
 }
 

@@ -27,19 +27,29 @@ TEST(ObservationTest, TablesAddUpAndNamesAreUnique) {
     }
     EXPECT_EQ(total, ObsDim(mode));
   }
-  // the oracle layout is the one every checkpoint before perception modes was trained on
-  EXPECT_EQ(ObsDim(PerceptionMode::kOracle), 63);
-  EXPECT_EQ(ObsDim(PerceptionMode::kTracked), 65);
-  EXPECT_EQ(ObsDim(PerceptionMode::kSeed), 55);
+  // the layouts' widths follow from the cell: the robot (TCP 3, rail 1, a one-hot of the tools,
+  // override 1), the description's observation rows, order progress; the human's fields; time
+  // (elapsed, a one-hot of the last action, last duration, idle, halts) and SSM (2)
+  const Cell& cell = *DefaultCell();
+  int line = 0;
+  for (const ObsRowDef& row : cell.observation()) line += static_cast<int>(row.values.size());
+  const int shared = 5 + cell.num_tools() + line + 1 + 6 + cell.num_actions();
+  // oracle: position 2, velocity 2, target zone and task one-hots, walking, separation,
+  // dx_to_robot, task time left
+  EXPECT_EQ(ObsDim(PerceptionMode::kOracle), shared + 8 + cell.num_zones() + cell.num_tasks());
+  // tracked: measured position 2, velocity 2, age, dx_to_robot, the zone posterior, standing,
+  // arrive, leave, the next-zone posterior, standing time
+  EXPECT_EQ(ObsDim(PerceptionMode::kTracked), shared + 10 + 2 * cell.num_zones());
+  EXPECT_EQ(ObsDim(PerceptionMode::kSeed), shared + 7 + cell.num_zones());
+  for (PerceptionMode mode : kAllModes) EXPECT_EQ(ObsDim(mode), ObsDim(cell, mode));
   EXPECT_EQ(ObservationLayoutName(PerceptionMode::kOracle), "oracle");
   EXPECT_EQ(ObservationLayoutName(PerceptionMode::kTracked), "tracked");
   EXPECT_EQ(ObservationLayoutName(PerceptionMode::kSeed), "seed");
 }
 
 TEST(ObservationTest, SeedLayoutIsTheOracleLayoutWithoutTheTask) {
-  // the oracle layout minus activity (one-hot over the 7 tasks) and task_time_left
+  // the oracle layout minus activity (one-hot over the cell's tasks) and task_time_left
   EXPECT_EQ(ObsDim(PerceptionMode::kSeed), ObsDim(PerceptionMode::kOracle) - kNumHumanTasks - 1);
-  EXPECT_EQ(kNumHumanTasks, 7);
   EXPECT_EQ(FieldOffset(PerceptionMode::kSeed, "activity"), -1);
   EXPECT_EQ(FieldOffset(PerceptionMode::kSeed, "task_time_left"), -1);
   for (const char* kept : {"position", "velocity", "target_zone", "walking", "separation",
@@ -53,12 +63,12 @@ TEST(ObservationTest, SeedLayoutIsTheOracleLayoutWithoutTheTask) {
     while (next < oracle.size() && std::string(oracle[next].name) != f.name) ++next;
     ASSERT_LT(next, oracle.size()) << f.name << " is not an oracle field, or out of order";
     const ObsField& o = oracle[next];
-    EXPECT_STREQ(f.group, o.group) << f.name;
+    EXPECT_EQ(f.group, o.group) << f.name;
     EXPECT_EQ(f.size, o.size) << f.name;
     EXPECT_EQ(f.lo, o.lo) << f.name;
     EXPECT_EQ(f.hi, o.hi) << f.name;
     EXPECT_EQ(f.clipped, o.clipped) << f.name;
-    EXPECT_EQ(f.fill, o.fill) << f.name;
+    EXPECT_EQ(f.doc, o.doc) << f.name;  // (the fills' values: the next test)
   }
 }
 
@@ -172,10 +182,12 @@ TEST(ObservationTest, PerceivedFieldsAndGroupsFillWithoutATwin) {
   }
   // the line and perceived groups from a context without a twin, at their offsets
   const PerceptionMode mode = PerceptionMode::kTracked;
-  ProcessConfig process;
+  const Process process{ProcessConfig{}};
+  const int box_capacity = process.config().box_capacity;
   ProcessState line;
-  line.feeder = {3, 7};
-  line.slot[1].fill = process.box_capacity / 2;
+  Line(&line).feeder(kTypeA) = 3;
+  Line(&line).feeder(kTypeB) = 7;
+  Line(&line).fill(kRight) = box_capacity / 2;
   TrackerView view;
   view.position = {1.5, -0.5};
   view.age_s = 0.25;
@@ -195,8 +207,7 @@ TEST(ObservationTest, PerceivedFieldsAndGroupsFillWithoutATwin) {
   FillGroup(c, kHumanGroup, raw.data());
   FillGroup(c, kIntentGroup, raw.data());
   EXPECT_EQ(raw[FieldOffset(mode, "feeder_level") + 1], 7);
-  EXPECT_EQ(raw[FieldOffset(mode, "slot_fill") + 1],
-            double(process.box_capacity / 2) / process.box_capacity);
+  EXPECT_EQ(raw[FieldOffset(mode, "slot_fill") + 1], double(box_capacity / 2) / box_capacity);
   EXPECT_EQ(raw[FieldOffset(mode, "measured_position")], 1.5);
   EXPECT_EQ(raw[FieldOffset(mode, "measurement_age")], 0.25);
   EXPECT_EQ(raw[FieldOffset(mode, "dx_to_robot")], 1.0);  // 1.5 - rail 0.5
@@ -213,7 +224,7 @@ TEST(ObservationTest, EveryFillWritesExactlyItsField) {
   // every field of every layout, filled alone into a buffer pre-set to a sentinel (twice, with
   // two sentinels, so a value that happens to equal one is still seen as written): a fill
   // writes every value of its field and nothing outside it, so a table that outgrows the width
-  // its field declares (a 10th action in a 9-wide one-hot) is caught here
+  // its field declares (one action more than its one-hot is wide) is caught here
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
   ResetResult r = env.Reset(2);
   GreedyPolicy greedy;
@@ -249,7 +260,7 @@ TEST(ObservationTest, EveryFillWritesExactlyItsField) {
   for (PerceptionMode mode : kAllModes) {
     for (const ObsField& f : ObservationTable(mode)) {
       if (std::string(f.name) == "last_action") {
-        EXPECT_EQ(f.size, static_cast<int>(ActionTable().size()));
+        EXPECT_EQ(f.size, kNumActions);
       }
     }
   }

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "hrc/twin/actions.h"
-#include "hrc/twin/human_task.h"
+#include "hrc/twin/cell.h"
+#include "palletizing.h"
 
 namespace hrc {
 namespace {
@@ -195,6 +195,8 @@ Timeline SomeTimeline() {
   Timeline tl;
   tl.protective_distance = 0.84;
   tl.slow_distance = 1.19;
+  for (const ActionDef& a : DefaultCell()->actions()) tl.actions.push_back(a.name);
+  for (const TaskDef& t : DefaultCell()->tasks()) tl.tasks.push_back(t.name);
   for (int i = 0; i < 600; ++i) {
     TimelineSample s;
     s.t = 0.1 * i;
@@ -301,8 +303,12 @@ TEST(PlotTest, TimelineWithHalts) {
     EXPECT_EQ(Count(texts, label), 1u) << label;
   }
   // every action and every task named on its axis
-  for (int a = 0; a < kNumActions; ++a) EXPECT_EQ(Count(texts, ActionName(a)), 1u) << a;
-  for (int h = 0; h < kNumHumanTasks; ++h) EXPECT_EQ(Count(texts, HumanTaskName(h)), 1u) << h;
+  for (int a = 0; a < kNumActions; ++a) {
+    EXPECT_EQ(Count(texts, DefaultCell()->ActionName(a)), 1u) << a;
+  }
+  for (int h = 0; h < kNumHumanTasks; ++h) {
+    EXPECT_EQ(Count(texts, DefaultCell()->TaskName(h)), 1u) << h;
+  }
   // three panels: the actions, the tasks, and five series of the SSM with their legend
   const std::vector<Series> series = SeriesOf(svg);
   EXPECT_EQ(Ids(series), (std::set<std::string>{"1a", "1b", "1c", "2c", "3c", "4c", "5c"}));

@@ -17,7 +17,7 @@ TEST_F(PolicyTest, RandomPicksOnlyValidActionsAndAllOfThem) {
   RandomPolicy policy;
   policy.Reset(1);
   ResetResult r = env_.Reset(1);
-  int count[kNumActions] = {};
+  int count[kMaxActions] = {};
   for (int i = 0; i < 900; ++i) {
     int a = policy.Act(env_, r.obs, r.action_mask);
     ASSERT_TRUE(r.action_mask[a]);
@@ -25,7 +25,7 @@ TEST_F(PolicyTest, RandomPicksOnlyValidActionsAndAllOfThem) {
   }
   for (int a = 0; a < kNumActions; ++a) {
     if (r.action_mask[a]) {
-      EXPECT_GT(count[a], 50) << ActionName(a);
+      EXPECT_GT(count[a], 50) << env_.cell().ActionName(a);
     }
   }
 }
@@ -36,11 +36,11 @@ TEST_F(PolicyTest, GreedyPicksShortestProductiveAction) {
   int a = policy.Act(env_, r.obs, r.action_mask);
   double t = env_.twin().PlanFor(a).duration;
   for (int b = 0; b < kNumActions; ++b) {
-    if (IsProductive(b) && r.action_mask[b]) {
-      EXPECT_LE(t, env_.twin().PlanFor(b).duration + 1e-12) << ActionName(b);
+    if (env_.cell().action(b).productive && r.action_mask[b]) {
+      EXPECT_LE(t, env_.twin().PlanFor(b).duration + 1e-12) << env_.cell().ActionName(b);
     }
   }
-  EXPECT_TRUE(IsProductive(a));
+  EXPECT_TRUE(env_.cell().action(a).productive);
 }
 
 TEST_F(PolicyTest, GreedyNeverWaitsWhileWorkIsPossible) {
@@ -53,7 +53,7 @@ TEST_F(PolicyTest, GreedyNeverWaitsWhileWorkIsPossible) {
       EXPECT_FALSE(p.AnyProductive(s, kComponentGripper) || p.AnyProductive(s, kCrateGripper));
     }
     if (a == kToolChange) {
-      EXPECT_FALSE(p.AnyProductive(s, s.tool));
+      EXPECT_FALSE(p.AnyProductive(s, s.tool()));
     }
     return a;
   };
@@ -66,7 +66,7 @@ TEST_F(PolicyTest, ProactiveRuleWorksAwayFromHumanOrWaits) {
   // the human at feeder A: the rule must pick work on the B side
   env_.mutable_twin().HoldHuman(kZoneFeederA, 30);
   int a = policy.Act(env_, r.obs, env_.action_mask());
-  EXPECT_TRUE(a == kPieceBToBoxR) << ActionName(a);
+  EXPECT_TRUE(a == kPieceBToBoxR) << env_.cell().ActionName(a);
   // the human in the middle of the bench blocks every piece action: wait
   env_.mutable_twin().HoldHuman(kZoneSlotR, 30);
   EXPECT_EQ(policy.Act(env_, r.obs, env_.action_mask()), kWait);

@@ -6,6 +6,8 @@
 #include <cmath>
 
 #include "hrc/base/rng.h"
+#include "hrc/env/observation.h"
+#include "palletizing.h"
 
 namespace hrc::learner {
 namespace {
@@ -83,16 +85,18 @@ TEST(PpoLossTest, InsideTheClipRangeTheGradientIsTheAdvantage) {
 
 TEST(ActorCriticTest, OrthogonalInitGainsAndShapes) {
   NetworkOptions o;
-  o.input_dim = 63;
-  o.num_actions = 9;
+  // the palletizing cell's policy: its oracle observation and its actions
+  const int obs = ObsDim(PerceptionMode::kOracle);
+  o.input_dim = obs;
+  o.num_actions = kNumActions;
   ActorCritic net(MakeNetworkSpec(o));
   torch::NoGradGuard no_grad;
-  EXPECT_EQ(net->Logits(torch::zeros({5, 63})).sizes(), (std::vector<int64_t>{5, 9}));
-  EXPECT_EQ(net->Value(torch::zeros({5, 63})).sizes(), (std::vector<int64_t>{5}));
-  // the action head (9 x 64) has orthogonal rows scaled by its gain 0.01: W W^T = 1e-4 I
+  EXPECT_EQ(net->Logits(torch::zeros({5, obs})).sizes(), (std::vector<int64_t>{5, kNumActions}));
+  EXPECT_EQ(net->Value(torch::zeros({5, obs})).sizes(), (std::vector<int64_t>{5}));
+  // the action head (actions x 64) has orthogonal rows scaled by its gain 0.01: W W^T = 1e-4 I
   torch::Tensor w = net->actor.back()->weight;
   torch::Tensor g = w.matmul(w.t());
-  EXPECT_TRUE(torch::allclose(g, 1e-4 * torch::eye(9), 1e-6, 1e-7));
+  EXPECT_TRUE(torch::allclose(g, 1e-4 * torch::eye(kNumActions), 1e-6, 1e-7));
   EXPECT_EQ(net->actor[0]->bias.abs().sum().item<float>(), 0);
 }
 

@@ -17,6 +17,16 @@ namespace {
 
 const int kOracleDim = ObsDim(PerceptionMode::kOracle);
 
+// "(N floats)": the width of `mode`'s layout as the checkpoint refusals name it
+std::string Floats(PerceptionMode mode) {
+  std::string out = "(";  // (appended: GCC 12 warns falsely on "(" + std::string&&)
+  out += std::to_string(ObsDim(mode));
+  out += " floats)";
+  return out;
+}
+constexpr PerceptionMode kOracle = PerceptionMode::kOracle, kTracked = PerceptionMode::kTracked,
+                         kSeed = PerceptionMode::kSeed;
+
 // A toy masked task: the observation shows a target among 4 actions; a random half of the other
 // actions is masked out; reward 1 for the target. Episodes last 4 steps; every 3rd episode is
 // truncated instead of terminated.
@@ -231,7 +241,8 @@ TEST(PpoTest, BadCheckpointsGiveClearErrors) {
   EXPECT_NE(m.find(corrupt + ": not a HRC Twin checkpoint"), std::string::npos) << m;
   m = CheckpointError([&] { trainer.Load(dir + "/missing.pt", &toy); });
   EXPECT_NE(m.find("missing.pt: cannot read checkpoint"), std::string::npos) << m;
-  // wrong shape: a toy checkpoint (obs 4, actions 4) for the cell's policy (63, 9)
+  // wrong shape: a toy checkpoint (obs 4, actions 4) for the cell's policy (kOracleDim,
+  // kNumActions)
   std::string toy_ckpt = dir + "/toy.pt";
   toy.Reset();
   trainer.Save(toy_ckpt, &toy);
@@ -314,8 +325,8 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   tracked.Save(file, nullptr);
   EXPECT_NO_THROW(TrainedPolicyFactory(file, false, PerceptionMode::kTracked));
   std::string m = CheckpointError([&] { TrainedPolicyFactory(file); });
-  EXPECT_NE(m.find(file + ": trained on observation layout 'tracked' (65 floats), this run uses "
-                          "'oracle' (63 floats); set perception.mode=tracked"),
+  EXPECT_NE(m.find(file + ": trained on observation layout 'tracked' " + Floats(kTracked) +
+                   ", this run uses 'oracle' " + Floats(kOracle) + "; set perception.mode=tracked"),
             std::string::npos)
       << m;
   // the goal filter's leave model changes what the leave_s input means: it is part of the layout
@@ -329,8 +340,9 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
                                        LeaveModel::kConditional));
   m = CheckpointError(
       [&] { TrainedPolicyFactory(conditional_file, false, PerceptionMode::kTracked); });
-  EXPECT_NE(m.find("trained on observation layout 'tracked+conditional-leave' (65 floats), this "
-                   "run uses 'tracked' (65 floats); set perception.mode=tracked "
+  EXPECT_NE(m.find("trained on observation layout 'tracked+conditional-leave' " + Floats(kTracked) +
+                   ", this run uses 'tracked' " + Floats(kTracked) +
+                   "; set perception.mode=tracked "
                    "perception.intent_leave_model=conditional to run it"),
             std::string::npos)
       << m;
@@ -347,10 +359,10 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   m = CheckpointError([&] {
     TrainedPolicyFactory(conditional_file, false, PerceptionMode::kTracked, LeaveModel::kAdaptive);
   });
-  EXPECT_NE(
-      m.find("this run uses 'tracked+adaptive-leave' (65 floats); set perception.mode=tracked "
-             "perception.intent_leave_model=conditional to run it"),
-      std::string::npos)
+  EXPECT_NE(m.find("this run uses 'tracked+adaptive-leave' " + Floats(kTracked) +
+                   "; set perception.mode=tracked "
+                   "perception.intent_leave_model=conditional to run it"),
+            std::string::npos)
       << m;
   // the leave model is a tracked-mode setting: the other layouts ignore it
   EXPECT_EQ(ObservationLayoutName(PerceptionMode::kSeed, LeaveModel::kConditional), "seed");
@@ -360,10 +372,11 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   // checkpoints from before perception modes hold no layout: they are oracle checkpoints
   const std::string v1 = HRC_SOURCE_DIR "/tests/data/checkpoint_v1.pt";
   m = CheckpointError([&] { TrainedPolicyFactory(v1, false, PerceptionMode::kTracked); });
-  EXPECT_NE(m.find("trained on observation layout 'oracle' (63 floats)"), std::string::npos) << m;
+  EXPECT_NE(m.find("trained on observation layout 'oracle' " + Floats(kOracle)), std::string::npos)
+      << m;
   m = CheckpointError([&] { TrainedPolicyFactory(v1, false, PerceptionMode::kSeed); });
-  EXPECT_NE(m.find("trained on observation layout 'oracle' (63 floats), this run uses 'seed' (55 "
-                   "floats); set perception.mode=oracle"),
+  EXPECT_NE(m.find("trained on observation layout 'oracle' " + Floats(kOracle) +
+                   ", this run uses 'seed' " + Floats(kSeed) + "; set perception.mode=oracle"),
             std::string::npos)
       << m;
   // a seed checkpoint runs in seed mode only
@@ -372,13 +385,14 @@ TEST(PpoTest, CheckpointRefusesAnotherObservationLayout) {
   seed.Save(seed_file, nullptr);
   EXPECT_NO_THROW(TrainedPolicyFactory(seed_file, false, PerceptionMode::kSeed));
   m = CheckpointError([&] { TrainedPolicyFactory(seed_file); });
-  EXPECT_NE(m.find(seed_file + ": trained on observation layout 'seed' (55 floats), this run uses "
-                               "'oracle' (63 floats); set perception.mode=seed"),
+  EXPECT_NE(m.find(seed_file + ": trained on observation layout 'seed' " + Floats(kSeed) +
+                   ", this run uses 'oracle' " + Floats(kOracle) + "; set perception.mode=seed"),
             std::string::npos)
       << m;
   m = CheckpointError([&] { TrainedPolicyFactory(seed_file, false, PerceptionMode::kTracked); });
-  EXPECT_NE(m.find("trained on observation layout 'seed' (55 floats), this run uses 'tracked'"),
-            std::string::npos)
+  EXPECT_NE(
+      m.find("trained on observation layout 'seed' " + Floats(kSeed) + ", this run uses 'tracked'"),
+      std::string::npos)
       << m;
 }
 
@@ -443,7 +457,7 @@ TEST(PpoTest, EveryForwardPathGivesTheSameActionAndValue) {
     Observation obs(kOracleDim);
     for (float& x : obs) x = static_cast<float>(2 * rng.Uniform() - 1);
     ActionMask mask{};
-    uint8_t bytes[kNumActions];
+    uint8_t bytes[kMaxActions] = {};
     for (int a = 0; a < kNumActions; ++a)
       bytes[a] = mask[a] = a == k % kNumActions || rng.Uniform() < 0.5;
     int predicted = -1;
@@ -490,7 +504,7 @@ void CheckAsymmetricCritic(PerceptionMode mode) {
   // the deployed actor reads the mode's observation alone and has no value
   auto policy = TrainedPolicyFactory(path, false, mode)();
   const ActionMask mask = same.action_mask();
-  uint8_t bytes[kNumActions];
+  uint8_t bytes[kMaxActions] = {};
   for (int a = 0; a < kNumActions; ++a) bytes[a] = mask[a];
   int predicted = -1;
   trainer.Predict(first.data(), bytes, 1, &predicted);

@@ -202,7 +202,7 @@ TEST_F(RolloutTest, TreeSearchesTheMotionAfterAWaitAndScoresItsBestSequence) {
   // at the first decision of an episode, with the tree three decisions deep: more branches than
   // one level, the first actions' scores those of their best sequences, and the decision the
   // best first action
-  Config c = Small({"planner.horizon_s=60", "planner.tree_width=9"});
+  Config c = Small({"planner.horizon_s=60", "planner.tree_width=" + std::to_string(kNumActions)});
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), c);
   ResetResult r = env.Reset(8);
   RolloutPolicy one(c.planner, Baseline("greedy"), RolloutFuture::kSampled, 1);
@@ -218,11 +218,11 @@ TEST_F(RolloutTest, TreeSearchesTheMotionAfterAWaitAndScoresItsBestSequence) {
   for (int i = 0; i < kNumActions; ++i) {
     if (!r.action_mask[i]) continue;
     ++valid;
-    non_productive += !IsProductive(i);
+    non_productive += !env.cell().action(i).productive;
     EXPECT_FALSE(std::isnan(d3.score[i])) << i;
     // a productive first action is not extended: its score is its one-level score, computed
     // with SSM on until its motion has run (here, as in `one`, the action itself)
-    if (IsProductive(i)) {
+    if (env.cell().action(i).productive) {
       EXPECT_DOUBLE_EQ(d3.score[i], d1.score[i]) << i;
     }
     EXPECT_LE(d3.score[i], d3.score[a]) << i;
@@ -290,9 +290,12 @@ TEST(RolloutConfigTest, BadPlannerValuesAreRefused) {
   EXPECT_EQ(message("planner.tree_depth=5"),
             "--set: key 'planner.tree_depth' expects an integer in [1, 4], got '5' (decisions; at "
             "most 4, 9^4 sequences)");
+  const std::string actions = std::to_string(kMaxActions);
   EXPECT_EQ(message("planner.tree_width=0"),
-            "--set: key 'planner.tree_width' expects an integer in [1, 9], got '0' (sequences; at "
-            "most every action of the action table's 9)");
+            "--set: key 'planner.tree_width' expects an integer in [1, " + actions +
+                "], got '0' (sequences; at most every action of a cell (a description has at "
+                "most " +
+                actions + "))");
 }
 
 }  // namespace

@@ -31,10 +31,16 @@ TEST_F(SceneTest, ShowsTheLogicalStateWithoutTouchingTheTwin) {
   SceneView view(cell);
   view.Update(twin);
   const mjModel* m = view.model();
-  EXPECT_EQ(m->geom_rgba[4 * cell.geom_box_pieces[kRight][0] + 3], 1);
-  EXPECT_EQ(m->geom_rgba[4 * cell.geom_box_pieces[kRight][1] + 3], 0);
-  EXPECT_EQ(m->geom_rgba[4 * cell.geom_feeder_pieces[kTypeB][11] + 3], 0);  // 11 left
-  EXPECT_EQ(m->geom_rgba[4 * cell.geom_feeder_pieces[kTypeB][10] + 3], 1);
+  // the scene's geoms by their MJCF names (the description's display rows name them)
+  auto geom = [&](const char* name) {
+    const int id = mj_name2id(shared, mjOBJ_GEOM, name);
+    EXPECT_GE(id, 0) << name;
+    return id;
+  };
+  EXPECT_EQ(m->geom_rgba[4 * geom("box_r_p0") + 3], 1);
+  EXPECT_EQ(m->geom_rgba[4 * geom("box_r_p1") + 3], 0);
+  EXPECT_EQ(m->geom_rgba[4 * geom("feeder_b_p11") + 3], 0);  // 11 left
+  EXPECT_EQ(m->geom_rgba[4 * geom("feeder_b_p10") + 3], 1);
   const double* human = view.data()->mocap_pos + 3 * cell.mocap_human;
   EXPECT_DOUBLE_EQ(human[0], twin.human().position[0]);
   EXPECT_DOUBLE_EQ(human[2], cell.layout().human_half[2]);

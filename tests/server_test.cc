@@ -78,7 +78,8 @@ TEST_F(ServerTest, ActAnswersAsTheLocalPolicyDoes) {
   ResetResult r = env.Reset(3);
   std::unique_ptr<Policy> local = TrainedPolicyFactory(kPolicy)();
   EXPECT_EQ(reply["action"].get<int>(), local->Act(env, r.obs, r.action_mask));
-  EXPECT_EQ(reply["action_name"].get<std::string>(), ActionName(reply["action"].get<int>()));
+  EXPECT_EQ(reply["action_name"].get<std::string>(),
+            DefaultCell()->ActionName(reply["action"].get<int>()));
   double total = 0;
   for (int a = 0; a < kNumActions; ++a) {
     const double p = reply["probabilities"][a].get<double>();
@@ -133,7 +134,7 @@ TEST_F(ServerTest, EveryBadRequestGetsItsStatusAndTheNextGoodOneSucceeds) {
       {"mask length", with([](nlohmann::json& j) {
          j["action_mask"] = {true, false};
        }),
-       422, "field 'action_mask': expected a list of 9 booleans"},
+       422, "field 'action_mask': expected a list of " + std::to_string(kNumActions) + " booleans"},
       {"no valid action", with([](nlohmann::json& j) {
          j["action_mask"] = nlohmann::json::array();
          for (int a = 0; a < kNumActions; ++a) j["action_mask"].push_back(false);

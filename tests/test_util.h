@@ -14,6 +14,7 @@
 #include "hrc/twin/cell_model.h"
 #include "hrc/twin/motion.h"
 #include "hrc/twin/twin.h"
+#include "palletizing.h"
 
 namespace hrc_test {
 
@@ -66,8 +67,8 @@ inline Trace RunTicks(hrc::Twin* twin, int ticks, uint64_t action_seed) {
       // a valid productive action if any, else a tool change
       hrc::ActionMask mask = twin->process().Mask(twin->state());
       std::vector<int> valid;
-      for (int a = 0; a < hrc::kNumActions; ++a) {
-        if (mask[a] && a != hrc::kWait) valid.push_back(a);
+      for (int a = 0; a < twin->process().num_actions(); ++a) {
+        if (mask[a] && a != twin->process().cell().wait_action()) valid.push_back(a);
       }
       twin->StartAction(valid[rng.Next() % valid.size()]);
     }
@@ -77,7 +78,8 @@ inline Trace RunTicks(hrc::Twin* twin, int ticks, uint64_t action_seed) {
     t.values.push_back(twin->speed_override());
     t.values.push_back(twin->human().position[0]);
     t.values.push_back(twin->human().position[1]);
-    t.values.push_back(twin->state().pieces_placed[0] + 10 * twin->state().boxes_delivered);
+    t.values.push_back(hrc::Line(twin->state()).placed(hrc::kTypeA) +
+                       10 * hrc::Line(twin->state()).delivered());
     for (int j = 0; j < hrc::kRobotDof; ++j) {
       t.values.push_back(twin->data()->qpos[Cell()->qpos_adr[j]]);
     }

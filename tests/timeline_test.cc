@@ -13,6 +13,14 @@ namespace {
 
 class TimelineTest : public hrc_test::MujocoTest {};
 
+// an empty timeline with the palletizing cell's legends (as TimelineRecorder fills them)
+Timeline Named() {
+  Timeline tl;
+  for (const ActionDef& a : DefaultCell()->actions()) tl.actions.push_back(a.name);
+  for (const TaskDef& t : DefaultCell()->tasks()) tl.tasks.push_back(t.name);
+  return tl;
+}
+
 TEST_F(TimelineTest, SamplesEveryIntervalAndAtHalts) {
   Config config = hrc_test::MakeConfig();
   Env env(hrc_test::Cell(), hrc_test::DefaultPlanner(), config);
@@ -24,6 +32,8 @@ TEST_F(TimelineTest, SamplesEveryIntervalAndAtHalts) {
   ASSERT_GT(stats.halts, 0) << "the greedy episode should halt at least once";
   EXPECT_DOUBLE_EQ(tl.protective_distance, env.twin().ssm().ProtectiveDistance());
   EXPECT_DOUBLE_EQ(tl.slow_distance, env.twin().ssm().SlowDistance());
+  EXPECT_EQ(tl.actions, Named().actions);  // the legends: the twin's cell's names
+  EXPECT_EQ(tl.tasks, Named().tasks);
   // one sample per 0.5 s (ticks are 20 ms) plus one per halt at most
   double expected = stats.sim_s / 0.5;
   EXPECT_GE(tl.samples.size(), expected - 2);
@@ -42,7 +52,7 @@ TEST_F(TimelineTest, SamplesEveryIntervalAndAtHalts) {
 }
 
 TEST_F(TimelineTest, HumanTraceCsvIsATraceTheHumanCanReplay) {
-  Timeline tl;
+  Timeline tl = Named();
   tl.samples.push_back({0.0, kWait, kRestockA, true, 1, 3, 0, 2.6, -1.65});
   tl.samples.push_back({0.1, kWait, kRestockA, true, 1, 3, 0, 2.5, -1.65});
   tl.samples.push_back({0.1, kWait, kRestockA, true, 0, 3, 1, 2.5, -1.65});  // a halt's extra
@@ -51,7 +61,7 @@ TEST_F(TimelineTest, HumanTraceCsvIsATraceTheHumanCanReplay) {
 }
 
 TEST_F(TimelineTest, CsvHasHeaderAndNamedActions) {
-  Timeline tl;
+  Timeline tl = Named();
   tl.samples.push_back({0.02, kPieceAToBoxL, kRestockA, true, 0.5, 1.25, 0});
   tl.samples.push_back({0.5, kWait, kDeskWork, false, 1, 3, 1});
   EXPECT_EQ(TimelineCsv(tl),

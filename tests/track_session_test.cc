@@ -16,21 +16,21 @@ namespace {
 class TrackSessionTest : public hrc_test::MujocoTest {
  protected:
   Config config = hrc_test::MakeConfig({"perception.mode=tracked"});
+  // the cell's process under the config's numbers
+  Process process{hrc_test::Cell()->cell_ptr(), config.process, config.human};
   TrackSessions Sessions(int max = 4, double ttl = 60) {
-    return TrackSessions(config, hrc_test::Cell()->layout(), max, ttl);
+    return TrackSessions(config, hrc_test::Cell(), max, ttl);
   }
   // a request through JSON text, as the server receives it
   TrackRequest Parse(const nlohmann::json& body) {
-    return TrackRequestFromJson(nlohmann::json::parse(body.dump()), config.process);
+    return TrackRequestFromJson(nlohmann::json::parse(body.dump()), process);
   }
   // the body that starts `name` at the origin at time t with a fresh line
   nlohmann::json StartBody(const std::string& name, double t = 0) {
-    Process process(config.process);
-    return {{"session", name},
-            {"start",
-             {{"t", t},
-              {"position", {0.0, 1.0}},
-              {"line", LineToJson(process.Initial(), config.process)}}}};
+    return {
+        {"session", name},
+        {"start",
+         {{"t", t}, {"position", {0.0, 1.0}}, {"line", LineToJson(process.Initial(), process)}}}};
   }
   // expects `body` to be refused with `status` and a message holding `words`
   void ExpectRefused(TrackSessions* s, const nlohmann::json& body, int status,
@@ -60,16 +60,15 @@ TEST_F(TrackSessionTest, ASessionFedTheTwinsTicksObservesAsTheTwin) {
       sent = env.twin().state();
     }
     const PerceptionLog& log = env.perception_log();
-    body["ticks"] =
-        TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()), config.process, &sent);
+    body["ticks"] = TrackTicksToJson(log, 0, static_cast<int>(log.ticks.size()), process, &sent);
     sessions.Track(Parse(body), 0);
     // the decision's cell state by name, and what the session perceives
     const nlohmann::json act = nlohmann::json::parse(ActRequest(env, mask).dump());
-    std::vector<double> raw = RawFromCellState(PerceptionMode::kTracked, act["state"]);
-    const ProcessState line =
-        LineFromRaw(PerceptionMode::kTracked, raw.data(), config.process, "state");
+    std::vector<double> raw = RawFromCellState(env.cell(), PerceptionMode::kTracked, act["state"]);
+    const ProcessState line = LineFromRaw(PerceptionMode::kTracked, raw.data(), process, "state");
     const PerceivedHuman p = sessions.Perceive("cell", line, 0);
-    ASSERT_EQ(ObservationFromRaw(PerceptionMode::kTracked, raw, &p), obs) << "decision " << d;
+    ASSERT_EQ(ObservationFromRaw(process, PerceptionMode::kTracked, raw, &p), obs)
+        << "decision " << d;
   };
   auto act = [&](const Env& e, const Observation& obs, const ActionMask& mask) {
     check(obs, mask);
@@ -156,7 +155,7 @@ TEST_F(TrackSessionTest, SessionsAreBoundedExpireAndEnd) {
   s.Track(Parse(end), 10.6);
   EXPECT_EQ(s.size(10.6), 1);
   ExpectRefused(&s, {{"session", "b"}}, 404, "unknown or expired", 10.7);
-  EXPECT_THROW(s.Perceive("b", Process(config.process).Initial(), 10.7), RequestError);
+  EXPECT_THROW(s.Perceive("b", process.Initial(), 10.7), RequestError);
   // a restart forgets what the session had
   s.Track(Parse({{"session", "c"}, {"ticks", {{{"t", 3.0}}}}}), 11);
   EXPECT_EQ(s.Track(Parse(StartBody("c", 1.0)), 11)["t"].get<double>(), 1.0);

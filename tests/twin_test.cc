@@ -55,7 +55,7 @@ TEST_F(TwinTest, HaltCountedWhenHumanStopsRobotMidMotion) {
   EXPECT_GT(twin.counters().halted_s, 1.0);
   for (int i = 0; i < 100000 && twin.busy(); ++i) twin.Tick();
   EXPECT_FALSE(twin.busy());  // the human left, the action finished
-  EXPECT_EQ(twin.state().slot[kLeft].fill, 1);
+  EXPECT_EQ(Line(twin.state()).fill(kLeft), 1);
 }
 
 TEST_F(TwinTest, FidelityModesGiveSameTaskDurations) {
@@ -81,8 +81,8 @@ TEST_F(TwinTest, FidelityModesGiveSameTaskDurations) {
       }
     }
     double dyn_s = dyn.time() - t0;
-    EXPECT_NEAR(kin_s, dyn_s, tick + 1e-9) << ActionName(action);
-    EXPECT_NEAR(kin_s, planned, tick + 1e-9) << ActionName(action);
+    EXPECT_NEAR(kin_s, dyn_s, tick + 1e-9) << kin.process().cell().ActionName(action);
+    EXPECT_NEAR(kin_s, planned, tick + 1e-9) << kin.process().cell().ActionName(action);
   }
   EXPECT_EQ(kin.counters().halts + dyn.counters().halts, 0);
   EXPECT_LT(max_joint_error, 0.01) << "dynamic-mode servo tracking error (rad)";
@@ -196,7 +196,8 @@ TEST_F(TwinTest, BypassedSsmIgnoresTheHumanUntilRestore) {
   EXPECT_EQ(bypassed.counters().halts, 0);
   EXPECT_EQ(bypassed.counters().slowed_s, 0);
   EXPECT_EQ(bypassed.counters().proximity_s, 0);
-  EXPECT_EQ(bypassed.state().pieces_placed, guarded.state().pieces_placed);
+  EXPECT_EQ(Line(bypassed.state()).placed(kTypeA), Line(guarded.state()).placed(kTypeA));
+  EXPECT_EQ(Line(bypassed.state()).placed(kTypeB), Line(guarded.state()).placed(kTypeB));
   // the nominal duration of the plan
   EXPECT_NEAR(fast * c.env.control_dt, nominal, c.env.control_dt);
   // a restore brings SSM back: the same future as the guarded twin

@@ -69,6 +69,8 @@ struct Param {
   // numeric keys: the unit and what the bounds stand for (physics, or what the model can
   // represent), named after the range in --list-keys and in every refusal
   std::string note;
+  // numeric keys: the exact value (get() prints it for people)
+  std::function<double(const Config&)> number;
 };
 
 std::string FormatNumber(double v) {
@@ -117,7 +119,8 @@ Param Real(const std::string& key, Member member, double lo, double hi, const st
           },
           [=](const Config& c) { return FormatNumber(member(const_cast<Config&>(c))); },
           Param::kReal,
-          note};
+          note,
+          [=](const Config& c) { return static_cast<double>(member(const_cast<Config&>(c))); }};
 }
 
 template <typename Member>
@@ -147,7 +150,8 @@ Param Int(const std::string& key, Member member, int lo, int hi, const std::stri
           },
           [=](const Config& c) { return std::to_string(member(const_cast<Config&>(c))); },
           Param::kInteger,
-          note};
+          note,
+          [=](const Config& c) { return static_cast<double>(member(const_cast<Config&>(c))); }};
 }
 
 template <typename Member>
@@ -243,8 +247,12 @@ void AddEnvKeys(std::vector<Param>* out) {
   std::vector<Param>& p = *out;
   p.push_back(Enum<Physics>("env.physics", HRC_FIELD(env.physics),
                             {{"dynamic", Physics::kDynamic}, {"kinematic", Physics::kKinematic}}));
+  p.push_back(Text("env.cell", HRC_FIELD(env.cell),
+                   "a path to a cell description (docs/cells.md), or empty for the embedded "
+                   "palletizing cell",
+                   true));
   p.push_back(Text("env.mjcf", HRC_FIELD(env.mjcf),
-                   "a path to an MJCF file, or empty for the embedded cell", true));
+                   "a path to an MJCF file, or empty for the cell description's", true));
   p.push_back(Real("env.control_dt", HRC_FIELD(env.control_dt), 0.004, 0.1,
                    "s; from a 250 Hz servo tick to a 10 Hz safety-sensor tick, past which the "
                    "SSM reacts too late"));
@@ -465,8 +473,8 @@ void AddPlannerKeys(std::vector<Param>* out) {
   p.push_back(Real("planner.work_crate_s", HRC_FIELD(planner.work_crate_s), 0, 600, work));
   p.push_back(Int("planner.tree_depth", HRC_FIELD(planner.tree_depth), 1, 4,
                   "decisions; at most 4, 9^4 sequences"));
-  p.push_back(Int("planner.tree_width", HRC_FIELD(planner.tree_width), 1, 9,
-                  "sequences; at most every action of the action table's 9"));
+  p.push_back(Int("planner.tree_width", HRC_FIELD(planner.tree_width), 1, 32,
+                  "sequences; at most every action of a cell (a description has at most 32)"));
   p.push_back(Bool("planner.tree_extend_all", HRC_FIELD(planner.tree_extend_all)));
   // a name of the policy registry that acts alone (resolving a planner refuses a planner
   // here, naming this key), or a checkpoint file or run folder
@@ -614,9 +622,22 @@ void SetRandomizeKey(const std::string& source, const std::string& key, const st
   (end == "min" ? r.has_min : r.has_max) = true;
 }
 
+// the cell description's own numbers (docs/cells.md#parameters): cell.NAME, checked against the
+// description when the cell loads
+constexpr char kCellSection[] = "cell.";
+
 void SetKey(const std::string& source, const std::string& key, const std::string& value,
             Config* config) {
   if (key.rfind(kRandomize, 0) == 0) return SetRandomizeKey(source, key, value, config);
+  if (key.rfind(kCellSection, 0) == 0 && key.size() > sizeof(kCellSection) - 1) {
+    double v = 0;
+    if (!ParseDouble(value, &v)) {
+      throw ConfigError(source + ": key '" + Echo(key) + "' expects a number (a parameter of " +
+                        "the cell description, env.cell), got '" + Echo(value) + "'");
+    }
+    config->process.cell_parameters[key.substr(sizeof(kCellSection) - 1)] = v;
+    return;
+  }
   const Param* p = FindParam(key);
   if (!p) throw ConfigError(source + ": unknown key '" + Echo(key) + "'");
   if (!p->set(config, value)) {
@@ -889,6 +910,13 @@ Config DrawRandomized(const Config& config, uint64_t seed) {
   return out;
 }
 
+bool ConfigNumber(const Config& config, const std::string& key, double* value) {
+  const Param* p = FindParam(key);
+  if (!p || !p->number) return false;
+  *value = p->number(config);
+  return true;
+}
+
 std::string ToYaml(const Config& config) {
   // nest dotted keys back into sections, keeping schema order
   std::ostringstream out;
@@ -909,6 +937,15 @@ std::string ToYaml(const Config& config) {
     std::string v = p.get(config);
     if (v.empty()) v = "\"\"";
     out << std::string(2 * (parts.size() - 1), ' ') << parts.back() << ": " << v << "\n";
+  }
+  if (!config.process.cell_parameters.empty()) {
+    out << "cell:\n";
+    for (const auto& [name, v] : config.process.cell_parameters) {
+      std::ostringstream number;
+      number.precision(17);
+      number << v;
+      out << "  " << name << ": " << number.str() << "\n";
+    }
   }
   if (!config.randomize.empty()) {
     out << "randomize:\n";

@@ -8,6 +8,7 @@
 
 #include "hrc/base/byte_io.h"
 #include "hrc/base/formats.h"
+#include "hrc/twin/cell_check.h"
 
 namespace hrc {
 namespace {
@@ -170,7 +171,7 @@ ObsContext Env::obs_context() const {
   c.last_duration = s_.last_duration;
   c.idle_s = twin_.time() - s_.idle_since;
   c.line = &twin_.state();
-  c.process = &twin_.process().config();
+  c.process = &twin_.process();
   return c;
 }
 
@@ -257,7 +258,8 @@ void Env::Perceive() {
   const ZoneBelief& b = s_.perception.intent.belief;
   IntentBin& out = s_.stats.intent[bin];
   ++out.ticks;
-  out.top1 += std::max_element(b.begin(), b.end()) - b.begin() == target;
+  const int zones = twin_.process().cell().num_zones();
+  out.top1 += std::max_element(b.begin(), b.begin() + zones) - b.begin() == target;
   out.posterior += b[target];
 }
 
@@ -287,7 +289,7 @@ void Env::Calibrate(const IntentTimes& times) {
   if (!h.walking) return;
   // reliability of the zone posterior while the human walks
   const int target = h.target_zone();
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < twin_.process().cell().num_zones(); ++z) {
     const double q = s_.perception.intent.belief[z];
     ProbabilityBin& r =
         c.zone[std::min(kReliabilityBins - 1, static_cast<int>(q * kReliabilityBins))];
@@ -309,9 +311,10 @@ void Env::RunTicksWhile(const std::function<bool()>& keep_going) {
 StepResult Env::Step(int action) {
   if (s_.done) throw std::logic_error("Env::Step called after the episode ended; call Reset");
   const ActionMask mask = action_mask();
-  if (action < 0 || action >= kNumActions || !mask[action]) {
+  const Cell& cell = twin_.process().cell();
+  if (action < 0 || action >= cell.num_actions() || !mask[action]) {
     throw std::invalid_argument("Env::Step: action " + std::to_string(action) + " (" +
-                                ActionName(action) + ") is not valid now");
+                                cell.ActionName(action) + ") is not valid now");
   }
   log_.clear();
   const ProcessState before = twin_.state();
@@ -321,22 +324,22 @@ StepResult Env::Step(int action) {
   StepResult r;
 
   // penalties judged at the decision
-  bool productive_now = twin_.process().AnyProductive(before, before.tool);
-  if (action == kToolChange) {
+  bool productive_now = twin_.process().AnyProductive(before, before.tool());
+  const ActionRole role = cell.action(action).role;
+  if (role == ActionRole::kToolChange) {
     ++s_.stats.tool_changes;
     r.info.redundant_tool_change = productive_now;
-  } else if (action == kWait) {
+  } else if (role == ActionRole::kWait) {
     ++s_.stats.waits;
     const double slow = twin_.ssm().SlowDistance();
-    for (int a = 0; a < kNumActions && !r.info.needless_wait; ++a) {
-      r.info.needless_wait = IsProductive(a) && mask[a] && Clearance(a) > slow;
+    for (int a = 0; a < cell.num_actions() && !r.info.needless_wait; ++a) {
+      r.info.needless_wait = cell.action(a).productive && mask[a] && Clearance(a) > slow;
     }
   } else {
     ++s_.stats.productive_actions;
     const MotionPlan& plan = Plan(action);
     const int zone = twin_.human().current_zone();
-    const bool at_bench =
-        zone == kZoneFeederA || zone == kZoneFeederB || zone == kZoneSlotL || zone == kZoneSlotR;
+    const bool at_bench = zone != kZoneNone && cell.zones()[zone].bench;
     if (at_bench && !plan.segments.empty() && plan.segments[0].place >= 0) {
       const double px = twin_.cell().layout().place[plan.segments[0].place][0];
       const double hx = twin_.human().position[0];
@@ -345,7 +348,7 @@ StepResult Env::Step(int action) {
     }
   }
 
-  if (action == kWait) {
+  if (role == ActionRole::kWait) {
     // conditional interrupt: the blocking zone is where the human is, or is heading
     const HumanState& h = twin_.human();
     const int blocking = h.current_zone() != kZoneNone ? h.current_zone() : h.target_zone();
@@ -361,7 +364,7 @@ StepResult Env::Step(int action) {
     planned_[action] = false;  // the plan moves into the twin
     twin_.StartAction(std::move(plans_[action]));
     RunTicksWhile([&] { return twin_.busy(); });
-    if (IsProductive(action)) s_.idle_since = twin_.time();
+    if (cell.action(action).productive) s_.idle_since = twin_.time();
   }
   ClearPlans();  // a new decision
 
@@ -378,10 +381,12 @@ StepResult Env::Step(int action) {
   info.physics_fault = twin_.physics_fault();
 
   // reward: living penalty + progress + safety + penalties
-  int pieces = (after.pieces_placed[0] + after.pieces_placed[1]) -
-               (before.pieces_placed[0] + before.pieces_placed[1]);
-  int boxes = after.boxes_delivered - before.boxes_delivered;
-  int crates = (after.shipped[0] + after.shipped[1]) - (before.shipped[0] + before.shipped[1]);
+  // the rewards' counts (kRewardKeys: pieces, boxes, crates)
+  const auto counts_after = twin_.process().Counts(after);
+  const auto counts_before = twin_.process().Counts(before);
+  const int pieces = counts_after[0] - counts_before[0];
+  const int boxes = counts_after[1] - counts_before[1];
+  const int crates = counts_after[2] - counts_before[2];
   r.reward = w.w_time * info.duration_s + w.piece * pieces + w.box * boxes + w.crate * crates +
              (info.success ? w.order : 0);
   r.reward -= w.lambda * (info.proximity_s + w.halt_penalty * info.halts);
@@ -418,9 +423,12 @@ StepResult Env::Step(int action) {
 }
 
 void CheckEnvironment(const Config& config) {
-  auto cell = CellModel::Load(config.env.mjcf);
+  auto cell = CellModel::ForConfig(config.env);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
   Env env(cell, planner, config);
+  // the actions with the description's own numbers, the order with the configuration's
+  CheckActions(Process(cell->cell_ptr(), ProcessConfig{}));
+  CheckOrder(env.twin().process());
 }
 
 }  // namespace hrc

@@ -6,19 +6,20 @@
 namespace hrc {
 namespace {
 
-// productive actions for the mounted tool, else a tool change if the other tool has work
+// productive actions for the mounted tool, else a tool change if another tool has work
 int ToolChangeOrWait(const Env& env) {
-  const ProcessState& s = env.twin().state();
-  return env.twin().process().AnyProductive(s, OtherTool(s.tool)) ? kToolChange : kWait;
+  const Cell& cell = env.cell();
+  const bool other = cell.tool_change_action() >= 0 &&
+                     env.twin().process().AnyProductiveWithOtherTool(env.twin().state());
+  return other ? cell.tool_change_action() : cell.wait_action();
 }
 
 }  // namespace
 
 int RandomPolicy::Act(const Env& env, const Observation& obs, const ActionMask& mask) {
-  (void)env;
   (void)obs;
-  int valid[kNumActions], n = 0;
-  for (int a = 0; a < kNumActions; ++a) {
+  int valid[kMaxActions], n = 0;
+  for (int a = 0; a < env.num_actions(); ++a) {
     if (mask[a]) valid[n++] = a;
   }
   return valid[rng_.Next() % n];
@@ -28,8 +29,8 @@ int GreedyPolicy::Act(const Env& env, const Observation& obs, const ActionMask& 
   (void)obs;
   int best = -1;
   double best_t = 1e18;
-  for (int a = 0; a < kNumActions; ++a) {
-    if (!IsProductive(a) || !mask[a]) continue;
+  for (int a = 0; a < env.num_actions(); ++a) {
+    if (!env.cell().action(a).productive || !mask[a]) continue;
     double t = env.Plan(a).duration;
     if (t < best_t) {
       best_t = t;
@@ -45,8 +46,8 @@ int ProactiveRulePolicy::Act(const Env& env, const Observation& obs, const Actio
   int best = -1;
   double best_clear = -1;
   bool any = false;
-  for (int a = 0; a < kNumActions; ++a) {
-    if (!IsProductive(a) || !mask[a]) continue;
+  for (int a = 0; a < env.num_actions(); ++a) {
+    if (!env.cell().action(a).productive || !mask[a]) continue;
     any = true;
     double clear = env.Clearance(a);
     if (clear > best_clear) {
@@ -55,11 +56,12 @@ int ProactiveRulePolicy::Act(const Env& env, const Observation& obs, const Actio
     }
   }
   if (!any) {
-    int fallback = ToolChangeOrWait(env);
-    if (fallback == kToolChange && env.Clearance(kToolChange) < slow) return kWait;
+    const int fallback = ToolChangeOrWait(env);
+    const int wait = env.cell().wait_action();
+    if (fallback != wait && env.Clearance(fallback) < slow) return wait;
     return fallback;
   }
-  return best_clear >= slow ? best : kWait;
+  return best_clear >= slow ? best : env.cell().wait_action();
 }
 
 }  // namespace hrc

@@ -20,17 +20,18 @@ VecEnv::VecEnv(const Config& config, int num_envs, int threads, uint64_t seed, i
   if (first_env < 0 || first_env + num_envs > total_envs_) {
     throw std::invalid_argument("VecEnv: environments outside the pool of all ranks");
   }
-  auto cell = CellModel::Load(config.env.mjcf);
+  auto cell = CellModel::ForConfig(config.env);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<Env>(cell, planner, config));
   episode_.assign(num_envs, 0);
   finished_.assign(num_envs, {});
   fault_count_.assign(num_envs, 0);
   policy_obs_dim_ = obs_dim_ = envs_[0]->obs_dim();
+  num_actions_ = envs_[0]->num_actions();
   obs_.assign(num_envs * obs_dim_, 0);
   final_obs_.assign(num_envs * obs_dim_, 0);
   reward_.assign(num_envs, 0);
-  mask_.assign(num_envs * kNumActions, 0);
+  mask_.assign(num_envs * num_actions_, 0);
   terminated_.assign(num_envs, 0);
   truncated_.assign(num_envs, 0);
 }
@@ -43,7 +44,7 @@ void VecEnv::SetTruthShare(double share) {
 
 void VecEnv::SetOracleFields(bool on) {
   oracle_fields_ = on;
-  obs_dim_ = policy_obs_dim_ + (on ? ObsDim(PerceptionMode::kOracle) : 0);
+  obs_dim_ = policy_obs_dim_ + (on ? ObsDim(envs_[0]->cell(), PerceptionMode::kOracle) : 0);
   obs_.assign(num_envs() * obs_dim_, 0);
   final_obs_.assign(num_envs() * obs_dim_, 0);
 }
@@ -59,7 +60,8 @@ void VecEnv::ResetOne(int i) {
   ResetResult r = envs_[i]->Reset(seed);
   if (!teachers_.empty()) teachers_[i]->Reset(seed);
   WriteRow(i, r.obs, &obs_);
-  std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
+  std::copy(r.action_mask.begin(), r.action_mask.begin() + num_actions_,
+            mask_.begin() + i * num_actions_);
 }
 
 void VecEnv::StepOne(int i, int action) {
@@ -75,7 +77,8 @@ void VecEnv::StepOne(int i, int action) {
     ResetOne(i);
   } else {
     WriteRow(i, r.obs, &obs_);
-    std::copy(r.action_mask.begin(), r.action_mask.end(), mask_.begin() + i * kNumActions);
+    std::copy(r.action_mask.begin(), r.action_mask.begin() + num_actions_,
+              mask_.begin() + i * num_actions_);
   }
 }
 
@@ -95,7 +98,7 @@ void VecEnv::Step(const int* actions) {
 void VecEnv::Run(int steps, RowActor* actor) {
   pool_.ParallelFor(num_envs(), [this, steps, actor](int i, int) {
     float* obs = obs_.data() + i * obs_dim_;
-    uint8_t* mask = mask_.data() + i * kNumActions;
+    uint8_t* mask = mask_.data() + i * num_actions_;
     for (int t = 0; t < steps; ++t) {
       if (!teachers_.empty()) {
         teacher_[i] = teachers_[i]->Act(*envs_[i], envs_[i]->Observe(), envs_[i]->action_mask());
@@ -169,7 +172,7 @@ void VecEnv::LoadState(const std::vector<std::string>& state) {
     }
     const ActionMask mask = envs_[i]->action_mask();
     WriteRow(i, envs_[i]->Observe(), &obs_);
-    std::copy(mask.begin(), mask.end(), mask_.begin() + i * kNumActions);
+    std::copy(mask.begin(), mask.begin() + num_actions_, mask_.begin() + i * num_actions_);
   }
   std::fill(reward_.begin(), reward_.end(), 0.f);
   std::fill(terminated_.begin(), terminated_.end(), 0);

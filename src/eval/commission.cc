@@ -17,6 +17,18 @@ constexpr double kRatioMinSpeed = 0.05;
 // the human's position while measuring: far from the cell, so the SSM never slows the robot
 constexpr Point2 kHumanAway = {40, 40};
 
+// the tool an action of `cell` carries `payload` with (the first such; else the initial tool)
+int ToolCarrying(const Cell& cell, Payload payload) {
+  for (const ActionDef& a : cell.actions()) {
+    for (const VariantDef& v : a.variants) {
+      for (const VisitDef& visit : v.visits) {
+        if (visit.payload >= 0 && kPayloads[visit.payload] == payload && a.tool >= 0) return a.tool;
+      }
+    }
+  }
+  return cell.initial_tool();
+}
+
 int AxisIndex(const std::string& axis) {
   for (int i = 0; i < 4; ++i) {
     if (axis == kCommissionAxes[i]) return i;  // rail, shoulder_pan, shoulder_lift, elbow
@@ -80,7 +92,7 @@ StopMeasurement MeasureOne(const std::shared_ptr<const CellModel>& cell, const C
   // carry the payload with its tool
   TwinState state = twin.Snapshot();
   state.logic.payload = payload;
-  state.logic.mounted_tool = payload == Payload::kCrate ? kCrateGripper : kComponentGripper;
+  state.logic.mounted_tool = ToolCarrying(cell->cell(), payload);
   twin.Restore(state);
 
   const JointVector pose = Pose(*planner, extension);
@@ -196,7 +208,7 @@ std::vector<StopMeasurement> MeasureStopping(const Config& base, const Commissio
   config.ssm.model = SsmModel::kIso15066;
   config.ssm_stopping.table.clear();
   config.human_source = HumanSourceConfig();
-  auto cell = CellModel::Load(config.env.mjcf);
+  auto cell = CellModel::ForConfig(config.env);
   const int total = static_cast<int>(settings.payloads.size() * settings.extensions.size() *
                                      settings.axes.size() * settings.speed_shares.size());
   std::vector<StopMeasurement> rows;

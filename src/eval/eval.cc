@@ -122,11 +122,13 @@ EvalResult Evaluate(const Config& config, const std::string& policy_name,
   result.policy = policy_name;
   result.physics = PhysicsName(config.env.physics);
   result.perception = PerceptionModeName(config.perception.mode);
-  result.obs_dim = ObsDim(config.perception.mode);
+  auto cell = CellModel::ForConfig(config.env);
+  result.obs_dim = ObsDim(cell->cell(), config.perception.mode);
+  result.num_actions = cell->cell().num_actions();
+  result.cell = cell->cell().name();
   result.seed = seed;
   result.episodes.resize(episodes);
   result.calibrations.resize(episodes);
-  auto cell = CellModel::Load(config.env.mjcf);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
   auto start = std::chrono::steady_clock::now();
   if (threads <= 0) threads = HardwareThreads();
@@ -240,7 +242,7 @@ std::string ToJson(const EvalResult& r) {
   j["episodes"] = r.episodes.size();
   j["seed"] = r.seed;
   j["env"] = {{"obs_dim", r.obs_dim},
-              {"n_actions", kNumActions},
+              {"n_actions", r.num_actions},
               {"physics", r.physics},
               {"perception", r.perception}};
   nlohmann::ordered_json metrics = nlohmann::ordered_json::object();

@@ -9,6 +9,7 @@
 
 #include "hrc/base/file_io.h"
 #include "hrc/env/policy.h"
+#include "hrc/twin/cell.h"
 
 namespace hrc {
 namespace {
@@ -89,6 +90,12 @@ Baseline LoadBaseline(const std::string& path) {
   Baseline b;
   b.path = path;
   std::string where = path + ": key '";
+  if (root["cell"]) {
+    if (!root["cell"].IsScalar() || root["cell"].Scalar().empty()) {
+      throw ConfigError(path + ": key 'cell' expects the name of the cell the baseline is of");
+    }
+    b.cell = root["cell"].Scalar();
+  }
   b.seed = static_cast<uint64_t>(ReadNumber(root, "seed", where, 0, 1e15));
   b.episodes = static_cast<int>(ReadNumber(root, "episodes", where, 1, 10000));
   YAML::Node tol = root["tolerance"];
@@ -131,9 +138,13 @@ std::string BaselineYaml(const Baseline& b) {
   };
   s << "# Regression baseline: expected means over fixed seeds. Checked by `ctest -L regression`\n"
     << "# (hrc_eval --baseline THIS_FILE); after an intended change, re-bless with\n"
-    << "#   build/hrc_eval --baseline tests/regression/baseline.yaml --bless\n"
+    << (b.cell == "palletizing"
+            ? std::string("#   build/hrc_eval --baseline tests/regression/baseline.yaml --bless\n")
+            : "#   build/hrc_eval --baseline " + b.path + " --bless --set env.cell=(the " + b.cell +
+                  " cell's description)\n")
     << "# A metric fails when |now - baseline| > max(abs, rel * |baseline|).\n"
-    << "seed: " << b.seed << "\n"
+    << (b.cell == "palletizing" ? std::string() : "cell: " + b.cell + "\n") << "seed: " << b.seed
+    << "\n"
     << "episodes: " << b.episodes << "\n"
     << "tolerance:\n";
   const std::vector<const EpisodeMetric*> metrics = MetricsIn(kHeadlineView);
@@ -152,6 +163,11 @@ std::string BaselineYaml(const Baseline& b) {
 std::vector<EntryCheck> CheckBaseline(const Baseline& b, const Config& config,
                                       const PolicyResolver& resolve, int threads,
                                       const std::string& physics_only) {
+  const std::string cell = Cell::Load(config.env.cell)->name();
+  if (cell != b.cell) {
+    throw ConfigError(b.path + ": a baseline of cell '" + b.cell + "', this run's cell is '" +
+                      cell + "' (env.cell); evaluate it on its cell");
+  }
   std::vector<EntryCheck> checks;
   for (const BaselineEntry& entry : b.entries) {
     if (!physics_only.empty() && physics_only != PhysicsName(entry.physics)) continue;

@@ -94,7 +94,7 @@ Config ApplyPoint(const Config& base, const SweepPoint& point) {
 }
 
 void CheckSweep(const Config& base, const std::vector<SweepPoint>& grid) {
-  auto cell = CellModel::Load(base.env.mjcf);
+  auto cell = CellModel::ForConfig(base.env);
   for (const SweepPoint& point : grid) {
     const Config c = ApplyPoint(base, point);
     Env env(cell, std::make_shared<const Planner>(cell, c.robot), c);
@@ -110,7 +110,7 @@ std::vector<SweepRow> RunSweep(const Config& base, const std::vector<SweepPolicy
   for (const SweepPoint& p : grid) configs.push_back(ApplyPoint(base, p));
 
   // the cell is shared; a planner per point (a swept key may change the robot's limits)
-  auto cell = CellModel::Load(base.env.mjcf);
+  auto cell = CellModel::ForConfig(base.env);
   std::vector<std::shared_ptr<const Planner>> planners;
   for (const Config& c : configs)
     planners.push_back(std::make_shared<const Planner>(cell, c.robot));

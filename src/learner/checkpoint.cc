@@ -100,6 +100,7 @@ void PpoTrainer::Save(const std::string& path, const BatchEnv* env,
   a.write("meta", torch::tensor({kCheckpointVersion, int64_t(m.spec.input_dim),
                                  int64_t(m.n_actions), int64_t(m.cfg.hidden)}));
   a.write("obs_layout", Bytes(m.obs_layout));
+  a.write("cell", Bytes(m.cell_name + "\n" + m.cell_digest));
   a.write("net_depth", torch::tensor({int64_t(m.cfg.depth)}));
   a.write("net_activation", Bytes(ActivationName(m.cfg.activation)));
   a.write("critic_input", Bytes(CriticInputName(m.cfg.critic_input)));
@@ -201,7 +202,8 @@ OpenedCheckpoint OpenCheckpoint(const std::string& path, std::string file) {
 // the network's shape the checkpoint was trained with (before depth, activation and critic input
 // were recorded, every network had 2 tanh layers and a critic reading the observation)
 NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive& a, int obs_dim,
-                        int n_actions, const NetworkShape* want, const std::string& obs_layout) {
+                        int n_actions, const NetworkShape* want, const std::string& obs_layout,
+                        const std::string& cell_name, const std::string& cell_digest) {
   torch::Tensor meta;
   if (!a.try_read("meta", meta) || meta.scalar_type() != torch::kLong || meta.dim() != 1) {
     throw CheckpointError(path + ": not a HRC Twin checkpoint (no metadata)");
@@ -210,6 +212,22 @@ NetworkShape CheckShape(const std::string& path, torch::serialize::InputArchive&
   if (meta.numel() != 4) throw CheckpointError(path + ": not a HRC Twin checkpoint (bad metadata)");
   if (v[0] < formats::kCheckpointUnenveloped || v[0] > kCheckpointVersion) {
     throw UnsupportedVersion(path, v[0]);
+  }
+  // the cell: checkpoints from before cell descriptions were trained on the palletizing cell
+  torch::Tensor cell_bytes;
+  std::string trained_cell = "palletizing", trained_digest;
+  if (a.try_read("cell", cell_bytes)) {
+    const std::string c = FromBytes(path, "cell", cell_bytes);
+    const size_t nl = c.find('\n');
+    trained_cell = c.substr(0, nl);
+    trained_digest = nl == std::string::npos ? "" : c.substr(nl + 1);
+  }
+  if (trained_cell != cell_name ||
+      (!trained_digest.empty() && !cell_digest.empty() && trained_digest != cell_digest)) {
+    throw CheckpointError(path + ": trained on cell '" + trained_cell + "' (description " +
+                          (trained_digest.empty() ? "before digests" : trained_digest) +
+                          "), this run's cell is '" + cell_name + "' (description " + cell_digest +
+                          "); set env.cell to the description it was trained on");
   }
   // checkpoints from before perception modes were trained on the oracle layout
   torch::Tensor layout_bytes;
@@ -306,7 +324,7 @@ std::string PpoTrainer::Load(const std::string& path, BatchEnv* env) {
           : OpenCheckpoint(path);
   torch::serialize::InputArchive& a = opened.archive;
   const NetworkShape want = ShapeOf(m.cfg);
-  CheckShape(path, a, m.obs_dim, m.n_actions, &want, m.obs_layout);
+  CheckShape(path, a, m.obs_dim, m.n_actions, &want, m.obs_layout, m.cell_name, m.cell_digest);
   if (opened.legacy && env) {
     throw CheckpointError(path +
                           ": written by an older version (no checksum, no environment "
@@ -415,12 +433,15 @@ std::string CheckpointPath(const std::string& path) {
 
 namespace learner {
 
-TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode, LeaveModel leave) {
+TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode, LeaveModel leave,
+                                  const Cell& cell) {
   OpenedCheckpoint opened = OpenCheckpoint(file);
-  const int obs_dim = ObsDim(mode);
-  const NetworkShape shape = CheckShape(file, opened.archive, obs_dim, kNumActions, nullptr,
-                                        ObservationLayoutName(mode, leave));
-  TrainedNetwork out{SpecFor(obs_dim, kNumActions, shape), {}};
+  const int obs_dim = ObsDim(cell, mode);
+  const int actions = cell.num_actions();
+  const NetworkShape shape =
+      CheckShape(file, opened.archive, obs_dim, actions, nullptr,
+                 ObservationLayoutName(mode, leave), cell.name(), cell.digest());
+  TrainedNetwork out{SpecFor(obs_dim, actions, shape), {}};
   try {
     torch::set_num_threads(1);
     ActorCritic net(out.spec);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "hrc/base/config.h"
+#include "hrc/twin/cell.h"
 
 namespace hrc::learner {
 
@@ -57,7 +58,7 @@ struct NetworkSpec {
   // Returns whether the critic reads columns the actor does not (an asymmetric actor-critic:
   // a deployed actor then has no value).
   bool critic_reads_more() const;
-  // Returns a one-line description ("actor 57>64>64>9 tanh, critic 57>64>64>1").
+  // Returns a one-line description ("actor IN>64>64>ACTIONS tanh, critic IN>64>64>1").
   std::string Describe() const;
 };
 
@@ -151,7 +152,8 @@ struct TrainedNetwork {
 // filter's `leave` model), checking its checksum, shapes, observation layout and finite
 // parameters. Throws CheckpointError naming the file. Defined with the checkpoint format
 // (checkpoint.cc).
-TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode, LeaveModel leave);
+TrainedNetwork ReadTrainedNetwork(const std::string& file, PerceptionMode mode, LeaveModel leave,
+                                  const Cell& cell);
 
 }  // namespace hrc::learner
 

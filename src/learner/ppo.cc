@@ -141,6 +141,11 @@ uint64_t PpoTrainer::ParameterHash() const {
 
 PpoTrainer::~PpoTrainer() = default;
 
+void PpoTrainer::SetCell(const std::string& name, const std::string& digest) {
+  impl_->cell_name = name;
+  impl_->cell_digest = digest;
+}
+
 long PpoTrainer::timesteps() const { return impl_->timesteps; }
 
 ImitationMetrics PpoTrainer::Imitate(BatchEnv* env) {

@@ -91,7 +91,7 @@ PolicyFactory ResolvePolicy(const std::string& name, const Config& config,
   }
   if (KindOfPath(name) != PathKind::kMissing) {
     return TrainedPolicyFactory(name, config.eval.sample_actions, config.perception.mode,
-                                config.perception.intent_leave_model);
+                                config.perception.intent_leave_model, Cell::Load(config.env.cell));
   }
   throw PolicyNameError(what + " '" + name + "': unknown policy (known: " +
                         RegisteredPolicyNames() + ") and no such checkpoint or run folder");

@@ -625,9 +625,10 @@ TrainResult Train(const TrainOptions& options) {
   // an asymmetric critic reads the oracle fields after the observation
   env.SetOracleFields(lc.critic_input == CriticInput::kOracle);
   PpoTrainer trainer(
-      lc, ObsDim(config.perception.mode), env.num_actions(), o.seed,
+      lc, ObsDim(env.cell(), config.perception.mode), env.num_actions(), o.seed,
       ObservationLayoutName(config.perception.mode, config.perception.intent_leave_model), group,
       f.rank * o.envs);
+  trainer.SetCell(env.cell().name(), env.cell().digest());
   const long per_update = long(lc.n_steps) * o.envs * f.world;
   const int total_updates = static_cast<int>((lc.total_steps + per_update - 1) / per_update);
   int update = 0;

@@ -25,10 +25,11 @@ class TrainedPolicy : public Policy {
     if (!sample_) return dist.Mode();
     // inverse CDF over the valid actions only, so a masked action is never returned
     double total = 0;
-    for (int a = 0; a < kNumActions; ++a) total += mask[a] ? dist.probs[a] : 0;
+    const int n = spec_->num_actions;
+    for (int a = 0; a < n; ++a) total += mask[a] ? dist.probs[a] : 0;
     double u = rng_.Uniform() * total, c = 0;
     int last = -1;
-    for (int a = 0; a < kNumActions; ++a) {
+    for (int a = 0; a < n; ++a) {
       if (!mask[a]) continue;
       last = a;
       c += dist.probs[a];
@@ -40,7 +41,9 @@ class TrainedPolicy : public Policy {
     const learner::RowDistribution dist = Distribution(obs, mask);
     PolicyOutput out;
     out.action = dist.Mode();
-    for (int a = 0; a < kNumActions; ++a) out.probabilities[a] = mask[a] ? dist.probs[a] : 0;
+    for (int a = 0; a < spec_->num_actions; ++a) {
+      out.probabilities[a] = mask[a] ? dist.probs[a] : 0;
+    }
     out.value = Value(obs);
     return out;
   }
@@ -55,11 +58,12 @@ class TrainedPolicy : public Policy {
  private:
   // the masked action distribution of `obs`
   learner::RowDistribution Distribution(const Observation& obs, const ActionMask& mask) const {
-    float logits[kNumActions];
+    float logits[kMaxActions];
     learner::ForwardRow(*spec_, spec_->actor, params_->data(), obs.data(), logits);
-    uint8_t m[kNumActions];
-    for (int a = 0; a < kNumActions; ++a) m[a] = mask[a];
-    return learner::RowDistribution(logits, m, kNumActions);
+    uint8_t m[kMaxActions];
+    const int n = spec_->num_actions;
+    for (int a = 0; a < n; ++a) m[a] = mask[a];
+    return learner::RowDistribution(logits, m, n);
   }
 
   std::shared_ptr<const learner::NetworkSpec> spec_;
@@ -73,9 +77,11 @@ class TrainedPolicy : public Policy {
 
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string& path,
                                                               bool sample_actions,
-                                                              PerceptionMode mode,
-                                                              LeaveModel leave) {
-  learner::TrainedNetwork net = learner::ReadTrainedNetwork(CheckpointPath(path), mode, leave);
+                                                              PerceptionMode mode, LeaveModel leave,
+                                                              std::shared_ptr<const Cell> cell) {
+  if (!cell) cell = DefaultCell();
+  learner::TrainedNetwork net =
+      learner::ReadTrainedNetwork(CheckpointPath(path), mode, leave, *cell);
   auto spec = std::make_shared<const learner::NetworkSpec>(std::move(net.spec));
   auto params = std::make_shared<const std::vector<float>>(std::move(net.params));
   return [spec, params, sample_actions] {

@@ -24,6 +24,8 @@ struct PpoTrainer::Impl {
   LearnerConfig cfg;
   int obs_dim, n_actions;  // obs_dim: the actor's observation; rows are spec.input_dim wide
   std::string obs_layout;  // the observation layout's name, recorded in checkpoints
+  // the cell the environments model (its name and description digest), recorded in checkpoints
+  std::string cell_name = DefaultCell()->name(), cell_digest = DefaultCell()->digest();
   uint64_t seed;
   // the network, described once: the torch module (checkpoints) and the Eigen passes
   // (collection and update) read the same spec

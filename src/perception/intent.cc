@@ -14,55 +14,58 @@ double Mid(const Range& r) { return 0.5 * (r.min + r.max); }
 
 double Distance(const Point2& a, const Point2& b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
 
-void Normalize(ZoneBelief* b) {
+// normalizes the first `n` entries of `b` (the cell's zones)
+void Normalize(ZoneBelief* b, int n) {
   double total = 0;
-  for (double v : *b) total += v;
+  for (int z = 0; z < n; ++z) total += (*b)[z];
   if (!(total > 0)) {  // no evidence left: uniform
-    b->fill(1.0);
-    total = kNumHumanZones;
+    std::fill(b->begin(), b->begin() + n, 1.0);
+    total = n;
   }
   double floored = 0;
-  for (double& v : *b) floored += v = std::max(v / total, kBeliefFloor);
-  for (double& v : *b) v /= floored;
+  for (int z = 0; z < n; ++z) floored += (*b)[z] = std::max((*b)[z] / total, kBeliefFloor);
+  for (int z = 0; z < n; ++z) (*b)[z] /= floored;
 }
 
 }  // namespace
 
 IntentFilter::IntentFilter(const PerceptionConfig& config, const HumanConfig& nominal,
                            const Process& process, const CellLayout& layout)
-    : config_(config), human_(nominal), nominal_(nominal, process, layout), layout_(layout) {
+    : config_(config),
+      human_(nominal),
+      nominal_(nominal, process, layout),
+      layout_(layout),
+      cell_(&process.cell()),
+      nz_(process.cell().num_zones()),
+      nt_(process.cell().num_tasks()) {
   // the nominal per-task weights: each weight group's midpoint
-  const Range* groups[] = {&nominal.weight_restock, &nominal.weight_close_lid,
-                           &nominal.weight_bring_box, &nominal.weight_desk};
-  const auto& table = HumanTaskTable();
-  for (int t = 0; t < kNumHumanTasks; ++t) {
-    weight_[t] = Mid(*groups[static_cast<int>(table[t].weight)]);
-  }
+  const auto& table = cell_->tasks();
+  for (int t = 0; t < nt_; ++t) weight_[t] = Mid(nominal_.WeightRange(t));
   // the mean work time at each zone, over the task legs that work there (weighted)
-  std::array<double, kNumHumanZones> total{};
-  for (int t = 0; t < kNumHumanTasks; ++t) {
-    for (int k = 0; k < table[t].num_legs; ++k) {
-      const TaskLeg& leg = table[t].legs[k];
-      mean_work_[leg.zone] += weight_[t] * Mid(nominal.*leg.work);
-      total[leg.zone] += weight_[t];
+  std::array<double, kMaxZones> total{};
+  for (int t = 0; t < nt_; ++t) {
+    for (int k = 0; k < Legs(t); ++k) {
+      const int zone = table[t].legs[k].zone;
+      mean_work_[zone] += weight_[t] * Mid(nominal_.WorkRange(t, k));
+      total[zone] += weight_[t];
     }
   }
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < nz_; ++z) {
     if (total[z] > 0) mean_work_[z] /= total[z];
   }
   walk_speed_ = std::max(0.1, Mid(nominal.walk_speed));
 }
 
 ZoneBelief IntentFilter::Prior(const ProcessState& line, int left_zone) const {
-  double w[kNumHumanTasks];
+  double w[kMaxTasks];
   nominal_.TaskWeights(line, weight_, w);
-  const auto& table = HumanTaskTable();
+  const auto& table = cell_->tasks();
   ZoneBelief prior{};
   // a task that continues after `left_zone`: its next leg (weighted as when it was chosen,
   // or by the nominal weights if the line has changed since)
   for (const auto* weights : {static_cast<const double*>(w), weight_.data()}) {
-    for (int t = 0; t < kNumHumanTasks; ++t) {
-      for (int k = 0; k + 1 < table[t].num_legs; ++k) {
+    for (int t = 0; t < nt_; ++t) {
+      for (int k = 0; k + 1 < Legs(t); ++k) {
         if (table[t].legs[k].zone == left_zone) prior[table[t].legs[k + 1].zone] += weights[t];
       }
     }
@@ -74,13 +77,13 @@ ZoneBelief IntentFilter::Prior(const ProcessState& line, int left_zone) const {
   double total = 0;
   for (double v : prior) total += v;
   if (total == 0) {
-    for (int t = 0; t < kNumHumanTasks; ++t) prior[table[t].legs[0].zone] += w[t];
+    for (int t = 0; t < nt_; ++t) prior[table[t].legs[0].zone] += w[t];
   }
   if (left_zone >= 0) prior[left_zone] = 0;
   total = 0;
   for (double v : prior) total += v;
-  for (int z = 0; z < kNumHumanZones; ++z) {
-    prior[z] = total > 0 ? prior[z] / total : (z == left_zone ? 0.0 : 1.0 / (kNumHumanZones - 1));
+  for (int z = 0; z < nz_; ++z) {
+    prior[z] = total > 0 ? prior[z] / total : (z == left_zone ? 0.0 : 1.0 / (nz_ - 1));
   }
   return prior;
 }
@@ -88,8 +91,8 @@ ZoneBelief IntentFilter::Prior(const ProcessState& line, int left_zone) const {
 void IntentFilter::Reset(double t, const ProcessState& line, IntentState* s) const {
   *s = IntentState();  // forgets the stays of the previous episode (the operator may change)
   s->t = t;
-  s->left_zone = kZoneDesk;
-  s->belief = Prior(line, kZoneDesk);
+  s->left_zone = cell_->start_zone();
+  s->belief = Prior(line, cell_->start_zone());
 }
 
 void IntentFilter::Update(double t, const ProcessState& line, const TrackerView& view,
@@ -100,7 +103,7 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
   // the nearest zone, if the human is within reach of its work point
   int near = kZoneNone;
   double near_d = config_.intent_zone_radius;
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < nz_; ++z) {
     const double d = Distance(view.position, layout_.zone[z]);
     if (d < near_d) near = z, near_d = d;
   }
@@ -121,11 +124,11 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
   if (working) {
     if (view.fresh) {
       const double r2 = config_.intent_zone_radius * config_.intent_zone_radius;
-      for (int z = 0; z < kNumHumanZones; ++z) {
+      for (int z = 0; z < nz_; ++z) {
         const double d = Distance(view.position, layout_.zone[z]);
         s->belief[z] *= std::exp(-d * d / (2 * r2));
       }
-      Normalize(&s->belief);
+      Normalize(&s->belief, nz_);
     }
     return;
   }
@@ -145,11 +148,11 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
   }
   // the goal may change while walking
   const double h = 1 - std::exp(-config_.intent_switch_rate * dt);
-  for (int z = 0; z < kNumHumanZones; ++z) s->belief[z] = (1 - h) * s->belief[z] + h * prior[z];
+  for (int z = 0; z < nz_; ++z) s->belief[z] = (1 - h) * s->belief[z] + h * prior[z];
   // the heading: a walking human heads for its goal (von Mises noise)
   if (view.fresh && config_.intent_kappa > 0 && speed > 1e-6) {
     const double hx = view.velocity[0] / speed, hy = view.velocity[1] / speed;
-    for (int z = 0; z < kNumHumanZones; ++z) {
+    for (int z = 0; z < nz_; ++z) {
       const double dx = layout_.zone[z][0] - view.position[0];
       const double dy = layout_.zone[z][1] - view.position[1];
       const double d = std::hypot(dx, dy);
@@ -159,20 +162,20 @@ void IntentFilter::Update(double t, const ProcessState& line, const TrackerView&
       s->belief[z] *= std::exp(config_.intent_kappa * (cosine - 1));
     }
   }
-  Normalize(&s->belief);
+  Normalize(&s->belief, nz_);
 }
 
 std::vector<IntentFilter::Candidate> IntentFilter::Candidates(int zone, int left_zone,
                                                               const ProcessState& line) const {
   // a continuation of a task that visited left_zone first, else a task's first leg, else any
   // (the filter may have missed a stop)
-  double w[kNumHumanTasks];
+  double w[kMaxTasks];
   nominal_.TaskWeights(line, weight_, w);
-  const auto& table = HumanTaskTable();
+  const auto& table = cell_->tasks();
   std::vector<Candidate> found;
   for (int pass = 0; pass < 3 && found.empty(); ++pass) {
-    for (int t = 0; t < kNumHumanTasks; ++t) {
-      for (int k = 0; k < table[t].num_legs; ++k) {
+    for (int t = 0; t < nt_; ++t) {
+      for (int k = 0; k < Legs(t); ++k) {
         if (table[t].legs[k].zone != zone) continue;
         const bool continues = k > 0 && table[t].legs[k - 1].zone == left_zone;
         if ((pass == 0 && continues) || (pass == 1 && k == 0) || pass == 2) {
@@ -181,37 +184,36 @@ std::vector<IntentFilter::Candidate> IntentFilter::Candidates(int zone, int left
       }
     }
   }
-  if (found.empty()) found.push_back({kDeskWork, 0, 1.0});  // a zone no task works at
+  if (found.empty()) found.push_back({cell_->idle_task(), 0, 1.0});  // a zone no task works at
   return found;
 }
 
 IntentFilter::Stay IntentFilter::NominalStay(int zone, int left_zone, double spent,
                                              const ProcessState& line) const {
-  const auto& table = HumanTaskTable();
+  const auto& table = cell_->tasks();
   // after the task's last leg at `zone`, the next task may start there too (desk work after
   // desk work): the expected extra stay is that task's work there, weighted by its chance
   // (one_leg: a task that may go on there, walk_on: one that then walks on). It counts that one
   // task only, as the line changes meanwhile: a chain of desk tasks under today's line state
   // overstated long stays threefold (docs/experiments.md, issue 27)
-  double w[kNumHumanTasks];
+  double w[kMaxTasks];
   nominal_.TaskWeights(line, weight_, w);
   double total = 0, one_leg = 0, walk_on = 0;
-  for (int t = 0; t < kNumHumanTasks; ++t) total += w[t];
-  for (int t = 0; t < kNumHumanTasks && total > 0; ++t) {
+  for (int t = 0; t < nt_; ++t) total += w[t];
+  for (int t = 0; t < nt_ && total > 0; ++t) {
     if (table[t].legs[0].zone != zone || w[t] == 0) continue;
-    const double m = w[t] / total * Mid(human_.*table[t].legs[0].work);
-    (table[t].num_legs == 1 ? one_leg : walk_on) += m;
+    const double m = w[t] / total * Mid(nominal_.WorkRange(t, 0));
+    (Legs(t) == 1 ? one_leg : walk_on) += m;
   }
   const double extra = one_leg + walk_on;
   // each candidate leg weighed by the chance that its work lasts longer than `spent`
   double sum = 0, weight = 0, prior_sum = 0, prior_weight = 0;
   for (const Candidate& c : Candidates(zone, left_zone, line)) {
-    const HumanTaskDef& def = table[c.task];
-    const Range& r = human_.*def.legs[c.leg].work;
-    const bool last = c.leg + 1 == def.num_legs;
+    const Range& r = nominal_.WorkRange(c.task, c.leg);
+    const bool last = c.leg + 1 == Legs(c.task);
     // a stay longer than a one-leg task allows is several: the current one began later
     double s = spent;
-    if (def.num_legs == 1 && last && one_leg > 0) {
+    if (Legs(c.task) == 1 && last && one_leg > 0) {
       const double mid = std::max(Mid(r), 1e-3);
       for (int guard = 0; s > r.max && guard < 1000; ++guard) s -= mid;
       s = std::max(0.0, s);
@@ -272,28 +274,28 @@ double IntentFilter::Leave(const IntentState& s, int zone, double spent,
 void IntentFilter::SampleHuman(const IntentState& s, const ProcessState& line,
                                HumanState* h) const {
   const bool standing = s.standing_zone != kZoneNone;
-  const int zone = standing ? s.standing_zone : h->rng.Categorical(s.belief.data(), kNumHumanZones);
-  const auto& table = HumanTaskTable();
+  const int zone = standing ? s.standing_zone : h->rng.Categorical(s.belief.data(), nz_);
+  const auto& table = cell_->tasks();
   const std::vector<Candidate> found = Candidates(zone, s.left_zone, line);
   std::vector<double> weights;
   for (const Candidate& c : found) weights.push_back(c.weight);
   const Candidate& c = found[h->rng.Categorical(weights.data(), static_cast<int>(weights.size()))];
-  const HumanTaskDef& def = table[c.task];
+  const TaskDef& def = table[c.task];
   h->task = c.task;
-  h->num_legs = def.num_legs;
-  for (int k = 0; k < def.num_legs; ++k) {
-    h->legs[k] = {def.legs[k].zone, h->rng.Uniform(human_.*def.legs[k].work)};
+  h->num_legs = Legs(c.task);
+  for (int k = 0; k < h->num_legs; ++k) {
+    h->legs[k] = {def.legs[k].zone, h->rng.Uniform(nominal_.WorkRange(c.task, k))};
   }
   h->leg = c.leg;
   h->walking = !standing;
   h->work_left = h->legs[c.leg].work_s;
   if (standing) {
     // the work time given the time already spent: uniform over what the range still allows
-    const Range& r = human_.*def.legs[c.leg].work;
+    const Range& r = nominal_.WorkRange(c.task, c.leg);
     double spent = s.standing_s;
     // a stay longer than one task allows at a zone where a task starts and ends (desk work
     // after desk work) is several tasks: the current one began after whole earlier draws
-    if (def.num_legs == 1 && r.max > 0) {
+    if (h->num_legs == 1 && r.max > 0) {
       for (int guard = 0; spent > r.max && guard < 1000; ++guard) spent -= h->rng.Uniform(r);
       spent = std::max(0.0, spent);
     }
@@ -310,12 +312,12 @@ IntentEstimate IntentFilter::Estimate(const IntentState& s, const TrackerView& v
   e.standing_zone = s.standing_zone;
   e.standing_s = s.standing_s;
   // what follows the target: the prior after each zone, weighted by the belief in it
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < nz_; ++z) {
     if (s.belief[z] < 1e-3) continue;
     const ZoneBelief after = Prior(line, z);
-    for (int k = 0; k < kNumHumanZones; ++k) e.next[k] += s.belief[z] * after[k];
+    for (int k = 0; k < nz_; ++k) e.next[k] += s.belief[z] * after[k];
   }
-  Normalize(&e.next);
+  Normalize(&e.next, nz_);
   const IntentTimes times = Times(s, view, line);
   e.arrive_s = times.arrive_s;
   e.leave_s = times.leave_s;
@@ -333,7 +335,7 @@ IntentTimes IntentFilter::Times(const IntentState& s, const TrackerView& view,
   // counts every zone)
   const bool skip_unlikely = config_.intent_leave_model != LeaveModel::kMean;
   const double speed = std::max(walk_speed_, std::hypot(view.velocity[0], view.velocity[1]));
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < nz_; ++z) {
     const double arrive = Distance(view.position, layout_.zone[z]) / speed;
     t.arrive_s += s.belief[z] * arrive;
     if (skip_unlikely && s.belief[z] < 1e-3) continue;

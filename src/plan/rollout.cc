@@ -6,7 +6,6 @@
 #include <stdexcept>
 
 #include "hrc/base/rng.h"
-#include "hrc/twin/human_task.h"
 
 namespace hrc {
 namespace {
@@ -28,11 +27,12 @@ uint64_t BranchSeed(uint64_t seed, long decision, int k) {
 double WorkValue(const Env& env, const PlannerConfig& planner) {
   const RewardConfig& w = env.twin().config().reward;
   const WorkLeft left = env.twin().process().Remaining(env.twin().state());
-  const double seconds = left.pieces * planner.work_piece_s + left.boxes * planner.work_box_s +
-                         left.crates * planner.work_crate_s;
+  // the reward keys' work left (kRewardKeys: pieces, boxes, crates)
+  const int pieces = left.left[0], boxes = left.left[1], crates = left.left[2];
+  const double seconds =
+      pieces * planner.work_piece_s + boxes * planner.work_box_s + crates * planner.work_crate_s;
   if (seconds == 0) return 0;  // no value configured
-  return w.piece * left.pieces + w.box * left.boxes + w.crate * left.crates + w.order +
-         w.w_time * seconds;
+  return w.piece * pieces + w.box * boxes + w.crate * crates + w.order + w.w_time * seconds;
 }
 
 }  // namespace
@@ -72,10 +72,8 @@ void RolloutPolicy::StartBranch(int worker, const EnvState& state, uint64_t huma
     // the current task's work times: fresh draws from the config's ranges, the current leg's
     // given what has been worked already (the fork's own human stream)
     HumanState h = env.twin().human();
-    const HumanConfig& ranges = env.twin().config().human;
-    const HumanTaskDef& def = HumanTaskTable()[h.task];
     for (int k = h.leg; k < h.num_legs; ++k) {
-      const Range& r = ranges.*def.legs[k].work;
+      const Range& r = nominal_human_->WorkRange(h.task, k);
       if (k == h.leg && !h.walking) {
         const double spent = std::max(0.0, h.legs[k].work_s - h.work_left);
         h.legs[k].work_s = h.rng.Uniform(Range{std::max(r.min, spent), std::max(r.max, spent)});
@@ -104,7 +102,7 @@ double RolloutPolicy::Continue(int worker, StepResult r, double score, bool move
     }
     const int a = base.Act(env, r.obs, r.action_mask);
     r = env.Step(a);
-    moved = moved || IsProductive(a);
+    moved = moved || env.cell().action(a).productive;
     score += r.reward;
     ++n;
   }
@@ -155,7 +153,7 @@ void RolloutPolicy::Expand(int worker, int k, bool keep, Node* node) {
   // with planner.charge_next_motion SSM stays on until the branch's first productive motion has
   // run under it: a Wait or a tool change is charged for the motion it leads to, so waiting
   // never dodges the risk
-  const bool moved = (parent && parent->futures[k].moved) || IsProductive(a);
+  const bool moved = (parent && parent->futures[k].moved) || env.cell().action(a).productive;
   out.reward = reward;
   out.moved = moved;
   out.ended = r.terminated || r.truncated;
@@ -187,6 +185,9 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
           std::make_unique<Env>(env.twin().shared_cell(), env.twin().shared_planner(), model));
     }
     scratch_cell_ = &env.twin().cell();
+    // the config's work-time ranges (not an episode's draws), for the untimed futures
+    nominal_human_ = std::make_unique<Human>(model.human, scratch_[0]->twin().process(),
+                                             env.twin().cell().layout());
   }
   if (future_ == RolloutFuture::kBelief &&
       env.twin().config().perception.mode != PerceptionMode::kTracked) {
@@ -197,7 +198,8 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
   env.Snapshot(&state_);
   root_time_ = state_.twin.logic.time;
   std::vector<int> actions;
-  for (int a = 0; a < kNumActions; ++a) {
+  const int num_actions = env.num_actions();
+  for (int a = 0; a < num_actions; ++a) {
     if (mask[a]) actions.push_back(a);
   }
   if (actions.empty()) throw std::invalid_argument("rollout: no valid action at this decision");
@@ -212,16 +214,16 @@ int RolloutPolicy::Act(const Env& env, const Observation& obs, const ActionMask&
   for (int level = 0; level < depth_; ++level) {
     std::vector<Node>& nodes = levels[level];
     for (const Node* parent : parents) {
-      std::array<bool, kNumActions> next{};
+      std::array<bool, kMaxActions> next{};
       if (!parent) {
         for (int a : actions) next[a] = true;
       } else {
         for (const Prefix& f : parent->futures) {
           if (f.ended) continue;
-          for (int a = 0; a < kNumActions; ++a) next[a] = next[a] || f.mask[a];
+          for (int a = 0; a < num_actions; ++a) next[a] = next[a] || f.mask[a];
         }
       }
-      for (int a = 0; a < kNumActions; ++a) {
+      for (int a = 0; a < num_actions; ++a) {
         if (!next[a]) continue;
         Node n;
         n.parent = parent;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "hrc/env/episode.h"
 #include "hrc/render/scene.h"
@@ -56,23 +57,25 @@ const char* ZoneName(SsmZone zone) {
 // as text, and a bar in front of every zone as tall as its posterior (the true target's on a
 // white disc)
 void AddBelief(const Twin& twin, const IntentEstimate& belief, FrameDecor* decor) {
-  const auto& zones = HumanZoneTable();
-  std::array<int, kNumHumanZones> order;
-  for (int z = 0; z < kNumHumanZones; ++z) order[z] = z;
+  const auto& zones = twin.process().cell().zones();
+  const int n = static_cast<int>(zones.size());
+  std::vector<int> order(n);
+  for (int z = 0; z < n; ++z) order[z] = z;
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return belief.belief[a] > belief.belief[b]; });
   char text[128];
-  std::snprintf(text, sizeof text, "%s %.2f, %s %.2f", zones[order[0]].name,
-                belief.belief[order[0]], zones[order[1]].name, belief.belief[order[1]]);
+  std::snprintf(text, sizeof text, "%s %.2f, %s %.2f", zones[order[0]].label.c_str(),
+                belief.belief[order[0]], zones[order[n > 1 ? 1 : 0]].label.c_str(),
+                belief.belief[order[n > 1 ? 1 : 0]]);
   decor->overlay.push_back({"belief (filter)", text});
   const int target = twin.human().target_zone();
-  decor->overlay.push_back({"true target", zones[target].name});
+  decor->overlay.push_back({"true target", zones[target].label});
   std::snprintf(text, sizeof text, "%.1f s", belief.leave_s);
   decor->overlay.push_back({"expected to leave in", text});
   const CellLayout& layout = twin.cell().layout();
   static const float kBar[4] = {0.15f, 0.35f, 0.95f, 0.85f};
   static const float kTarget[4] = {1.0f, 1.0f, 1.0f, 1.0f};
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < n; ++z) {
     const Point2& p = layout.zone[z];
     const double height = 0.02 + 0.8 * belief.belief[z];
     mjvGeom g;
@@ -105,7 +108,7 @@ FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name,
   std::snprintf(text, sizeof text, "%02d:%04.1f", static_cast<int>(t / 60), std::fmod(t, 60.0));
   decor.overlay.push_back({"time", text});
   decor.overlay.push_back({"policy", policy_name});
-  decor.overlay.push_back({"action", ActionName(twin.current_action())});
+  decor.overlay.push_back({"action", twin.process().cell().ActionName(twin.current_action())});
   std::snprintf(text, sizeof text, "%.2f", twin.speed_override());
   decor.overlay.push_back({"speed override", text});
   if (twin.separation() < 100) {
@@ -116,8 +119,8 @@ FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name,
   decor.overlay.push_back({"separation", text});
   decor.overlay.push_back({"halts", std::to_string(twin.counters().halts)});
   const HumanState& human = twin.human();
-  decor.overlay.push_back(
-      {"human", std::string(HumanTaskName(human.task)) + (human.walking ? " (walking)" : "")});
+  decor.overlay.push_back({"human", std::string(twin.process().cell().TaskName(human.task)) +
+                                        (human.walking ? " (walking)" : "")});
 
   // the zones around the human, coloured by the zone the robot is in
   static const float kColour[3][4] = {
@@ -134,7 +137,7 @@ FrameDecor DecorateFrame(const Twin& twin, const std::string& policy_name,
 
 EpisodeVideoResult RenderEpisode(const Config& config, const std::string& policy_name,
                                  Policy* policy, uint64_t seed, const EpisodeVideoOptions& o) {
-  auto cell = CellModel::Load(config.env.mjcf);
+  auto cell = CellModel::ForConfig(config.env);
   auto planner = std::make_shared<const Planner>(cell, config.robot);
   Env env(cell, planner, config);
   const RenderConfig& rc = o.render;

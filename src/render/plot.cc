@@ -221,15 +221,15 @@ void PlotTimeline(const Timeline& tl, const std::string& png, const std::string&
     << "unset key\nset format x ''\nset style fill solid 0.9 noborder\n";
   // robot actions
   s << "set size 1,0.36\nset origin 0,0.58\nset ylabel 'robot action'\nset ytics (";
-  for (int a = 0; a < kNumActions; ++a) s << (a ? ", " : "") << Quote(ActionName(a)) << " " << a;
-  s << ")\nset yrange [-0.6:" << int(kNumActions) - 0.4 << "]\n"
+  const int actions = static_cast<int>(tl.actions.size());
+  const int tasks = static_cast<int>(tl.tasks.size());
+  for (int a = 0; a < actions; ++a) s << (a ? ", " : "") << Quote(tl.ActionName(a)) << " " << a;
+  s << ")\nset yrange [-0.6:" << actions - 0.4 << "]\n"
     << "plot $robot using 1:2:3:4:5:6:7 with boxxyerror lc variable\n";
   // human tasks (walking shown grey)
   s << "set size 1,0.28\nset origin 0,0.31\nset ylabel 'human task'\nset ytics (";
-  for (int h = 0; h < kNumHumanTasks; ++h) {
-    s << (h ? ", " : "") << Quote(HumanTaskName(h)) << " " << h;
-  }
-  s << ")\nset yrange [-0.6:" << int(kNumHumanTasks) - 0.4 << "]\n"
+  for (int h = 0; h < tasks; ++h) s << (h ? ", " : "") << Quote(tl.TaskName(h)) << " " << h;
+  s << ")\nset yrange [-0.6:" << tasks - 0.4 << "]\n"
     << "plot $human using 1:2:3:4:5:6:7 with boxxyerror lc variable\n";
   // override and separation
   s << "set size 1,0.31\nset origin 0,0.0\nset format x '%g'\nset xlabel 'time (min)'\n"

@@ -1,5 +1,7 @@
 #include "hrc/render/scene.h"
 
+#include <algorithm>
+
 namespace hrc {
 namespace {
 
@@ -30,33 +32,47 @@ void SceneView::Update(const Twin& twin) {
     if (!shown) data_->mocap_pos[3 * mocap + 2] = kParkZ;
   };
   const ProcessState& state = twin.state();
+  const Process& process = twin.process();
   const Point2& h = twin.human().position;
   data_->mocap_pos[3 * c.mocap_human] = h[0];
   data_->mocap_pos[3 * c.mocap_human + 1] = h[1];
   data_->mocap_pos[3 * c.mocap_human + 2] = c.layout().human_half[2];
-  for (int i = 0; i < 2; ++i) {
-    const BoxSlot& b = state.slot[i];
-    place(c.mocap_box[i], b.present);
-    const int colour_of = c.geom_feeder_pieces[b.type == kTypeB ? kTypeB : kTypeA][0];
-    for (size_t k = 0; k < c.geom_box_pieces[i].size(); ++k) {
-      int g = c.geom_box_pieces[i][k];
-      SetAlpha(m, g, b.present && static_cast<int>(k) < b.fill);
-      for (int j = 0; j < 3; ++j) m->geom_rgba[4 * g + j] = m->geom_rgba[4 * colour_of + j];
+  // the line: the cell description's display rows
+  const std::vector<DisplayDef>& rows = process.cell().display();
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const DisplayIds& ids = c.display[r];
+    const int row = static_cast<int>(r);
+    const double value = process.DisplayValue(state, row, 0);
+    switch (rows[r].kind) {
+      case DisplayDef::kCount: {
+        const bool shown = rows[r].shown.empty() || process.DisplayValue(state, row, 1) != 0;
+        int colour_of = -1;
+        if (!ids.colour_of.empty()) {
+          const int k = static_cast<int>(process.DisplayValue(state, row, 2));
+          colour_of = ids.colour_of[std::clamp(k, 0, static_cast<int>(ids.colour_of.size()) - 1)];
+        }
+        for (size_t k = 0; k < ids.geoms.size(); ++k) {
+          const int g = ids.geoms[k];
+          SetAlpha(m, g, shown && static_cast<double>(k) < value);
+          if (colour_of >= 0) {
+            for (int j = 0; j < 3; ++j) m->geom_rgba[4 * g + j] = m->geom_rgba[4 * colour_of + j];
+          }
+        }
+        break;
+      }
+      case DisplayDef::kShown:
+        SetAlpha(m, ids.geoms[0], value != 0);
+        break;
+      case DisplayDef::kBody:
+        place(ids.mocap, value != 0);
+        break;
     }
-    SetAlpha(m, c.geom_lid[i], b.present && b.closed);
-    for (size_t k = 0; k < c.geom_feeder_pieces[i].size(); ++k) {
-      SetAlpha(m, c.geom_feeder_pieces[i][k], static_cast<int>(k) < state.feeder[i]);
-    }
-    place(c.mocap_crate[i], !twin.crate_away(i));
-    for (size_t k = 0; k < c.geom_crate_boxes[i].size(); ++k) {
-      SetAlpha(m, c.geom_crate_boxes[i][k], static_cast<int>(k) < state.crate[i]);
-    }
-    for (size_t k = 0; k < c.geom_shipped[i].size(); ++k) {
-      SetAlpha(m, c.geom_shipped[i][k], static_cast<int>(k) < state.shipped[i]);
-    }
-    // tools: on the flange when mounted, else on the rack
-    SetAlpha(m, c.geom_tool[i], twin.mounted_tool() == i);
-    place(c.mocap_rack_tool[i], twin.mounted_tool() != i);
+  }
+  // tools: on the flange when mounted, else on the rack
+  for (size_t i = 0; i < c.geom_tool.size(); ++i) {
+    const int tool = static_cast<int>(i);
+    SetAlpha(m, c.geom_tool[i], twin.mounted_tool() == tool);
+    if (c.mocap_rack_tool[i] >= 0) place(c.mocap_rack_tool[i], twin.mounted_tool() != tool);
   }
   SetAlpha(m, c.geom_payload[0], twin.payload() == Payload::kPiece);
   SetAlpha(m, c.geom_payload[1], twin.payload() == Payload::kBox);

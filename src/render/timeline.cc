@@ -10,6 +10,9 @@ void TimelineRecorder::Record(const Twin& twin) {
   if (timeline_.samples.empty()) {
     timeline_.protective_distance = twin.ssm().ProtectiveDistance();
     timeline_.slow_distance = twin.ssm().SlowDistance();
+    const Cell& cell = twin.process().cell();
+    for (const ActionDef& a : cell.actions()) timeline_.actions.push_back(a.name);
+    for (const TaskDef& t : cell.tasks()) timeline_.tasks.push_back(t.name);
   }
   if (twin.time() + 1e-9 < next_t_ && !halted) return;
   TimelineSample s;
@@ -30,9 +33,9 @@ std::string TimelineCsv(const Timeline& timeline) {
   std::string out = "t_s,action,human_task,human_walking,speed_override,separation_m,halts\n";
   char line[256];
   for (const TimelineSample& s : timeline.samples) {
-    std::snprintf(line, sizeof line, "%.3f,%s,%s,%d,%.4f,%.4f,%d\n", s.t, ActionName(s.action),
-                  HumanTaskName(s.human_task), s.human_walking ? 1 : 0, s.speed_override,
-                  s.separation, s.halts);
+    std::snprintf(line, sizeof line, "%.3f,%s,%s,%d,%.4f,%.4f,%d\n", s.t,
+                  timeline.ActionName(s.action), timeline.TaskName(s.human_task),
+                  s.human_walking ? 1 : 0, s.speed_override, s.separation, s.halts);
     out += line;
   }
   return out;
@@ -46,7 +49,7 @@ std::string HumanTraceCsv(const Timeline& timeline) {
     if (s.t <= last_t) continue;  // a halt may add a sample at a time already written
     last_t = s.t;
     std::snprintf(line, sizeof line, "%.3f,%.6f,%.6f,%s\n", s.t, s.human_x, s.human_y,
-                  HumanTaskName(s.human_task));
+                  timeline.TaskName(s.human_task));
     out += line;
   }
   return out;

@@ -5,7 +5,7 @@
 #include "hrc/env/observation.h"
 #include "hrc/perception/tracker.h"
 #include "hrc/serve/track_session.h"
-#include "hrc/twin/actions.h"
+#include "hrc/twin/cell.h"
 
 namespace hrc {
 namespace {
@@ -23,9 +23,10 @@ Json Number(double bound) { return {{"type", "number"}, {"minimum", -bound}, {"m
 
 // the fields of `mode`'s table that `take` selects, as an object schema with every one required
 template <class Take>
-Json FieldsObject(PerceptionMode mode, Take take, const std::string& description) {
+Json FieldsObject(const Cell& cell, PerceptionMode mode, Take take,
+                  const std::string& description) {
   Json properties = Json::object(), required = Json::array();
-  for (const ObsField& f : ObservationTable(mode)) {
+  for (const ObsField& f : ObservationTable(cell, mode)) {
     if (!take(f)) continue;
     Json item = {{"type", "number"}};
     if (!f.clipped) {
@@ -71,22 +72,22 @@ void AddErrors(Json& responses, bool token, bool body) {
   }
 }
 
-Json Schemas(PerceptionMode mode) {
+Json Schemas(const Cell& cell, PerceptionMode mode) {
+  const int actions = cell.num_actions();
   Json s = Json::object();
   s["Error"] = {{"type", "object"},
                 {"properties", {{"error", {{"type", "string"}}}}},
                 {"required", {"error"}}};
   s["CellState"] = FieldsObject(
-      mode, [mode](const ObsField& f) { return !IsPerceived(mode, f); },
+      cell, mode, [mode](const ObsField& f) { return !IsPerceived(mode, f); },
       "The cell state in physical units, by observation field (layout '" +
           ObservationLayoutName(mode) + "'); perceived fields are the server's own.");
   s["LineState"] = FieldsObject(
-      PerceptionMode::kOracle,
-      [](const ObsField& f) { return std::strcmp(f.group, kLineGroup) == 0; },
+      cell, PerceptionMode::kOracle, [](const ObsField& f) { return f.group == kLineGroup; },
       "The line fields of the cell state (group 'line'): whole counts and flags.");
   Json names = Json::array();
-  for (int a = 0; a < kNumActions; ++a) names.push_back(ActionName(a));
-  s["ActionMask"] = ListOf({{"anyOf", {{{"type", "boolean"}}, {{"enum", {0, 1}}}}}}, kNumActions);
+  for (const ActionDef& a : cell.actions()) names.push_back(a.name);
+  s["ActionMask"] = ListOf({{"anyOf", {{{"type", "boolean"}}, {{"enum", {0, 1}}}}}}, actions);
   s["ActionMask"]["contains"] = {{"enum", {true, 1}}};
   s["ActionMask"]["description"] =
       "One entry per action, in the order of GET /v1/schema's actions; at least one valid.";
@@ -105,10 +106,9 @@ Json Schemas(PerceptionMode mode) {
   s["ActReply"] = {
       {"type", "object"},
       {"properties",
-       {{"action", {{"type", "integer"}, {"minimum", 0}, {"maximum", kNumActions - 1}}},
+       {{"action", {{"type", "integer"}, {"minimum", 0}, {"maximum", actions - 1}}},
         {"action_name", {{"enum", names}}},
-        {"probabilities",
-         ListOf({{"type", "number"}, {"minimum", 0}, {"maximum", 1}}, kNumActions)},
+        {"probabilities", ListOf({{"type", "number"}, {"minimum", 0}, {"maximum", 1}}, actions)},
         {"value", {{"type", {"number", "null"}}}},
         {"policy", {{"type", "string"}}},
         {"server_time_ms", {{"type", "number"}, {"minimum", 0}}}}},
@@ -203,7 +203,7 @@ const Endpoint* FindEndpoint(const std::string& path) {
   return nullptr;
 }
 
-nlohmann::json OpenApiDocument(PerceptionMode mode, const std::string& policy_id,
+nlohmann::json OpenApiDocument(const Cell& cell, PerceptionMode mode, const std::string& policy_id,
                                size_t max_body_bytes, bool token) {
   Json paths = Json::object();
   for (const Endpoint& e : Endpoints()) {
@@ -251,7 +251,7 @@ nlohmann::json OpenApiDocument(PerceptionMode mode, const std::string& policy_id
                             ObservationLayoutName(mode) + "'; bodies up to " +
                             std::to_string(max_body_bytes) + " bytes)."}}},
       {"paths", paths},
-      {"components", {{"schemas", Schemas(mode)}}}};
+      {"components", {{"schemas", Schemas(cell, mode)}}}};
   if (token) {
     doc["components"]["securitySchemes"] = {{"bearer", {{"type", "http"}, {"scheme", "bearer"}}}};
     doc["security"] = Json::array({{{"bearer", Json::array()}}});

@@ -117,7 +117,7 @@ class RemotePolicy : public Policy {
       throw std::runtime_error("--remote " + url_ + ": the answer holds no action");
     }
     const int action = reply["action"].get<int>();
-    if (action < 0 || action >= kNumActions || !mask[action]) {
+    if (action < 0 || action >= env.num_actions() || !mask[action]) {
       throw std::runtime_error("--remote " + url_ + ": the server chose invalid action " +
                                std::to_string(action));
     }
@@ -134,7 +134,7 @@ class RemotePolicy : public Policy {
   // first decision), as a cell controller streams its tracker's output
   void Stream(const Env& env) {
     const PerceptionLog& log = env.perception_log();
-    const ProcessConfig& process = env.twin().process().config();
+    const Process& process = env.twin().process();
     const int n = static_cast<int>(log.ticks.size());
     int first = 0;
     do {

@@ -27,6 +27,7 @@
 #include "hrc/serve/cell_state.h"
 #include "hrc/serve/openapi.h"
 #include "hrc/serve/track_session.h"
+#include "hrc/twin/cell_check.h"
 #include "hrc/twin/cell_model.h"
 #include "http_server.h"
 
@@ -117,6 +118,8 @@ struct PolicyServer::Impl {
   Config config;
   ServerOptions options;
   PerceptionMode mode = PerceptionMode::kOracle;
+  std::shared_ptr<const CellModel> cell;  // the served cell
+  std::unique_ptr<Process> process;       // its rules and numbers (cell states, masks)
 
   mutable std::mutex policy_mutex;
   std::shared_ptr<Loaded> policy;
@@ -143,7 +146,8 @@ struct PolicyServer::Impl {
     auto loaded = std::make_shared<Loaded>();
     loaded->path = path;
     const std::string file = CheckpointPath(path);
-    loaded->make = TrainedPolicyFactory(path, false, mode, config.perception.intent_leave_model);
+    loaded->make = TrainedPolicyFactory(path, false, mode, config.perception.intent_leave_model,
+                                        Cell::Load(config.env.cell));
     // the id: the run's name and a prefix of the checkpoint's checksum
     std::filesystem::path p = std::filesystem::path(file).lexically_normal();
     std::string name = p.parent_path().filename().string();
@@ -228,7 +232,9 @@ struct PolicyServer::Impl {
   // the observation of an act request's cell state; tracked mode adds what its session perceives
   // (oracle and seed mode perceive nothing: the state holds every field)
   Observation ActObservation(const nlohmann::json& request) {
-    if (mode != PerceptionMode::kTracked) return ObservationFromCellState(mode, request["state"]);
+    if (mode != PerceptionMode::kTracked) {
+      return ObservationFromCellState(*process, mode, request["state"]);
+    }
     const auto session = request.find("session");
     if (session == request.end()) {
       throw RequestError(422,
@@ -236,11 +242,11 @@ struct PolicyServer::Impl {
                          "filter of the session streaming to /v1/track)");
     }
     if (!session->is_string()) throw RequestError(422, "field 'session': expected a name");
-    std::vector<double> raw = RawFromCellState(mode, request["state"]);
-    const ProcessState line = LineFromRaw(mode, raw.data(), config.process, "state");
+    std::vector<double> raw = RawFromCellState(process->cell(), mode, request["state"]);
+    const ProcessState line = LineFromRaw(mode, raw.data(), *process, "state");
     const PerceivedHuman perceived =
         sessions->Perceive(session->get<std::string>(), line, MonotonicSeconds());
-    return ObservationFromRaw(mode, std::move(raw), &perceived);
+    return ObservationFromRaw(*process, mode, std::move(raw), &perceived);
   }
 
   HttpReply Track(const std::string& body) {
@@ -250,8 +256,7 @@ struct PolicyServer::Impl {
                                   " mode (no goal filter); serve a tracked-mode policy "
                                   "(perception.mode=tracked)");
     }
-    return Json(
-        sessions->Track(TrackRequestFromJson(Parse(body), config.process), MonotonicSeconds()));
+    return Json(sessions->Track(TrackRequestFromJson(Parse(body), *process), MonotonicSeconds()));
   }
 
   HttpReply Act(const std::string& body, double t0) {
@@ -269,16 +274,16 @@ struct PolicyServer::Impl {
     if (!request.contains("state")) throw RequestError(422, "field 'state': missing");
     if (!request.contains("action_mask")) throw RequestError(422, "field 'action_mask': missing");
     const Observation obs = ActObservation(request);
-    const ActionMask mask = ActionMaskFromJson(request["action_mask"]);
+    const ActionMask mask = ActionMaskFromJson(request["action_mask"], process->num_actions());
     std::shared_ptr<Loaded> served = Current();  // in flight: finishes on this one
     std::unique_ptr<Policy> p = served->Acquire();
     std::optional<PolicyOutput> out = p->Evaluate(obs, mask);
     served->Release(std::move(p));
     if (!out) throw RequestError(500, "the served policy does not evaluate observations");
     nlohmann::json probs = nlohmann::json::array();
-    for (double v : out->probabilities) probs.push_back(v);
+    for (int a = 0; a < process->num_actions(); ++a) probs.push_back(out->probabilities[a]);
     return Json({{"action", out->action},
-                 {"action_name", ActionName(out->action)},
+                 {"action_name", process->cell().ActionName(out->action)},
                  {"probabilities", probs},
                  // null for an actor whose critic read the oracle fields (not deployed)
                  {"value", out->value ? nlohmann::json(*out->value) : nlohmann::json(nullptr)},
@@ -340,6 +345,10 @@ PolicyServer::PolicyServer(const Config& config, ServerOptions options)
   m.config = config;
   m.options = std::move(options);
   m.mode = config.perception.mode;
+  m.cell = CellModel::ForConfig(config.env);
+  m.process = std::make_unique<Process>(m.cell->cell_ptr(), config.process, config.human);
+  CheckActions(Process(m.cell->cell_ptr(), ProcessConfig{}));
+  CheckOrder(*m.process);
   if (!IsLoopback(m.options.host) && m.options.token.empty()) {
     throw std::invalid_argument("--host " + m.options.host +
                                 ": binding beyond loopback needs --token-file (a bearer token "
@@ -358,8 +367,8 @@ PolicyServer::PolicyServer(const Config& config, ServerOptions options)
   m.handlers = std::make_unique<std::counting_semaphore<>>(m.options.threads);
   m.policy = m.Load(m.options.policy);
   if (m.mode == PerceptionMode::kTracked) {
-    m.sessions = std::make_unique<TrackSessions>(config, CellModel::Load(config.env.mjcf)->layout(),
-                                                 m.options.max_sessions, m.options.session_ttl_s);
+    m.sessions = std::make_unique<TrackSessions>(config, m.cell, m.options.max_sessions,
+                                                 m.options.session_ttl_s);
   }
 }
 
@@ -428,7 +437,7 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
     } else if (path == "/v1/track") {
       reply = m.Track(body);
     } else if (path == "/v1/schema") {
-      reply = Json(CellStateSchema(m.mode));
+      reply = Json(CellStateSchema(m.process->cell(), m.mode));
     } else if (path == "/v1/health") {
       nlohmann::json health = {
           {"status", "ok"}, {"policy", m.Current()->id}, {"layout", ObservationLayoutName(m.mode)}};
@@ -442,8 +451,8 @@ HttpReply PolicyServer::Handle(const std::string& method, const std::string& pat
       reply = Json({{"ready", ready}});
       if (!ready) reply.status = 503;
     } else if (path == "/v1/openapi.json") {
-      reply = Json(OpenApiDocument(m.mode, m.Current()->id, m.options.max_body_bytes,
-                                   !m.options.token.empty()));
+      reply = Json(OpenApiDocument(m.process->cell(), m.mode, m.Current()->id,
+                                   m.options.max_body_bytes, !m.options.token.empty()));
     } else if (path == "/v1/metrics") {
       reply.content_type = "text/plain; version=0.0.4";
       reply.body = m.Metrics();

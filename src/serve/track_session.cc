@@ -73,15 +73,15 @@ void OnlyKeys(const nlohmann::json& object, std::initializer_list<const char*> k
   }
 }
 
-nlohmann::json Zones(const ZoneBelief& b) {
+nlohmann::json Zones(const Cell& cell, const ZoneBelief& b) {
   nlohmann::json out = nlohmann::json::object();
-  for (int z = 0; z < kNumHumanZones; ++z) out[HumanZoneTable()[z].name] = b[z];
+  for (int z = 0; z < cell.num_zones(); ++z) out[cell.zones()[z].label] = b[z];
   return out;
 }
 
 }  // namespace
 
-TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfig& process) {
+TrackRequest TrackRequestFromJson(const nlohmann::json& body, const Process& process) {
   if (!body.is_object()) {
     throw RequestError(400, "the body must be a JSON object {\"session\": ..., \"ticks\": ...}");
   }
@@ -140,7 +140,7 @@ TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfi
 }
 
 nlohmann::json TrackTicksToJson(const PerceptionLog& log, int first, int count,
-                                const ProcessConfig& process, ProcessState* last_line) {
+                                const Process& process, ProcessState* last_line) {
   nlohmann::json ticks = nlohmann::json::array();
   nlohmann::json last = last_line ? LineToJson(*last_line, process) : nlohmann::json();
   for (int i = first; i < first + count; ++i) {
@@ -170,14 +170,14 @@ nlohmann::json TrackStartToJson(const Env& env) {
   const Measurement& m = env.perception().tracker.arrived.back();
   return {{"t", env.twin().time()},
           {"position", {m.position[0], m.position[1]}},
-          {"line", LineToJson(env.twin().state(), env.twin().process().config())}};
+          {"line", LineToJson(env.twin().state(), env.twin().process())}};
 }
 
-TrackSessions::TrackSessions(const Config& config, const CellLayout& layout, int max_sessions,
-                             double ttl_s)
-    : process_(config.process),
+TrackSessions::TrackSessions(const Config& config, std::shared_ptr<const CellModel> cell,
+                             int max_sessions, double ttl_s)
+    : process_(cell->cell_ptr(), config.process, config.human),
       tracker_(config.perception),
-      filter_(config.perception, config.human, process_, layout),
+      filter_(config.perception, config.human, process_, cell->layout()),
       max_sessions_(max_sessions),
       ttl_s_(ttl_s),
       max_speed_(config.perception.max_speed),
@@ -297,22 +297,23 @@ nlohmann::json TrackSessions::Track(const TrackRequest& request, double now) {
     session->state = next;
     const TrackerView view = tracker_.View(next.tracker, next.t, next.fresh);
     const IntentEstimate e = filter_.Estimate(next.intent, view, next.line);
-    reply = {{"session", request.session},
-             {"t", next.t},
-             {"ticks", next.ticks},
-             {"measured",
-              {{"position", {view.position[0], view.position[1]}},
-               {"velocity", {view.velocity[0], view.velocity[1]}},
-               {"age_s", view.age_s}}},
-             {"estimate",
-              {{"zone_posterior", Zones(e.belief)},
-               {"standing_zone", e.standing_zone == kZoneNone
-                                     ? nlohmann::json()
-                                     : nlohmann::json(HumanZoneTable()[e.standing_zone].name)},
-               {"arrive_s", e.arrive_s},
-               {"leave_s", e.leave_s},
-               {"standing_s", e.standing_s},
-               {"next_zone_posterior", Zones(e.next)}}}};
+    reply = {
+        {"session", request.session},
+        {"t", next.t},
+        {"ticks", next.ticks},
+        {"measured",
+         {{"position", {view.position[0], view.position[1]}},
+          {"velocity", {view.velocity[0], view.velocity[1]}},
+          {"age_s", view.age_s}}},
+        {"estimate",
+         {{"zone_posterior", Zones(process_.cell(), e.belief)},
+          {"standing_zone", e.standing_zone == kZoneNone
+                                ? nlohmann::json()
+                                : nlohmann::json(process_.cell().zones()[e.standing_zone].label)},
+          {"arrive_s", e.arrive_s},
+          {"leave_s", e.leave_s},
+          {"standing_s", e.standing_s},
+          {"next_zone_posterior", Zones(process_.cell(), e.next)}}}};
     if (request.end) Forget(request.session, session.get());
   }
   return reply;

@@ -41,14 +41,6 @@ int Mocap(const mjModel* m, const char* name, const std::string& source) {
   return m->body_mocapid[body];
 }
 
-std::vector<int> Numbered(const mjModel* m, const std::string& prefix, int n,
-                          const std::string& source) {
-  std::vector<int> out;
-  for (int i = 0; i < n; ++i)
-    out.push_back(Id(m, mjOBJ_GEOM, (prefix + std::to_string(i)).c_str(), source));
-  return out;
-}
-
 // a number as the MJCF would spell it
 std::string Num(double v) {
   char buf[32];
@@ -102,7 +94,7 @@ void CheckMjcfSize(const std::string& source, const std::string& path, int depth
 
 // world positions of the sites and bodies at the model's reference configuration; every
 // coordinate the twin reads must be finite and every work point over the floor
-CellLayout ReadLayout(const mjModel* m, const std::string& source) {
+CellLayout ReadLayout(const mjModel* m, const Cell& cell, const std::string& source) {
   CellLayout layout;
   std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);
   mj_kinematics(m, d.get());
@@ -135,10 +127,19 @@ CellLayout ReadLayout(const mjModel* m, const std::string& source) {
     }
     return Point3{p[0], p[1], p[2]};
   };
-  for (int p = 0; p < kNumPlaces; ++p) layout.place[p] = site(PlaceTable()[p].site);
-  for (int z = 0; z < kNumHumanZones; ++z) {
-    const Point3 q = site(HumanZoneTable()[z].site);
-    layout.zone[z] = {q[0], q[1]};
+  // every station and zone of the description names a site of this MJCF
+  for (const auto* rows : {&cell.stations(), &cell.zones()}) {
+    for (const SiteDef& row : *rows) {
+      if (mj_name2id(m, mjOBJ_SITE, row.site.c_str()) < 0) {
+        throw CellError(cell.At(row.line) + ": " + (rows == &cell.stations() ? "station" : "zone") +
+                        " '" + row.name + "': site '" + row.site + "' is not in " + source);
+      }
+    }
+  }
+  for (const SiteDef& station : cell.stations()) layout.place.push_back(site(station.site.c_str()));
+  for (const SiteDef& zone : cell.zones()) {
+    const Point3 q = site(zone.site.c_str());
+    layout.zone.push_back({q[0], q[1]});
   }
   layout.robot_home = site(kRobotHomeSite);
   const int rail = Id(m, mjOBJ_JOINT, "rail", source);
@@ -169,41 +170,6 @@ CellLayout ReadLayout(const mjModel* m, const std::string& source) {
 
 }  // namespace
 
-const std::array<PlaceInfo, kNumPlaces>& PlaceTable() {
-  static const std::array<PlaceInfo, kNumPlaces> table = {{
-      {"robot_feeder_a", "feeder A"},
-      {"robot_feeder_b", "feeder B"},
-      {"robot_slot_l_piece", "slot L (piece)"},
-      {"robot_slot_r_piece", "slot R (piece)"},
-      {"robot_slot_l_box", "slot L (box)"},
-      {"robot_slot_r_box", "slot R (box)"},
-      {"robot_crate_a_box", "crate A (box)"},
-      {"robot_crate_b_box", "crate B (box)"},
-      {"robot_crate_a", "crate A"},
-      {"robot_crate_b", "crate B"},
-      {"robot_pallet_a", "pallet A"},
-      {"robot_pallet_b", "pallet B"},
-      {"robot_stack_a", "crate stack A"},
-      {"robot_stack_b", "crate stack B"},
-      {"robot_rack_component", "rack (component gripper)"},
-      {"robot_rack_crate", "rack (crate gripper)"},
-  }};
-  return table;
-}
-
-const std::array<PlaceInfo, kNumHumanZones>& HumanZoneTable() {
-  static const std::array<PlaceInfo, kNumHumanZones> table = {{
-      {"human_feeder_a", "feeder A"},
-      {"human_slot_l", "slot L"},
-      {"human_slot_r", "slot R"},
-      {"human_feeder_b", "feeder B"},
-      {"human_shelf", "shelf"},
-      {"human_box_stack", "box stack"},
-      {"human_desk", "desk"},
-  }};
-  return table;
-}
-
 const char* DefaultCellXml() { return kDefaultCellXml; }
 
 void InstallMujocoHandlers() {
@@ -217,11 +183,18 @@ void InstallMujocoHandlers() {
 
 int MujocoWarningCount() { return g_warnings.load(); }
 
-std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
+std::shared_ptr<const CellModel> CellModel::ForConfig(const EnvConfig& env) {
+  std::shared_ptr<const Cell> description = Cell::Load(env.cell);
+  return Load(env.mjcf.empty() ? description->mjcf() : env.mjcf, description);
+}
+
+std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path,
+                                                 std::shared_ptr<const Cell> description) {
   InstallMujocoHandlers();
   static std::atomic<uint64_t> next_uid{1};
   std::shared_ptr<CellModel> cell(new CellModel);
   cell->uid_ = next_uid++;
+  cell->cell_ = description ? std::move(description) : DefaultCell();
   char error[1024] = "";
   try {
     if (mjcf_path.empty()) {
@@ -301,29 +274,46 @@ std::shared_ptr<const CellModel> CellModel::Load(const std::string& mjcf_path) {
        {"carriage", "base", "shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"}) {
     cell->robot_geoms.push_back(Id(m, mjOBJ_GEOM, g, src));
   }
-  cell->geom_tool[0] = Id(m, mjOBJ_GEOM, "tool_component", src);
-  cell->geom_tool[1] = Id(m, mjOBJ_GEOM, "tool_crate", src);
+  const Cell& desc = *cell->cell_;
+  const std::string named = src + " (cell '" + desc.name() + "', " + desc.source() + ")";
+  for (const ToolDef& t : desc.tools()) {
+    cell->geom_tool.push_back(Id(m, mjOBJ_GEOM, t.geom.c_str(), named));
+    cell->mocap_rack_tool.push_back(t.rack.empty() ? -1 : Mocap(m, t.rack.c_str(), named));
+  }
   cell->geom_payload[0] = Id(m, mjOBJ_GEOM, "payload_piece", src);
   cell->geom_payload[1] = Id(m, mjOBJ_GEOM, "payload_box", src);
   cell->geom_payload[2] = Id(m, mjOBJ_GEOM, "payload_crate", src);
   cell->mocap_human = Mocap(m, "human", src);
-  cell->mocap_box[0] = Mocap(m, "box_l", src);
-  cell->mocap_box[1] = Mocap(m, "box_r", src);
-  cell->mocap_crate[0] = Mocap(m, "crate_a", src);
-  cell->mocap_crate[1] = Mocap(m, "crate_b", src);
-  cell->mocap_rack_tool[0] = Mocap(m, "rack_tool_component", src);
-  cell->mocap_rack_tool[1] = Mocap(m, "rack_tool_crate", src);
-  const char* side[2] = {"a", "b"};
-  const char* slot[2] = {"l", "r"};
-  for (int i = 0; i < 2; ++i) {
-    cell->geom_feeder_pieces[i] = Numbered(m, std::string("feeder_") + side[i] + "_p", 12, src);
-    cell->geom_box_pieces[i] = Numbered(m, std::string("box_") + slot[i] + "_p", 6, src);
-    cell->geom_crate_boxes[i] = Numbered(m, std::string("crate_") + side[i] + "_b", 4, src);
-    cell->geom_shipped[i] = Numbered(m, std::string("pallet_") + side[i] + "_c", 4, src);
-    cell->geom_lid[i] = Id(m, mjOBJ_GEOM, (std::string("lid_") + slot[i]).c_str(), src);
+  // what the scene shows of the line: each display row's geoms or mocap body
+  for (const DisplayDef& row : desc.display()) {
+    DisplayIds ids;
+    const std::string at = desc.At(row.line);
+    switch (row.kind) {
+      case DisplayDef::kCount:
+        for (int i = 0;; ++i) {
+          const int g = mj_name2id(m, mjOBJ_GEOM, (row.geoms + std::to_string(i)).c_str());
+          if (g < 0) break;
+          ids.geoms.push_back(g);
+        }
+        if (ids.geoms.empty()) {
+          throw ModelError(at + ": display row '" + row.geoms + "': " + src + " has no geom '" +
+                           row.geoms + "0'");
+        }
+        for (const std::string& c : row.colour_of) {
+          ids.colour_of.push_back(Id(m, mjOBJ_GEOM, c.c_str(), at + " (" + src + ")"));
+        }
+        break;
+      case DisplayDef::kShown:
+        ids.geoms.push_back(Id(m, mjOBJ_GEOM, row.geoms.c_str(), at + " (" + src + ")"));
+        break;
+      case DisplayDef::kBody:
+        ids.mocap = Mocap(m, row.geoms.c_str(), at + " (" + src + ")");
+        break;
+    }
+    cell->display.push_back(std::move(ids));
   }
   try {
-    cell->layout_ = ReadLayout(m, src);
+    cell->layout_ = ReadLayout(m, desc, named);
     // one full forward pass at load: MuJoCo's run-time errors (e.g. a stack too small for the
     // model) surface here, named with the file, instead of inside a worker later
     std::unique_ptr<mjData, void (*)(mjData*)> d(mj_makeData(m), mj_deleteData);

@@ -4,24 +4,67 @@
 
 namespace hrc {
 
-int HumanState::RemainingRoute(int zones[2]) const {
+int HumanState::RemainingRoute(int zones[kMaxLegs]) const {
   int n = 0;
   for (int i = leg; i < num_legs; ++i) zones[n++] = legs[i].zone;
   return n;
 }
 
+namespace {
+
+// a range of the description under `config`: its key's, else its own
+Range RangeOf(const RangeRef& r, const HumanConfig& human) {
+  if (r.key.empty()) return r.value;
+  Config c;
+  c.human = human;
+  Range out;
+  ConfigNumber(c, r.key + ".min", &out.min);
+  ConfigNumber(c, r.key + ".max", &out.max);
+  return out;
+}
+
+}  // namespace
+
 Human::Human(const HumanConfig& config, const Process& process, const CellLayout& layout,
              std::shared_ptr<const HumanTrace> trace)
-    : config_(config), process_(&process), layout_(layout), trace_(std::move(trace)) {}
+    : config_(config), process_(&process), layout_(layout), trace_(std::move(trace)) {
+  const Cell& cell = process.cell();
+  const std::vector<double> parameters = BindParameters(cell, process.config(), config);
+  for (const WeightDef& w : cell.weights()) weight_ranges_.push_back(RangeOf(w.range, config));
+  for (const TaskDef& t : cell.tasks()) {
+    BoundTask b;
+    for (const Expr& e : t.when) b.when.push_back(e.Bind(parameters));
+    b.deficit = !t.level.empty();
+    if (b.deficit) {
+      b.level = t.level.Bind(parameters);
+      b.capacity = t.capacity.Bind(parameters);
+      b.boost = t.boost.Bind(parameters);
+      b.below = t.below.Bind(parameters);
+    }
+    for (const LegDef& l : t.legs) {
+      b.zones.push_back(l.zone);
+      b.work.push_back(RangeOf(l.work, config));
+    }
+    b.effects = t.effects;
+    for (EffectGroup& g : b.effects) {
+      for (Expr& e : g.when) e = e.Bind(parameters);
+      for (Assignment& a : g.assign) a.value = a.value.Bind(parameters);
+    }
+    tasks_.push_back(std::move(b));
+    weight_group_.push_back(t.weight);
+  }
+  start_zone_ = cell.start_zone();
+  idle_task_ = cell.idle_task();
+}
+
+int Human::LastZone(int task) const { return tasks_[task].zones.back(); }
 
 void Human::DrawWeights(HumanState* h) const {
   // one draw per weight group, in group order; tasks of a group share it
-  const Range* ranges[] = {&config_.weight_restock, &config_.weight_close_lid,
-                           &config_.weight_bring_box, &config_.weight_desk};
-  for (int g = 0; g < static_cast<int>(TaskWeight::kNumWeights); ++g) {
-    const double w = h->rng.Uniform(*ranges[g]);
-    for (int t = 0; t < kNumHumanTasks; ++t) {
-      if (static_cast<int>(HumanTaskTable()[t].weight) == g) h->weight[t] = w;
+  for (size_t g = 0; g < weight_ranges_.size(); ++g) {
+    const double w = h->rng.Uniform(weight_ranges_[g]);
+    for (int t = 0; t < num_tasks(); ++t) {
+      if (weight_group_[t] == static_cast<int>(g)) h->weight[t] = w;
     }
   }
 }
@@ -30,7 +73,7 @@ void Human::Reset(const ProcessState& state, uint64_t seed, HumanState* h) const
   *h = HumanState();
   h->rng.Seed(seed);
   DrawWeights(h);
-  h->position = ZonePoint(kZoneDesk);
+  h->position = ZonePoint(start_zone_);
   h->velocity = {0, 0};
   if (trace_) {
     ProcessState unchanged = state;
@@ -46,8 +89,7 @@ bool Human::FollowTrace(ProcessState* state, HumanState* h) const {
   bool changed = false;
   if (s.task != h->task) {
     // the labelled task ended: its effect, if the human is at the task's last zone
-    const HumanTaskDef& def = HumanTaskTable()[h->task];
-    const Point2& zone = ZonePoint(def.legs[def.num_legs - 1].zone);
+    const Point2& zone = ZonePoint(LastZone(h->task));
     if (std::hypot(zone[0] - h->position[0], zone[1] - h->position[1]) <= HumanTrace::kZoneRadius) {
       changed = Finish(state, *h);
     }
@@ -75,56 +117,40 @@ void Human::StartTask(const ProcessState& s, HumanState* h) const {
     h->rng.Seed(h->task_key ^ (static_cast<uint64_t>(h->tasks_started) * 0x9e3779b97f4a7c15ULL));
   }
   ++h->tasks_started;
-  double w[kNumHumanTasks];
+  double w[kMaxTasks];
   TaskWeights(s, h->weight, w);
-  h->task = h->rng.Categorical(w, kNumHumanTasks);
-  const HumanTaskDef& def = HumanTaskTable()[h->task];
-  for (int i = 0; i < def.num_legs; ++i) {
-    h->legs[i] = {def.legs[i].zone, h->rng.Uniform(config_.*def.legs[i].work)};
-  }
-  h->num_legs = def.num_legs;
+  h->task = h->rng.Categorical(w, num_tasks());
+  const BoundTask& def = tasks_[h->task];
+  const int legs = static_cast<int>(def.zones.size());
+  for (int i = 0; i < legs; ++i) h->legs[i] = {def.zones[i], h->rng.Uniform(def.work[i])};
+  h->num_legs = legs;
   h->speed = h->rng.Uniform(config_.walk_speed);
   h->leg = 0;
   h->walking = true;
   h->work_left = h->legs[0].work_s;
 }
 
-void Human::TaskWeights(const ProcessState& s, const std::array<double, kNumHumanTasks>& weight,
-                        double w[kNumHumanTasks]) const {
-  // weights depend on the line state: a full open box, a low feeder, an empty slot
-  const int cap = process_->config().feeder_capacity;
-  const int box_cap = process_->config().box_capacity;
-  for (int t = 0; t < kNumHumanTasks; ++t) {
+void Human::TaskWeights(const ProcessState& s, const std::array<double, kMaxTasks>& weight,
+                        double w[kMaxTasks]) const {
+  // a task's weight: 0 unless the line calls for it; a deficit scales it (a low feeder)
+  for (int t = 0; t < num_tasks(); ++t) {
+    const BoundTask& def = tasks_[t];
     w[t] = 0;
-    const HumanTaskDef& def = HumanTaskTable()[t];
-    switch (def.effect) {
-      case HumanEffect::kRestock: {
-        const int level = s.feeder[def.arg];
-        if (level < cap) {
-          double low = level <= config_.low_feeder_level ? config_.low_feeder_boost : 1.0;
-          w[t] = weight[t] * low * (cap - level) / cap;
-        }
-        break;
-      }
-      case HumanEffect::kCloseLid: {
-        const BoxSlot& b = s.slot[def.arg];
-        if (b.present && !b.closed && b.fill >= box_cap) w[t] = weight[t];
-        break;
-      }
-      case HumanEffect::kBringBox:
-        if (!s.slot[def.arg].present) w[t] = weight[t];
-        break;
-      case HumanEffect::kNone:
-        w[t] = weight[t];
-        break;
+    if (!Process::Holds(def.when, s)) continue;
+    if (!def.deficit) {
+      w[t] = weight[t];
+      continue;
     }
+    const double level = def.level.Eval(s.v.data()), cap = def.capacity.Eval(s.v.data());
+    const double low = level <= def.below.Eval(s.v.data()) ? def.boost.Eval(s.v.data()) : 1.0;
+    w[t] = weight[t] * low * (cap - level) / cap;
   }
 }
 
 void Human::Hold(int zone, double seconds, HumanState* h) const {
   h->position = ZonePoint(zone);
   h->velocity = {0, 0};
-  h->task = kDeskWork;
+  h->task = idle_task_;
   h->legs[0] = {zone, seconds};
   h->num_legs = 1;
   h->leg = 0;
@@ -133,25 +159,9 @@ void Human::Hold(int zone, double seconds, HumanState* h) const {
 }
 
 bool Human::Finish(ProcessState* s, const HumanState& h) const {
-  ProcessState before = *s;
-  const HumanTaskDef& def = HumanTaskTable()[h.task];
-  switch (def.effect) {
-    case HumanEffect::kRestock:
-      process_->Restock(s, def.arg);
-      break;
-    case HumanEffect::kCloseLid:
-      process_->CloseLid(s, def.arg);
-      break;
-    case HumanEffect::kBringBox:
-      process_->BringEmptyBox(s, def.arg);
-      break;
-    case HumanEffect::kNone:
-      break;
-  }
-  return before.feeder != s->feeder || before.slot[0].closed != s->slot[0].closed ||
-         before.slot[1].closed != s->slot[1].closed ||
-         before.slot[0].present != s->slot[0].present ||
-         before.slot[1].present != s->slot[1].present;
+  const ProcessState before = *s;
+  process_->Apply(tasks_[h.task].effects, s);
+  return !(before == *s);
 }
 
 bool Human::Step(double dt, ProcessState* state, HumanState* h) const {

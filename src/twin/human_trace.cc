@@ -7,7 +7,7 @@
 #include "hrc/base/config.h"
 #include "hrc/base/file_io.h"
 #include "hrc/base/text.h"
-#include "hrc/twin/human_task.h"
+#include "hrc/twin/cell.h"
 
 namespace hrc {
 namespace {
@@ -25,7 +25,7 @@ std::string Echo(const std::string& cell) { return PrintableLine(cell, 200); }
 int NearestZone(const CellLayout& layout, const Point2& p, double* distance) {
   int best = 0;
   double best_d = 1e18;
-  for (int z = 0; z < kNumHumanZones; ++z) {
+  for (int z = 0; z < static_cast<int>(layout.zone.size()); ++z) {
     const double d = std::hypot(layout.zone[z][0] - p[0], layout.zone[z][1] - p[1]);
     if (d < best_d) best = z, best_d = d;
   }
@@ -36,7 +36,7 @@ int NearestZone(const CellLayout& layout, const Point2& p, double* distance) {
 }  // namespace
 
 std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
-                                                   const CellLayout& layout) {
+                                                   const CellLayout& layout, const Cell& cell) {
   std::string text;
   try {
     text = ReadFile(path);
@@ -117,16 +117,14 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
         fail(m.str());
       }
     }
-    int task = kDeskWork;
+    int task = cell.idle_task();
     if (col_task >= 0 && !cells[col_task].empty()) {
-      task = -1;
-      for (int k = 0; k < kNumHumanTasks; ++k) {
-        if (cells[col_task] == HumanTaskName(k)) task = k;
-      }
+      task = cell.TaskIndex(cells[col_task]);
       if (task < 0) {
         std::string names;
-        for (int k = 0; k < kNumHumanTasks; ++k)
-          names += (k ? ", " : "") + std::string(HumanTaskName(k));
+        for (int k = 0; k < cell.num_tasks(); ++k) {
+          names += (k ? ", " : "") + std::string(cell.TaskName(k));
+        }
         fail("unknown task '" + Echo(cells[col_task]) + "' (one of: " + names + ", or empty)");
       }
     }
@@ -138,7 +136,7 @@ std::shared_ptr<const HumanTrace> HumanTrace::Load(const std::string& path,
   if (trace->t_.empty()) throw ConfigError(path + ": no rows after the header");
   // per point, from the end: the zone of the next stop and when the label's run ends
   const size_t n = trace->t_.size();
-  trace->next_zone_.assign(n, kZoneDesk);
+  trace->next_zone_.assign(n, cell.start_zone());
   trace->task_end_.assign(n, trace->t_.back());
   double d = 0;
   trace->next_zone_[n - 1] = NearestZone(layout, trace->p_[n - 1], &d);

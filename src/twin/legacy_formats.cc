@@ -22,7 +22,6 @@ struct TwinLogicV1 {
   JointVector q_ref, qd_ref;
   Payload payload;
   int mounted_tool;
-  std::array<bool, 2> crate_away;
   TwinCounters counters;
 };
 
@@ -50,7 +49,6 @@ TwinLogic ReadTwinLogicV1(ByteReader* r) {
   s.qd_ref = r->Get<JointVector>();
   s.payload = r->Get<Payload>();
   s.mounted_tool = r->Get<int>();
-  s.crate_away = r->Get<std::array<bool, 2>>();
   s.counters = r->Get<TwinCounters>();
   return s;
 }

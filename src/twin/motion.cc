@@ -58,10 +58,11 @@ Planner::Planner(std::shared_ptr<const CellModel> cell, const RobotConfig& confi
     for (int i = 1; i < kRobotDof; ++i) seed[i] = (2 * rng.Uniform() - 1) * 3.14159;
     JointVector home;
     if (cell_->SolveIk(home_target.data(), 0, seed, &home) > kIkTolerance) continue;
-    std::array<JointVector, kNumPlaces> above, at;
+    const int n = static_cast<int>(layout.place.size());
+    std::vector<JointVector> above(n), at(n);
     double score = 0;
     bool ok = true;
-    for (int p = 0; p < kNumPlaces && ok; ++p) {
+    for (int p = 0; p < n && ok; ++p) {
       const Point3& point = layout.place[p];
       Point3 up = point;
       up[2] += config_.approach_height;
@@ -79,7 +80,7 @@ Planner::Planner(std::shared_ptr<const CellModel> cell, const RobotConfig& confi
       }
       if (e1 > kIkTolerance || e2 > kIkTolerance) {
         ok = false;
-        unreachable = PlaceTable()[p].name;
+        unreachable = cell_->cell().stations()[p].label;
         break;
       }
       for (int i = 1; i < kRobotDof; ++i) {
@@ -131,8 +132,7 @@ Segment Planner::Move(const JointVector& q0, const JointVector& q1, Primitive pr
   return seg;
 }
 
-MotionPlan Planner::Plan(int action, const ProcessState& state, double rail_x,
-                         int ship_type) const {
+MotionPlan Planner::Plan(int action, int variant, double rail_x) const {
   MotionPlan plan;
   plan.action = action;
   JointVector q = Home(rail_x);
@@ -141,46 +141,6 @@ MotionPlan Planner::Plan(int action, const ProcessState& state, double rail_x,
     seg.place = place;
     q = target;
     if (seg.duration > 0) plan.segments.push_back(seg);
-  };
-  auto dwell = [&](double seconds, Primitive primitive, SegmentEvent event, int arg, int arg2,
-                   int place) {
-    Segment seg;
-    seg.q0 = seg.q1 = q;
-    seg.duration = seconds;
-    seg.primitive = primitive;
-    seg.event = event;
-    seg.arg = arg;
-    seg.arg2 = arg2;
-    seg.place = place;
-    plan.segments.push_back(seg);
-  };
-  // go to a place, descend, operate, retreat
-  auto visit = [&](int place, double seconds, Primitive op, SegmentEvent event, int arg, int arg2) {
-    add(above_[place], Primitive::kTransfer, place);
-    add(at_[place], Primitive::kDescend, place);
-    dwell(seconds, op, event, arg, arg2, place);
-    add(above_[place], Primitive::kRetreat, place);
-  };
-
-  const ActionDef& def = ActionInfo(action);
-  if (def.num_visits == 0) return plan;
-  // each visit's place is one of two, chosen by its key from the action and the state
-  auto key = [&](VisitKey k) {
-    switch (k) {
-      case VisitKey::kPieceType:
-        return def.type;
-      case VisitKey::kSide:
-        return def.side;
-      case VisitKey::kBoxType:
-        return std::max(0, state.slot[def.side].type);
-      case VisitKey::kShipType:
-        return std::max(0, ship_type);
-      case VisitKey::kTool:
-        return state.tool;
-      case VisitKey::kOtherTool:
-        return OtherTool(state.tool);
-    }
-    return 0;
   };
   auto seconds = [&](Dwell d) {
     switch (d) {
@@ -193,10 +153,23 @@ MotionPlan Planner::Plan(int action, const ProcessState& state, double rail_x,
     }
     return 0.0;
   };
-  for (int i = 0; i < def.num_visits; ++i) {
-    const Visit& v = def.visits[i];
-    const int k = key(v.key);
-    visit(v.places[k], seconds(v.dwell), v.op, v.event, k, def.type);
+  const ActionDef& def = cell_->cell().action(action);
+  if (def.variants.empty()) return plan;
+  // each visit: go above its station, descend, dwell (its effects happen at the end), retreat
+  const VariantDef& v = def.variants[variant];
+  for (size_t i = 0; i < v.visits.size(); ++i) {
+    const int place = v.visits[i].station;
+    add(above_[place], Primitive::kTransfer, place);
+    add(at_[place], Primitive::kDescend, place);
+    Segment seg;
+    seg.q0 = seg.q1 = q;
+    seg.duration = seconds(v.visits[i].dwell);
+    seg.primitive = v.visits[i].primitive;
+    seg.variant = variant;
+    seg.visit = static_cast<int>(i);
+    seg.place = place;
+    plan.segments.push_back(seg);
+    add(above_[place], Primitive::kRetreat, place);
   }
   add(Home(q[0]), Primitive::kReturn, -1);
   for (const Segment& s : plan.segments) plan.duration += s.duration;

@@ -1,125 +1,233 @@
 #include "hrc/twin/process.h"
 
 #include <algorithm>
+#include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace hrc {
 
-Process::Process(const ProcessConfig& config)
-    : config_(config), order_a_(config.order_crates_a), order_b_(config.order_crates_b) {}
+std::vector<double> BindParameters(const Cell& cell, const ProcessConfig& config,
+                                   const HumanConfig& human) {
+  Config c;
+  c.process = config;
+  c.human = human;
+  std::vector<double> out;
+  for (const ParameterDef& p : cell.parameters()) {
+    double v = p.value;
+    if (!p.key.empty() && !ConfigNumber(c, p.key, &v)) {
+      throw CellError(cell.At(p.line) + ": parameter '" + p.name + "': unknown key '" + p.key +
+                      "'");
+    }
+    const auto set = config.cell_parameters.find(p.name);
+    if (set != config.cell_parameters.end()) {
+      if (!p.key.empty()) {
+        throw CellError("cell." + p.name + ": parameter '" + p.name + "' of cell '" + cell.name() +
+                        "' (" + cell.At(p.line) + ") reads key " + p.key + "; set that key");
+      }
+      v = set->second;
+    }
+    if (v < p.min || v > p.max) {
+      auto num = [](double x) {
+        std::ostringstream s;
+        s << x;
+        return s.str();
+      };
+      throw CellError("cell." + p.name + "=" + num(v) + ": parameter '" + p.name + "' of cell '" +
+                      cell.name() + "' (" + cell.At(p.line) + ") accepts [" + num(p.min) + ", " +
+                      num(p.max) + "]");
+    }
+    out.push_back(v);
+  }
+  for (const auto& [name, v] : config.cell_parameters) {
+    const bool known = std::any_of(cell.parameters().begin(), cell.parameters().end(),
+                                   [&](const ParameterDef& p) { return p.name == name; });
+    if (!known) {
+      std::string names;
+      for (const ParameterDef& p : cell.parameters()) {
+        if (p.key.empty()) names += (names.empty() ? "" : ", ") + p.name;
+      }
+      throw CellError("cell." + name + ": cell '" + cell.name() + "' (" + cell.source() +
+                      ") has no parameter '" + name +
+                      "' (its own parameters: " + (names.empty() ? "none" : names) + ")");
+    }
+  }
+  return out;
+}
+
+Process::Process(const ProcessConfig& config) : Process(DefaultCell(), config) {}
+
+Process::Process(std::shared_ptr<const Cell> cell, const ProcessConfig& config,
+                 const HumanConfig& human)
+    : cell_(std::move(cell)), config_(config) {
+  const Cell& c = *cell_;
+  parameters_ = BindParameters(c, config, human);
+  // the variables' bounds and initial values
+  const int zeros[kMaxFluents] = {};
+  for (const FluentDef& f : c.fluents()) {
+    const double lo = Bind(f.lo).Eval(zeros), hi = Bind(f.hi).Eval(zeros);
+    const double init = Bind(f.initial).Eval(zeros);
+    for (double v : {lo, hi, init}) {
+      if (v != std::floor(v) || std::abs(v) > 1e9) {
+        throw CellError(c.At(f.line) + ": state variable '" + f.name +
+                        "': its bounds and initial value must be whole numbers, got " +
+                        std::to_string(v));
+      }
+    }
+    if (!(lo <= init && init <= hi)) {
+      throw CellError(c.At(f.line) + ": state variable '" + f.name + "' starts at " +
+                      std::to_string(int(init)) + ", outside its bounds [" +
+                      std::to_string(int(lo)) + ", " + std::to_string(int(hi)) + "]");
+    }
+    lo_.push_back(int(lo));
+    hi_.push_back(int(hi));
+    initial_.push_back(int(init));
+  }
+  for (const ActionDef& a : c.actions()) {
+    std::vector<BoundVariant> variants;
+    for (const VariantDef& v : a.variants) {
+      BoundVariant b;
+      for (const Expr& e : v.when) b.when.push_back(Bind(e));
+      for (const VisitDef& vis : v.visits) b.effects.push_back(Bind(vis.effects));
+      variants.push_back(std::move(b));
+    }
+    actions_.push_back(std::move(variants));
+  }
+  for (const Expr& e : c.complete()) complete_.push_back(Bind(e));
+  counts_.resize(kRewardKeys.size());
+  totals_.resize(kRewardKeys.size());
+  for (const RewardDef& r : c.rewards()) {
+    counts_[r.key] = Bind(r.count);
+    totals_[r.key] = Bind(r.total);
+    total_[r.key] = static_cast<int>(totals_[r.key].Eval(zeros));
+    progress_[r.key] = r.progress;
+  }
+  for (const ObsRowDef& row : c.observation()) {
+    std::vector<Expr> values;
+    for (const Expr& e : row.values) values.push_back(Bind(e));
+    observation_.push_back(std::move(values));
+  }
+  for (const DisplayDef& d : c.display()) {
+    display_.push_back({Bind(d.value), Bind(d.shown), Bind(d.colour)});
+  }
+}
+
+std::vector<EffectGroup> Process::Bind(const std::vector<EffectGroup>& effects) const {
+  std::vector<EffectGroup> out = effects;
+  for (EffectGroup& g : out) {
+    for (Expr& e : g.when) e = Bind(e);
+    for (Assignment& a : g.assign) a.value = Bind(a.value);
+  }
+  return out;
+}
 
 ProcessState Process::Initial() const {
   ProcessState s;
-  s.feeder = {config_.feeder_initial, config_.feeder_initial};
+  std::copy(initial_.begin(), initial_.end(), s.v.begin());
   return s;
 }
 
+bool Process::Holds(const std::vector<Expr>& when, const ProcessState& s) {
+  for (const Expr& e : when) {
+    if (e.Eval(s.v.data()) == 0) return false;
+  }
+  return true;
+}
+
 bool Process::Valid(const ProcessState& s, int action, int tool) const {
-  if (action < 0 || action >= kNumActions) return false;
-  const ActionDef& def = ActionInfo(action);
-  if (def.tool != kNoTool && tool != def.tool) return false;
-  switch (def.rule) {
-    case ValidityRule::kPieceToBox: {
-      const BoxSlot& b = s.slot[def.side];
-      if (s.feeder[def.type] <= 0) return false;
-      if (!b.present || b.closed || b.fill >= config_.box_capacity) return false;
-      // single type constraint
-      if (b.type != kTypeNone) return b.type == def.type;
-      // an empty box may start a new box of this type only if the order still needs one
-      return s.boxes_started[def.type] < ordered_crates(def.type) * config_.crate_capacity;
-    }
-    case ValidityRule::kBoxToCrate: {
-      const BoxSlot& b = s.slot[def.side];
-      if (!b.present || !b.closed) return false;
-      // homogeneity: the box goes to the crate station of its type
-      return s.crate[b.type] < config_.crate_capacity;
-    }
-    case ValidityRule::kCrateOut:
-      return CrateToShip(s) >= 0;
-    case ValidityRule::kAlways:
-      return true;
+  if (action < 0 || action >= num_actions()) return false;
+  const ActionDef& def = cell_->action(action);
+  if (def.tool >= 0 && tool != def.tool) return false;
+  if (def.role == ActionRole::kWait) return true;
+  const ProcessState* state = &s;
+  ProcessState with;
+  if (tool != s.tool()) {
+    with = s;
+    with.v[0] = tool;
+    state = &with;
+  }
+  for (const BoundVariant& v : actions_[action]) {
+    if (Holds(v.when, *state)) return true;
   }
   return false;
+}
+
+int Process::Variant(const ProcessState& s, int action) const {
+  const std::vector<BoundVariant>& variants = actions_[action];
+  for (size_t i = 0; i < variants.size(); ++i) {
+    if (Holds(variants[i].when, s)) return static_cast<int>(i);
+  }
+  return 0;
 }
 
 ActionMask Process::Mask(const ProcessState& s) const {
   ActionMask m{};
-  for (int a = 0; a < kNumActions; ++a) m[a] = Valid(s, a, s.tool);
+  for (int a = 0; a < num_actions(); ++a) m[a] = Valid(s, a, s.tool());
   return m;
 }
 
 bool Process::AnyProductive(const ProcessState& s, int tool) const {
-  for (int a = 0; a < kNumActions; ++a) {
-    if (IsProductive(a) && Valid(s, a, tool)) return true;
+  for (int a = 0; a < num_actions(); ++a) {
+    if (cell_->action(a).productive && Valid(s, a, tool)) return true;
   }
   return false;
 }
 
-int Process::CrateToShip(const ProcessState& s) const {
-  for (int t = 0; t < 2; ++t) {
-    if (s.crate[t] >= config_.crate_capacity && s.shipped[t] < ordered_crates(t)) return t;
+bool Process::AnyProductiveWithOtherTool(const ProcessState& s) const {
+  for (int t = 0; t < cell_->num_tools(); ++t) {
+    if (t != s.tool() && AnyProductive(s, t)) return true;
   }
-  return -1;
+  return false;
 }
 
-bool Process::OrderComplete(const ProcessState& s) const {
-  return s.shipped[kTypeA] >= order_a_ && s.shipped[kTypeB] >= order_b_;
+std::array<int, kRewardKeys.size()> Process::Counts(const ProcessState& s) const {
+  std::array<int, kRewardKeys.size()> out{};
+  for (size_t k = 0; k < kRewardKeys.size(); ++k) {
+    if (!counts_[k].empty()) out[k] = static_cast<int>(counts_[k].Eval(s.v.data()));
+  }
+  return out;
 }
 
 WorkLeft Process::Remaining(const ProcessState& s) const {
-  const int crates = order_a_ + order_b_;
-  const int boxes = crates * config_.crate_capacity;
-  WorkLeft left;
-  left.pieces = std::max(0, boxes * config_.box_capacity - s.pieces_placed[0] - s.pieces_placed[1]);
-  left.boxes = std::max(0, boxes - s.boxes_delivered);
-  left.crates = std::max(0, crates - s.shipped[0] - s.shipped[1]);
-  return left;
+  WorkLeft w;
+  const auto counts = Counts(s);
+  for (size_t k = 0; k < kRewardKeys.size(); ++k) w.left[k] = std::max(0, total_[k] - counts[k]);
+  return w;
 }
+
+bool Process::OrderComplete(const ProcessState& s) const { return Holds(complete_, s); }
 
 double Process::Progress(const ProcessState& s) const {
-  double total_boxes = (order_a_ + order_b_) * config_.crate_capacity;
-  double total = total_boxes + order_a_ + order_b_;
-  return std::min(1.0, (s.boxes_delivered + s.shipped[0] + s.shipped[1]) / total);
-}
-
-void Process::PickPiece(ProcessState* s, int type) const {
-  if (s->feeder[type] <= 0) throw std::logic_error("PickPiece: feeder empty");
-  --s->feeder[type];
-}
-
-void Process::PlacePiece(ProcessState* s, int side, int type) const {
-  BoxSlot& b = s->slot[side];
-  if (b.type == kTypeNone) {
-    b.type = type;
-    ++s->boxes_started[type];
+  const auto counts = Counts(s);
+  int done = 0, total = 0;
+  for (size_t k = 0; k < kRewardKeys.size(); ++k) {
+    if (!progress_[k]) continue;
+    done += counts[k];
+    total += total_[k];
   }
-  ++b.fill;
-  ++s->pieces_placed[type];
+  if (total <= 0) return OrderComplete(s) ? 1.0 : 0.0;
+  return std::min(1.0, done / static_cast<double>(total));
 }
 
-void Process::PickBox(ProcessState* s, int side) const { s->slot[side] = BoxSlot{false}; }
-
-void Process::PlaceBoxInCrate(ProcessState* s, int type) const {
-  ++s->crate[type];
-  ++s->boxes_delivered;
+void Process::Apply(const std::vector<EffectGroup>& effects, ProcessState* s) const {
+  for (const EffectGroup& g : effects) {
+    if (!Holds(g.when, *s)) continue;
+    for (const Assignment& a : g.assign) {
+      const double v = a.value.Eval(s->v.data());
+      const long next = std::lround(a.add ? s->v[a.fluent] + v : v);
+      if (next < lo_[a.fluent] || next > hi_[a.fluent]) {
+        throw std::logic_error(cell_->At(g.line) + ": an effect takes '" +
+                               cell_->fluents()[a.fluent].name + "' to " + std::to_string(next) +
+                               ", outside its bounds [" + std::to_string(lo_[a.fluent]) + ", " +
+                               std::to_string(hi_[a.fluent]) + "]");
+      }
+      s->v[a.fluent] = static_cast<int>(next);
+    }
+  }
 }
 
-void Process::ShipCrate(ProcessState* s, int type) const {
-  s->crate[type] = 0;
-  ++s->shipped[type];
-}
-
-void Process::Restock(ProcessState* s, int type) const {
-  s->feeder[type] = config_.feeder_capacity;
-}
-
-void Process::CloseLid(ProcessState* s, int side) const {
-  BoxSlot& b = s->slot[side];
-  if (b.present && b.fill >= config_.box_capacity) b.closed = true;
-}
-
-void Process::BringEmptyBox(ProcessState* s, int side) const {
-  if (!s->slot[side].present) s->slot[side] = BoxSlot{};
+void Process::ApplyVisit(ProcessState* s, int action, int variant, int visit) const {
+  Apply(actions_[action][variant].effects[visit], s);
 }
 
 }  // namespace hrc

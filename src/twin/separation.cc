@@ -81,7 +81,7 @@ double Twin::SeparationAtPose(Closest* closest) const {
     }
   };
   for (int g : cell_->robot_geoms) consider(g);
-  if (s_.mounted_tool != kNoTool) consider(cell_->geom_tool[s_.mounted_tool]);
+  if (s_.mounted_tool >= 0) consider(cell_->geom_tool[s_.mounted_tool]);
   switch (s_.payload) {
     case Payload::kPiece:
       consider(cell_->geom_payload[0]);

@@ -19,9 +19,9 @@ Twin::Twin(std::shared_ptr<const CellModel> cell, std::shared_ptr<const Planner>
     : cell_(std::move(cell)),
       planner_(std::move(planner)),
       config_(config),
-      process_(config.process),
+      process_(cell_->cell_ptr(), config.process, config.human),
       trace_(config.human_source.source == HumanSource::kTrace
-                 ? HumanTrace::Load(config.human_source.trace, cell_->layout())
+                 ? HumanTrace::Load(config.human_source.trace, cell_->layout(), cell_->cell())
                  : nullptr),
       ssm_(config.ssm),
       human_(config.human, process_, cell_->layout(), trace_),
@@ -119,7 +119,7 @@ void Twin::Reset(uint64_t seed, const TwinConditions& conditions) {
   UseConditions(conditions);
   s_.process = process_.Initial();
   human_.Reset(s_.process, seed, &s_.human);
-  s_.mounted_tool = s_.process.tool;
+  s_.mounted_tool = s_.process.tool();
   s_.q_ref = planner_->Home(0);
   for (int i = 0; i < kRobotDof; ++i) {
     data_->qpos[cell_->qpos_adr[i]] = s_.q_ref[i];
@@ -180,7 +180,7 @@ void Twin::SetHuman(const HumanState& h) {
 }
 
 MotionPlan Twin::PlanFor(int action) const {
-  return planner_->Plan(action, s_.process, s_.q_ref[0], process_.CrateToShip(s_.process));
+  return planner_->Plan(action, process_.Variant(s_.process, action), s_.q_ref[0]);
 }
 
 void Twin::StartAction(MotionPlan plan) {
@@ -193,46 +193,15 @@ void Twin::StartAction(MotionPlan plan) {
 
 void Twin::ApplyEvent(const Segment& seg) {
   Uncertify();  // the payload or tool, so the SSM geometry, may change
-  ProcessState& state = s_.process;
-  switch (seg.event) {
-    case SegmentEvent::kPickPiece:
-      process_.PickPiece(&state, seg.arg);
-      s_.payload = Payload::kPiece;
-      break;
-    case SegmentEvent::kPlacePiece:
-      process_.PlacePiece(&state, seg.arg, seg.arg2);
-      s_.payload = Payload::kNone;
-      break;
-    case SegmentEvent::kPickBox:
-      process_.PickBox(&state, seg.arg);
-      s_.payload = Payload::kBox;
-      break;
-    case SegmentEvent::kPlaceBox:
-      process_.PlaceBoxInCrate(&state, seg.arg);
-      s_.payload = Payload::kNone;
-      break;
-    case SegmentEvent::kPickCrate:
-    case SegmentEvent::kPickEmptyCrate:
-      s_.crate_away[seg.arg] = true;
-      s_.payload = Payload::kCrate;
-      break;
-    case SegmentEvent::kShipCrate:
-      process_.ShipCrate(&state, seg.arg);
-      s_.payload = Payload::kNone;
-      break;
-    case SegmentEvent::kPlaceCrate:
-      s_.crate_away[seg.arg] = false;
-      s_.payload = Payload::kNone;
-      break;
-    case SegmentEvent::kDetachTool:
-      s_.mounted_tool = kNoTool;
-      break;
-    case SegmentEvent::kAttachTool:
-      s_.mounted_tool = seg.arg;
-      state.tool = seg.arg;
-      break;
-    case SegmentEvent::kNone:
-      break;
+  if (seg.visit < 0) return;
+  const VisitDef& visit =
+      process_.cell().action(s_.plan.action).variants[seg.variant].visits[seg.visit];
+  process_.ApplyVisit(&s_.process, s_.plan.action, seg.variant, seg.visit);
+  if (visit.payload >= 0) s_.payload = kPayloads[visit.payload];
+  if (visit.tool_op == ToolOp::kDetach) s_.mounted_tool = -1;
+  if (visit.tool_op == ToolOp::kAttach) {
+    s_.mounted_tool = visit.tool;
+    s_.process.v[0] = visit.tool;
   }
 }
 

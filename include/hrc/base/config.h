@@ -26,7 +26,8 @@ enum class SsmModel { kIso15066, kZones, kIso15066Speed };
 
 struct EnvConfig {
   Physics physics = Physics::kKinematic;
-  std::string mjcf;  // empty: embedded default cell
+  std::string cell;  // a cell description (docs/cells.md); empty: the embedded palletizing cell
+  std::string mjcf;  // empty: the cell description's MJCF
   double control_dt = 0.02;
   double time_limit_min = 60;
   double max_wait_s = 15;
@@ -48,6 +49,8 @@ struct ProcessConfig {
   double piece_mass = 0;
   double box_mass = 0;
   double crate_mass = 0;
+  // the cell description's own parameters set by cell.NAME (checked when the cell loads)
+  std::map<std::string, double> cell_parameters;
 };
 
 // Where the human's motion comes from.
@@ -355,6 +358,10 @@ std::vector<ConfigKeyInfo> DescribeConfig(const Config& config);
 // a stream of its own (the human's stream is unchanged by randomization); integer keys draw
 // among the integers of their range. Without a randomize section, returns `config`.
 Config DrawRandomized(const Config& config, uint64_t seed);
+
+// Sets `value` to the current value of numeric key `key` (e.g. "process.box_capacity",
+// "human.pick_s.min"); returns false if there is no numeric key by that name.
+bool ConfigNumber(const Config& config, const std::string& key, double* value);
 
 // Serializes the configuration as YAML (all keys), e.g. for a run folder.
 std::string ToYaml(const Config& config);

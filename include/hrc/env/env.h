@@ -268,7 +268,11 @@ class Env {
   // Writes the observation into `out` (obs_dim floats) and, if given, its raw values (before
   // normalization and clipping) into `raw_out`.
   void Observe(float* out, double* raw_out = nullptr) const;
-  int obs_dim() const { return ObsDim(config_.perception.mode); }
+  int obs_dim() const { return ObsDim(twin_.process().cell(), config_.perception.mode); }
+  // Returns the number of actions of the cell.
+  int num_actions() const { return twin_.process().num_actions(); }
+  // Returns the cell description.
+  const Cell& cell() const { return twin_.process().cell(); }
   // Writes the oracle layout's observation (ObsDim(PerceptionMode::kOracle) floats) whatever
   // perception.mode is: the privileged fields an asymmetric critic reads in training.
   void ObserveOracle(float* out) const;
@@ -321,9 +325,9 @@ class Env {
   double truth_share_ = 0;  // set_truth_share
 
   // derived from the state at the current decision, computed on first use
-  mutable std::array<MotionPlan, kNumActions> plans_;
-  mutable std::array<double, kNumActions> clearance_{};
-  mutable std::array<bool, kNumActions> planned_{}, measured_{};
+  mutable std::array<MotionPlan, kMaxActions> plans_;
+  mutable std::array<double, kMaxActions> clearance_{};
+  mutable std::array<bool, kMaxActions> planned_{}, measured_{};
 };
 
 // Builds the cell, the planner and one environment of `config`, so that what they refuse is

@@ -4,6 +4,7 @@
 #define HRC_ENV_OBSERVATION_H_
 
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,7 +28,7 @@ struct ObsContext {
   double idle_s = 0;         // s since the robot last finished a productive action
   PerceptionMode mode = PerceptionMode::kOracle;
   const ProcessState* line = nullptr;      // the line state (the twin's)
-  const ProcessConfig* process = nullptr;  // the line's capacities
+  const Process* process = nullptr;        // the line's rules and numbers (the twin's)
   const TrackerView* tracker = nullptr;    // tracked mode: what the tracker reports
   const IntentEstimate* intent = nullptr;  // tracked mode: the goal-inference estimate
   double rail_x = 0;                       // tracked mode: the rail position (m)
@@ -37,13 +38,13 @@ struct ObsContext {
 // [lo, hi] map linearly onto [-1, 1]; values outside are clipped (only `clipped` fields may go
 // outside in normal operation).
 struct ObsField {
-  const char* group;
-  const char* name;
+  std::string group;
+  std::string name;
   int size;
   double lo, hi;
   bool clipped;
-  const char* doc;
-  void (*fill)(const ObsContext& c, double* raw);
+  std::string doc;
+  std::function<void(const ObsContext& c, double* raw)> fill;
 };
 
 // The groups of fields a server fills without a twin (FillGroup).
@@ -63,9 +64,14 @@ bool IsPerceived(PerceptionMode mode, const ObsField& f);
 // reference's (the thesis's) human fields: the oracle's without the task (`activity`) and the
 // time left in it (`task_time_left`), keeping position, velocity, target zone and walking,
 // separation and dx_to_robot (functions of the position and velocity the thesis observed).
+// The table depends on the cell (its tools, zones, tasks, actions and line fields); the
+// overloads without a cell are the embedded palletizing cell's.
+const std::vector<ObsField>& ObservationTable(const Cell& cell,
+                                              PerceptionMode mode = PerceptionMode::kOracle);
 const std::vector<ObsField>& ObservationTable(PerceptionMode mode = PerceptionMode::kOracle);
 
 // Returns the number of floats in the observation of `mode` (the sum of its table's sizes).
+int ObsDim(const Cell& cell, PerceptionMode mode);
 int ObsDim(PerceptionMode mode);
 
 // Returns the name of the layout a policy observes in `mode` as checkpoints record it ("oracle",
@@ -89,14 +95,19 @@ void BuildObservation(const ObsContext& context, float* out, double* raw_out = n
 // Writes the raw values of the fields of `context.mode`'s table in group `group` into `raw`
 // (ObsDim values, at the fields' offsets; the other values stay as they are).
 void FillGroup(const ObsContext& context, const char* group, double* raw);
+// (the context's process names the cell)
 
 // Returns the offset of field `name` in `mode`'s table (-1 if it has none).
-int FieldOffset(PerceptionMode mode, const char* name);
+int FieldOffset(const Cell& cell, PerceptionMode mode, const std::string& name);
+int FieldOffset(PerceptionMode mode, const std::string& name);
 
 // Returns the normalized observation of the raw values `raw` (ObsDim(mode) values).
+Observation NormalizeObservation(const Cell& cell, PerceptionMode mode, const double* raw);
 Observation NormalizeObservation(PerceptionMode mode, const double* raw);
 
 // Returns the table of `mode` as Markdown (offset, group, name, size, raw range, meaning).
+std::string ObservationTableMarkdown(const Cell& cell,
+                                     PerceptionMode mode = PerceptionMode::kOracle);
 std::string ObservationTableMarkdown(PerceptionMode mode = PerceptionMode::kOracle);
 
 }  // namespace hrc

@@ -17,7 +17,7 @@ namespace hrc {
 // What a learned policy makes of one observation.
 struct PolicyOutput {
   int action = -1;                                  // the most likely valid action
-  std::array<double, kNumActions> probabilities{};  // masked: 0 for invalid actions
+  std::array<double, kMaxActions> probabilities{};  // per action of the cell; 0 if invalid
   // the critic's estimate; nothing for an actor trained with a critic that read more than the
   // observation (learner.critic_input: oracle), whose critic is not deployed
   std::optional<double> value;

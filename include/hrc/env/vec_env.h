@@ -40,7 +40,9 @@ class VecEnv : public BatchEnv {
 
   int num_envs() const override { return static_cast<int>(envs_.size()); }
   int obs_dim() const override { return obs_dim_; }
-  int num_actions() const override { return kNumActions; }
+  int num_actions() const override { return num_actions_; }
+  // Returns the cell description the environments model.
+  const Cell& cell() const { return envs_[0]->cell(); }
   void Reset() override;
   void Step(const int* actions) override;
   // Runs each environment's `steps` steps as one job on the pool (no barrier between steps), so
@@ -78,6 +80,7 @@ class VecEnv : public BatchEnv {
 
   Config config_;
   int obs_dim_ = 0, policy_obs_dim_ = 0;  // a row; the policy's observation at its start
+  int num_actions_ = 0;                   // the cell's
   bool oracle_fields_ = false;
   uint64_t seed_;
   int first_env_ = 0, total_envs_ = 0;  // this slice's place in the pool of all ranks' envs

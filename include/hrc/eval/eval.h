@@ -25,6 +25,8 @@ struct EvalResult {
   std::string physics;
   std::string perception = "oracle";  // the observation layout the policy acted on
   int obs_dim = 0;                    // its size
+  int num_actions = 0;                // the cell's actions
+  std::string cell;                   // the cell's name
   uint64_t seed = 0;
   std::vector<EpisodeStats> episodes;  // in seed order
   // the aggregate of every metric of the metric table over the episodes, in table order

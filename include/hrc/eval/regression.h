@@ -34,6 +34,7 @@ struct BaselineEntry {
 // A baseline file (YAML; see tests/regression/baseline.yaml).
 struct Baseline {
   std::string path;
+  std::string cell = "palletizing";  // the cell it was blessed on (key `cell`; checked)
   uint64_t seed = 0;
   int episodes = 0;
   std::map<std::string, Tolerance> tolerance;  // by headline metric key

@@ -71,6 +71,10 @@ class PpoTrainer {
              int first_env = 0);
   ~PpoTrainer();
 
+  // Names the cell the environments model (its name and description digest; the palletizing
+  // cell unless set): checkpoints record it and refuse to load for another cell.
+  void SetCell(const std::string& name, const std::string& digest);
+
   // Collects config.n_steps steps from every environment of `env` (already Reset, or restored
   // by Load) and runs one PPO update.
   UpdateMetrics Iterate(BatchEnv* env);
@@ -138,9 +142,12 @@ UpdateFloor MeasureUpdateFloor(const LearnerConfig& config, int obs_dim, int num
 // the episode's seed (so results stay reproducible). Checks the checkpoint once (checksum,
 // shapes, the observation layout of `mode` and the goal filter's `leave` model, finite
 // parameters); throws CheckpointError naming the file (and both layouts if they differ).
+// A checkpoint trained on another cell than `cell` (the palletizing cell if null) is refused,
+// naming both cells.
 std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(
     const std::string& path, bool sample_actions = false,
-    PerceptionMode mode = PerceptionMode::kOracle, LeaveModel leave = LeaveModel::kMean);
+    PerceptionMode mode = PerceptionMode::kOracle, LeaveModel leave = LeaveModel::kMean,
+    std::shared_ptr<const Cell> cell = nullptr);
 
 // Returns the run state Save stored in the checkpoint at `path`, after checking its checksum.
 // Throws CheckpointError.

@@ -18,7 +18,8 @@
 
 namespace hrc {
 
-using ZoneBelief = std::array<double, kNumHumanZones>;
+// A distribution over the cell's zones (the first Cell::num_zones entries; the rest 0).
+using ZoneBelief = std::array<double, kMaxZones>;
 
 // The number of completed stays per zone the filter remembers (the latest ones).
 inline constexpr int kStayMemory = 8;
@@ -28,8 +29,8 @@ inline constexpr int kStayMemory = 8;
 // The adaptive leave model (perception.intent_leave_model: adaptive) learns the operator from
 // them; the filter records them whatever the model.
 struct StayRecord {
-  std::array<std::array<double, kStayMemory>, kNumHumanZones> stays{};
-  std::array<int, kNumHumanZones> count{};
+  std::array<std::array<double, kStayMemory>, kMaxZones> stays{};
+  std::array<int, kMaxZones> count{};
 };
 
 template <typename V>
@@ -41,7 +42,7 @@ void Fields(V& v, StayRecord& s) {
 struct IntentState {
   ZoneBelief belief{};            // posterior over the target zone, sums to 1
   int standing_zone = kZoneNone;  // the zone the human is taken to work at (none: walking)
-  int left_zone = kZoneDesk;      // the zone the human last left
+  int left_zone = 0;              // the zone the human last left
   double standing_s = 0;          // s the human has stood at standing_zone
   double t = 0;                   // time of the last update
   StayRecord seen;                // the stays that have ended this episode
@@ -158,9 +159,13 @@ class IntentFilter {
   HumanConfig human_;  // the nominal parameters (work time ranges)
   Human nominal_;      // the task table's line-state rule with the nominal parameters
   CellLayout layout_;
-  std::array<double, kNumHumanTasks> weight_{};  // nominal per-task weights
-  std::array<double, kNumHumanZones> mean_work_{};
+  std::array<double, kMaxTasks> weight_{};  // nominal per-task weights
+  std::array<double, kMaxZones> mean_work_{};
   double walk_speed_ = 1;  // nominal mean walking speed
+  const Cell* cell_;       // the process's
+  int nz_, nt_;            // the cell's zones and tasks
+  // the legs of task `t`
+  int Legs(int t) const { return static_cast<int>(cell_->tasks()[t].legs.size()); }
 };
 
 }  // namespace hrc

@@ -22,7 +22,7 @@ namespace hrc {
 // What the planner found at one decision.
 struct RolloutDecision {
   int action = -1;
-  std::array<double, kNumActions> score;  // mean branch score per action; NaN if invalid
+  std::array<double, kMaxActions> score;  // mean branch score per action; NaN if invalid
   int branches = 0;                       // branches simulated
   long env_steps = 0;                     // environment steps simulated in them
 };
@@ -112,6 +112,7 @@ class RolloutPolicy : public Policy {
   std::vector<std::unique_ptr<Env>> scratch_;
   std::vector<std::unique_ptr<Policy>> base_;
   const CellModel* scratch_cell_ = nullptr;  // the cell the scratch environments were made for
+  std::unique_ptr<Human> nominal_human_;     // the config's human (untimed futures)
   std::string scratch_config_;               // and their config (YAML), checked once per episode
   bool check_config_ = true;                 // set by Reset
   EnvState state_;

@@ -12,8 +12,8 @@ namespace hrc {
 // One sample of the episode.
 struct TimelineSample {
   double t = 0;        // simulated time, s
-  int action = 0;      // robot action in progress (kWait when idle)
-  int human_task = 0;  // HumanTask
+  int action = 0;      // robot action in progress (the cell's wait action when idle)
+  int human_task = 0;  // a row of the cell's task table
   bool human_walking = false;
   double speed_override = 1;
   double separation = 0;            // m
@@ -23,9 +23,18 @@ struct TimelineSample {
 
 // A whole episode's samples plus the SSM distances they are judged against.
 struct Timeline {
-  double protective_distance = 0;  // S_p, m
-  double slow_distance = 0;        // S_p + slow_margin, m
+  double protective_distance = 0;           // S_p, m
+  double slow_distance = 0;                 // S_p + slow_margin, m
+  std::vector<std::string> actions, tasks;  // the cell's action and task names (legends)
   std::vector<TimelineSample> samples;
+
+  // Returns the name of action `a` / task `t` ("?" out of range).
+  const char* ActionName(int a) const {
+    return a >= 0 && a < static_cast<int>(actions.size()) ? actions[a].c_str() : "?";
+  }
+  const char* TaskName(int t) const {
+    return t >= 0 && t < static_cast<int>(tasks.size()) ? tasks[t].c_str() : "?";
+  }
 };
 
 // Samples a twin every `interval_s` of simulated time (and at every halt). Only reads the twin.

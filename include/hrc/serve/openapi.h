@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hrc/base/config.h"
+#include "hrc/twin/cell.h"
 
 namespace hrc {
 
@@ -24,11 +25,11 @@ const std::vector<Endpoint>& Endpoints();
 // Returns the endpoint at `path` (nullptr if there is none).
 const Endpoint* FindEndpoint(const std::string& path);
 
-// Returns the OpenAPI 3.1 document of a server of `mode`'s observation layout serving
+// Returns the OpenAPI 3.1 document of a server of `cell` and `mode`'s observation layout serving
 // `policy_id` with bodies up to `max_body_bytes`; `token`: whether requests need a bearer token.
 // Its schemas are JSON Schema 2020-12: the cell state's fields, sizes and ranges come from the
 // observation table, the action mask's length from the action table.
-nlohmann::json OpenApiDocument(PerceptionMode mode, const std::string& policy_id,
+nlohmann::json OpenApiDocument(const Cell& cell, PerceptionMode mode, const std::string& policy_id,
                                size_t max_body_bytes, bool token);
 
 }  // namespace hrc

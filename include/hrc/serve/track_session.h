@@ -64,13 +64,13 @@ inline constexpr double kMaxTrackTime = 1e9;
 
 // Returns the request of the body `body` (line states with `process`'s capacities). Throws
 // RequestError (400/422) naming the field and the rule.
-TrackRequest TrackRequestFromJson(const nlohmann::json& body, const ProcessConfig& process);
+TrackRequest TrackRequestFromJson(const nlohmann::json& body, const Process& process);
 
 // Returns the ticks `log.ticks[first, first + count)` as a POST /v1/track "ticks" list; a tick
 // carries its line only if it differs from the last one sent: `*last_line` (updated), or with
 // `last_line` null the first tick's and then each change.
 nlohmann::json TrackTicksToJson(const PerceptionLog& log, int first, int count,
-                                const ProcessConfig& process, ProcessState* last_line);
+                                const Process& process, ProcessState* last_line);
 
 // Returns the "start" object of an episode that `env` has just reset (tracked mode): the
 // operator's known start, as the twin's tracker delivers it, and the line.
@@ -81,7 +81,8 @@ nlohmann::json TrackStartToJson(const Env& env);
 class TrackSessions {
  public:
   // At most `max_sessions` at once; one unused for `ttl_s` (wall clock) is forgotten.
-  TrackSessions(const Config& config, const CellLayout& layout, int max_sessions, double ttl_s);
+  TrackSessions(const Config& config, std::shared_ptr<const CellModel> cell, int max_sessions,
+                double ttl_s);
 
   // Applies `request` at wall time `now` (s, steady clock): starts the session if asked, then
   // runs its ticks through the tracker and the filter, all or nothing. Returns the session's

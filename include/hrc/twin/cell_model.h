@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "hrc/base/config.h"
+#include "hrc/twin/cell.h"
 #include "hrc/twin/layout.h"
 
 namespace hrc {
@@ -47,13 +49,28 @@ void InstallMujocoHandlers();
 // Returns the number of MuJoCo warnings seen by the installed handler in this process.
 int MujocoWarningCount();
 
-// The loaded cell: an immutable mjModel plus the ids and the layout the twin uses. Shared by all
-// twins (and threads); nothing writes into it after Load.
+// The MuJoCo ids of one display row of the cell description (DisplayDef).
+struct DisplayIds {
+  std::vector<int> geoms;      // kCount: PREFIX0, PREFIX1, ...; kShown: the geom
+  std::vector<int> colour_of;  // kCount: the geoms whose colour the shown ones take
+  int mocap = -1;              // kBody: the mocap body
+};
+
+// The loaded cell: its description, an immutable mjModel plus the ids and the layout the twin
+// uses. Shared by all twins (and threads); nothing writes into it after Load.
 class CellModel {
  public:
-  // Loads `mjcf_path`, or the embedded cell if empty, and reads the layout from its sites.
-  // Throws ModelError with the file name and MuJoCo's message, or the first missing name.
-  static std::shared_ptr<const CellModel> Load(const std::string& mjcf_path);
+  // Loads `mjcf_path`, or the embedded palletizing MJCF if empty, for cell `description` (the
+  // palletizing cell if null), and reads the layout from the sites its stations and zones name.
+  // Throws ModelError with the file name and MuJoCo's message, or the first missing name the
+  // twin needs; CellError (the description's file:line) for a station, zone or display row
+  // whose site, geom or body the MJCF lacks.
+  static std::shared_ptr<const CellModel> Load(const std::string& mjcf_path,
+                                               std::shared_ptr<const Cell> description = nullptr);
+
+  // Loads the cell of `env.cell` (CellError for a bad description) with `env.mjcf` if set, else
+  // the description's MJCF.
+  static std::shared_ptr<const CellModel> ForConfig(const EnvConfig& env);
 
   ~CellModel();
   CellModel(const CellModel&) = delete;
@@ -62,6 +79,8 @@ class CellModel {
   const mjModel* model() const { return model_; }
   const std::string& source() const { return source_; }
   const CellLayout& layout() const { return layout_; }
+  const Cell& cell() const { return *cell_; }
+  const std::shared_ptr<const Cell>& cell_ptr() const { return cell_; }
 
   // Solves position + "tool pointing down" inverse kinematics for the TCP at world `target`
   // with the rail at `rail_x`, starting from the arm angles of `seed`. Returns the residual
@@ -92,17 +111,17 @@ class CellModel {
   int tcp_site;
   std::vector<int> robot_geoms;  // links always counted in the SSM distance
   std::vector<int> robot_bodies, robot_body_geoms, robot_body_sites;  // the carriage's subtree
-  int geom_tool[2];                                                   // tool_component, tool_crate
-  int geom_payload[3];  // payload_piece, payload_box, payload_crate
-  int mocap_human, mocap_box[2], mocap_crate[2], mocap_rack_tool[2];
-  std::array<std::vector<int>, 2> geom_feeder_pieces, geom_box_pieces, geom_crate_boxes,
-      geom_shipped;
-  int geom_lid[2];
+  std::vector<int> geom_tool;        // per tool of the cell: its geom on the flange
+  std::vector<int> mocap_rack_tool;  // per tool: its mocap body on the rack (-1: none)
+  int geom_payload[3];               // payload_piece, payload_box, payload_crate
+  int mocap_human;
+  std::vector<DisplayIds> display;  // per display row of the cell description
 
  private:
   CellModel() = default;
   mjModel* model_ = nullptr;
   std::string source_;
+  std::shared_ptr<const Cell> cell_;
   CellLayout layout_;
   uint64_t uid_ = 0;  // unique per loaded model (keys per-thread IK scratch data)
 };

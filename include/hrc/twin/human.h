@@ -8,7 +8,6 @@
 
 #include "hrc/base/config.h"
 #include "hrc/base/rng.h"
-#include "hrc/twin/human_task.h"
 #include "hrc/twin/human_trace.h"
 #include "hrc/twin/layout.h"
 #include "hrc/twin/process.h"
@@ -17,7 +16,7 @@ namespace hrc {
 
 // One leg of the current task with its drawn work time.
 struct HumanLeg {
-  int zone = kZoneDesk;
+  int zone = 0;
   double work_s = 0;
 };
 
@@ -29,10 +28,10 @@ void Fields(V& v, HumanLeg& s) {
 // Everything that determines the human's future: position, the current task and its drawn
 // durations, the per-episode weights and the human's own random stream.
 struct HumanState {
-  std::array<double, kNumHumanTasks> weight{};  // per-episode task weights
+  std::array<double, kMaxTasks> weight{};  // per-episode task weights (the cell's tasks)
   Point2 position{}, velocity{};
-  int task = kDeskWork;
-  std::array<HumanLeg, 2> legs{};
+  int task = 0;  // a row of the cell's task table
+  std::array<HumanLeg, kMaxLegs> legs{};
   int num_legs = 1, leg = 0;
   bool walking = false;
   double speed = 1, work_left = 0;
@@ -48,9 +47,9 @@ struct HumanState {
   int target_zone() const { return legs[leg].zone; }
   // Returns the zone the human stands in (kZoneNone while walking between zones).
   int current_zone() const { return walking ? kZoneNone : legs[leg].zone; }
-  // Writes the zones the human will still go to in this task (current leg first) into `zones`;
-  // returns how many (1 or 2).
-  int RemainingRoute(int zones[2]) const;
+  // Writes the zones the human will still go to in this task (current leg first) into `zones`
+  // (room for kMaxLegs); returns how many.
+  int RemainingRoute(int zones[kMaxLegs]) const;
 };
 
 template <typename V>
@@ -95,8 +94,17 @@ class Human {
   // Writes into `w` the weight of each task starting now in line state `s` for per-episode task
   // weights `weight` (0 for a task the line does not call for: a full feeder, no full open box,
   // no empty slot); a task is drawn with probability proportional to it.
-  void TaskWeights(const ProcessState& s, const std::array<double, kNumHumanTasks>& weight,
-                   double w[kNumHumanTasks]) const;
+  void TaskWeights(const ProcessState& s, const std::array<double, kMaxTasks>& weight,
+                   double w[kMaxTasks]) const;
+
+  // Returns the number of tasks of the cell's task table.
+  int num_tasks() const { return static_cast<int>(tasks_.size()); }
+  // Returns the zone of task `task`'s last leg (where its effect happens).
+  int LastZone(int task) const;
+  // Returns the work-time range of leg `leg` of task `task` under this human's configuration.
+  const Range& WorkRange(int task, int leg) const { return tasks_[task].work[leg]; }
+  // Returns the range task `task`'s per-episode weight is drawn from under this configuration.
+  const Range& WeightRange(int task) const { return weight_ranges_[weight_group_[task]]; }
 
   // Returns the seconds left in the current task if walking went at the current speed.
   double TaskTimeLeft(const HumanState& h) const;
@@ -110,10 +118,24 @@ class Human {
   bool FollowTrace(ProcessState* state, HumanState* h) const;
   bool Finish(ProcessState* state, const HumanState& h) const;
 
+  // a task row with the configuration's numbers bound into it
+  struct BoundTask {
+    std::vector<Expr> when;
+    bool deficit = false;
+    Expr level, capacity, boost, below;
+    std::vector<int> zones;
+    std::vector<Range> work;
+    std::vector<EffectGroup> effects;
+  };
+
   HumanConfig config_;
   const Process* process_;
   CellLayout layout_;
   std::shared_ptr<const HumanTrace> trace_;
+  std::vector<BoundTask> tasks_;
+  std::vector<Range> weight_ranges_;  // per weight group
+  std::vector<int> weight_group_;     // per task
+  int start_zone_ = 0, idle_task_ = 0;
 };
 
 }  // namespace hrc

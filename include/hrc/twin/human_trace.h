@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "hrc/twin/cell.h"
 #include "hrc/twin/layout.h"
 
 namespace hrc {
@@ -16,7 +17,7 @@ namespace hrc {
 struct TraceSample {
   Point2 position{}, velocity{};
   bool walking = false;
-  int task = 0;            // the labelled task (HumanTask; desk work where unlabelled)
+  int task = 0;            // the labelled task (the cell's idle task where unlabelled)
   int next_zone = 0;       // the zone of the human's next (or current) stop
   double task_left_s = 0;  // seconds until the label changes
 };
@@ -32,10 +33,12 @@ class HumanTrace {
   // order), then one row per measurement with t in seconds from the episode's start (in [0,
   // 36000], the longest episode; strictly increasing; before the first row the human stands at
   // its point), x and y in the world frame (m) on the floor of `layout` and at most 12.5 m/s from
-  // the previous row's (faster than any human runs), and task empty or a task name of the human's
-  // task table ("restock A", "close lid L", "bring box R", "desk work", ...). Throws ConfigError
-  // naming the file, the line and the problem, with every cell it names escaped (PrintableLine).
-  static std::shared_ptr<const HumanTrace> Load(const std::string& path, const CellLayout& layout);
+  // the previous row's (faster than any human runs), and task empty or a task name of `cell`'s
+  // task table (palletizing: "restock A", "close lid L", "bring box R", "desk work", ...). Throws
+  // ConfigError naming the file, the line and the problem, with every cell it names escaped
+  // (PrintableLine).
+  static std::shared_ptr<const HumanTrace> Load(const std::string& path, const CellLayout& layout,
+                                                const Cell& cell);
 
   // Returns the sample at time `t` (s); `cursor` (a point index, part of the human's state)
   // speeds up the search of times that only grow. Past the last point the human stands there.

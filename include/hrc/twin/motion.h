@@ -19,9 +19,10 @@ struct Segment {
   double t_accel = 0;   // acceleration phase of the normalized profile
   double s_accel = 0;   // profile acceleration, 1/s^2
   Primitive primitive = Primitive::kTransfer;
-  SegmentEvent event = SegmentEvent::kNone;
-  int arg = 0, arg2 = 0;
-  // the robot's work point for SSM-aware policies (-1: none)
+  // a dwell that ends a visit: the action's variant and the visit whose effects its end applies
+  // (-1: none)
+  int variant = -1, visit = -1;
+  // the robot's work point (a station) for SSM-aware policies (-1: none)
   int place = -1;
 
   // Returns the path parameter s in [0, 1] at time `t` and its rate `sdot`.
@@ -30,12 +31,12 @@ struct Segment {
 
 template <typename V>
 void Fields(V& v, Segment& s) {
-  v(s.q0, s.q1, s.duration, s.t_accel, s.s_accel, s.primitive, s.event, s.arg, s.arg2, s.place);
+  v(s.q0, s.q1, s.duration, s.t_accel, s.s_accel, s.primitive, s.variant, s.visit, s.place);
 }
 
 // The motion plan of one high-level action.
 struct MotionPlan {
-  int action = kWait;
+  int action = -1;  // -1: none
   std::vector<Segment> segments;
   double duration = 0;  // at override 1
 };
@@ -55,10 +56,9 @@ class Planner {
   // Returns the safe home (tucked) joint vector with the rail at `rail_x`.
   JointVector Home(double rail_x) const;
 
-  // Plans `action` from home at `rail_x` for process state `state`, visiting the stations of
-  // its action-table row; `ship_type` is the crate kCrateOut moves (Process::CrateToShip).
-  // Wait has no segments.
-  MotionPlan Plan(int action, const ProcessState& state, double rail_x, int ship_type) const;
+  // Plans `variant` of `action` (Process::Variant) from home at `rail_x`, visiting its
+  // stations. The wait action has no segments.
+  MotionPlan Plan(int action, int variant, double rail_x) const;
 
   // Returns the world work point of `place` (from the cell's layout).
   const Point3& PlacePoint(int place) const { return cell_->layout().place[place]; }
@@ -74,7 +74,7 @@ class Planner {
   std::shared_ptr<const CellModel> cell_;
   RobotConfig config_;
   JointVector home_arm_{};
-  std::array<JointVector, kNumPlaces> above_{}, at_{};
+  std::vector<JointVector> above_, at_;  // per station
 };
 
 }  // namespace hrc

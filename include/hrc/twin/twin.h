@@ -104,14 +104,13 @@ class Twin {
     return s_.separation;
   }
   bool physics_fault() const { return s_.fault; }
-  int current_action() const { return s_.busy ? s_.plan.action : kWait; }
+  int current_action() const { return s_.busy ? s_.plan.action : process_.cell().wait_action(); }
   const Segment* current_segment() const { return s_.busy ? &s_.plan.segments[s_.seg] : nullptr; }
   double rail_x() const { return s_.q_ref[0]; }
   const JointVector& q_ref() const { return s_.q_ref; }
   void TcpPosition(double tcp[3]) const;
   Payload payload() const { return s_.payload; }
   int mounted_tool() const { return s_.mounted_tool; }
-  bool crate_away(int type) const { return s_.crate_away[type]; }
 
   const ProcessState& state() const { return s_.process; }
   const HumanState& human() const { return s_.human; }

@@ -64,8 +64,7 @@ struct TwinLogic {
   double seg_t = 0;
   JointVector q_ref{}, qd_ref{};
   Payload payload = Payload::kNone;
-  int mounted_tool = kComponentGripper;  // kNoTool between detach and attach
-  std::array<bool, 2> crate_away{};      // the crate of station A / B is on the robot
+  int mounted_tool = 0;  // the tool on the flange (-1 between detach and attach)
   TwinCounters counters;
   // field format 2 on: a stop requested from outside the SSM (RequestStop), and the last SSM
   // tick's robot speed towards the human and S_p at that speed (iso15066_speed; else 0 and the
@@ -78,8 +77,8 @@ struct TwinLogic {
 template <typename V>
 void Fields(V& v, TwinLogic& s) {
   v(s.conditions, s.process, s.human, s.time, s.override, s.separation, s.busy, s.fault, s.plan,
-    s.seg, s.seg_t, s.q_ref, s.qd_ref, s.payload, s.mounted_tool, s.crate_away, s.counters);
-  if (v.version() >= 2) v(s.stop_requested, s.approach_speed, s.protective_distance);
+    s.seg, s.seg_t, s.q_ref, s.qd_ref, s.payload, s.mounted_tool, s.counters);
+  v(s.stop_requested, s.approach_speed, s.protective_distance);
 }
 
 // MuJoCo's part of the state: a full copy of the twin's mjData made with mj_copyData (a value:
