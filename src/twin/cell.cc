@@ -812,30 +812,23 @@ std::shared_ptr<const Cell> DefaultCell() {
   return cell;
 }
 
-int Cell::ActionIndex(const std::string& name) const {
-  for (size_t i = 0; i < actions_.size(); ++i) {
-    if (actions_[i].name == name) return static_cast<int>(i);
+namespace {
+
+// the index of the row named `name` in `rows` (-1: none)
+template <typename Rows>
+int RowIndex(const Rows& rows, const std::string& name) {
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (rows[i].name == name) return static_cast<int>(i);
   }
   return -1;
 }
-int Cell::ZoneIndex(const std::string& name) const {
-  for (size_t i = 0; i < zones_.size(); ++i) {
-    if (zones_[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-int Cell::TaskIndex(const std::string& name) const {
-  for (size_t i = 0; i < tasks_.size(); ++i) {
-    if (tasks_[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-int Cell::FluentIndex(const std::string& name) const {
-  for (size_t i = 0; i < fluents_.size(); ++i) {
-    if (fluents_[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
+
+}  // namespace
+
+int Cell::ActionIndex(const std::string& name) const { return RowIndex(actions_, name); }
+int Cell::ZoneIndex(const std::string& name) const { return RowIndex(zones_, name); }
+int Cell::TaskIndex(const std::string& name) const { return RowIndex(tasks_, name); }
+int Cell::FluentIndex(const std::string& name) const { return RowIndex(fluents_, name); }
 const char* Cell::ActionName(int action) const {
   return action >= 0 && action < num_actions() ? actions_[action].name.c_str() : "?";
 }

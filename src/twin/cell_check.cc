@@ -95,19 +95,16 @@ Interval Eval(const Expr& e, const std::vector<Interval>& x) {
   return st.empty() ? Interval{} : st.back();
 }
 
-bool MayHold(const std::vector<Expr>& when, const std::vector<Interval>& x) {
-  for (const Expr& e : when) {
-    if (!Eval(e, x).MayBeNonzero()) return false;
-  }
-  return true;
-}
-
 // the first condition of `when` that cannot hold (-1: all may)
 int Blocker(const std::vector<Expr>& when, const std::vector<Interval>& x) {
   for (size_t i = 0; i < when.size(); ++i) {
     if (!Eval(when[i], x).MayBeNonzero()) return static_cast<int>(i);
   }
   return -1;
+}
+
+bool MayHold(const std::vector<Expr>& when, const std::vector<Interval>& x) {
+  return Blocker(when, x) < 0;
 }
 
 std::string Num(double v) {
