@@ -8,6 +8,9 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(HRC_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HRC_BUILD_PYTHON "Build the Python module hrc_twin into build/python" ON)
+# the libraries also link into the Python module (a shared object)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_package(mujoco REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -105,6 +108,25 @@ target_link_libraries(hrc_frontier PRIVATE hrc_plot)
 target_link_libraries(hrc_render PRIVATE hrc_renderer)
 target_link_libraries(hrc_bench PRIVATE hrc_renderer hrc_service PkgConfig::HTTPLIB
                       nlohmann_json::nlohmann_json)
+
+# the Python module hrc_twin (docs/python.md): the extension hrc_twin._core (pybind11, Debian's
+# pybind11-dev and python3-dev) for Debian's /usr/bin/python3 (the interpreter of python3-torch
+# and python3-pytest), and the package's Python files, both in build/python/hrc_twin
+if(HRC_BUILD_PYTHON)
+  set(PYBIND11_FINDPYTHON ON)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the interpreter of the Python module")
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(hrc_twin_core MODULE NO_EXTRAS src/python/module.cc)
+  set_target_properties(hrc_twin_core PROPERTIES OUTPUT_NAME _core CXX_VISIBILITY_PRESET hidden
+                        LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hrc_twin)
+  target_link_libraries(hrc_twin_core PRIVATE hrc_learner hrc_renderer)
+  target_compile_options(hrc_twin_core PRIVATE ${HRC_WARNINGS})
+  file(GLOB HRC_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/python/hrc_twin/*.py)
+  foreach(f ${HRC_PYTHON_FILES})
+    get_filename_component(name ${f} NAME)
+    configure_file(${f} ${CMAKE_BINARY_DIR}/python/hrc_twin/${name} COPYONLY)
+  endforeach()
+endif()
 
 if(HRC_BUILD_TESTS)
   enable_testing()

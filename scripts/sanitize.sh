@@ -114,12 +114,15 @@ run_sanitizer() {  # run_sanitizer NAME FLAGS
   mkdir -p "$logs"
   rm -f "$logs"/*
 
+  # (the Python module is left out: an instrumented extension needs the sanitizer's runtime
+  # preloaded into the interpreter; scripts/test.sh tests it)
   echo "== $name: configure + build into ${build#"$root"/} (-j$jobs)"
   t="$(now)"
   status=ok
   if ! cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
-      -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DCMAKE_MODULE_LINKER_FLAGS="$flags"; then
+      -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DCMAKE_MODULE_LINKER_FLAGS="$flags" \
+      -DHRC_BUILD_PYTHON=OFF; then
     status=FAILED
   else
     # a source edited while the build ran leaves objects built against two versions of a

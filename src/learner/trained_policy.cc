@@ -3,6 +3,7 @@
 #include <memory>
 #include <vector>
 
+#include "hrc/env/observation.h"
 #include "hrc/learner/ppo.h"
 #include "network.h"
 
@@ -87,6 +88,39 @@ std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(const std::string&
   return [spec, params, sample_actions] {
     return std::make_unique<TrainedPolicy>(spec, params, sample_actions);
   };
+}
+
+namespace {
+ExportedHead ExportHead(const learner::Head& h, const std::vector<float>& params) {
+  ExportedHead out;
+  out.columns = h.columns;
+  for (const learner::DenseLayer& l : h.layers) {
+    ExportedLayer e;
+    e.in = l.in, e.out = l.out, e.activated = l.activated;
+    const float* w = params.data() + l.offset;
+    e.weight.assign(w, w + int64_t(l.in) * l.out);
+    e.bias.assign(w + int64_t(l.in) * l.out, w + int64_t(l.in) * l.out + l.out);
+    out.layers.push_back(std::move(e));
+  }
+  return out;
+}
+}  // namespace
+
+ExportedNetwork ExportNetwork(const std::string& path, PerceptionMode mode, LeaveModel leave,
+                              std::shared_ptr<const Cell> cell) {
+  if (!cell) cell = DefaultCell();
+  learner::TrainedNetwork net =
+      learner::ReadTrainedNetwork(CheckpointPath(path), mode, leave, *cell);
+  ExportedNetwork out;
+  out.obs_dim = ObsDim(*cell, mode);
+  out.num_actions = net.spec.num_actions;
+  out.activation = ActivationName(net.spec.activation);
+  out.layout = ObservationLayoutName(mode, leave);
+  out.cell = cell->name();
+  out.actor = ExportHead(net.spec.actor, net.params);
+  out.has_critic = !net.spec.critic_reads_more();
+  if (out.has_critic) out.critic = ExportHead(net.spec.critic, net.params);
+  return out;
 }
 
 }  // namespace hrc

@@ -149,6 +149,43 @@ std::function<std::unique_ptr<Policy>()> TrainedPolicyFactory(
     PerceptionMode mode = PerceptionMode::kOracle, LeaveModel leave = LeaveModel::kMean,
     std::shared_ptr<const Cell> cell = nullptr);
 
+// One dense layer of an exported head: y = weight x + bias ([out, in] row-major, [out]),
+// followed by the network's activation if `activated`.
+struct ExportedLayer {
+  int in = 0, out = 0;
+  bool activated = true;
+  std::vector<float> weight, bias;
+};
+
+// One head of an exported network: the input columns it reads (empty: the whole observation)
+// and its layers.
+struct ExportedHead {
+  std::vector<int> columns;
+  std::vector<ExportedLayer> layers;
+};
+
+// A trained checkpoint's network as plain arrays, for another framework (the Python module's
+// PyTorch export): the actor's logits from an observation of `obs_dim` floats (the most likely
+// action is the first largest logit among the valid ones, as TrainedPolicyFactory acts), and
+// the critic where it reads only the observation (`has_critic`; false for a critic trained on
+// the oracle fields, which a deployed actor lacks).
+struct ExportedNetwork {
+  int obs_dim = 0, num_actions = 0;
+  std::string activation;  // "tanh" or "relu" (learner.activation)
+  std::string layout;      // the observation layout (ObservationLayoutName)
+  std::string cell;        // the cell's name
+  ExportedHead actor, critic;
+  bool has_critic = false;
+};
+
+// Returns the network of the checkpoint at `path` (a file or a run folder), checked as
+// TrainedPolicyFactory checks it against `mode`, `leave` and `cell` (the palletizing cell if
+// null). Throws CheckpointError naming the file.
+ExportedNetwork ExportNetwork(const std::string& path,
+                              PerceptionMode mode = PerceptionMode::kOracle,
+                              LeaveModel leave = LeaveModel::kMean,
+                              std::shared_ptr<const Cell> cell = nullptr);
+
 // Returns the run state Save stored in the checkpoint at `path`, after checking its checksum.
 // Throws CheckpointError.
 std::string ReadCheckpointRunState(const std::string& path);
