@@ -252,9 +252,9 @@ class PyVecEnv {
   }
 
   void Reset(std::optional<uint64_t> seed) {
-    if (seed && *seed != seed_) {
+    if (seed) {
       seed_ = *seed;
-      Make(env_->num_envs());  // episode counters restart at the new seed
+      Make(env_->num_envs());  // the episode counters restart at the seed
     }
     {
       py::gil_scoped_release release;
