@@ -78,3 +78,16 @@ set_tests_properties(openapi_examples PROPERTIES LABELS unit TIMEOUT 300)
 foreach(name cell_state track_session server remote_policy hostile cell)
   target_link_libraries(${name}_test PRIVATE hrc_service PkgConfig::HTTPLIB)
 endforeach()
+# the Python module hrc_twin's suite (tests/python/test_*.py; Debian's python3-pytest, numpy and
+# python3-torch): the package in ${CMAKE_BINARY_DIR}/python, compared with this build's hrc_eval.
+# tests/python/pytest.ini collects only test_*.py (openapi_test.py is the entry above). It needs
+# the whole build (hrc_twin_core and hrc_eval), as every ctest run here follows one. No
+# __pycache__ is written into the source tree.
+if(HRC_BUILD_PYTHON)
+  add_test(NAME python_module
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                   -c ${CMAKE_CURRENT_SOURCE_DIR}/python/pytest.ini
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES LABELS unit TIMEOUT 600
+                       ENVIRONMENT "HRC_BINARY_DIR=${CMAKE_BINARY_DIR};TEST_TMPDIR=${HRC_TEST_TMPDIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

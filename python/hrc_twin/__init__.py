@@ -132,11 +132,7 @@ class Env(_EnvBase):
         returns (obs, info) with info["action_mask"] and info["seed"]."""
         if options:
             raise ValueError(f"reset(options=...): no options are accepted, got {sorted(options)}")
-        if seed is None:
-            seed = self._next_seed
-        seed = int(seed)
-        if seed < 0:
-            raise ValueError(f"seed {seed}: expected an integer in [0, 2^64 - 1]")
+        seed = self._next_seed if seed is None else _seed_int(seed)
         if gymnasium is not None:
             super().reset(seed=seed)
         self._next_seed = seed + 1
@@ -149,7 +145,10 @@ class Env(_EnvBase):
         info holds action_mask, halt, halts, halted_s, slowed_s, proximity_s, speed_override,
         separation_m, sim_time_s, duration_s, success, physics_fault, redundant_tool_change,
         needless_wait, and at the episode's end "episode" (hrc_eval --csv's columns)."""
-        obs, mask, reward, terminated, truncated, info = self._env.step(_action_int(action))
+        action = _action_int(action)
+        if not 0 <= action < self.num_actions:  # (beyond the C++ int: TypeError there)
+            raise ValueError(f"action {action} outside [0, {self.num_actions - 1}]")
+        obs, mask, reward, terminated, truncated, info = self._env.step(action)
         self._mask = mask
         return obs, reward, terminated, truncated, info
 
@@ -202,6 +201,16 @@ class Env(_EnvBase):
                 f"physics={self.config.physics!r})")
 
 
+def _seed_int(seed) -> int:
+    """`seed` as an int in [0, 2^64 - 1] (Python and NumPy integers; else ValueError)."""
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed {seed!r}: expected an integer in [0, 2^64 - 1]")
+    seed = int(seed)
+    if not 0 <= seed < 2**64:
+        raise ValueError(f"seed {seed}: expected an integer in [0, 2^64 - 1]")
+    return seed
+
+
 def _action_int(action) -> int:
     a = np.asarray(action)
     if a.ndim != 0 or not np.issubdtype(a.dtype, np.integer):
@@ -218,7 +227,8 @@ class VecEnv:
     N * K episodes cover hrc_eval's seeds seed ... seed + N * K - 1.
 
     The arrays returned are the C++ batch buffers themselves (read-only views, no copies): the
-    next step overwrites them. Pass copy=True for copies."""
+    next step overwrites them. Pass copy=True for copies (or copy before torch.from_numpy,
+    which warns on a read-only array)."""
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
 
@@ -228,7 +238,7 @@ class VecEnv:
                  threads: int = 0, seed: int = 0, copy: bool = False):
         self.config = make_config(config, overrides, cell=cell, perception=perception,
                                   physics=physics)
-        self._env = _core.VecEnv(self.config, int(num_envs), int(threads), int(seed))
+        self._env = _core.VecEnv(self.config, int(num_envs), int(threads), _seed_int(seed))
         self.num_envs = self._env.num_envs
         self.copy = copy
         self.single_observation_space = _observation_space(self.config)
@@ -263,18 +273,19 @@ class VecEnv:
         return a.copy() if self.copy else a
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
-        """Starts every environment's episode; a `seed` other than the current one restarts the
-        episode counters at it. Returns (obs, infos) with infos["action_mask"]."""
+        """Starts every environment's episode. With a `seed`, the episode counters restart at it
+        (environment i's next episode is seed + i); without, the episodes in progress restart.
+        Returns (obs, infos) with infos["action_mask"]."""
         if options:
             raise ValueError(f"reset(options=...): no options are accepted, got {sorted(options)}")
-        self._env.reset(None if seed is None else int(seed))
+        self._env.reset(None if seed is None else _seed_int(seed))
         self._bind()
         return self._out(self._buf["obs"]), {"action_mask": self._out(self._buf["action_mask"])}
 
     def step(self, actions):
         """Steps environment i with actions[i] (valid under its mask; else ValueError naming it).
         Returns (obs, rewards, terminations, truncations, infos)."""
-        self._env.step(np.asarray(actions, dtype=np.int32))
+        self._env.step(self._actions(actions))
         b = self._buf
         infos: Dict[str, Any] = {"action_mask": self._out(b["action_mask"])}
         ended = b["terminated"] | b["truncated"]
@@ -289,13 +300,28 @@ class VecEnv:
         return (self._out(b["obs"]), self._out(b["reward"]), self._out(b["terminated"]),
                 self._out(b["truncated"]), infos)
 
+    def _actions(self, actions) -> np.ndarray:
+        """`actions` as the int32 array the C++ side reads, refusing what the cast would change:
+        non-integers (1.5 would truncate to 1) and values outside [0, num_actions - 1] (2^32
+        would wrap to 0); the C++ side checks the shape and the masks."""
+        a = np.asarray(actions)
+        if a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"actions: expected integer action indices, got dtype {a.dtype}")
+        if a.ndim == 1:
+            bad = np.flatnonzero((a < 0) | (a >= self.num_actions))
+            if bad.size:
+                i = int(bad[0])
+                raise ValueError(f"actions[{i}] = {a[i]} outside [0, {self.num_actions - 1}]")
+        return a.astype(np.int32)
+
     def _episode_arrays(self, finished) -> Dict[str, np.ndarray]:
         n = self.num_envs
         out: Dict[str, np.ndarray] = {}
         for env_index, episode in finished:
             for key, value in episode.items():
                 if key not in out:
-                    dtype = np.float64 if isinstance(value, float) else np.int64
+                    dtype = (np.float64 if isinstance(value, float) else
+                             np.uint64 if key == "seed" else np.int64)
                     out[key] = np.zeros(n, dtype=dtype)
                 out[key][env_index] = value
         return out
@@ -305,6 +331,9 @@ class VecEnv:
         return self._out(self._buf["action_mask"])
 
     def close(self):
+        """Stops the environments' worker threads; the environment cannot be used after."""
+        self._buf = {}
+        self._env = None
         self.closed = True
 
     @property

@@ -103,6 +103,19 @@ std::vector<std::string> ActionNames(const hrc::Cell& cell) {
   return names;
 }
 
+// an environment's state as Python holds it: the C++ state and its episode's seed (which the
+// statistics report); its bytes are the seed (8 bytes, little-endian) and the state's bytes
+struct PyEnvState {
+  hrc::EnvState state;
+  uint64_t seed = 0;
+};
+
+std::string StateBytes(const PyEnvState& s) {
+  std::string out(8, '\0');
+  for (int k = 0; k < 8; ++k) out[k] = static_cast<char>((s.seed >> (8 * k)) & 0xff);
+  return out + hrc::EnvStateToBytes(s.state);
+}
+
 // one environment with its own cell model, planner and (on the first render) renderer
 class PyEnv {
  public:
@@ -175,25 +188,52 @@ class PyEnv {
     }
   }
 
-  py::array_t<float> Observe() const { return ObsArray(env_->Observe()); }
-  py::array_t<bool> Mask() const { return MaskArray(env_->action_mask(), num_actions()); }
+  py::array_t<float> Observe() const {
+    RequireStarted("observe");
+    return ObsArray(env_->Observe());
+  }
+  py::array_t<bool> Mask() const {
+    RequireStarted("action_masks");
+    return MaskArray(env_->action_mask(), num_actions());
+  }
+  py::dict Episode() const {
+    RequireStarted("episode");
+    return EpisodeDict(env_->stats(), seed_);
+  }
 
-  hrc::EnvState Snapshot() const { return env_->Snapshot(); }
+  PyEnvState Snapshot() const {
+    RequireStarted("snapshot");
+    return {env_->Snapshot(), seed_};
+  }
   // (a state of another model is refused by the twin's physics restore)
-  void Restore(const hrc::EnvState& state) {
-    env_->Restore(state);
+  void Restore(const PyEnvState& state) {
+    env_->Restore(state.state);
     started_ = true;
+    seed_ = state.seed;
   }
-  void Fork(const hrc::EnvState& state, uint64_t human_seed) {
-    env_->Fork(state, human_seed);
+  void Fork(const PyEnvState& state, uint64_t human_seed) {
+    env_->Fork(state.state, human_seed);
     started_ = true;
+    seed_ = state.seed;
   }
-  hrc::EnvState StateFromBytes(const py::bytes& bytes) const {
-    return hrc::EnvStateFromBytes(cell_->model(), std::string(bytes));
+  PyEnvState StateFromBytes(const py::bytes& bytes) const {
+    const std::string b(bytes);
+    if (b.size() < 8) throw std::invalid_argument("environment state bytes: too short (no seed)");
+    PyEnvState s;
+    for (int k = 0; k < 8; ++k) s.seed |= uint64_t(static_cast<unsigned char>(b[k])) << (8 * k);
+    s.state = hrc::EnvStateFromBytes(cell_->model(), b.substr(8));
+    return s;
+  }
+
+  // what reads the episode needs one
+  void RequireStarted(const char* what) const {
+    if (!started_)
+      throw std::logic_error(std::string(what) + "() before reset(): call reset() first");
   }
 
   // an RGB frame (height, width, 3) of the twin now, through OSMesa
   py::array_t<uint8_t> Render(const std::string& label) {
+    RequireStarted("render");
     if (!renderer_) {
       scene_ = std::make_unique<hrc::SceneView>(*cell_);
       hrc::RenderOptions o{config_.render.width, config_.render.height, config_.render.camera};
@@ -387,14 +427,30 @@ class PyPolicy {
     hrc::ActionMask none{};
     none[0] = true;
     learned_ = !registered_ && policy_->Evaluate(probe, none).has_value();
-    num_actions_ = hrc::Cell::Load(config.env.cell)->num_actions();
+    const auto cell = hrc::Cell::Load(config.env.cell);
+    num_actions_ = cell->num_actions();
+    cell_ = cell->name();
+    mode_ = config.perception.mode;
     obs_dim_ = static_cast<int>(probe.size());
   }
 
   void Reset(uint64_t seed) { policy_->Reset(seed); }
 
   int Act(const PyEnv& env) {
+    env.RequireStarted("act");
     if (env.done()) throw std::logic_error("act(): the episode has ended");
+    // a policy acts on the cell and observation layout it was made for
+    if (env.env().cell().name() != cell_ || env.obs_dim() != obs_dim_ ||
+        env.config().perception.mode != mode_) {
+      throw std::invalid_argument("act(): policy '" + name_ + "' was made for cell '" + cell_ +
+                                  "' with observation layout '" + hrc::PerceptionModeName(mode_) +
+                                  "' (" + std::to_string(obs_dim_) +
+                                  " floats); this environment is cell '" + env.env().cell().name() +
+                                  "', layout '" +
+                                  hrc::PerceptionModeName(env.config().perception.mode) + "' (" +
+                                  std::to_string(env.obs_dim()) +
+                                  " floats): load the policy with the environment's config");
+    }
     py::gil_scoped_release release;
     return policy_->Act(env.env(), env.env().Observe(), env.env().action_mask());
   }
@@ -467,6 +523,8 @@ class PyPolicy {
     }
   }
   std::string name_, label_;
+  std::string cell_;  // the cell and layout the policy was made for
+  hrc::PerceptionMode mode_ = hrc::PerceptionMode::kOracle;
   std::unique_ptr<hrc::Policy> policy_;
   bool registered_ = false, learned_ = false;
   int num_actions_ = 0, obs_dim_ = 0;
@@ -642,14 +700,15 @@ PYBIND11_MODULE(_core, m) {
         return h::ObservationTableList(*hrc::Cell::Load(c.env.cell), c.perception.mode);
       });
 
-  py::class_<hrc::EnvState>(m, "EnvState",
+  py::class_<h::PyEnvState>(m, "EnvState",
                             "An environment's complete state (the twin's and the decision "
-                            "process's): a value to restore or fork from.")
-      .def("to_bytes", [](const hrc::EnvState& s) { return py::bytes(hrc::EnvStateToBytes(s)); })
-      .def("__copy__", [](const hrc::EnvState& s) { return s; })
-      .def("__deepcopy__", [](const hrc::EnvState& s, py::dict) { return s; })
-      .def_property_readonly("time", [](const hrc::EnvState& s) { return s.twin.logic.time; })
-      .def_property_readonly("done", [](const hrc::EnvState& s) { return s.logic.done; });
+                            "process's) and its episode's seed: a value to restore or fork from.")
+      .def("to_bytes", [](const h::PyEnvState& s) { return py::bytes(h::StateBytes(s)); })
+      .def("__copy__", [](const h::PyEnvState& s) { return s; })
+      .def("__deepcopy__", [](const h::PyEnvState& s, py::dict) { return s; })
+      .def_property_readonly("seed", [](const h::PyEnvState& s) { return s.seed; })
+      .def_property_readonly("time", [](const h::PyEnvState& s) { return s.state.twin.logic.time; })
+      .def_property_readonly("done", [](const h::PyEnvState& s) { return s.state.logic.done; });
 
   py::class_<h::PyEnv>(m, "Env")
       .def(py::init<const hrc::Config&>(), py::arg("config"))
@@ -663,7 +722,7 @@ PYBIND11_MODULE(_core, m) {
       .def("state_from_bytes", &h::PyEnv::StateFromBytes, py::arg("data"))
       .def("render", &h::PyEnv::Render, py::arg("label") = "python")
       .def("close", &h::PyEnv::Close)
-      .def("episode", [](const h::PyEnv& e) { return h::EpisodeDict(e.env().stats(), e.seed()); })
+      .def("episode", &h::PyEnv::Episode)
       .def_property_readonly("done", &h::PyEnv::done)
       .def_property_readonly("obs_dim", &h::PyEnv::obs_dim)
       .def_property_readonly("num_actions", &h::PyEnv::num_actions)
