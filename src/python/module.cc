@@ -303,8 +303,8 @@ class PyVecEnv {
     started_ = true;
   }
 
-  // steps every environment; returns the indices of the environments whose episode ended (the
-  // statistics of those episodes are then in Finished())
+  // steps every environment (all actions checked first); the episodes that ended are then in
+  // Finished()
   void Step(py::array_t<int, py::array::c_style | py::array::forcecast> actions) {
     if (!started_) throw std::logic_error("step() before reset(): call reset() first");
     const int n = env_->num_envs(), a_n = env_->num_actions();
@@ -369,7 +369,7 @@ class PyVecEnv {
     return hrc::MonotonicSeconds() - t0;
   }
 
-  // {env index: episode dict} of the episodes that ended at the last step
+  // (env index, episode dict) of each episode that ended at the last step, in env order
   py::list Finished() const {
     py::list out;
     for (const Ended& e : finished_)
