@@ -106,12 +106,12 @@ def run_trial(trial, args):
                     str(args.validation_episodes), "--seed", str(args.validation_seed), "--json",
                     result] + sum((["--set", kv] for kv in args.set), []),
                    check=True, stdout=subprocess.DEVNULL)
-    m = json.load(open(result))["metrics"]
+    metrics = json.load(open(result))["metrics"]  # means {mean, std, ci95}; rates a number
+    m = {k: v["mean"] if isinstance(v, dict) else v for k, v in metrics.items()}
     trial.set_user_attr("run", run)
     for k in ("cycle_time_min", "halts", "success_rate"):
-        trial.set_user_attr(k, m[k]["mean"])
-    return score(m["cycle_time_min"]["mean"], m["halts"]["mean"], m["success_rate"]["mean"],
-                 args.halt_weight)
+        trial.set_user_attr(k, m[k])
+    return score(m["cycle_time_min"], m["halts"], m["success_rate"], args.halt_weight)
 
 
 def main():
