@@ -105,6 +105,10 @@ TEST(CellTest, BadDescriptionsAreRefusedAtLoadNamingFileLineAndName) {
   ExpectRefused("unknown_key",
                 Replace(base, "  - name: B->L\n    tool:", "  - name: B->L\n    tol:"),
                 "tol:", {"unknown key 'tol'", "accepted: name, tool, role"});
+  ExpectRefused("effects_at",
+                Replace(base, "effects: [feeder_A.level = feeder_capacity]",
+                        "effects: [feeder_A.level = feeder_capacity]\n      effects_at: sometimes"),
+                "effects_at: sometimes", {"task 'restock A'", "sometimes", "end | start | during"});
   ExpectRefused("duplicate_action", Replace(base, "  - name: B->L\n", "  - name: A->L\n"),
                 "  - name: A->L\n    tool: component_gripper\n    variants:\n      - when: "
                 "[feeder_B",

@@ -188,5 +188,100 @@ TEST(HumanTest, TaskTableRoutesEndWhereTheEffectHappens) {
   }
 }
 
+// the palletizing description with `effects_at: TIMING` on the task whose effects line is
+// `effects`
+std::shared_ptr<const Cell> WithTiming(const std::string& effects, const std::string& timing) {
+  std::string text = DefaultCellYaml();
+  const size_t at = text.find(effects);
+  if (at == std::string::npos) throw std::logic_error("no '" + effects + "'");
+  text.insert(at + effects.size(), "\n      effects_at: " + timing);
+  return Cell::Parse(text, "timing.yaml", "");
+}
+
+// a human who only restocks feeder A (its other tasks are not called for or weigh ~0): walks at
+// 1 m/s, picks for 2 s at the shelf and loads feeder A for 6 s
+struct RestockA {
+  HumanConfig config;
+  RestockA() {
+    config.walk_speed = {1, 1};
+    config.pick_s = {2, 2};
+    config.load_s = {6, 6};
+    config.weight_desk = {1e-9, 1e-9};
+  }
+};
+
+TEST(HumanTest, EffectsDuringTheWorkRaiseTheFeederPartByPart) {
+  const RestockA r;
+  Process process(WithTiming("effects: [feeder_A.level = feeder_capacity]", "during"),
+                  ProcessConfig{}, r.config);
+  Human fsm(r.config, process, Layout());
+  ProcessState s = process.Initial();
+  Line(&s).feeder(kTypeA) = 0;
+  HumanState h;
+  fsm.Reset(s, 3, &h);
+  ASSERT_EQ(h.task, kRestockA);
+  // walk to the shelf, pick, walk to feeder A: nothing changes the line before the load starts
+  while (h.leg == 0 || h.walking) {
+    fsm.Step(0.01, &s, &h);
+    ASSERT_EQ(Line(s).feeder(kTypeA), 0);
+  }
+  // 12 pieces over 6 s: the k-th once k/12 of the work is done, one every 0.5 s
+  ASSERT_NEAR(h.work_left, 6, 0.011);
+  fsm.Step(h.work_left - 3.1, &s, &h);  // 2.9 s of the load done: 5.8 steps due
+  EXPECT_EQ(Line(s).feeder(kTypeA), 5);
+  fsm.Step(0.1, &s, &h);  // mid-load: 6
+  EXPECT_EQ(Line(s).feeder(kTypeA), 6);
+  // the robot takes a piece meanwhile: the operator loads the pieces he carried, no more
+  Line(&s).feeder(kTypeA) -= 1;
+  fsm.Step(2.0, &s, &h);  // 5 s done: 10 steps, one piece taken
+  EXPECT_EQ(Line(s).feeder(kTypeA), 9);
+  fsm.Step(1.5, &s, &h);  // the load ends within this step: all 12 steps, the next task starts
+  EXPECT_EQ(Line(s).feeder(kTypeA), 11);
+  EXPECT_EQ(h.num_during, 0);
+}
+
+TEST(HumanTest, EffectsAtTheEndChangeNothingWhileLoading) {
+  // the default (and the palletizing cell's): the whole restock when the load ends
+  const RestockA r;
+  Process process(Cell::Parse(DefaultCellYaml(), "default.yaml", ""), ProcessConfig{}, r.config);
+  Human fsm(r.config, process, Layout());
+  ProcessState s = process.Initial();
+  Line(&s).feeder(kTypeA) = 0;
+  HumanState h;
+  fsm.Reset(s, 3, &h);
+  ASSERT_EQ(h.task, kRestockA);
+  while (h.leg == 0 || h.walking) fsm.Step(0.01, &s, &h);
+  fsm.Step(h.work_left - 0.01, &s, &h);
+  EXPECT_EQ(Line(s).feeder(kTypeA), 0);
+  fsm.Step(0.02, &s, &h);
+  EXPECT_EQ(Line(s).feeder(kTypeA), 12);
+}
+
+TEST(HumanTest, EffectsAtTheStartHappenOnArrival) {
+  // a box is present as soon as the operator puts it down at the slot, before aligning it
+  HumanConfig config;
+  config.walk_speed = {1, 1};
+  config.pick_s = {2, 2};
+  config.place_box_s = {4, 4};
+  config.weight_desk = {1e-9, 1e-9};
+  Process process(WithTiming("effects: [{when: [box_L.present == 0], do: [box_L.present = 1, "
+                             "box_L.fill = 0, box_L.type = none, box_L.closed = 0]}]",
+                             "start"),
+                  ProcessConfig{}, config);
+  Human fsm(config, process, Layout());
+  ProcessState s = process.Initial();
+  process.ApplyVisit(&s, kBoxLToCrate, 0, 0);  // the robot took the box of slot L
+  ASSERT_EQ(Line(s).present(kLeft), 0);
+  HumanState h;
+  fsm.Reset(s, 5, &h);
+  ASSERT_EQ(h.task, kBringBoxL);
+  while (h.leg == 0 || h.walking) {
+    ASSERT_EQ(Line(s).present(kLeft), 0);
+    fsm.Step(0.01, &s, &h);
+  }
+  EXPECT_EQ(Line(s).present(kLeft), 1);  // on arrival at slot L
+  EXPECT_GT(h.work_left, 3.9);
+}
+
 }  // namespace
 }  // namespace hrc

@@ -18,6 +18,18 @@ namespace hrc {
 
 const char* DefaultCellYaml() { return kDefaultCellYaml; }
 
+const char* EffectTimingName(EffectTiming t) {
+  switch (t) {
+    case EffectTiming::kStart:
+      return "start";
+    case EffectTiming::kDuring:
+      return "during";
+    case EffectTiming::kEnd:
+      break;
+  }
+  return "end";
+}
+
 namespace {
 
 std::string Fnv1a(const std::string& text) {
@@ -609,7 +621,7 @@ class CellReader {
     const YAML::Node tasks = Need(h, "tasks", "'human'");
     if (!tasks.IsSequence() || tasks.size() == 0) Fail(tasks, "'tasks' is a list");
     for (const auto& row : tasks) {
-      Keys(row, "a task", {"name", "weight", "when", "deficit", "legs", "effects"});
+      Keys(row, "a task", {"name", "weight", "when", "deficit", "legs", "effects", "effects_at"});
       TaskDef t;
       t.name = Text(Need(row, "name", "a task"), "name");
       t.line = Line(row);
@@ -642,6 +654,24 @@ class CellReader {
         Fail(legs, where + ": at most " + std::to_string(kMaxLegs) + " legs");
       }
       t.effects = Effects(row["effects"]);
+      if (const YAML::Node at = row["effects_at"]) {
+        const std::string name = Text(at, "effects_at");
+        bool found = false;
+        for (EffectTiming e : {EffectTiming::kEnd, EffectTiming::kStart, EffectTiming::kDuring}) {
+          if (name == EffectTimingName(e)) t.effects_at = e, found = true;
+        }
+        if (!found) {
+          Fail(at, where + ": effects_at '" + name + "': accepted end | start | during");
+        }
+      }
+      if (t.effects_at == EffectTiming::kDuring) {
+        size_t n = 0;
+        for (const EffectGroup& g : t.effects) n += g.assign.size();
+        if (n > static_cast<size_t>(kMaxDuring)) {
+          Fail(row["effects"], where + ": at most " + std::to_string(kMaxDuring) +
+                                   " assignments with effects_at: during");
+        }
+      }
       c.tasks_.push_back(std::move(t));
     }
     if (c.tasks_.size() > static_cast<size_t>(kMaxTasks)) {

@@ -1,6 +1,8 @@
 #include "hrc/twin/human.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace hrc {
 
@@ -46,6 +48,7 @@ Human::Human(const HumanConfig& config, const Process& process, const CellLayout
       b.work.push_back(RangeOf(l.work, config));
     }
     b.effects = t.effects;
+    b.effects_at = t.effects_at;
     for (EffectGroup& g : b.effects) {
       for (Expr& e : g.when) e = e.Bind(parameters);
       for (Assignment& a : g.assign) a.value = a.value.Bind(parameters);
@@ -91,7 +94,7 @@ bool Human::FollowTrace(ProcessState* state, HumanState* h) const {
     // the labelled task ended: its effect, if the human is at the task's last zone
     const Point2& zone = ZonePoint(LastZone(h->task));
     if (std::hypot(zone[0] - h->position[0], zone[1] - h->position[1]) <= HumanTrace::kZoneRadius) {
-      changed = Finish(state, *h);
+      changed = ApplyEffects(state, h->task);  // a recorded task's effects: at its end
     }
     h->task = s.task;
     ++h->tasks_started;
@@ -151,6 +154,7 @@ void Human::Hold(int zone, double seconds, HumanState* h) const {
   h->position = ZonePoint(zone);
   h->velocity = {0, 0};
   h->task = idle_task_;
+  h->num_during = 0;
   h->legs[0] = {zone, seconds};
   h->num_legs = 1;
   h->leg = 0;
@@ -158,10 +162,59 @@ void Human::Hold(int zone, double seconds, HumanState* h) const {
   h->work_left = seconds;
 }
 
-bool Human::Finish(ProcessState* s, const HumanState& h) const {
+bool Human::ApplyEffects(ProcessState* s, int task) const {
   const ProcessState before = *s;
-  process_->Apply(tasks_[h.task].effects, s);
+  process_->Apply(tasks_[task].effects, s);
   return !(before == *s);
+}
+
+bool Human::Finish(ProcessState* s, HumanState* h) const {
+  const BoundTask& def = tasks_[h->task];
+  if (def.effects_at == EffectTiming::kDuring) {
+    h->work_left = 0;
+    return TakeDuringSteps(s, h);
+  }
+  return def.effects_at == EffectTiming::kEnd && ApplyEffects(s, h->task);
+}
+
+bool Human::BeginLastWork(ProcessState* s, HumanState* h) const {
+  const BoundTask& def = tasks_[h->task];
+  h->num_during = 0;
+  if (def.effects_at == EffectTiming::kStart) return ApplyEffects(s, h->task);
+  if (def.effects_at != EffectTiming::kDuring) return false;
+  // the steps are fixed now, from the line as the work starts
+  for (const EffectGroup& g : def.effects) {
+    if (!Process::Holds(g.when, *s)) continue;
+    for (const Assignment& a : g.assign) {
+      const double v = a.value.Eval(s->v.data());
+      const long delta = a.add ? std::lround(v) : std::lround(v) - s->v[a.fluent];
+      if (delta == 0) continue;
+      h->during[h->num_during++] = {a.fluent, delta > 0 ? 1 : -1,
+                                    static_cast<int>(std::labs(delta)), 0};
+    }
+  }
+  return TakeDuringSteps(s, h);
+}
+
+bool Human::TakeDuringSteps(ProcessState* s, HumanState* h) const {
+  const double work = h->legs[h->leg].work_s;
+  const double done = work > 0 ? std::clamp(1 - h->work_left / work, 0.0, 1.0) : 1.0;
+  bool changed = false;
+  for (int i = 0; i < h->num_during; ++i) {
+    DuringStep& d = h->during[i];
+    // the k-th of n steps once k/n of the work is done (the last exactly at its end)
+    const int due =
+        h->work_left <= 0 ? d.total : static_cast<int>(std::floor(done * d.total + 1e-9));
+    for (; d.done < std::min(due, d.total); ++d.done) {
+      const int next = s->v[d.fluent] + d.sign;
+      // a step that would leave the variable's bounds is not taken (the robot took from the
+      // line meanwhile, or put into it)
+      if (next < process_->lo(d.fluent) || next > process_->hi(d.fluent)) continue;
+      s->v[d.fluent] = next;
+      changed = true;
+    }
+  }
+  return changed;
 }
 
 bool Human::Step(double dt, ProcessState* state, HumanState* h) const {
@@ -181,6 +234,7 @@ bool Human::Step(double dt, ProcessState* state, HumanState* h) const {
         h->velocity = {0, 0};
         h->walking = false;
         dt -= dist / h->speed;
+        if (h->leg + 1 == h->num_legs) changed |= BeginLastWork(state, h);
       } else {
         h->velocity = {h->speed * dx / dist, h->speed * dy / dist};
         h->position[0] += h->velocity[0] * dt;
@@ -191,6 +245,7 @@ bool Human::Step(double dt, ProcessState* state, HumanState* h) const {
     }
     if (h->work_left > dt) {
       h->work_left -= dt;
+      if (h->num_during > 0 && h->leg + 1 == h->num_legs) changed |= TakeDuringSteps(state, h);
       break;
     }
     dt -= h->work_left;
@@ -199,7 +254,8 @@ bool Human::Step(double dt, ProcessState* state, HumanState* h) const {
       h->work_left = h->legs[h->leg].work_s;
       h->walking = true;
     } else {
-      changed |= Finish(state, *h);
+      changed |= Finish(state, h);
+      h->num_during = 0;
       StartTask(*state, h);
     }
   }

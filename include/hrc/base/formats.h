@@ -23,14 +23,16 @@ namespace formats {
 // bytes. Field version 1: df5f11d (the field encoding); 2: 92ce2b5 (TwinLogic's stop request,
 // approach speed and S_p); 3: the line state as the cell description's variables (issue 38: the
 // crates' whereabouts among them, the human's arrays sized by the cell's bounds, a segment's
-// variant and visit in place of its event). Versions 1 and 2 are refused: they are the compiled
-// palletizing cell's layout, and a state is only resumed by the build that wrote it.
+// variant and visit in place of its event); 4: the human's steps of a task whose effects run
+// during its work (EffectTiming::kDuring; none in version 3 bytes). Versions 1 and 2 are
+// refused: they are the compiled palletizing cell's layout, and a state is only resumed by the
+// build that wrote it.
 inline constexpr LegacyLayout kTwinStateLegacy[] = {
     {0x48524354574e0001ULL, "b05eb74 (TwinLogic's members as that build's memory)",
      "ReadTwinLogicV1"},
 };
 inline constexpr ByteFormat kTwinState{
-    "twin state", 0x48524354574e0002ULL, 3, 3, kTwinStateLegacy, 1};
+    "twin state", 0x48524354574e0002ULL, 4, 3, kTwinStateLegacy, 1};
 
 // Environment state (src/env/env.cc): tag, field-list version, the twin state, EnvLogic's fields.
 // Field version 1: df5f11d (the field encoding); 2: 5b096d8 (the calibration record); 3: bc04d19

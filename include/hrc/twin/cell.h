@@ -34,6 +34,7 @@ inline constexpr int kMaxZones = 16;     // human work points
 inline constexpr int kMaxTasks = 24;     // human tasks
 inline constexpr int kMaxTools = 4;
 inline constexpr int kMaxLegs = 4;    // legs of one human task
+inline constexpr int kMaxDuring = 8;  // assignments of one task whose effects run during its work
 inline constexpr int kMaxVisits = 6;  // station visits of one action
 
 // How long the robot dwells at a visit's work point (robot.grasp_s, release_s, tool_lock_s).
@@ -172,6 +173,16 @@ struct LegDef {
   RangeRef work;
 };
 
+// When a human task's effects change the line (the task's `effects_at`): at the end of its last
+// leg's work (the default), when that work starts (the human arrives at the last zone), or
+// during it: each assignment moves its variable in unit steps, evenly over the work (the k-th of
+// n steps when k/n of it is done; n fixed when the work starts: |value - variable| for `=`,
+// |value| for `+=`), as a feeder's level rises part by part while the operator loads it.
+enum class EffectTiming { kEnd, kStart, kDuring };
+
+// Returns "end", "start" or "during".
+const char* EffectTimingName(EffectTiming t);
+
 // One row of the human's task table.
 struct TaskDef {
   std::string name;
@@ -181,7 +192,8 @@ struct TaskDef {
   // when level <= below
   Expr level, capacity, below, boost;
   std::vector<LegDef> legs;
-  std::vector<EffectGroup> effects;  // applied when the last leg's work ends
+  std::vector<EffectGroup> effects;  // applied as `effects_at` says
+  EffectTiming effects_at = EffectTiming::kEnd;
   int line = 0;
 };
 

@@ -27,6 +27,18 @@ void Fields(V& v, HumanLeg& s) {
 
 // Everything that determines the human's future: position, the current task and its drawn
 // durations, the per-episode weights and the human's own random stream.
+// One assignment of a task whose effects run during its last leg's work
+// (EffectTiming::kDuring): variable `fluent` moves by `sign` per step, `total` steps evenly over
+// the work, `done` of them taken.
+struct DuringStep {
+  int fluent = 0, sign = 0, total = 0, done = 0;
+};
+
+template <typename V>
+void Fields(V& v, DuringStep& s) {
+  v(s.fluent, s.sign, s.total, s.done);
+}
+
 struct HumanState {
   std::array<double, kMaxTasks> weight{};  // per-episode task weights (the cell's tasks)
   Point2 position{}, velocity{};
@@ -42,6 +54,9 @@ struct HumanState {
   // trace replay (human.source: trace): seconds since the reset and the trace's point cursor
   double trace_t = 0;
   long trace_point = 0;
+  // the current task's effects that run during its last leg's work (twin state field format 4 on)
+  std::array<DuringStep, kMaxDuring> during{};
+  int num_during = 0;
 
   // Returns the zone of the current leg's destination.
   int target_zone() const { return legs[leg].zone; }
@@ -56,16 +71,18 @@ template <typename V>
 void Fields(V& v, HumanState& s) {
   v(s.weight, s.position, s.velocity, s.task, s.legs, s.num_legs, s.leg, s.walking, s.speed,
     s.work_left, s.rng, s.task_key, s.tasks_started, s.trace_t, s.trace_point);
+  if (v.version() >= 4) v(s.during, s.num_during);  // the twin state's field format 4 on
 }
 
 // The human FSM. Each task is a list of legs: walk to a zone, then work there for a while; the
-// task's effect on the process state is applied when its last leg ends. The human is the leader:
+// task's effect on the process state is applied when its last leg's work ends, starts, or
+// during it, as the task's `effects_at` says (EffectTiming). The human is the leader:
 // nothing the robot does changes what the human does. Immutable; safe to share between threads.
 class Human {
  public:
   // With `trace`, the human replays it instead of choosing tasks: its position, walking and
   // task follow the trace, and a labelled task's effect applies when its label ends with the
-  // human at the task's last zone (and the line allows it).
+  // human at the task's last zone (and the line allows it), whatever its effects_at.
   Human(const HumanConfig& config, const Process& process, const CellLayout& layout,
         std::shared_ptr<const HumanTrace> trace = nullptr);
 
@@ -116,7 +133,15 @@ class Human {
   void StartTask(const ProcessState& state, HumanState* h) const;
   // trace replay: moves the human to the trace's sample at h->trace_t
   bool FollowTrace(ProcessState* state, HumanState* h) const;
-  bool Finish(ProcessState* state, const HumanState& h) const;
+  // applies task `task`'s effects now; returns whether the line changed
+  bool ApplyEffects(ProcessState* state, int task) const;
+  // the task's last leg's work ended: its effects (effects_at end) or its last steps (during)
+  bool Finish(ProcessState* state, HumanState* h) const;
+  // the human arrived at its task's last zone: effects_at start applies the effects, during
+  // fixes the steps it will take
+  bool BeginLastWork(ProcessState* state, HumanState* h) const;
+  // effects_at during: takes the steps due now (all that are left once the work is done)
+  bool TakeDuringSteps(ProcessState* state, HumanState* h) const;
 
   // a task row with the configuration's numbers bound into it
   struct BoundTask {
@@ -126,6 +151,7 @@ class Human {
     std::vector<int> zones;
     std::vector<Range> work;
     std::vector<EffectGroup> effects;
+    EffectTiming effects_at = EffectTiming::kEnd;
   };
 
   HumanConfig config_;
