@@ -112,11 +112,11 @@ TEST_F(TwinStateLegacyTest, RefusesAFutureVersionAndTag) {
   a.Reset(4);
   ByteWriter w;
   PutTwinState(a.Snapshot(), &w);
-  const std::string future = WithUint32(w.bytes(), 8, 4);
+  const std::string future = WithUint32(w.bytes(), 8, 5);
   ByteReader r(future, "twin state");
   EXPECT_EQ(Refusal([&] { GetTwinState(a.model(), &r); }),
-            "twin state tag 0x48524354574e0002 version 4 is not a format this build reads "
-            "(newer, or not HRC Twin's); it reads tag 0x48524354574e0002 version 3, tag "
+            "twin state tag 0x48524354574e0002 version 5 is not a format this build reads "
+            "(newer, or not HRC Twin's); it reads tag 0x48524354574e0002 versions 3 to 4, tag "
             "0x48524354574e0001");
   // field versions 1 and 2 held the compiled palletizing cell's layout: refused, not misread
   for (uint32_t old : {1u, 2u}) {
@@ -125,12 +125,35 @@ TEST_F(TwinStateLegacyTest, RefusesAFutureVersionAndTag) {
     EXPECT_EQ(Refusal([&] { GetTwinState(a.model(), &ro); }),
               "twin state tag 0x48524354574e0002 version " + std::to_string(old) +
                   " is not a format this build reads (newer, or not HRC Twin's); it reads tag "
-                  "0x48524354574e0002 version 3, tag 0x48524354574e0001");
+                  "0x48524354574e0002 versions 3 to 4, tag 0x48524354574e0001");
   }
   const std::string tag = WithUint64(w.bytes(), 0, 0x48524354574e0003ULL);
   ByteReader rt(tag, "twin state");
   EXPECT_NE(Refusal([&] { GetTwinState(a.model(), &rt); }).find("tag 0x48524354574e0003 is not"),
             std::string::npos);
+}
+
+TEST_F(TwinStateLegacyTest, FieldVersion3HoldsNoDuringStepsAndReadsWithNone) {
+  // version 4 added the human's steps of a task whose effects run during its work: version 3
+  // bytes of the same state read back with none, every other field the same
+  Twin a(hrc_test::Cell(), hrc_test::DefaultPlanner(), hrc_test::MakeConfig());
+  a.Reset(4);
+  TwinLogic logic = a.Snapshot().logic;
+  logic.human.num_during = 1;
+  logic.human.during[0] = {3, 1, 12, 5};
+  ByteWriter v3, v4;
+  FieldWriter(&v3, 3)(logic);
+  FieldWriter(&v4, 4)(logic);
+  EXPECT_LT(v3.bytes().size(), v4.bytes().size());
+  TwinLogic back;
+  ByteReader r(v3.bytes(), "twin state");
+  FieldReader(&r, 3)(back);
+  EXPECT_EQ(back.human.num_during, 0);
+  back.human.num_during = 1;
+  back.human.during[0] = {3, 1, 12, 5};
+  ByteWriter again;
+  FieldWriter(&again, 4)(back);
+  EXPECT_EQ(again.bytes(), v4.bytes());
 }
 
 // the logic's bytes under today's field list, to compare two logics exactly
