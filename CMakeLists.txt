@@ -47,7 +47,7 @@ target_link_libraries(hrc_twin PUBLIC mujoco::mujoco PRIVATE yaml-cpp Threads::T
 target_compile_options(hrc_twin PRIVATE ${HRC_WARNINGS})
 
 # the environment and baseline policies on top of the twin
-add_library(hrc_env src/perception/tracker.cc src/perception/intent.cc src/env/observation.cc src/env/env.cc src/env/policy.cc src/env/episode.cc src/env/legacy_formats.cc
+add_library(hrc_env src/perception/tracker.cc src/perception/intent.cc src/perception/sensors.cc src/env/observation.cc src/env/env.cc src/env/policy.cc src/env/episode.cc src/env/legacy_formats.cc
   src/eval/eval.cc src/env/vec_env.cc src/eval/sweep.cc src/eval/commission.cc src/eval/frontier.cc src/eval/regression.cc src/eval/metrics.cc src/plan/rollout.cc)
 target_link_libraries(hrc_env PUBLIC hrc_twin Threads::Threads PRIVATE yaml-cpp
                       nlohmann_json::nlohmann_json)
