@@ -198,63 +198,62 @@ std::shared_ptr<const Cell> WithTiming(const std::string& effects, const std::st
   return Cell::Parse(text, "timing.yaml", "");
 }
 
-// a human who only restocks feeder A (its other tasks are not called for or weigh ~0): walks at
-// 1 m/s, picks for 2 s at the shelf and loads feeder A for 6 s
+// a human who only restocks feeder A (its other tasks are not called for or weigh ~0) on
+// `cell`: walks at 1 m/s, picks for 2 s at the shelf and loads the empty feeder A for 6 s; the
+// constructor leaves it at the start of the load
 struct RestockA {
-  HumanConfig config;
-  RestockA() {
-    config.walk_speed = {1, 1};
-    config.pick_s = {2, 2};
-    config.load_s = {6, 6};
-    config.weight_desk = {1e-9, 1e-9};
+  static HumanConfig Config() {
+    HumanConfig c;
+    c.walk_speed = {1, 1};
+    c.pick_s = {2, 2};
+    c.load_s = {6, 6};
+    c.weight_desk = {1e-9, 1e-9};
+    return c;
   }
+  explicit RestockA(std::shared_ptr<const Cell> cell)
+      : process(std::move(cell), ProcessConfig{}, Config()), fsm(Config(), process, Layout()) {
+    s = process.Initial();
+    Line(&s).feeder(kTypeA) = 0;
+    fsm.Reset(s, 3, &h);
+    EXPECT_EQ(h.task, kRestockA);
+    // walk to the shelf, pick, walk to feeder A: nothing changes the line before the load
+    while (h.leg == 0 || h.walking) {
+      fsm.Step(0.01, &s, &h);
+      EXPECT_EQ(Line(s).feeder(kTypeA), 0);
+    }
+  }
+  Process process;
+  Human fsm;
+  ProcessState s;
+  HumanState h;
 };
 
 TEST(HumanTest, EffectsDuringTheWorkRaiseTheFeederPartByPart) {
-  const RestockA r;
-  Process process(WithTiming("effects: [feeder_A.level = feeder_capacity]", "during"),
-                  ProcessConfig{}, r.config);
-  Human fsm(r.config, process, Layout());
-  ProcessState s = process.Initial();
-  Line(&s).feeder(kTypeA) = 0;
-  HumanState h;
-  fsm.Reset(s, 3, &h);
-  ASSERT_EQ(h.task, kRestockA);
-  // walk to the shelf, pick, walk to feeder A: nothing changes the line before the load starts
-  while (h.leg == 0 || h.walking) {
-    fsm.Step(0.01, &s, &h);
-    ASSERT_EQ(Line(s).feeder(kTypeA), 0);
-  }
+  RestockA r(WithTiming("effects: [feeder_A.level = feeder_capacity]", "during"));
+  ProcessState& s = r.s;
+  HumanState& h = r.h;
   // 12 pieces over 6 s: the k-th once k/12 of the work is done, one every 0.5 s
   ASSERT_NEAR(h.work_left, 6, 0.011);
-  fsm.Step(h.work_left - 3.1, &s, &h);  // 2.9 s of the load done: 5.8 steps due
+  r.fsm.Step(h.work_left - 3.1, &s, &h);  // 2.9 s of the load done: 5.8 steps due
   EXPECT_EQ(Line(s).feeder(kTypeA), 5);
-  fsm.Step(0.1, &s, &h);  // mid-load: 6
+  r.fsm.Step(0.1, &s, &h);  // mid-load: 6
   EXPECT_EQ(Line(s).feeder(kTypeA), 6);
   // the robot takes a piece meanwhile: the operator loads the pieces he carried, no more
   Line(&s).feeder(kTypeA) -= 1;
-  fsm.Step(2.0, &s, &h);  // 5 s done: 10 steps, one piece taken
+  r.fsm.Step(2.0, &s, &h);  // 5 s done: 10 steps, one piece taken
   EXPECT_EQ(Line(s).feeder(kTypeA), 9);
-  fsm.Step(1.5, &s, &h);  // the load ends within this step: all 12 steps, the next task starts
+  r.fsm.Step(1.5, &s, &h);  // the load ends within this step: all 12 steps, the next task starts
   EXPECT_EQ(Line(s).feeder(kTypeA), 11);
   EXPECT_EQ(h.num_during, 0);
 }
 
 TEST(HumanTest, EffectsAtTheEndChangeNothingWhileLoading) {
   // the default (and the palletizing cell's): the whole restock when the load ends
-  const RestockA r;
-  Process process(Cell::Parse(DefaultCellYaml(), "default.yaml", ""), ProcessConfig{}, r.config);
-  Human fsm(r.config, process, Layout());
-  ProcessState s = process.Initial();
-  Line(&s).feeder(kTypeA) = 0;
-  HumanState h;
-  fsm.Reset(s, 3, &h);
-  ASSERT_EQ(h.task, kRestockA);
-  while (h.leg == 0 || h.walking) fsm.Step(0.01, &s, &h);
-  fsm.Step(h.work_left - 0.01, &s, &h);
-  EXPECT_EQ(Line(s).feeder(kTypeA), 0);
-  fsm.Step(0.02, &s, &h);
-  EXPECT_EQ(Line(s).feeder(kTypeA), 12);
+  RestockA r(Cell::Parse(DefaultCellYaml(), "default.yaml", ""));
+  r.fsm.Step(r.h.work_left - 0.01, &r.s, &r.h);
+  EXPECT_EQ(Line(r.s).feeder(kTypeA), 0);
+  r.fsm.Step(0.02, &r.s, &r.h);
+  EXPECT_EQ(Line(r.s).feeder(kTypeA), 12);
 }
 
 TEST(HumanTest, EffectsAtTheStartHappenOnArrival) {

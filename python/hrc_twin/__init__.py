@@ -83,7 +83,32 @@ def _observation_space(config: Config):
 _EnvBase = gymnasium.Env if gymnasium is not None else object
 
 
-class Env(_EnvBase):
+class _CellFacts:
+    """What Env and VecEnv both tell of their config and C++ environment (`_env`): the cell's
+    actions, the observation table and their sizes."""
+
+    def _make(self, config, overrides, cell, perception, physics):
+        self.config = make_config(config, overrides, cell=cell, perception=perception,
+                                  physics=physics)
+        self.action_names: List[str] = self.config.action_names
+        self.observation_table: List[dict] = self.config.observation_table
+        self.single_observation_space = _observation_space(self.config)
+        self.single_action_space = Discrete(self.config.num_actions)
+
+    @property
+    def obs_dim(self) -> int:
+        return self._env.obs_dim
+
+    @property
+    def num_actions(self) -> int:
+        return self._env.num_actions
+
+    @property
+    def unwrapped(self):
+        return self
+
+
+class Env(_CellFacts, _EnvBase):
     """One scheduling environment: a decision step runs the chosen action to its next decision
     event (Gymnasium v1 signatures). Observations are float32 in [-1, 1] (the observation table
     of the config's perception mode); actions are the cell's action indices; only the actions
@@ -98,25 +123,12 @@ class Env(_EnvBase):
                  render_mode: Optional[str] = "rgb_array"):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r}: accepted None or 'rgb_array'")
-        self.config = make_config(config, overrides, cell=cell, perception=perception,
-                                  physics=physics)
+        self._make(config, overrides, cell, perception, physics)
         self._env = _core.Env(self.config)
         self.render_mode = render_mode
-        self.observation_space = _observation_space(self.config)
-        self.action_space = Discrete(self.config.num_actions)
-        self.action_names: List[str] = self.config.action_names
-        self.observation_table: List[dict] = self.config.observation_table
+        self.observation_space = self.single_observation_space
+        self.action_space = self.single_action_space
         self._next_seed = 0
-        self._mask = None
-        self._label = "python"
-
-    @property
-    def obs_dim(self) -> int:
-        return self._env.obs_dim
-
-    @property
-    def num_actions(self) -> int:
-        return self._env.num_actions
 
     @property
     def done(self) -> bool:
@@ -137,7 +149,6 @@ class Env(_EnvBase):
             super().reset(seed=seed)
         self._next_seed = seed + 1
         obs, mask = self._env.reset(seed)
-        self._mask = mask
         return obs, {"action_mask": mask, "seed": seed}
 
     def step(self, action):
@@ -148,8 +159,7 @@ class Env(_EnvBase):
         action = _action_int(action)
         if not 0 <= action < self.num_actions:  # (beyond the C++ int: TypeError there)
             raise ValueError(f"action {action} outside [0, {self.num_actions - 1}]")
-        obs, mask, reward, terminated, truncated, info = self._env.step(action)
-        self._mask = mask
+        obs, _, reward, terminated, truncated, info = self._env.step(action)
         return obs, reward, terminated, truncated, info
 
     def action_masks(self) -> np.ndarray:
@@ -165,7 +175,7 @@ class Env(_EnvBase):
         (the config's render.* keys: size and camera), with the overlay of hrc_render."""
         if self.render_mode is None:
             return None
-        return self._env.render(self._label)
+        return self._env.render()
 
     def close(self):
         self._env.close()
@@ -192,10 +202,6 @@ class Env(_EnvBase):
         """The statistics of the episode so far, under hrc_eval --csv's column names."""
         return self._env.episode()
 
-    @property
-    def unwrapped(self):
-        return self
-
     def __repr__(self):
         return (f"hrc_twin.Env(cell={self.config.cell_name!r}, perception={self.config.perception!r}, "
                 f"physics={self.config.physics!r})")
@@ -218,7 +224,7 @@ def _action_int(action) -> int:
     return int(a)
 
 
-class VecEnv:
+class VecEnv(_CellFacts):
     """N environments stepped together by the C++ VecEnv's thread pool (the GIL released while
     they step), with Gymnasium's vector signatures and same-step autoreset: where an episode
     ends, the returned observation is the next episode's first and infos hold final_obs (rows
@@ -236,19 +242,13 @@ class VecEnv:
                  overrides: Overrides = None, *, cell: Optional[str] = None,
                  perception: Optional[str] = None, physics: Optional[str] = None,
                  threads: int = 0, seed: int = 0, copy: bool = False):
-        self.config = make_config(config, overrides, cell=cell, perception=perception,
-                                  physics=physics)
+        self._make(config, overrides, cell, perception, physics)
         self._env = _core.VecEnv(self.config, int(num_envs), int(threads), _seed_int(seed))
         self.num_envs = self._env.num_envs
         self.copy = copy
-        self.single_observation_space = _observation_space(self.config)
-        self.single_action_space = Discrete(self.config.num_actions)
-        self.observation_space = Box(low=-1.0, high=1.0, shape=(self.num_envs, self._env.obs_dim),
+        self.observation_space = Box(low=-1.0, high=1.0, shape=(self.num_envs, self.obs_dim),
                                      dtype=np.float32)
-        self.action_space = MultiDiscrete(np.full(self.num_envs, self.config.num_actions))
-        self.action_names: List[str] = self.config.action_names
-        self.observation_table: List[dict] = self.config.observation_table
-        self._columns = episode_columns()
+        self.action_space = MultiDiscrete(np.full(self.num_envs, self.num_actions))
         self._bind()
         self.closed = False
 
@@ -256,14 +256,6 @@ class VecEnv:
         self._buf = self._env.buffers()
         for a in self._buf.values():
             a.flags.writeable = False
-
-    @property
-    def obs_dim(self) -> int:
-        return self._env.obs_dim
-
-    @property
-    def num_actions(self) -> int:
-        return self._env.num_actions
 
     @property
     def threads(self) -> int:
@@ -335,10 +327,6 @@ class VecEnv:
         self._buf = {}
         self._env = None
         self.closed = True
-
-    @property
-    def unwrapped(self):
-        return self
 
     def __repr__(self):
         return (f"hrc_twin.VecEnv(num_envs={self.num_envs}, cell={self.config.cell_name!r}, "

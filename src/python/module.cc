@@ -422,12 +422,12 @@ class PyPolicy {
     hrc::PolicyFactory make = hrc::ResolvePolicy(name, config, "policy");
     policy_ = make();
     registered_ = hrc::FindRegisteredPolicy(name) != nullptr;
+    const auto cell = hrc::Cell::Load(config.env.cell);
     // a learned policy acts from the observation alone
-    hrc::Observation probe(hrc::ObsDim(*hrc::Cell::Load(config.env.cell), config.perception.mode));
+    hrc::Observation probe(hrc::ObsDim(*cell, config.perception.mode));
     hrc::ActionMask none{};
     none[0] = true;
     learned_ = !registered_ && policy_->Evaluate(probe, none).has_value();
-    const auto cell = hrc::Cell::Load(config.env.cell);
     num_actions_ = cell->num_actions();
     cell_ = cell->name();
     mode_ = config.perception.mode;
